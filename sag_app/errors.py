@@ -1,0 +1,19 @@
+"""The error hierarchy of sag. Everything we raise on purpose derives from :class:`SagError`."""
+
+
+class SagError(Exception):
+    """Root of all sag errors."""
+
+
+class ConfigError(SagError):
+    """Bad user input: a scenario file, a CLI override, a tree XML. The message says where."""
+
+    exit_code = 2
+
+
+class ModelError(SagError):
+    """A model file is missing something the code needs (a joint, site, body or actuator name)."""
+
+
+class SimulationError(SagError):
+    """The simulation thread failed; the original exception is chained."""
