@@ -1,0 +1,102 @@
+"""References: the only interface between the behaviour tree (writer) and the controllers (reader).
+
+Each part is a frozen dataclass; a writer replaces a whole part at once (``refs.base =
+replace(refs.base, v_forward=0.3)``), so the 1 kHz controller always reads a consistent value
+even when the tree ticks on another thread (realtime mode).
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+def _vec3(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> FloatArray:
+    return np.array([x, y, z], dtype=np.float64)
+
+
+class GaitMode(enum.Enum):
+    """What the legs do."""
+
+    STAND = "stand"
+    TROT = "trot"
+
+
+class WristMode(enum.Enum):
+    """Which law drives the wrist joints J5-J7 (paper Sec. II-D)."""
+
+    HOLD = "hold"  # joint impedance (eq. 8) on a fixed q_wr_d
+    CARTESIAN = "cartesian"  # end-effector Cartesian impedance (eq. 7), used while searching
+    IBVS = "ibvs"  # joint impedance (eq. 8) on the IBVS-integrated references (eq. 13)
+    REACH = "reach"  # open-loop reach to a grasp pose (vision off)
+
+
+@dataclass(frozen=True)
+class BaseReference:
+    """Base motion command, velocities in the yaw-aligned (Horizontal) frame.
+
+    Attributes:
+        gait: stand or trot.
+        v_forward: forward velocity [m/s].
+        v_lateral: lateral velocity, positive to the left [m/s].
+        yaw_rate: yaw rate [rad/s]; ignored when ``heading`` is set.
+        heading: absolute yaw target in the world [rad], or None to integrate ``yaw_rate``.
+        height: base height above the ground [m].
+        pitch: base pitch, positive nose down (rotation about +y) [rad] (eq. 14).
+    """
+
+    gait: GaitMode = GaitMode.STAND
+    v_forward: float = 0.0
+    v_lateral: float = 0.0
+    yaw_rate: float = 0.0
+    heading: float | None = None
+    height: float = 0.5
+    pitch: float = 0.0
+
+
+@dataclass(frozen=True)
+class ArmReference:
+    """Arm command: wrist point for the Shelbow (eq. 6) and a wrist-joint law (eqs. 7, 8).
+
+    Attributes:
+        p_wr_h: desired wrist point WR in the Horizontal Frame [m], (3,).
+        v_wr_h: desired WR velocity in the Horizontal Frame [m/s], (3,).
+        wrist_mode: law for J5-J7.
+        p_ee_h: desired end-effector position in the Horizontal Frame [m] (CARTESIAN, REACH).
+        v_ee_h: desired end-effector velocity in the Horizontal Frame [m/s].
+        q_wr_d: desired wrist joint angles [rad] (HOLD, IBVS), (3,).
+        qd_wr_d: desired wrist joint rates [rad/s], (3,).
+    """
+
+    p_wr_h: FloatArray = field(default_factory=lambda: _vec3(0.55, 0.0, 0.75))
+    v_wr_h: FloatArray = field(default_factory=_vec3)
+    wrist_mode: WristMode = WristMode.HOLD
+    p_ee_h: FloatArray = field(default_factory=lambda: _vec3(0.75, 0.0, 0.7))
+    v_ee_h: FloatArray = field(default_factory=_vec3)
+    q_wr_d: FloatArray = field(default_factory=_vec3)
+    qd_wr_d: FloatArray = field(default_factory=_vec3)
+
+
+@dataclass(frozen=True)
+class GripperReference:
+    """Gripper command.
+
+    Attributes:
+        opening: desired distance between the pads [m] (0 closes on whatever is between them).
+    """
+
+    opening: float = 0.085
+
+
+@dataclass
+class References:
+    """The three reference parts; each attribute is replaced whole by its writer."""
+
+    base: BaseReference = field(default_factory=BaseReference)
+    arm: ArmReference = field(default_factory=ArmReference)
+    gripper: GripperReference = field(default_factory=GripperReference)
