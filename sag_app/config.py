@@ -1,0 +1,208 @@
+"""Typed, validated configuration: TOML tables → frozen dataclasses, and dotted CLI overrides.
+
+A parameter dataclass declares its fields with :func:`param`, which records the valid range::
+
+    @dataclass(frozen=True)
+    class TrunkParams:
+        kp_z: float = param(2000.0, lo=0.0, doc="height stiffness [N/m]")
+
+:func:`build` turns a plain mapping (a TOML table) into such a dataclass, recursively, and raises
+:class:`~sag_app.errors.ConfigError` naming the file and the dotted key for an unknown key, a
+wrong type or an out-of-range value.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import tomllib
+import types
+import typing
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any, TypeVar
+
+from sag_app.errors import ConfigError
+
+T = TypeVar("T")
+
+
+def param(
+    default: Any,
+    *,
+    lo: float | None = None,
+    hi: float | None = None,
+    doc: str = "",
+) -> Any:
+    """A dataclass field with a default and an inclusive valid range ``[lo, hi]``."""
+    meta = {"lo": lo, "hi": hi, "doc": doc}
+    if isinstance(default, list | dict):
+        raise TypeError("use tuples or frozen dataclasses for mutable defaults")
+    if dataclasses.is_dataclass(default):
+        return dataclasses.field(default_factory=lambda: default, metadata=meta)
+    return dataclasses.field(default=default, metadata=meta)
+
+
+class _Where:
+    """Where a value came from, for error messages: ``file: key``."""
+
+    def __init__(self, source: str, key: str = "") -> None:
+        self.source = source
+        self.key = key
+
+    def child(self, name: str | int) -> _Where:
+        key = f"{self.key}[{name}]" if isinstance(name, int) else f"{self.key}.{name}"
+        return _Where(self.source, key.lstrip("."))
+
+    def fail(self, what: str) -> ConfigError:
+        return ConfigError(f"{self.source}: key '{self.key}': {what}")
+
+
+def build(cls: type[T], data: Mapping[str, Any], source: str, key: str = "") -> T:
+    """Build the frozen dataclass ``cls`` from ``data``, validating every key.
+
+    Args:
+        cls: a dataclass type whose fields have defaults.
+        data: the table (e.g. parsed TOML).
+        source: file name (or "--set") for error messages.
+        key: dotted prefix of ``data`` in the file, for error messages.
+    """
+    return typing.cast(T, _build(cls, data, _Where(source, key)))
+
+
+def _build(cls: type, data: Any, where: _Where) -> Any:
+    if not isinstance(data, Mapping):
+        raise where.fail(f"expected a table, got {type(data).__name__}")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        valid = ", ".join(sorted(fields)) or "(none)"
+        raise where.child(unknown[0]).fail(f"unknown key; valid keys are: {valid}")
+    hints = typing.get_type_hints(cls)
+    kwargs = {}
+    for name, value in data.items():
+        sub = where.child(name)
+        kwargs[name] = _convert(hints[name], value, sub)
+        _check_range(fields[name], kwargs[name], sub)
+    try:
+        return cls(**kwargs)
+    except ConfigError as exc:
+        raise where.fail(str(exc)) from None
+    except TypeError as exc:
+        raise where.fail(str(exc)) from None
+
+
+def _check_range(field: dataclasses.Field[Any], value: Any, where: _Where) -> None:
+    lo, hi = field.metadata.get("lo"), field.metadata.get("hi")
+    values = value if isinstance(value, tuple) else (value,)
+    for v in values:
+        if not isinstance(v, int | float) or isinstance(v, bool):
+            continue
+        if (lo is not None and v < lo) or (hi is not None and v > hi):
+            raise where.fail(f"value {v} out of range [{lo}, {hi}]")
+
+
+def _convert(tp: Any, value: Any, where: _Where) -> Any:  # noqa: PLR0911
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        if value is None or (isinstance(value, str) and value == "none"):
+            if type(None) in typing.get_args(tp):
+                return None
+        return _convert(args[0], value, where)
+    if origin is typing.Literal:
+        allowed = typing.get_args(tp)
+        if value not in allowed:
+            raise where.fail(f"{value!r} is not one of {list(allowed)}")
+        return value
+    if origin is tuple:
+        return _convert_tuple(tp, value, where)
+    if dataclasses.is_dataclass(tp):
+        return _build(typing.cast(type, tp), value, where)
+    if isinstance(tp, type) and issubclass(tp, enum.Enum):
+        valid = [m.value for m in tp]
+        if value not in valid:
+            raise where.fail(f"{value!r} is not one of {valid}")
+        return tp(value)
+    return _convert_scalar(tp, value, where)
+
+
+def _convert_tuple(tp: Any, value: Any, where: _Where) -> tuple[Any, ...]:
+    if not isinstance(value, list | tuple):
+        raise where.fail(f"expected an array, got {type(value).__name__}")
+    args = typing.get_args(tp)
+    if len(args) == 2 and args[1] is Ellipsis:
+        return tuple(_convert(args[0], v, where.child(i)) for i, v in enumerate(value))
+    if len(args) != len(value):
+        raise where.fail(f"expected {len(args)} values, got {len(value)}")
+    return tuple(_convert(a, v, where.child(i)) for i, (a, v) in enumerate(zip(args, value)))
+
+
+def _convert_scalar(tp: Any, value: Any, where: _Where) -> Any:
+    if tp is float and isinstance(value, int | float) and not isinstance(value, bool):
+        return float(value)
+    if tp is int and isinstance(value, int) and not isinstance(value, bool):
+        return value
+    if tp in (bool, str) and isinstance(value, tp):
+        return value
+    name = getattr(tp, "__name__", str(tp))
+    raise where.fail(f"expected {name}, got {type(value).__name__} {value!r}")
+
+
+def load_toml(path: Path) -> dict[str, Any]:
+    """Parse a TOML file; a syntax error becomes a ConfigError with the file and line."""
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
+
+
+def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str, Any]:
+    """Apply ``dotted.key=value`` overrides (values parsed as TOML) to a nested mapping.
+
+    Returns a new mapping; ``data`` is not modified. Type and range checks happen in
+    :func:`build`, so an override is validated exactly like the file.
+    """
+    out = _deep_copy(data)
+    for item in overrides:
+        key, sep, raw = item.partition("=")
+        if not sep or not key:
+            raise ConfigError(f"--set {item!r}: expected dotted.key=value")
+        value = _parse_value(item, raw)
+        node = out
+        *parents, leaf = key.strip().split(".")
+        for part in parents:
+            child = node.setdefault(part, {})
+            if not isinstance(child, dict):
+                raise ConfigError(f"--set {item!r}: '{part}' is not a table")
+            node = child
+        node[leaf] = value
+    return out
+
+
+def _parse_value(item: str, raw: str) -> Any:
+    try:
+        return tomllib.loads(f"v = {raw.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        # a bare word is a string: --set arm.mode=coupled
+        if raw.strip().replace("_", "").replace("-", "").isalnum():
+            return raw.strip()
+        raise ConfigError(f"--set {item!r}: cannot parse value {raw!r}") from None
+
+
+def _deep_copy(data: Mapping[str, Any]) -> dict[str, Any]:
+    return {k: _deep_copy(v) if isinstance(v, Mapping) else v for k, v in data.items()}
+
+
+def to_dict(obj: Any) -> Any:
+    """A dataclass tree as plain TOML/JSON-compatible values (Enums by value)."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: to_dict(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, enum.Enum):
+        return obj.value
+    if isinstance(obj, tuple | list):
+        return [to_dict(v) for v in obj]
+    return obj
