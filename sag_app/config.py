@@ -102,7 +102,7 @@ def _check_range(field: dataclasses.Field[Any], value: Any, where: _Where) -> No
             raise where.fail(f"value {v} out of range [{lo}, {hi}]")
 
 
-def _convert(tp: Any, value: Any, where: _Where) -> Any:  # noqa: PLR0911
+def _convert(tp: Any, value: Any, where: _Where) -> Any:
     origin = typing.get_origin(tp)
     if origin in (typing.Union, types.UnionType):
         args = [a for a in typing.get_args(tp) if a is not type(None)]
@@ -135,7 +135,8 @@ def _convert_tuple(tp: Any, value: Any, where: _Where) -> tuple[Any, ...]:
         return tuple(_convert(args[0], v, where.child(i)) for i, v in enumerate(value))
     if len(args) != len(value):
         raise where.fail(f"expected {len(args)} values, got {len(value)}")
-    return tuple(_convert(a, v, where.child(i)) for i, (a, v) in enumerate(zip(args, value)))
+    pairs = enumerate(zip(args, value, strict=True))
+    return tuple(_convert(a, v, where.child(i)) for i, (a, v) in pairs)
 
 
 def _convert_scalar(tp: Any, value: Any, where: _Where) -> Any:
