@@ -54,3 +54,11 @@ def leg_joint(leg: LegName, joint: str) -> str:
 CAMERA: Final = "eye_in_hand"
 
 #: torque actuators carry the name of the joint they drive
+#: layout of the robot command vector (= robot actuator order): legs FL, FR, RL, RR x (HAA, HFE,
+#: KFE) torques [N m], arm J1..J7 torques [N m], finger position targets [m]
+N_COMMANDS: Final = 21
+CMD_LEGS: Final[tuple[tuple[int, int, int], ...]] = tuple(
+    (3 * i, 3 * i + 1, 3 * i + 2) for i in range(4)
+)
+CMD_ARM: Final[tuple[int, ...]] = tuple(range(12, 19))
+CMD_GRIPPER: Final[tuple[int, ...]] = (19, 20)
