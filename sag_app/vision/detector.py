@@ -1,0 +1,236 @@
+"""Colour detection of the blue target in an RGB-D frame (paper Sec. IV: colour segmentation).
+
+Pipeline: RGB → HSV → ``inRange`` → opening + closing → largest connected component → bounding
+box → centre pixel → normalised ``(x, y)`` via the intrinsics (the IBVS point feature, eq. 11);
+depth ``Z`` = median of the valid depths under the mask; 3D point ``Z [x, y, 1]`` in the optical
+frame, then in the world (and the base, if its pose is given).
+
+Which 3D point: the bounding-box centre ray at the *median visible-surface depth*. For a
+cylinder seen side-on that is about ``0.87 r`` in front of the axis (the median of
+``r sqrt(1 - u^2)`` over the uniformly sampled silhouette width ``u``); pass
+``object_radius`` to push the point back along the ray onto the axis.
+
+Not seeing the target is a status (:class:`DetectionStatus`), never an exception.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field, replace
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from sag_app.errors import ConfigError
+from sag_app.vision.camera_model import Intrinsics, RgbdFrame
+
+FloatArray = NDArray[np.float64]
+
+
+class DetectionStatus(enum.Enum):
+    """Why a detection is (not) usable."""
+
+    OK = "ok"
+    NO_BLOB = "no_blob"  # no pixel in the colour range (out of view or occluded)
+    TOO_SMALL = "too_small"  # largest blob below min_area_px (far away or mostly hidden)
+    TOUCHES_BORDER = "touches_border"  # blob clipped by the image edge (only if rejected)
+    NO_DEPTH = "no_depth"  # no valid depth under the mask
+    TOO_CLOSE = "too_close"  # median depth below min_depth_m (depth sensor blind zone)
+
+
+@dataclass(frozen=True, slots=True)
+class DetectorConfig:
+    """HSV thresholds (OpenCV ranges: H in [0, 180), S, V in [0, 255]) and validity limits.
+
+    Attributes:
+        hsv_low: lower HSV bound (inclusive).
+        hsv_high: upper HSV bound (inclusive).
+        kernel_px: side of the square structuring element for opening/closing [px] (odd, >= 1).
+        min_area_px: smallest accepted blob [px].
+        min_depth_m: depths below this are "too close" [m] (D435i min-Z ≈ 0.1–0.2 m).
+        max_depth_m: depths at or above this are invalid (no return / far plane) [m].
+        reject_border: report a blob touching the image border as not visible.
+    """
+
+    hsv_low: tuple[int, int, int] = (100, 120, 40)
+    hsv_high: tuple[int, int, int] = (135, 255, 255)
+    kernel_px: int = 3
+    min_area_px: int = 60
+    min_depth_m: float = 0.15
+    max_depth_m: float = 10.0
+    reject_border: bool = False
+
+    def __post_init__(self) -> None:
+        limits = (180, 256, 256)
+        for lo, hi, top in zip(self.hsv_low, self.hsv_high, limits, strict=True):
+            if not 0 <= lo <= hi < top:
+                raise ConfigError(f"bad HSV range {self.hsv_low}..{self.hsv_high}")
+        if self.kernel_px < 1 or self.kernel_px % 2 == 0:
+            raise ConfigError(f"kernel_px must be odd and >= 1, got {self.kernel_px}")
+        if self.min_area_px < 1:
+            raise ConfigError(f"min_area_px must be >= 1, got {self.min_area_px}")
+        if not 0.0 <= self.min_depth_m < self.max_depth_m:
+            raise ConfigError(
+                f"need 0 <= min_depth_m < max_depth_m, got {self.min_depth_m}, {self.max_depth_m}"
+            )
+
+
+@dataclass(frozen=True, slots=True)
+class Detection:
+    """Result of one detection. Geometric fields are NaN / zero when unavailable.
+
+    Attributes:
+        t: time of the frame [s].
+        status: OK or why not.
+        bbox: ``(u_min, v_min, u_max, v_max)`` inclusive pixel bounds, or ``None``.
+        area_px: blob area [px] (0 if no blob).
+        touches_border: the blob reaches the image edge (its bbox centre is then biased).
+        u, v: bbox centre [px].
+        x, y: bbox centre in normalised image coordinates [-] (IBVS features, eq. 11).
+        depth: median depth under the mask [m] (Z of eq. 10's interaction matrix).
+        p_c: estimated 3D point in the optical frame [m] (3,).
+        p_w: the same point in the world [m] (3,).
+        p_b: the same point in the base frame [m] (3,), or ``None`` if no base pose was given.
+        mask: final binary mask (H, W) uint8 {0, 255} of the chosen blob (for logging).
+    """
+
+    t: float
+    status: DetectionStatus
+    bbox: tuple[int, int, int, int] | None = None
+    area_px: int = 0
+    touches_border: bool = False
+    u: float = float("nan")
+    v: float = float("nan")
+    x: float = float("nan")
+    y: float = float("nan")
+    depth: float = float("nan")
+    p_c: FloatArray = field(default_factory=lambda: np.full(3, np.nan))
+    p_w: FloatArray = field(default_factory=lambda: np.full(3, np.nan))
+    p_b: FloatArray | None = None
+    mask: NDArray[np.uint8] | None = None
+
+    @property
+    def visible(self) -> bool:
+        """The target is detected with a usable position."""
+        return self.status is DetectionStatus.OK
+
+
+class ColourDetector:
+    """Blue-blob detector; buffers sized for one image size, reused across frames.
+
+    Args:
+        intrinsics: intrinsics of the frames that will be passed in.
+        config: thresholds and limits.
+        object_radius: if given [m], the 3D point is moved this far back along the viewing ray
+            (visible surface → axis of a cylinder/sphere of that radius).
+    """
+
+    def __init__(
+        self,
+        intrinsics: Intrinsics,
+        config: DetectorConfig | None = None,
+        object_radius: float | None = None,
+    ) -> None:
+        self.config = config or DetectorConfig()
+        self.intrinsics = intrinsics
+        self.object_radius = object_radius
+        shape = (intrinsics.height, intrinsics.width)
+        self._hsv = np.empty((*shape, 3), np.uint8)
+        self._raw = np.empty(shape, np.uint8)
+        self._tmp = np.empty(shape, np.uint8)
+        self._low = np.array(self.config.hsv_low, np.uint8)
+        self._high = np.array(self.config.hsv_high, np.uint8)
+        k = self.config.kernel_px
+        self._kernel = np.ones((k, k), np.uint8)
+
+    def detect(
+        self,
+        frame: RgbdFrame,
+        R_wb: FloatArray | None = None,
+        p_wb: FloatArray | None = None,
+    ) -> Detection:
+        """Detect the target in ``frame``.
+
+        Args:
+            frame: RGB-D frame with the same intrinsics as the detector.
+            R_wb: base orientation in the world (3, 3), optional.
+            p_wb: base position in the world [m] (3,), optional (with ``R_wb``).
+        """
+        if frame.intrinsics != self.intrinsics:
+            raise ConfigError(f"frame intrinsics {frame.intrinsics} != {self.intrinsics}")
+        blob = self._largest_blob(frame.rgb)
+        if blob is None:
+            return Detection(frame.t, DetectionStatus.NO_BLOB)
+        mask, bbox, area = blob
+        h, w = mask.shape
+        border = bbox[0] == 0 or bbox[1] == 0 or bbox[2] == w - 1 or bbox[3] == h - 1
+        blob_only = Detection(
+            frame.t, DetectionStatus.TOO_SMALL, bbox, area, bool(border), mask=mask
+        )
+        if area < self.config.min_area_px:
+            return blob_only
+        if border and self.config.reject_border:
+            return replace(blob_only, status=DetectionStatus.TOUCHES_BORDER)
+        z = self._median_depth(frame.depth, mask)
+        if not np.isfinite(z):
+            return replace(blob_only, status=DetectionStatus.NO_DEPTH)
+        if z < self.config.min_depth_m:
+            return replace(blob_only, status=DetectionStatus.TOO_CLOSE, depth=z)
+        return self._located(frame, blob_only, z, R_wb, p_wb)
+
+    def _largest_blob(
+        self, rgb: NDArray[np.uint8]
+    ) -> tuple[NDArray[np.uint8], tuple[int, int, int, int], int] | None:
+        """Threshold, clean up and keep the largest 8-connected component."""
+        cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV, dst=self._hsv)
+        cv2.inRange(self._hsv, self._low, self._high, dst=self._raw)
+        cv2.morphologyEx(self._raw, cv2.MORPH_OPEN, self._kernel, dst=self._tmp)
+        cv2.morphologyEx(self._tmp, cv2.MORPH_CLOSE, self._kernel, dst=self._raw)
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(self._raw, connectivity=8)
+        if n <= 1:
+            return None
+        best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+        left, top, bw, bh, area = (int(s) for s in stats[best])
+        mask = np.where(labels == best, np.uint8(255), np.uint8(0))
+        return mask, (left, top, left + bw - 1, top + bh - 1), area
+
+    def _median_depth(self, depth: NDArray[np.float32], mask: NDArray[np.uint8]) -> float:
+        """Median of the valid depths (0 < d < max_depth_m) under the mask; NaN if none."""
+        d = depth[mask > 0]
+        d = d[(d > 0.0) & (d < self.config.max_depth_m)]
+        return float(np.median(d)) if d.size else float("nan")
+
+    def _located(
+        self,
+        frame: RgbdFrame,
+        blob_only: Detection,
+        z: float,
+        R_wb: FloatArray | None,
+        p_wb: FloatArray | None,
+    ) -> Detection:
+        """Fill the geometric fields of a successful detection."""
+        bbox = blob_only.bbox
+        assert bbox is not None
+        u = 0.5 * (bbox[0] + bbox[2])
+        v = 0.5 * (bbox[1] + bbox[3])
+        x, y = self.intrinsics.pixel_to_normalised(u, v)
+        p_c = np.array([x * z, y * z, z])
+        if self.object_radius is not None:
+            p_c += self.object_radius * p_c / np.linalg.norm(p_c)
+        p_w = frame.p_wc + frame.R_wc @ p_c
+        p_b = None
+        if R_wb is not None and p_wb is not None:
+            p_b = R_wb.T @ (p_w - p_wb)
+        return replace(
+            blob_only,
+            status=DetectionStatus.OK,
+            u=u,
+            v=v,
+            x=x,
+            y=y,
+            depth=z,
+            p_c=p_c,
+            p_w=p_w,
+            p_b=p_b,
+        )

@@ -1,0 +1,110 @@
+"""Integration of the IBVS wrist joint rates into joint references (second line of eq. 13)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from sag_app.errors import ConfigError
+from sag_app.vision.errors import IbvsError
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class WristLimits:
+    """Joint limits of the wrist references.
+
+    Attributes:
+        q_min: lower position limits [rad] (n,); ``-inf`` for a continuous joint.
+        q_max: upper position limits [rad] (n,); ``+inf`` for a continuous joint.
+        margin: the references stay this far inside finite limits [rad].
+        max_rate: bound on |q̇_d| per joint [rad/s] (Kinova small actuators: 1.22 rad/s).
+    """
+
+    q_min: Sequence[float]
+    q_max: Sequence[float]
+    margin: float = 0.05
+    max_rate: float = 1.2218
+
+    def __post_init__(self) -> None:
+        if len(self.q_min) != len(self.q_max) or len(self.q_min) == 0:
+            raise ConfigError(f"q_min {self.q_min} and q_max {self.q_max} must match, non-empty")
+        if self.margin < 0.0 or not self.max_rate > 0.0:
+            raise ConfigError(f"need margin >= 0, max_rate > 0, got {self.margin}, {self.max_rate}")
+        for lo, hi in zip(self.q_min, self.q_max, strict=True):
+            if math.isfinite(lo) and math.isfinite(hi) and hi - lo <= 2.0 * self.margin:
+                raise ConfigError(f"range [{lo}, {hi}] is narrower than twice the margin")
+
+
+class WristReferenceIntegrator:
+    """``q_d(t) = q_d(0) + ∫ q̇_d dt`` (eq. 13) with rate limiting and joint-limit clamping.
+
+    Each :meth:`step` clips the commanded rate to ``±max_rate``, integrates (explicit Euler),
+    clamps the reference into ``[q_min + margin, q_max - margin]`` (clamping the state itself
+    is the anti-windup) and stores the rate actually applied, ``(q_d(k+1) - q_d(k)) / dt``,
+    which is the ``q̇_d`` to feed the joint impedance of eq. 8 (zero at a limit).
+
+    No allocation per step. :attr:`q_d` and :attr:`qdot_d` are read-only views that change
+    at the next :meth:`step` / :meth:`reset`: copy them to keep a value.
+
+    Args:
+        limits: joint limits and rate bound.
+        q0: initial reference [rad] (n,), clamped into the limits.
+    """
+
+    def __init__(self, limits: WristLimits, q0: ArrayLike) -> None:
+        self.limits = limits
+        lo = np.asarray(limits.q_min, dtype=np.float64)
+        hi = np.asarray(limits.q_max, dtype=np.float64)
+        self._lo = np.where(np.isfinite(lo), lo + limits.margin, -np.inf)
+        self._hi = np.where(np.isfinite(hi), hi - limits.margin, np.inf)
+        n = lo.shape[0]
+        self._q = np.zeros(n)
+        self._qdot = np.zeros(n)
+        self._prev = np.zeros(n)
+        self._q_view = self._q.view()
+        self._q_view.flags.writeable = False
+        self._qdot_view = self._qdot.view()
+        self._qdot_view.flags.writeable = False
+        self.reset(q0)
+
+    @property
+    def q_d(self) -> FloatArray:
+        """Current joint reference [rad] (n,), read-only view."""
+        return self._q_view
+
+    @property
+    def qdot_d(self) -> FloatArray:
+        """Rate applied in the last step [rad/s] (n,), read-only view."""
+        return self._qdot_view
+
+    def reset(self, q: ArrayLike) -> None:
+        """Restart the integral at ``q`` [rad] (n,) (clamped into the limits), zero rate."""
+        q_arr = np.asarray(q, dtype=np.float64)
+        if q_arr.shape != self._q.shape or not np.all(np.isfinite(q_arr)):
+            raise IbvsError(f"reset needs {self._q.shape[0]} finite joint values, got {q!r}")
+        np.clip(q_arr, self._lo, self._hi, out=self._q)
+        self._qdot.fill(0.0)
+
+    def step(self, qdot: FloatArray, dt: float) -> FloatArray:
+        """Integrate the commanded rate ``qdot`` [rad/s] (n,) over ``dt`` [s]; returns :attr:`q_d`.
+
+        Raises:
+            IbvsError: non-finite rate or non-positive ``dt`` (the reference is left unchanged).
+        """
+        if not dt > 0.0 or not np.all(np.isfinite(qdot)):
+            raise IbvsError(f"bad wrist rate step: dt={dt}, qdot={qdot}")
+        rate = self.limits.max_rate
+        np.copyto(self._prev, self._q)
+        np.clip(qdot, -rate, rate, out=self._qdot)
+        self._qdot *= dt
+        self._q += self._qdot
+        np.clip(self._q, self._lo, self._hi, out=self._q)
+        np.subtract(self._q, self._prev, out=self._qdot)
+        self._qdot /= dt
+        return self._q_view
