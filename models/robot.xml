@@ -21,7 +21,7 @@
   floor and props. Visual-only geoms have contype=conaffinity=0 (group 1).
 -->
 <mujoco model="sag_robot">
-  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
+  <compiler angle="radian" autolimits="true"/>
 
   <default>
     <default class="robot">
