@@ -1,0 +1,179 @@
+"""Ground-reaction-force distribution by a QP (paper eq. 2).
+
+The decision variable is always the stacked force of the four feet ``F = [F_FL, F_FR, F_RL,
+F_RR]`` (12,) in the world-aligned frame, so the problem structure never changes and the solver
+can be warm-started from the previous tick; a swing foot is switched off by the box bounds
+``0 <= F_i <= 0``. The cost is
+
+    ||A F - W||²_Q + ||F||²_R,   A = [[I, I, I, I], [[p_1]x, ..., [p_4]x]]   (eq. 2)
+
+with ``p_i`` the foot position relative to the point about which the wrench ``W`` is expressed
+(the base origin). The constraints (``d_lo <= C F <= d_hi`` of eq. 2) are the friction pyramid
+``|f_x|, |f_y| <= mu f_z`` of every foot (flat ground, normal = world z) and the normal-force
+bounds ``f_min <= f_z <= f_max`` of the stance feet (as box bounds).
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import proxsuite
+from numpy.typing import NDArray
+
+from sag_app.control.locomotion_params import ForceQPParams
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+_log = logging.getLogger(__name__)
+_PROXQP = proxsuite.proxqp
+_N = 12  # 4 feet x 3 force components
+_N_IN = 16  # 4 feet x 4 pyramid faces
+
+# entries of the 3x3 skew matrix [p]x: (row, col, component of p, sign)
+_SKEW_R = np.array([0, 0, 1, 1, 2, 2])
+_SKEW_C = np.array([1, 2, 0, 2, 0, 1])
+_SKEW_K = np.array([2, 1, 2, 0, 1, 0])
+_SKEW_S = np.array([-1.0, 1.0, 1.0, -1.0, -1.0, 1.0])
+_A_ROWS = np.tile(_SKEW_R, 4) + 3
+_A_COLS = np.repeat(np.arange(4) * 3, 6) + np.tile(_SKEW_C, 4)
+_A_FLAT = _A_ROWS * _N + _A_COLS  # flat indices of the skew entries in A (6, 12)
+_P_FLAT = np.repeat(np.arange(4) * 3, 6) + np.tile(_SKEW_K, 4)  # matching flat indices in p
+_SIGNS = np.tile(_SKEW_S, 4)
+
+
+def friction_pyramid(mu: float) -> FloatArray:
+    """Inequality matrix C (16, 12) such that ``C F <= 0`` is the friction pyramid of each foot.
+
+    Rows per foot: ``f_x - mu f_z``, ``-f_x - mu f_z``, ``f_y - mu f_z``, ``-f_y - mu f_z``.
+    """
+    face = np.array([[1.0, 0.0, -mu], [-1.0, 0.0, -mu], [0.0, 1.0, -mu], [0.0, -1.0, -mu]])
+    return np.kron(np.eye(4), face)
+
+
+def wrench_map(p_feet: FloatArray, out: FloatArray | None = None) -> FloatArray:
+    """The map A (6, 12) from foot forces to the wrench about the reference point (eq. 2).
+
+    Args:
+        p_feet: (4, 3) foot positions relative to the reference point, world-aligned [m].
+        out: optional (6, 12) array to fill (its top rows must already hold [I I I I]).
+    """
+    if out is None:
+        out = np.zeros((6, _N))
+        out[0:3] = np.tile(np.eye(3), 4)
+    out.put(_A_FLAT, p_feet.take(_P_FLAT) * _SIGNS)
+    return out
+
+
+class ForceQP:
+    """Warm-started proxsuite dense QP distributing a desired base wrench to the stance feet.
+
+    Attributes:
+        failures: number of solves that did not converge (status not solved, or non-finite
+            result) and used the fallback instead.
+        last_status: proxsuite status of the last solve.
+    """
+
+    def __init__(self, params: ForceQPParams) -> None:
+        """Set up the solver with the constant friction constraints.
+
+        Args:
+            params: friction coefficient, normal-force bounds, weights, tolerances.
+        """
+        self.params = params
+        self.failures = 0
+        self.last_status = _PROXQP.PROXQP_NOT_RUN
+        # the regularisation ||F||²_R is folded into the least squares as extra rows sqrt(r) I
+        self._q = np.array(params.q_force + params.q_torque + (1.0,) * _N)[:, None]
+        self._A = np.zeros((6 + _N, _N))
+        self._A[0:3] = np.tile(np.eye(3), 4)
+        self._A[6:] = np.sqrt(params.r_reg) * np.eye(_N)
+        self._QA = np.zeros((6 + _N, _N))
+        self._w = np.zeros(6 + _N)
+        self._vals = np.zeros(_SIGNS.size)
+        self._H = np.zeros((_N, _N))
+        self._g = np.zeros(_N)
+        self._lo = np.zeros(_N)
+        self._hi = np.zeros(_N)
+        self._F = np.zeros((4, 3))
+        self._fallback = np.zeros((4, 3))
+        self._qp = self._make_solver()
+
+    def _make_solver(self) -> object:
+        qp = _PROXQP.dense.QP(_N, 0, _N_IN, True)
+        qp.settings.eps_abs = self.params.eps_abs
+        qp.settings.eps_rel = 0.0
+        qp.settings.max_iter = self.params.max_iter
+        qp.settings.verbose = False
+        # the default 1e-4 flags feasible problems as infeasible after a stance switch when
+        # warm-started with the previous duals (measured); forces are O(1e3) N
+        qp.settings.eps_primal_inf = 1e-12
+        qp.settings.eps_dual_inf = 1e-12
+        c = friction_pyramid(self.params.mu)
+        lower = np.full(_N_IN, -np.inf)
+        upper = np.zeros(_N_IN)
+        self._set_bounds(np.ones(4, dtype=bool))
+        np.fill_diagonal(self._H, 1.0)
+        qp.init(self._H, self._g, None, None, c, lower, upper, self._lo, self._hi)
+        qp.settings.initial_guess = _PROXQP.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        return qp
+
+    def _set_bounds(self, stance: BoolArray) -> None:
+        p = self.params
+        lim = p.mu * p.f_max
+        s = stance.astype(np.float64)[:, None]
+        self._lo.reshape(4, 3)[:] = s * np.array([-lim, -lim, p.f_min])
+        self._hi.reshape(4, 3)[:] = s * np.array([lim, lim, p.f_max])
+
+    def solve(self, wrench: FloatArray, p_feet: FloatArray, stance: BoolArray) -> FloatArray:
+        """Foot forces reproducing ``wrench`` as well as the constraints allow (eq. 2).
+
+        Args:
+            wrench: desired wrench W_b^d (6,) = [force [N], torque [N m]] about the reference
+                point, world-aligned.
+            p_feet: (4, 3) foot positions relative to that point, world-aligned [m].
+            stance: (4,) bool, feet that may push (FL, FR, RL, RR).
+
+        Returns:
+            (4, 3) ground reaction forces on the feet, world-aligned [N]; zero for swing feet.
+            The array is owned by the solver and overwritten by the next call.
+        """
+        if not stance.any():
+            self._F[:] = 0.0
+            return self._F
+        self._fill_cost(wrench, p_feet)
+        self._set_bounds(stance)
+        qp = self._qp
+        qp.update(H=self._H, g=self._g, l_box=self._lo, u_box=self._hi)  # type: ignore[attr-defined]
+        qp.solve()  # type: ignore[attr-defined]
+        res = qp.results  # type: ignore[attr-defined]
+        self.last_status = res.info.status
+        x = res.x
+        if self.last_status != _PROXQP.PROXQP_SOLVED or not np.all(np.isfinite(x)):
+            return self._fail(wrench, stance)
+        self._F.ravel()[:] = x
+        self._F[~stance] = 0.0
+        return self._F
+
+    def _fill_cost(self, wrench: FloatArray, p_feet: FloatArray) -> None:
+        """H = Aᵀ Q A + R,  g = -Aᵀ Q W."""
+        np.multiply(p_feet.take(_P_FLAT), _SIGNS, out=self._vals)
+        self._A.put(_A_FLAT, self._vals)
+        np.multiply(self._A, self._q, out=self._QA)
+        np.matmul(self._A.T, self._QA, out=self._H)
+        self._w[:6] = wrench
+        np.matmul(self._QA.T, self._w, out=self._g)
+        np.negative(self._g, out=self._g)
+
+    def _fail(self, wrench: FloatArray, stance: BoolArray) -> FloatArray:
+        """Fallback: the desired vertical force split evenly among the stance feet."""
+        self.failures += 1
+        _log.warning("force QP failed (%s); even split of f_z", self.last_status)
+        self._qp = self._make_solver()  # drop the warm start that led here
+        p = self.params
+        fz_total = wrench[2] if np.isfinite(wrench[2]) else 0.0
+        fz = float(np.clip(fz_total / np.count_nonzero(stance), p.f_min, p.f_max))
+        self._F[:] = 0.0
+        self._F[stance, 2] = fz
+        return self._F

@@ -1,0 +1,144 @@
+"""Ground-force QP (eq. 2): constraints, wrench reproduction, swing feet, failure path."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from sag_app.control.force_qp import ForceQP, friction_pyramid, wrench_map
+from sag_app.control.locomotion_params import ForceQPParams
+from sag_app.errors import ConfigError
+
+# feet at home relative to the base origin, standing height 0.5 m
+P_HOME = np.array(
+    [[0.41, 0.264, -0.47], [0.41, -0.264, -0.47], [-0.41, 0.264, -0.47], [-0.41, -0.264, -0.47]]
+)
+WEIGHT = 140.0 * 9.81
+ALL = np.ones(4, dtype=bool)
+TROT_A = np.array([True, False, False, True])  # FL + RR in stance
+
+
+def _check_constraints(f: np.ndarray, stance: np.ndarray, p: ForceQPParams) -> None:
+    tol = 1e-3
+    assert np.all(f[~stance] == 0.0)
+    fz = f[stance, 2]
+    assert np.all(fz >= p.f_min - tol) and np.all(fz <= p.f_max + tol)
+    assert np.all(np.abs(f[stance, 0]) <= p.mu * fz + tol)
+    assert np.all(np.abs(f[stance, 1]) <= p.mu * fz + tol)
+
+
+def test_wrench_map_matches_cross_product() -> None:
+    rng = np.random.default_rng(0)
+    p = rng.normal(size=(4, 3))
+    f = rng.normal(size=(4, 3))
+    w = wrench_map(p) @ f.ravel()
+    np.testing.assert_allclose(w[:3], f.sum(axis=0))
+    np.testing.assert_allclose(w[3:], np.cross(p, f).sum(axis=0))
+
+
+def test_pyramid_rows() -> None:
+    c = friction_pyramid(0.5)
+    inside = np.tile([0.4, -0.4, 1.0], 4)
+    outside = np.tile([0.6, 0.0, 1.0], 4)
+    assert np.all(c @ inside <= 0.0)
+    assert np.any(c @ outside > 0.0)
+
+
+def test_standing_reproduces_gravity_wrench() -> None:
+    qp = ForceQP(ForceQPParams())
+    w = np.array([0.0, 0.0, WEIGHT, 0.0, 0.0, 0.0])
+    f = qp.solve(w, P_HOME, ALL)
+    np.testing.assert_allclose(wrench_map(P_HOME) @ f.ravel(), w, atol=0.5)
+    np.testing.assert_allclose(f[:, 2], WEIGHT / 4, rtol=1e-2)
+    _check_constraints(f, ALL, qp.params)
+    assert qp.failures == 0
+
+
+def test_trot_pair_zero_swing_forces_and_wrench() -> None:
+    qp = ForceQP(ForceQPParams())
+    # a wrench made by feasible forces of the diagonal pair is reproduced
+    f_true = np.array([[30.0, -20.0, 700.0], [0, 0, 0], [0, 0, 0], [-10.0, 25.0, 650.0]])
+    w = wrench_map(P_HOME) @ f_true.ravel()
+    f = qp.solve(w, P_HOME, TROT_A)
+    _check_constraints(f, TROT_A, qp.params)
+    np.testing.assert_allclose(wrench_map(P_HOME) @ f.ravel(), w, atol=1.0)
+
+
+def test_friction_limits_infeasible_tangential_wrench() -> None:
+    p = ForceQPParams(mu=0.3)
+    qp = ForceQP(p)
+    w = np.array([0.8 * WEIGHT, 0.0, WEIGHT, 0.0, 0.0, 0.0])  # needs mu >= 0.8
+    f = qp.solve(w, P_HOME, ALL)
+    _check_constraints(f, ALL, p)
+    assert f[:, 0].sum() <= 0.3 * f[:, 2].sum() + 1e-2
+    assert f[:, 0].sum() > 0.25 * WEIGHT  # pushes as much as friction allows
+
+
+def test_unilateral_when_pulling() -> None:
+    p = ForceQPParams()
+    qp = ForceQP(p)
+    f = qp.solve(np.array([0.0, 0.0, -500.0, 0.0, 0.0, 0.0]), P_HOME, ALL)
+    _check_constraints(f, ALL, p)
+    np.testing.assert_allclose(f[:, 2], p.f_min, atol=1e-2)
+
+
+def test_no_stance_gives_zero() -> None:
+    qp = ForceQP(ForceQPParams())
+    f = qp.solve(np.array([0, 0, WEIGHT, 0, 0, 0.0]), P_HOME, np.zeros(4, dtype=bool))
+    assert np.all(f == 0.0)
+
+
+def test_failure_is_counted_and_falls_back() -> None:
+    qp = ForceQP(ForceQPParams(max_iter=1, eps_abs=1e-10))
+    w = np.array([100.0, 50.0, WEIGHT, 20.0, -30.0, 5.0])
+    f = qp.solve(w, P_HOME, TROT_A)
+    assert qp.failures == 1
+    np.testing.assert_allclose(f[TROT_A, 2], WEIGHT / 2)
+    assert np.all(f[~TROT_A] == 0.0) and np.all(f[:, :2] == 0.0)
+
+
+def test_nan_wrench_falls_back_to_bounded_split() -> None:
+    qp = ForceQP(ForceQPParams())
+    f = qp.solve(np.full(6, np.nan), P_HOME, ALL)
+    assert qp.failures == 1
+    assert np.all(np.isfinite(f))
+
+
+def test_params_cross_check() -> None:
+    with pytest.raises(ConfigError):
+        ForceQPParams(f_min=100.0, f_max=50.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    stance_bits=st.integers(min_value=1, max_value=15),
+    wx=st.floats(-300, 300),
+    wy=st.floats(-300, 300),
+    wz=st.floats(200, 2500),
+    tx=st.floats(-80, 80),
+    ty=st.floats(-80, 80),
+    tz=st.floats(-80, 80),
+)
+def test_constraints_hold_for_random_wrenches(
+    stance_bits: int, wx: float, wy: float, wz: float, tx: float, ty: float, tz: float
+) -> None:
+    stance = np.array([(stance_bits >> i) & 1 == 1 for i in range(4)])
+    p = dataclasses.replace(ForceQPParams(), mu=0.5)
+    qp = ForceQP(p)
+    f = qp.solve(np.array([wx, wy, wz, tx, ty, tz]), P_HOME, stance)
+    _check_constraints(f, stance, p)
+    assert qp.failures == 0
+
+
+def test_warm_start_sequence_stays_solved() -> None:
+    qp = ForceQP(ForceQPParams())
+    for k in range(200):
+        stance = TROT_A if (k // 50) % 2 == 0 else ~TROT_A
+        w = np.array([20 * np.sin(k / 10), 0.0, WEIGHT, 5.0, 10 * np.cos(k / 7), 0.0])
+        f = qp.solve(w, P_HOME + 0.01 * np.sin(k / 5), stance)
+        _check_constraints(f, stance, qp.params)
+    assert qp.failures == 0
