@@ -1,0 +1,124 @@
+"""Gait schedule: standing and the walking trot with diagonal pairs (FL+RR, FR+RL).
+
+One cycle clock ``phase`` in [0, 1) advances at the step frequency. Leg ``i`` has the phase
+``phi_i = (phase + offset_i) mod 1`` with offset 0 for FL and RR and 0.5 for FR and RL; it is in
+stance while ``phi_i < duty`` and in swing after, so with duty > 0.5 the cycle has two
+four-feet double-support windows, ``[0, duty - 0.5)`` and ``[0.5, duty)``.
+
+Start and stop are smooth: a trot starts from standing at ``phase = 0``, i.e. at the beginning
+of a double-support window, and a stop request lets the legs in swing finish and switches to
+standing when the clock enters the next double-support window (all four feet down).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sag_app.control.locomotion_params import GaitParams
+from sag_app.control.references import GaitMode
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+#: phase offsets of FL, FR, RL, RR: diagonal pairs share a phase
+TROT_OFFSETS = np.array([0.0, 0.5, 0.5, 0.0])
+
+
+class GaitSchedule:
+    """Stance/swing schedule of the four legs (FL, FR, RL, RR).
+
+    Attributes:
+        mode: the gait being executed (a stop request keeps TROT until the feet are down).
+        phase: cycle phase in [0, 1).
+        stance: (4,) scheduled stance flags.
+        swing_phase: (4,) progress of the swing in [0, 1], 0 for stance legs.
+        lift_off: (4,) legs that entered swing during the last :meth:`update`.
+        touch_down: (4,) legs whose scheduled swing ended during the last :meth:`update`.
+    """
+
+    def __init__(self, params: GaitParams) -> None:
+        """Start standing.
+
+        Args:
+            params: step frequency [Hz], duty factor, touchdown options.
+        """
+        self.params = params
+        self.mode = GaitMode.STAND
+        self.phase = 0.0
+        self.stance = np.ones(4, dtype=bool)
+        self.swing_phase = np.zeros(4)
+        self.lift_off = np.zeros(4, dtype=bool)
+        self.touch_down = np.zeros(4, dtype=bool)
+        self._prev_stance = np.ones(4, dtype=bool)
+        self._leg_phase = np.zeros(4)
+
+    @property
+    def period(self) -> float:
+        """Cycle period [s]."""
+        return 1.0 / self.params.step_freq
+
+    @property
+    def stance_duration(self) -> float:
+        """Stance time of one leg [s]."""
+        return self.params.duty * self.period
+
+    @property
+    def swing_duration(self) -> float:
+        """Swing time of one leg [s]."""
+        return (1.0 - self.params.duty) * self.period
+
+    def update(self, dt: float, requested: GaitMode) -> None:
+        """Advance the schedule by ``dt`` [s] towards the ``requested`` gait."""
+        self._prev_stance[:] = self.stance
+        if self.mode is GaitMode.STAND:
+            if requested is GaitMode.TROT:
+                self.mode = GaitMode.TROT
+                self.phase = 0.0
+        else:
+            old = self.phase
+            self.phase = (old + dt * self.params.step_freq) % 1.0
+            if requested is GaitMode.STAND and self._entered_double_support(old, self.phase):
+                self.mode = GaitMode.STAND
+        self._update_legs()
+
+    def _entered_double_support(self, old: float, new: float) -> bool:
+        """Did the clock cross 0 or 0.5 (start of a double-support window)?"""
+        crossed_half = old < 0.5 <= new
+        wrapped = new < old
+        return crossed_half or wrapped or self._all_down(new)
+
+    def _all_down(self, phase: float) -> bool:
+        phi = (phase + TROT_OFFSETS) % 1.0
+        return bool(np.all(phi < self.params.duty))
+
+    def _update_legs(self) -> None:
+        duty = self.params.duty
+        if self.mode is GaitMode.STAND:
+            self.stance[:] = True
+            self.swing_phase[:] = 0.0
+        else:
+            np.add(self.phase, TROT_OFFSETS, out=self._leg_phase)
+            np.mod(self._leg_phase, 1.0, out=self._leg_phase)
+            np.less(self._leg_phase, duty, out=self.stance)
+            np.subtract(self._leg_phase, duty, out=self.swing_phase)
+            self.swing_phase *= 1.0 / (1.0 - duty)
+            self.swing_phase[self.stance] = 0.0
+        np.greater(self._prev_stance, self.stance, out=self.lift_off)
+        np.greater(self.stance, self._prev_stance, out=self.touch_down)
+
+    def stance_with_contact(self, contact: BoolArray, out: BoolArray) -> BoolArray:
+        """Scheduled stance, plus swing legs already in contact late in their swing.
+
+        Args:
+            contact: (4,) measured foot contacts.
+            out: (4,) array to write into.
+
+        Returns:
+            ``out``: the legs to treat as stance this tick.
+        """
+        np.copyto(out, self.stance)
+        if self.params.early_touchdown:
+            late = self.swing_phase > self.params.early_touchdown_phase
+            out |= late & contact
+        return out
