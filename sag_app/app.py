@@ -1,0 +1,160 @@
+"""Assemble a run from a scenario: world, robot, task, handlers; run it; write its outputs.
+
+Outputs in the run directory (nothing is half-written: files are written whole at the end, the
+recording is flushed on every exit path):
+
+* ``metrics.json``: scenario, seed, sim/wall time, RTF, ``fell``, ``success``, ``state_hash`` and
+  the task's own metrics;
+* ``replay.json``: what is needed to re-simulate (scenario table, seed, overrides, versions);
+* ``run.rrd``: the rerun recording (unless disabled).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import platform
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+import sag_app  # noqa: E402
+from sag_app.config import to_dict  # noqa: E402
+from sag_app.control.references import References  # noqa: E402
+from sag_app.robot.model import RobotModel, load_robot  # noqa: E402
+from sag_app.scenario import Scenario, Task  # noqa: E402
+from sag_app.sim.camera import CameraSensor  # noqa: E402
+from sag_app.sim.disturbance import ExternalForces  # noqa: E402
+from sag_app.sim.loop import Handler, Simulation  # noqa: E402
+from sag_app.sim.monitor import FallMonitor  # noqa: E402
+from sag_app.sim.recorder import RerunRecorder, StateHasher  # noqa: E402
+from sag_app.sim.runner import ProgressFn, RunTiming, SimRunner  # noqa: E402
+from sag_app.sim.world import build_world  # noqa: E402
+from sag_app.tasks import settle  # noqa: E402
+from sag_app.tasks.base import TaskContext, TaskParts  # noqa: E402
+
+log = logging.getLogger(__name__)
+
+TaskBuilder = Callable[[TaskContext], TaskParts]
+TASKS: dict[Task, TaskBuilder] = {Task.SETTLE: settle.build}
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """How to run a scenario (CLI flags)."""
+
+    out_dir: Path
+    record: bool = True
+    overrides: tuple[str, ...] = ()
+    progress: ProgressFn | None = None
+
+
+@dataclass
+class Run:
+    """A run assembled and ready to go."""
+
+    scenario: Scenario
+    sim: Simulation
+    parts: TaskParts
+    hasher: StateHasher
+    falls: FallMonitor
+    camera: CameraSensor | None
+
+
+def initial_data(model: mujoco.MjModel, robot: RobotModel, scenario: Scenario) -> mujoco.MjData:
+    """MjData at the robot's home pose, yawed and perturbed with the scenario's generator."""
+    data = mujoco.MjData(model)
+    robot.set_home(data, yaw=scenario.world.robot_yaw)
+    rng = np.random.default_rng(scenario.seed)
+    noise = scenario.world.init_joint_noise
+    if noise > 0.0:
+        adr = robot.index.joint_qpos
+        data.qpos[adr] += rng.uniform(-noise, noise, size=len(adr))
+    mujoco.mj_forward(model, data)
+    return data
+
+
+def assemble(scenario: Scenario, options: RunOptions) -> Run:
+    """Build world, robot, task and handlers for a scenario."""
+    model = build_world(scenario.world, scenario.sim.timestep_s)
+    robot = load_robot(model)
+    data = initial_data(model, robot, scenario)
+    refs = References()
+    camera = CameraSensor(scenario.camera) if scenario.camera.enabled else None
+    rng = np.random.default_rng([scenario.seed, 1])
+    parts = TASKS[scenario.task](TaskContext(scenario, model, robot, refs, camera, rng))
+    hasher, falls = StateHasher(), FallMonitor()
+    handlers: list[Handler] = [ExternalForces(model, scenario.disturbances)]
+    handlers += [h for h in (camera,) if h is not None]
+    handlers += [*parts.handlers, hasher, falls]
+    if options.record and scenario.record.enabled:
+        handlers.append(
+            RerunRecorder(options.out_dir / "run.rrd", scenario.record, camera, scenario.name)
+        )
+    sim = Simulation(model, data, robot, parts.controller, refs, handlers, parts.consumers)
+    return Run(scenario, sim, parts, hasher, falls, camera)
+
+
+def run_scenario(scenario: Scenario, options: RunOptions) -> dict[str, Any]:
+    """Run a scenario to the end (or Ctrl-C) and write ``metrics.json`` and ``replay.json``."""
+    run = assemble(scenario, options)
+    timing = SimRunner(run.sim, scenario.sim.duration_s, realtime=scenario.sim.realtime).run(
+        options.progress
+    )
+    metrics = collect_metrics(run, timing)
+    options.out_dir.mkdir(parents=True, exist_ok=True)
+    write_json(options.out_dir / "metrics.json", metrics)
+    write_json(options.out_dir / "replay.json", replay_record(scenario, options.overrides))
+    return metrics
+
+
+def collect_metrics(run: Run, timing: RunTiming) -> dict[str, Any]:
+    """The common metrics, then the task's (a task may refine ``success``)."""
+    metrics: dict[str, Any] = {
+        "scenario": run.scenario.name,
+        "seed": run.scenario.seed,
+        "sim_time_s": round(timing.sim_time_s, 6),
+        "wall_time_s": round(timing.wall_time_s, 3),
+        "rtf": round(timing.rtf, 3),
+        "interrupted": timing.interrupted,
+        "success": None,
+        "camera_frames": run.camera.n_frames if run.camera else 0,
+    }
+    metrics.update(run.falls.metrics())
+    metrics.update(run.parts.metrics())
+    metrics["state_hash"] = run.hasher.hexdigest
+    return metrics
+
+
+def replay_record(scenario: Scenario, overrides: Sequence[str]) -> dict[str, Any]:
+    """Enough to re-simulate bit for bit on the same software versions."""
+    import pinocchio
+    import proxsuite
+
+    return {
+        "scenario": to_dict(scenario),
+        "seed": scenario.seed,
+        "overrides": list(overrides),
+        "versions": {
+            "sag_app": sag_app.__version__,
+            "mujoco": mujoco.__version__,
+            "pinocchio": pinocchio.__version__,
+            "proxsuite": proxsuite.__version__,
+            "numpy": np.__version__,
+            "python": platform.python_version(),
+        },
+    }
+
+
+def write_json(path: Path, payload: dict[str, Any]) -> None:
+    """Write JSON atomically (temp file + rename)."""
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(payload, indent=2, sort_keys=False) + "\n")
+    tmp.replace(path)

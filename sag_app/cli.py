@@ -1,0 +1,144 @@
+"""The ``sag`` command line: list, run and replay scenarios, draw the behaviour tree.
+
+Exit codes: 0 success, 1 a run whose verification failed (replay hash mismatch), 2 bad input
+(unknown scenario, bad key or value, bad tree), 3 the simulation itself failed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from sag_app.errors import ConfigError, SagError, SimulationError
+from sag_app.sim.runner import ProgressFn
+
+log = logging.getLogger("sag")
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="sag", description=__doc__.splitlines()[0])
+    parser.add_argument("-v", "--verbose", action="store_true", help="debug logging")
+    sub = parser.add_subparsers(dest="command", required=True)
+    sub.add_parser("list", help="list the scenarios with a one-line description")
+    run = sub.add_parser("run", help="run a scenario headless (lockstep) or in real time")
+    run.add_argument("scenario", help="a name from scenarios/ or a path to a TOML file")
+    run.add_argument("--duration", type=float, help="simulated seconds (overrides sim.duration_s)")
+    run.add_argument("--seed", type=int, help="random seed (overrides seed)")
+    run.add_argument("--realtime", action="store_true", help="pace to the wall clock")
+    run.add_argument("--out", type=Path, help="output directory (default runs/<scenario>)")
+    run.add_argument("--no-record", action="store_true", help="do not write run.rrd")
+    run.add_argument(
+        "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+        help="override a scenario key, e.g. --set sim.duration_s=3 (repeatable)",
+    )
+    replay = sub.add_parser("replay", help="re-run a recorded run and verify its state hash")
+    replay.add_argument("run_dir", type=Path, help="directory written by 'sag run'")
+    replay.add_argument("--out", type=Path, help="where to write the replay's outputs")
+    replay.add_argument("--record", action="store_true", help="re-emit the rerun recording")
+    tree = sub.add_parser("tree", help="draw a behaviour tree")
+    tree.add_argument("tree", nargs="?", type=Path, help="XML file (default trees/sag.xml)")
+    tree.add_argument(
+        "--format", default="unicode", choices=["ascii", "unicode", "dot", "svg", "png"]
+    )
+    tree.add_argument("-o", "--output", type=Path, help="write to a file instead of stdout")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``sag`` console script."""
+    args = _parser().parse_args(argv)
+    logging.basicConfig(
+        level=logging.DEBUG if args.verbose else logging.INFO,
+        format="%(levelname)s %(name)s: %(message)s",
+    )
+    try:
+        return int(_dispatch(args))
+    except ConfigError as exc:
+        print(f"sag: error: {exc}", file=sys.stderr)
+        return 2
+    except SimulationError as exc:
+        log.error("%s", exc, exc_info=exc.__cause__ or exc)
+        return 3
+    except SagError as exc:
+        print(f"sag: error: {exc}", file=sys.stderr)
+        return 2
+
+
+def _dispatch(args: argparse.Namespace) -> int:
+    if args.command == "list":
+        return _cmd_list()
+    if args.command == "run":
+        return _cmd_run(args)
+    if args.command == "replay":
+        return _cmd_replay(args)
+    return _cmd_tree(args)
+
+
+def _cmd_list() -> int:
+    from sag_app.scenario import load_scenario, scenario_names
+
+    for name in scenario_names():
+        print(f"{name:<20} {load_scenario(name).description}")
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from sag_app.app import RunOptions, run_scenario
+    from sag_app.scenario import load_scenario
+
+    overrides = list(args.overrides)
+    if args.duration is not None:
+        overrides.append(f"sim.duration_s={args.duration}")
+    if args.seed is not None:
+        overrides.append(f"seed={args.seed}")
+    if args.realtime:
+        overrides.append("sim.realtime=true")
+    scenario = load_scenario(args.scenario, overrides)
+    out = args.out or Path("runs") / scenario.name
+    options = RunOptions(out, record=not args.no_record, overrides=tuple(overrides),
+                         progress=_progress_printer())
+    metrics = run_scenario(scenario, options)
+    _print_summary(metrics, out)
+    return 0
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from sag_app.replay import replay_run
+
+    ok, metrics, expected = replay_run(args.run_dir, args.out, record=args.record)
+    status = "identical" if ok else "MISMATCH"
+    print(f"replay {status}: state_hash {metrics['state_hash']} (recorded {expected})")
+    return 0 if ok else 1
+
+
+def _cmd_tree(args: argparse.Namespace) -> int:
+    from sag_app.tree.render import tree_command
+
+    return int(tree_command(args.tree, args.format, args.output))
+
+
+def _progress_printer() -> ProgressFn:
+    tty = sys.stderr.isatty()
+    last = [-1e9]
+
+    def progress(sim_t: float, wall_t: float) -> None:
+        if not tty and wall_t - last[0] < 10.0:
+            return
+        last[0] = wall_t
+        rtf = sim_t / wall_t if wall_t > 0 else 0.0
+        line = f"sim {sim_t:7.2f} s  wall {wall_t:7.1f} s  RTF {rtf:5.2f}"
+        print("\r" + line if tty else line, end="" if tty else "\n", file=sys.stderr, flush=True)
+
+    return progress
+
+
+def _print_summary(metrics: dict[str, object], out: Path) -> None:
+    if sys.stderr.isatty():
+        print(file=sys.stderr)
+    keys = ("scenario", "sim_time_s", "rtf", "fell", "success", "state_hash")
+    print(json.dumps({k: metrics.get(k) for k in keys}, indent=2))
+    print(f"outputs in {out}/")

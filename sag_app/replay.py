@@ -1,0 +1,38 @@
+"""Re-simulate a recorded run from its ``replay.json`` and verify the state hash."""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from sag_app.app import RunOptions, run_scenario
+from sag_app.config import build
+from sag_app.errors import ConfigError
+from sag_app.scenario import Scenario
+
+
+def load_recorded(run_dir: Path) -> tuple[Scenario, dict[str, Any], list[str]]:
+    """The scenario, metrics and overrides a run recorded."""
+    try:
+        replay = json.loads((run_dir / "replay.json").read_text())
+        metrics = json.loads((run_dir / "metrics.json").read_text())
+    except FileNotFoundError as exc:
+        raise ConfigError(f"{run_dir}: not a run directory ({exc.filename} missing)") from None
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"{run_dir}: corrupt run file: {exc}") from None
+    scenario = build(Scenario, replay["scenario"], str(run_dir / "replay.json"), "scenario")
+    return scenario, metrics, list(replay.get("overrides", []))
+
+
+def replay_run(
+    run_dir: Path, out_dir: Path | None = None, *, record: bool = False
+) -> tuple[bool, dict[str, Any], str]:
+    """Re-run ``run_dir``; return (hash identical, new metrics, recorded hash)."""
+    scenario, recorded, overrides = load_recorded(run_dir)
+    out = out_dir or Path(tempfile.mkdtemp(prefix="sag-replay-"))
+    options = RunOptions(out, record=record, overrides=tuple(overrides))
+    metrics = run_scenario(scenario, options)
+    expected = str(recorded.get("state_hash"))
+    return metrics["state_hash"] == expected, metrics, expected

@@ -1,0 +1,157 @@
+"""Scenarios: ``scenarios/<name>.toml`` parsed into one frozen, validated :class:`Scenario`.
+
+A scenario names a *task* (what drives the robot and what counts as success), the world (props,
+people), timed disturbances and the parameters of every layer. Every key has a default, a type
+and a range; an unknown key, a wrong type or an out-of-range value is a
+:class:`~sag_app.errors.ConfigError` naming the file and the dotted key (exit code 2 on the CLI).
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from sag_app.config import apply_overrides, build, load_toml, param
+from sag_app.errors import ConfigError
+
+SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+
+
+class Task(enum.Enum):
+    """What drives the robot in a scenario."""
+
+    SETTLE = "settle"  # joint damping only: the robot settles onto the floor
+
+
+@dataclass(frozen=True)
+class SimParams:
+    """Clock and pacing."""
+
+    duration_s: float = param(5.0, lo=0.001, hi=3600.0, doc="simulated time [s]")
+    timestep_s: float = param(0.001, lo=1e-4, hi=0.005, doc="physics step [s]")
+    realtime: bool = param(False, doc="pace to the wall clock instead of lockstep")
+    tree_period_s: float = param(0.02, lo=0.001, hi=1.0, doc="behaviour-tree tick period [s]")
+
+    def __post_init__(self) -> None:
+        ratio = self.tree_period_s / self.timestep_s
+        if abs(ratio - round(ratio)) > 1e-9:
+            raise ConfigError("tree_period_s must be an integer multiple of timestep_s")
+
+
+@dataclass(frozen=True)
+class CameraParams:
+    """Eye-in-hand RGB-D rendering."""
+
+    enabled: bool = param(True)
+    rate_hz: float = param(30.0, lo=1.0, hi=120.0, doc="render rate [Hz]")
+    width: int = param(640, lo=32, hi=1920, doc="[px]")
+    height: int = param(480, lo=24, hi=1080, doc="[px]")
+
+
+@dataclass(frozen=True)
+class RecordParams:
+    """What a run writes besides metrics.json."""
+
+    enabled: bool = param(True, doc="write run.rrd")
+    state_rate_hz: float = param(100.0, lo=1.0, hi=1000.0, doc="scalar/pose logging rate [Hz]")
+    camera_rate_hz: float = param(5.0, lo=0.1, hi=30.0, doc="camera logging rate [Hz]")
+    jpeg_quality: int = param(70, lo=10, hi=100)
+
+
+@dataclass(frozen=True)
+class ForceWindow:
+    """An external wrench on a named body over a time window (a push)."""
+
+    body: str = param("trunk", doc="MuJoCo body name")
+    t_start_s: float = param(0.0, lo=0.0, doc="[s]")
+    duration_s: float = param(0.2, lo=0.0, doc="[s]")
+    force_n: tuple[float, float, float] = param((0.0, 0.0, 0.0), lo=-5000.0, hi=5000.0)
+    torque_nm: tuple[float, float, float] = param((0.0, 0.0, 0.0), lo=-1000.0, hi=1000.0)
+    frame: str = param("world", doc="'world' or 'base' (force axes of the trunk yaw frame)")
+
+    def __post_init__(self) -> None:
+        if self.frame not in ("world", "base"):
+            raise ConfigError(f"frame {self.frame!r} is not one of ['world', 'base']")
+
+
+@dataclass(frozen=True)
+class BottleParams:
+    """The blue 0.5 L bottle (a free body)."""
+
+    enabled: bool = param(True)
+    pos: tuple[float, float, float] = param((2.0, 0.0, 0.0), lo=-50.0, hi=50.0, doc="[m]")
+    on_stool: bool = param(True, doc="stand it on the stool (pos z is then ignored)")
+
+
+@dataclass(frozen=True)
+class StoolParams:
+    """A static stool."""
+
+    enabled: bool = param(True)
+    pos: tuple[float, float] = param((2.0, 0.0), lo=-50.0, hi=50.0, doc="x, y [m]")
+    height: float = param(0.55, lo=0.3, hi=0.9, doc="seat height [m]")
+
+
+@dataclass(frozen=True)
+class WorldParams:
+    """Props placed in the scene around the robot (robot starts at the origin facing +x)."""
+
+    robot_yaw: float = param(0.0, lo=-3.1416, hi=3.1416, doc="initial heading [rad]")
+    init_joint_noise: float = param(0.0, lo=0.0, hi=0.2, doc="random initial joint offsets [rad]")
+    floor_friction: float = param(1.0, lo=0.05, hi=3.0)
+    bottle: BottleParams = param(BottleParams())
+    stool: StoolParams = param(StoolParams())
+
+
+@dataclass(frozen=True)
+class SettleParams:
+    """Joint posture springs of the settle task (kp = 0: damping only)."""
+
+    kp: float = param(300.0, lo=0.0, hi=5000.0, doc="posture stiffness [N m/rad]")
+    damping: float = param(20.0, lo=0.0, hi=1000.0, doc="joint damping [N m s/rad]")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One scenario, as loaded from its TOML file (+ CLI overrides)."""
+
+    name: str = param("unnamed")
+    description: str = param("")
+    task: Task = param(Task.SETTLE)
+    seed: int = param(0, lo=0, hi=2**32 - 1)
+    sim: SimParams = param(SimParams())
+    camera: CameraParams = param(CameraParams())
+    record: RecordParams = param(RecordParams())
+    world: WorldParams = param(WorldParams())
+    disturbances: tuple[ForceWindow, ...] = param(())
+    settle: SettleParams = param(SettleParams())
+
+
+def scenario_names(directory: Path = SCENARIO_DIR) -> list[str]:
+    """Names of the scenarios shipped in ``scenarios/``."""
+    return sorted(p.stem for p in directory.glob("*.toml"))
+
+
+def resolve_path(name_or_path: str, directory: Path = SCENARIO_DIR) -> Path:
+    """A scenario name from ``scenarios/`` or a path to a TOML file."""
+    path = Path(name_or_path)
+    if path.suffix == ".toml" or path.exists():
+        if not path.is_file():
+            raise ConfigError(f"{path}: no such scenario file")
+        return path
+    candidate = directory / f"{name_or_path}.toml"
+    if candidate.is_file():
+        return candidate
+    valid = ", ".join(scenario_names(directory)) or "(none)"
+    raise ConfigError(f"unknown scenario '{name_or_path}'; valid names: {valid}")
+
+
+def load_scenario(name_or_path: str, overrides: Sequence[str] = ()) -> Scenario:
+    """Load, override (``dotted.key=value``) and validate a scenario."""
+    path = resolve_path(name_or_path)
+    data = load_toml(path)
+    data.setdefault("name", path.stem)
+    source = str(path) if not overrides else f"{path} (with --set {' '.join(overrides)})"
+    return build(Scenario, apply_overrides(data, overrides), source)

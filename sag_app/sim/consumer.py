@@ -1,0 +1,87 @@
+"""Consumers served by the sim thread at a fixed sim-time period (the behaviour tree).
+
+A consumer runs on its own worker thread in both modes; only the waiting differs:
+
+* lockstep: :meth:`ConsumerPort.serve` hands over the snapshot and *waits* until the consumer
+  has finished, so the trajectory is deterministic whatever the machine's speed;
+* realtime: :meth:`ConsumerPort.serve` drops the latest snapshot into a one-slot mailbox and
+  returns at once; the consumer works on the newest snapshot when it is free.
+
+An exception raised by the consumer is re-raised in the sim thread at the next ``serve``.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+
+from sag_app.errors import SimulationError
+from sag_app.robot.state import RobotState
+
+ConsumerFn = Callable[[RobotState], None]
+
+
+class ConsumerPort:
+    """A periodic consumer of robot-state snapshots on a worker thread."""
+
+    def __init__(self, name: str, fn: ConsumerFn, period_ticks: int, *, lockstep: bool) -> None:
+        if period_ticks < 1:
+            raise ValueError("period_ticks must be >= 1")
+        self.name = name
+        self.period_ticks = period_ticks
+        self._fn = fn
+        self._lockstep = lockstep
+        self._cv = threading.Condition()
+        self._pending: RobotState | None = None
+        self._busy = False
+        self._stopped = False
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._work, name=f"consumer-{name}", daemon=True)
+
+    def start(self) -> None:
+        """Start the worker thread."""
+        self._thread.start()
+
+    def serve(self, state: RobotState) -> None:
+        """Hand a snapshot to the consumer (and wait for it in lockstep)."""
+        with self._cv:
+            self._raise_pending_error()
+            self._pending = state
+            self._cv.notify_all()
+            if self._lockstep:
+                self._cv.wait_for(lambda: self._pending is None and not self._busy)
+                self._raise_pending_error()
+
+    def stop(self) -> None:
+        """Stop the worker after its current call; re-raise its last error."""
+        with self._cv:
+            self._stopped = True
+            self._cv.notify_all()
+        if self._thread.is_alive():
+            self._thread.join(timeout=10.0)
+        with self._cv:
+            self._raise_pending_error()
+
+    def _raise_pending_error(self) -> None:
+        if self._error is not None:
+            error, self._error = self._error, None
+            raise SimulationError(f"consumer '{self.name}' failed: {error}") from error
+
+    def _work(self) -> None:
+        while True:
+            with self._cv:
+                self._cv.wait_for(lambda: self._pending is not None or self._stopped)
+                if self._stopped:
+                    return
+                state, self._pending = self._pending, None
+                self._busy = True
+            try:
+                assert state is not None
+                self._fn(state)
+            except BaseException as exc:  # noqa: BLE001 - handed to the sim thread
+                with self._cv:
+                    self._error = exc
+            finally:
+                with self._cv:
+                    self._busy = False
+                    self._cv.notify_all()

@@ -1,0 +1,125 @@
+"""The one simulation loop: read state → serve consumers → controller → ctrl → step → handlers.
+
+The loop order is written once, here. Everything else (rendering, recording, disturbances,
+metrics) is a :class:`Handler` around it; the behaviour tree is a :class:`Consumer` served at a
+fixed sim-time period. Controllers never touch ``MjData``: they get a frozen
+:class:`~sag_app.robot.state.RobotState` and return the robot's actuator commands.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Protocol
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from sag_app.control.references import References
+from sag_app.robot.model import RobotModel
+from sag_app.robot.state import RobotState
+from sag_app.sim.consumer import ConsumerPort
+from sag_app.sim.snapshot import StateReader
+
+FloatArray = NDArray[np.float64]
+
+
+class Controller(Protocol):
+    """Anything that maps (state, references) to the robot's actuator commands."""
+
+    def compute(self, state: RobotState, refs: References) -> FloatArray:
+        """Actuator commands in the robot actuator order of :class:`RobotIndex`, (nu,)."""
+        ...
+
+
+class Handler:
+    """Work around the loop: sensors, disturbances, recording, metrics (no-op defaults)."""
+
+    def open(self, sim: Simulation) -> None:
+        """Called once inside the sim thread before the first step (GL contexts go here)."""
+        del sim
+
+    def before_step(self, sim: Simulation) -> None:
+        """After the controller wrote ``ctrl``, before ``mj_step``."""
+        del sim
+
+    def after_step(self, sim: Simulation) -> None:
+        """After ``mj_step``; ``sim.state`` is still the state the controller saw."""
+        del sim
+
+    def close(self, sim: Simulation) -> None:
+        """Called once at the end, also after an error or Ctrl-C."""
+        del sim
+
+
+class Simulation:
+    """MuJoCo model and data, the robot's controller, and the handlers around the loop."""
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        data: mujoco.MjData,
+        robot: RobotModel,
+        controller: Controller,
+        refs: References,
+        handlers: Sequence[Handler] = (),
+        consumers: Sequence[ConsumerPort] = (),
+    ) -> None:
+        self.model = model
+        self.data = data
+        self.robot = robot
+        self.controller = controller
+        self.refs = refs
+        self.handlers = list(handlers)
+        self.consumers = list(consumers)
+        self.reader = StateReader(robot)
+        self.tick = 0
+        self._act = np.asarray(robot.index.actuators, dtype=np.intp)
+        self.command: FloatArray = np.zeros(len(self._act))
+        self.state: RobotState = self.reader.read(data, self.command)
+
+    @property
+    def dt(self) -> float:
+        """Physics step [s]."""
+        return float(self.model.opt.timestep)
+
+    @property
+    def time(self) -> float:
+        """Simulation time [s]."""
+        return float(self.data.time)
+
+    def open(self) -> None:
+        """Open handlers and consumers (inside the sim thread)."""
+        for handler in self.handlers:
+            handler.open(self)
+        for consumer in self.consumers:
+            consumer.start()
+
+    def step(self) -> None:
+        """One physics tick in the fixed order."""
+        self.state = self.reader.read(self.data, self.command)
+        for consumer in self.consumers:
+            if self.tick % consumer.period_ticks == 0:
+                consumer.serve(self.state)
+        self.command = np.asarray(self.controller.compute(self.state, self.refs))
+        self.data.ctrl[self._act] = self.command
+        for handler in self.handlers:
+            handler.before_step(self)
+        mujoco.mj_step(self.model, self.data)
+        self.tick += 1
+        for handler in self.handlers:
+            handler.after_step(self)
+
+    def close(self) -> None:
+        """Close consumers and handlers; every one is closed even if one fails."""
+        errors: list[BaseException] = []
+        for closable in [*self.consumers, *self.handlers]:
+            try:
+                if isinstance(closable, ConsumerPort):
+                    closable.stop()
+                else:
+                    closable.close(self)
+            except Exception as exc:  # noqa: BLE001 - collected and re-raised below
+                errors.append(exc)
+        if errors:
+            raise errors[0]

@@ -1,0 +1,109 @@
+"""Run a :class:`~sag_app.sim.loop.Simulation` in a dedicated sim thread.
+
+The sim thread is the clock. In lockstep mode it steps as fast as it can (consumers block it
+until they are done); in realtime mode it sleeps so that sim time never runs ahead of the wall
+clock. The main thread only waits, reports progress and turns Ctrl-C into a clean stop; an
+exception in the sim thread is re-raised in the main thread as a
+:class:`~sag_app.errors.SimulationError` chained to the original (traceback kept).
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from sag_app.errors import SimulationError
+from sag_app.sim.loop import Simulation
+
+log = logging.getLogger(__name__)
+
+ProgressFn = Callable[[float, float], None]  # (sim time [s], wall time [s])
+
+
+@dataclass(frozen=True)
+class RunTiming:
+    """How a run went on the clock.
+
+    Attributes:
+        sim_time_s: simulated time reached [s].
+        wall_time_s: wall time of the stepping loop [s].
+        interrupted: True when stopped by Ctrl-C (or :meth:`SimRunner.stop`).
+    """
+
+    sim_time_s: float
+    wall_time_s: float
+    interrupted: bool
+
+    @property
+    def rtf(self) -> float:
+        """Real-time factor: simulated seconds per wall second."""
+        return self.sim_time_s / self.wall_time_s if self.wall_time_s > 0 else float("inf")
+
+
+class SimRunner:
+    """Steps a simulation for a duration on its own thread."""
+
+    def __init__(self, sim: Simulation, duration_s: float, *, realtime: bool = False) -> None:
+        self.sim = sim
+        self.duration_s = duration_s
+        self.realtime = realtime
+        self._stop = threading.Event()
+        self._error: BaseException | None = None
+        self._wall = 0.0
+        self._n_ticks = round(duration_s / sim.dt)
+
+    def stop(self) -> None:
+        """Ask the sim thread to stop after the current tick."""
+        self._stop.set()
+
+    def run(self, progress: ProgressFn | None = None, progress_period_s: float = 0.5) -> RunTiming:
+        """Run to the end (or Ctrl-C) and return the timing; re-raise sim-thread errors."""
+        thread = threading.Thread(target=self._thread_main, name="sim", daemon=True)
+        start = time.perf_counter()
+        thread.start()
+        interrupted = False
+        try:
+            while thread.is_alive():
+                thread.join(timeout=progress_period_s)
+                if progress is not None:
+                    progress(self.sim.time, time.perf_counter() - start)
+        except KeyboardInterrupt:
+            log.warning("interrupted: stopping the simulation")
+            interrupted = True
+            self._stop.set()
+            thread.join()
+        if self._error is not None:
+            raise SimulationError(f"simulation failed: {self._error!r}") from self._error
+        return RunTiming(self.sim.time, self._wall, interrupted or self._stopped_early())
+
+    def _stopped_early(self) -> bool:
+        return self._stop.is_set() and self.sim.tick < self._n_ticks
+
+    def _thread_main(self) -> None:
+        start = time.perf_counter()
+        try:
+            self.sim.open()
+            self._loop(start)
+        except BaseException as exc:  # noqa: BLE001 - handed to the main thread
+            self._error = exc
+        finally:
+            self._wall = time.perf_counter() - start
+            try:
+                self.sim.close()
+            except BaseException as exc:  # noqa: BLE001
+                self._error = self._error or exc
+
+    def _loop(self, start: float) -> None:
+        sim, dt = self.sim, self.sim.dt
+        t0 = sim.time
+        for _ in range(self._n_ticks - sim.tick):
+            if self._stop.is_set():
+                return
+            sim.step()
+            if self.realtime:
+                ahead = (sim.time - t0) - (time.perf_counter() - start)
+                if ahead > dt:
+                    time.sleep(ahead)

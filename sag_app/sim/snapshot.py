@@ -1,0 +1,35 @@
+"""Build the frozen :class:`RobotState` from ``MjData`` through the resolved name maps."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from sag_app.robot.model import RobotModel
+from sag_app.robot.state import RobotState
+
+
+class StateReader:
+    """Reads the robot's part of ``MjData`` into a :class:`RobotState` (pinocchio conventions)."""
+
+    def __init__(self, robot: RobotModel) -> None:
+        self._robot = robot
+        self._foot_geoms = np.asarray(robot.index.foot_geoms, dtype=np.int64)
+
+    def read(self, data: mujoco.MjData, tau: NDArray[np.float64]) -> RobotState:
+        """Snapshot of the robot at ``data.time``; ``tau`` is the last command applied."""
+        q, v = self._robot.mj_to_pin(data.qpos, data.qvel)
+        return RobotState(
+            t=float(data.time),
+            q=q,
+            v=v,
+            tau=np.array(tau, dtype=np.float64),
+            foot_contact=self._foot_contacts(data),
+        )
+
+    def _foot_contacts(self, data: mujoco.MjData) -> NDArray[np.bool_]:
+        if data.ncon == 0:
+            return np.zeros(len(self._foot_geoms), dtype=bool)
+        geoms = data.contact.geom[: data.ncon]
+        return np.isin(self._foot_geoms, geoms)

@@ -1,0 +1,1 @@
+"""Tasks: what drives the robot in a scenario and what counts as success."""

@@ -1,0 +1,40 @@
+"""The parts a task contributes to a run."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from sag_app.control.references import References
+from sag_app.robot.model import RobotModel
+from sag_app.scenario import Scenario
+from sag_app.sim.camera import CameraSensor
+from sag_app.sim.consumer import ConsumerPort
+from sag_app.sim.loop import Controller, Handler
+
+
+@dataclass(frozen=True)
+class TaskContext:
+    """Everything a task may use to build itself."""
+
+    scenario: Scenario
+    model: mujoco.MjModel
+    robot: RobotModel
+    refs: References
+    camera: CameraSensor | None
+    rng: np.random.Generator
+
+
+@dataclass
+class TaskParts:
+    """What a task adds to the simulation, and how it scores the run."""
+
+    controller: Controller
+    handlers: list[Handler] = field(default_factory=list)
+    consumers: list[ConsumerPort] = field(default_factory=list)
+
+    def metrics(self) -> dict[str, object]:
+        """Task metrics; ``success`` is None for a scenario without a goal."""
+        return {"success": None}
