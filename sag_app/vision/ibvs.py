@@ -31,6 +31,7 @@ __all__ = [
     "roll_feature_row",
     "stacked_interaction_matrix",
     "wrist_joint_rates",
+    "wrist_joint_rates_from_features",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -179,3 +180,33 @@ def wrist_joint_rates(
     np.matmul(R, xi[:3], out=twist_f[:3])
     np.matmul(R, xi[3:], out=twist_f[3:])
     return _damped_pinv_apply(J_wr, twist_f, damping)
+
+
+def wrist_joint_rates_from_features(
+    e: FloatArray,
+    L: FloatArray,
+    J_wr: FloatArray,
+    R: FloatArray,
+    lam: float,
+    damping: float = 0.0,
+) -> FloatArray:
+    """Alternative to eqs. 12–13: ``q̇ = -lam (L blockdiag(R^T, R^T) J_wr)⁺ e``.
+
+    Eqs. 12–13 first pick the minimum-norm 6-D camera twist (which mixes translation and
+    rotation) and then project it onto the 3-D twist space the wrist can produce; the features
+    then move with ``L B^T J J⁺ B L⁺`` instead of the identity and the slow modes decay at a
+    fraction of ``lam`` (measured 0.6 ``lam`` on the wrist chain of ``tests/test_ibvs.py``). Inverting
+    the 3x3 feature Jacobian of the wrist joints instead gives ``de/dt = -lam e`` exactly
+    (3 features, 3 joints, away from singularities). Same frames and arguments as
+    :func:`camera_twist` and :func:`wrist_joint_rates`.
+
+    Returns:
+        q̇ (n,) [rad/s].
+    """
+    if lam < 0.0 or damping < 0.0:
+        raise IbvsError(f"need lam >= 0 and damping >= 0, got {lam}, {damping}")
+    J_cam = np.empty_like(J_wr)  # the wrist Jacobian with rows in the optical frame
+    np.matmul(R.T, J_wr[:3], out=J_cam[:3])
+    np.matmul(R.T, J_wr[3:], out=J_cam[3:])
+    qdot: FloatArray = -lam * _damped_pinv_apply(L @ J_cam, e, damping)
+    return qdot
