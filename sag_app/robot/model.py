@@ -1,0 +1,211 @@
+"""One loader for both models of the robot: MuJoCo (simulation) and pinocchio (control).
+
+Both are built from ``models/robot.xml``; names (:mod:`sag_app.robot.names`) are resolved to
+indices once, into the frozen :class:`RobotIndex`. The MuJoCo model may be a whole world (scene,
+props with their own free joints): nothing assumes the robot starts at index 0.
+
+Conventions of the two free joints (converted by :meth:`RobotModel.mj_to_pin`):
+
+* MuJoCo ``qpos``: ``[p (3), quat wxyz (4)]``; ``qvel``: ``[v_world (3), omega_local (3)]``.
+* pinocchio ``q``: ``[p (3), quat xyzw (4)]``; ``v``: ``[v_local (3), omega_local (3)]``.
+
+So ``qvel = T v`` with ``T = blockdiag(R_wb, I)``: mass matrices map as ``M_pin = T^T M_mj T``,
+generalised forces as ``f_pin = T^T f_mj`` and Jacobians as ``J_pin = J_mj T``.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from sag_app.errors import ModelError
+from sag_app.robot.index import RobotIndex, resolve_index
+
+__all__ = ["ROBOT_XML", "SCENE_XML", "RobotIndex", "RobotModel", "load_robot", "models_dir"]
+
+_log = logging.getLogger(__name__)
+
+FloatArray = NDArray[np.float64]
+
+
+def models_dir() -> Path:
+    """The repository's ``models/`` directory (next to the package's parent directory).
+
+    Raises:
+        ModelError: if no ``models/robot.xml`` is found.
+    """
+    here = Path(__file__).resolve()
+    for parent in here.parents:
+        candidate = parent / "models"
+        if (candidate / "robot.xml").is_file():
+            return candidate
+    raise ModelError(f"no models/robot.xml found above {here}")
+
+
+ROBOT_XML: Path = models_dir() / "robot.xml"
+SCENE_XML: Path = models_dir() / "scene.xml"
+HOME_KEY = "home"
+
+
+@dataclass(frozen=True, eq=False)
+class RobotModel:
+    """The robot inside a MuJoCo world, its pinocchio model and the name → index maps.
+
+    Attributes:
+        mj: the MuJoCo model of the whole world.
+        pin: the pinocchio model of the robot alone (free flyer first, joints in file order).
+        index: resolved indices (MuJoCo and pinocchio).
+        mass: total robot mass [kg].
+        q_home: home configuration, pinocchio convention (nq,).
+        ctrl_home: actuator commands that hold the gripper open at home, robot order (nu,).
+    """
+
+    mj: mujoco.MjModel
+    pin: pin.Model
+    index: RobotIndex
+    mass: float
+    q_home: FloatArray
+    ctrl_home: FloatArray
+
+    def mj_to_pin(
+        self,
+        qpos: FloatArray,
+        qvel: FloatArray,
+        q_out: FloatArray | None = None,
+        v_out: FloatArray | None = None,
+    ) -> tuple[FloatArray, FloatArray]:
+        """Robot configuration and velocity in pinocchio's convention from world ``qpos, qvel``.
+
+        Args:
+            qpos: MuJoCo world configuration (mj.nq,).
+            qvel: MuJoCo world velocity (mj.nv,).
+            q_out: optional preallocated (pin.nq,) output.
+            v_out: optional preallocated (pin.nv,) output.
+
+        Returns:
+            ``(q, v)``: base position [m], unit quaternion xyzw, joints [rad | m]; base linear
+            [m/s] and angular [rad/s] velocity in the base frame, joint rates.
+        """
+        ix = self.index
+        q = np.empty(self.pin.nq) if q_out is None else q_out
+        v = np.empty(self.pin.nv) if v_out is None else v_out
+        a, b = ix.root_qpos, ix.root_qvel
+        quat = qpos[a + 3 : a + 7]
+        quat_unit = quat / np.sqrt(quat @ quat)
+        q[0:3] = qpos[a : a + 3]
+        q[3:6] = quat_unit[1:4]
+        q[6] = quat_unit[0]
+        q[7:] = qpos[ix.joint_qpos]
+        rot = _quat_wxyz_to_matrix(quat_unit)
+        v[0:3] = rot.T @ qvel[b : b + 3]
+        v[3:6] = qvel[b + 3 : b + 6]
+        v[6:] = qvel[ix.joint_qvel]
+        return q, v
+
+    def pin_to_mj(self, q: FloatArray, v: FloatArray, qpos: FloatArray, qvel: FloatArray) -> None:
+        """Write the robot part of world ``qpos, qvel`` (in place) from pinocchio ``q, v``.
+
+        Args:
+            q: pinocchio configuration (pin.nq,).
+            v: pinocchio velocity (pin.nv,).
+            qpos: MuJoCo world configuration (mj.nq,), modified.
+            qvel: MuJoCo world velocity (mj.nv,), modified.
+        """
+        ix = self.index
+        a, b = ix.root_qpos, ix.root_qvel
+        quat_wxyz = np.array([q[6], q[3], q[4], q[5]])
+        quat_wxyz /= np.sqrt(quat_wxyz @ quat_wxyz)
+        qpos[a : a + 3] = q[0:3]
+        qpos[a + 3 : a + 7] = quat_wxyz
+        qpos[ix.joint_qpos] = q[7:]
+        qvel[b : b + 3] = _quat_wxyz_to_matrix(quat_wxyz) @ v[0:3]
+        qvel[b + 3 : b + 6] = v[3:6]
+        qvel[ix.joint_qvel] = v[6:]
+
+    def set_home(self, data: mujoco.MjData) -> None:
+        """Put the robot of a world ``data`` in the home pose at rest (other bodies untouched).
+
+        Writes qpos/qvel of the robot and ``ctrl`` of its actuators (gripper open), then runs
+        ``mj_forward``. Works for any world, with or without the ``home`` keyframe.
+        """
+        self.pin_to_mj(self.q_home, np.zeros(self.pin.nv), data.qpos, data.qvel)
+        data.ctrl[self.index.actuators] = self.ctrl_home
+        mujoco.mj_forward(self.mj, data)
+
+    def base_velocity_map(self, qpos: FloatArray) -> FloatArray:
+        """``T`` (6, 6) with ``qvel_base = T v_base`` (MuJoCo ← pinocchio), see module doc."""
+        a = self.index.root_qpos
+        quat = qpos[a + 3 : a + 7]
+        t_map = np.eye(6)
+        t_map[0:3, 0:3] = _quat_wxyz_to_matrix(quat / np.linalg.norm(quat))
+        return t_map
+
+
+def load_robot(world: mujoco.MjModel | None = None) -> RobotModel:
+    """Build the robot's MuJoCo and pinocchio models and resolve every name once.
+
+    Args:
+        world: the MuJoCo model of the world that contains the robot (unprefixed names);
+            ``None`` loads ``models/scene.xml``.
+
+    Returns:
+        The :class:`RobotModel`.
+
+    Raises:
+        ModelError: a name of :mod:`sag_app.robot.names` is missing, listing the valid names,
+            or the two models disagree on the joints.
+    """
+    mj_model = mujoco.MjModel.from_xml_path(str(SCENE_XML)) if world is None else world
+    pin_model = pin.buildModelFromMJCF(str(ROBOT_XML))
+    index = resolve_index(mj_model, pin_model)
+    _copy_effort_limits(mj_model, pin_model, index)
+    mass = float(mj_model.body_subtreemass[index.trunk_body])
+    q_home, ctrl_home = _home_from_robot_file(pin_model)
+    _log.info("robot loaded: %.2f kg, pinocchio nq=%d nv=%d", mass, pin_model.nq, pin_model.nv)
+    return RobotModel(mj_model, pin_model, index, mass, q_home, ctrl_home)
+
+
+def _home_from_robot_file(pin_model: pin.Model) -> tuple[FloatArray, FloatArray]:
+    """Home pose and commands from the ``home`` keyframe of ``robot.xml`` (robot-only model)."""
+    robot_only = mujoco.MjModel.from_xml_path(str(ROBOT_XML))
+    key = mujoco.mj_name2id(robot_only, mujoco.mjtObj.mjOBJ_KEY, HOME_KEY)
+    if key < 0:
+        raise ModelError(f"{ROBOT_XML}: no keyframe named {HOME_KEY!r}")
+    index = resolve_index(robot_only, pin_model)
+    data = mujoco.MjData(robot_only)
+    mujoco.mj_resetDataKeyframe(robot_only, data, key)
+    probe = RobotModel(robot_only, pin_model, index, 0.0, np.empty(0), np.empty(0))
+    q_home, _ = probe.mj_to_pin(data.qpos, data.qvel)
+    ctrl_home = np.array(data.ctrl[index.actuators], dtype=np.float64)
+    q_home.setflags(write=False)
+    ctrl_home.setflags(write=False)
+    return q_home, ctrl_home
+
+
+def _copy_effort_limits(mj_model: mujoco.MjModel, pin_model: pin.Model, ix: RobotIndex) -> None:
+    """Pinocchio's ``effortLimit``: torque ``ctrlrange`` [N m], finger ``forcerange`` [N]."""
+    torque_act = np.concatenate([ix.leg_act.ravel(), ix.arm_act])
+    effort = np.array(pin_model.effortLimit)
+    effort[np.concatenate([ix.leg_v.ravel(), ix.arm_v])] = np.abs(
+        mj_model.actuator_ctrlrange[torque_act]
+    ).max(axis=1)
+    effort[ix.finger_v] = np.abs(mj_model.actuator_forcerange[ix.gripper_act]).max(axis=1)
+    pin_model.effortLimit = effort
+
+
+def _quat_wxyz_to_matrix(quat: FloatArray) -> FloatArray:
+    """Rotation matrix (3, 3) of a unit quaternion (w, x, y, z)."""
+    w, x, y, z = quat
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
