@@ -1,0 +1,175 @@
+"""BehaviorTree.CPP decorators that py_trees lacks or times differently.
+
+``Inverter``, ``ForceSuccess`` and ``ForceFailure`` map onto py_trees' own decorators (see
+:mod:`sag_app.tree.builtins`); the ones here count attempts or measure time on the injected
+simulation clock (:mod:`sag_app.tree.clock`).
+"""
+
+from __future__ import annotations
+
+import typing
+
+import py_trees
+from py_trees.common import Status
+
+from sag_app.tree.clock import Clock, ClockUser
+
+#: tolerance when comparing elapsed simulation time with a duration [s]
+_TIME_EPS = 1e-9
+
+
+class RetryUntilSuccessful(py_trees.decorators.Decorator):
+    """Re-run the child after a FAILURE, up to ``num_attempts`` attempts in total.
+
+    A failed attempt makes this node RUNNING; the child starts again (``initialise()``) on the
+    next tick. The last failure is FAILURE; any SUCCESS is SUCCESS.
+
+    Args:
+        name: node name.
+        child: decorated behaviour.
+        num_attempts: attempts allowed, -1 for unlimited.
+    """
+
+    def __init__(self, name: str, child: py_trees.behaviour.Behaviour, num_attempts: int) -> None:
+        super().__init__(name=name, child=child)
+        self.num_attempts = num_attempts
+        self.failures = 0
+
+    def initialise(self) -> None:
+        """Start counting attempts afresh."""
+        self.failures = 0
+
+    def update(self) -> Status:
+        """Reflect the child, turning a non-final failure into RUNNING."""
+        status = self.decorated.status
+        if status != Status.FAILURE:
+            return status
+        self.failures += 1
+        if self.num_attempts < 0 or self.failures < self.num_attempts:
+            self.feedback_message = f"attempt {self.failures} failed, retrying"
+            return Status.RUNNING
+        self.feedback_message = f"failed {self.failures} attempts"
+        return Status.FAILURE
+
+
+class Timeout(ClockUser, py_trees.decorators.Decorator):
+    """Halt the child and fail once ``msec`` of simulation time has passed since it started.
+
+    The deadline is checked before the child is ticked: on the first tick at or after
+    ``start + msec`` the running child is stopped (INVALID) and this node is FAILURE.
+
+    Args:
+        name: node name.
+        child: decorated behaviour.
+        msec: time limit [ms], >= 1.
+        clock: simulation clock; may also come from ``setup(clock=...)``.
+    """
+
+    status: Status
+
+    def __init__(
+        self, name: str, child: py_trees.behaviour.Behaviour, msec: int, clock: Clock | None = None
+    ) -> None:
+        super().__init__(name=name, child=child)
+        self.duration = msec / 1000.0
+        self.bind_clock(clock)
+        self.start_time = 0.0
+
+    def setup(self, **kwargs: typing.Any) -> None:
+        """Take ``clock`` from the setup handles when given."""
+        self.bind_clock(kwargs.get("clock"))
+
+    def update(self) -> Status:
+        """Mirror the child (``tick()`` is overridden and decides before ticking the child)."""
+        return typing.cast(Status, self.decorated.status)
+
+    def tick(self) -> typing.Iterator[py_trees.behaviour.Behaviour]:
+        """Check the deadline, then tick the child and mirror its status."""
+        if self.status != Status.RUNNING:
+            self.start_time = self.now()
+            self.initialise()
+        elapsed = self.now() - self.start_time
+        if elapsed >= self.duration - _TIME_EPS:
+            self.feedback_message = f"timed out after {elapsed:.3f} s"
+            self.stop(Status.FAILURE)
+            yield self
+            return
+        yield from self.decorated.tick()
+        self.feedback_message = f"{self.duration - elapsed:.3f} s left"
+        yield from _mirror(self, self.decorated.status)
+
+
+class Delay(ClockUser, py_trees.decorators.Decorator):
+    """Wait ``delay_msec`` of simulation time (RUNNING), then tick the child and mirror it.
+
+    Args:
+        name: node name.
+        child: decorated behaviour.
+        delay_msec: delay [ms], >= 0.
+        clock: simulation clock; may also come from ``setup(clock=...)``.
+    """
+
+    status: Status
+
+    def __init__(
+        self,
+        name: str,
+        child: py_trees.behaviour.Behaviour,
+        delay_msec: int,
+        clock: Clock | None = None,
+    ) -> None:
+        super().__init__(name=name, child=child)
+        self.delay = delay_msec / 1000.0
+        self.bind_clock(clock)
+        self.start_time = 0.0
+
+    def setup(self, **kwargs: typing.Any) -> None:
+        """Take ``clock`` from the setup handles when given."""
+        self.bind_clock(kwargs.get("clock"))
+
+    def update(self) -> Status:
+        """Mirror the child (``tick()`` is overridden and decides before ticking the child)."""
+        return typing.cast(Status, self.decorated.status)
+
+    def tick(self) -> typing.Iterator[py_trees.behaviour.Behaviour]:
+        """Stay RUNNING until the delay has passed, then behave as the child."""
+        if self.status != Status.RUNNING:
+            self.start_time = self.now()
+            self.initialise()
+        if self.now() - self.start_time < self.delay - _TIME_EPS:
+            self.feedback_message = "waiting"
+            self.status = Status.RUNNING
+            yield self
+            return
+        yield from self.decorated.tick()
+        self.feedback_message = ""
+        yield from _mirror(self, self.decorated.status)
+
+
+class SubTree(py_trees.decorators.PassThrough):
+    """The instance of a ``<BehaviorTree>`` included with ``<SubTree ID=...>``.
+
+    Its status is the status of the subtree's root. Blackboard remapping has already been
+    applied to the leaves' keys when the tree was loaded.
+
+    Attributes:
+        tree_id: the ``ID`` of the included tree.
+        namespace: blackboard namespace of the subtree's private keys.
+    """
+
+    def __init__(
+        self, name: str, child: py_trees.behaviour.Behaviour, tree_id: str, namespace: str
+    ) -> None:
+        super().__init__(name=name, child=child)
+        self.tree_id = tree_id
+        self.namespace = namespace
+
+
+def _mirror(
+    node: py_trees.behaviour.Behaviour, status: Status
+) -> typing.Iterator[py_trees.behaviour.Behaviour]:
+    """Finish a custom decorator tick with the child's status."""
+    if status != Status.RUNNING:
+        node.stop(status)
+    node.status = status
+    yield node
