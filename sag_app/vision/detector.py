@@ -8,7 +8,7 @@ frame, then in the world (and the base, if its pose is given).
 Which 3D point: the bounding-box centre ray at the *median visible-surface depth*. For a
 cylinder seen side-on that is about ``0.87 r`` in front of the axis (the median of
 ``r sqrt(1 - u^2)`` over the uniformly sampled silhouette width ``u``); pass
-``object_radius`` to push the point back along the ray onto the axis.
+``axis_offset_m = (sqrt(3) / 2) r`` to push the point back along the ray onto the axis.
 
 Not seeing the target is a status (:class:`DetectionStatus`), never an exception.
 """
@@ -122,19 +122,20 @@ class ColourDetector:
     Args:
         intrinsics: intrinsics of the frames that will be passed in.
         config: thresholds and limits.
-        object_radius: if given [m], the 3D point is moved this far back along the viewing ray
-            (visible surface → axis of a cylinder/sphere of that radius).
+        axis_offset_m: the 3D point is moved this far back along the viewing ray [m], from the
+            median visible surface towards the object's axis: ``(sqrt(3) / 2) r`` for a
+            cylinder of radius ``r`` seen side-on; 0 keeps the surface point.
     """
 
     def __init__(
         self,
         intrinsics: Intrinsics,
         config: DetectorConfig | None = None,
-        object_radius: float | None = None,
+        axis_offset_m: float = 0.0,
     ) -> None:
         self.config = config or DetectorConfig()
         self.intrinsics = intrinsics
-        self.object_radius = object_radius
+        self.axis_offset_m = axis_offset_m
         shape = (intrinsics.height, intrinsics.width)
         self._hsv = np.empty((*shape, 3), np.uint8)
         self._raw = np.empty(shape, np.uint8)
@@ -216,8 +217,8 @@ class ColourDetector:
         v = 0.5 * (bbox[1] + bbox[3])
         x, y = self.intrinsics.pixel_to_normalised(u, v)
         p_c = np.array([x * z, y * z, z])
-        if self.object_radius is not None:
-            p_c += self.object_radius * p_c / np.linalg.norm(p_c)
+        if self.axis_offset_m != 0.0:
+            p_c += self.axis_offset_m * p_c / np.linalg.norm(p_c)
         p_w = frame.p_wc + frame.R_wc @ p_c
         p_b = None
         if R_wb is not None and p_wb is not None:

@@ -195,8 +195,8 @@ def wrist_joint_rates_from_features(
     Eqs. 12–13 first pick the minimum-norm 6-D camera twist (which mixes translation and
     rotation) and then project it onto the 3-D twist space the wrist can produce; the features
     then move with ``L B^T J J⁺ B L⁺`` instead of the identity and the slow modes decay at a
-    fraction of ``lam`` (measured 0.6 ``lam`` on the wrist chain of ``tests/test_ibvs.py``). Inverting
-    the 3x3 feature Jacobian of the wrist joints instead gives ``de/dt = -lam e`` exactly
+    fraction of ``lam`` (measured: 0.6 ``lam`` on the wrist chain of ``tests/test_ibvs.py``).
+    Inverting the 3x3 feature Jacobian of the wrist joints instead gives ``de/dt = -lam e`` exactly
     (3 features, 3 joints, away from singularities). Same frames and arguments as
     :func:`camera_twist` and :func:`wrist_joint_rates`.
 

@@ -1,0 +1,279 @@
+"""Camera model, renderer and colour detector, on frames rendered from a tiny MJCF scene."""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from collections.abc import Iterator
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+from numpy.typing import NDArray  # noqa: E402
+
+from sag_app.errors import ConfigError, ModelError  # noqa: E402
+from sag_app.vision.camera_model import (  # noqa: E402
+    R_MJCAM_OPT,
+    Intrinsics,
+    RgbdFrame,
+    optical_pose_from_mujoco,
+)
+from sag_app.vision.detector import (  # noqa: E402
+    ColourDetector,
+    DetectionStatus,
+    DetectorConfig,
+)
+from sag_app.vision.renderer import EyeInHandRenderer  # noqa: E402
+
+FloatArray = NDArray[np.float64]
+log = logging.getLogger(__name__)
+
+W, H, FOVY = 640, 480, 42.5
+RADIUS, HALF_HEIGHT = 0.035, 0.1175  # the bottle: Ø 7 cm x 23.5 cm
+
+SCENE = f"""
+<mujoco>
+  <statistic extent="2" center="0 0 0.5"/>
+  <visual>
+    <global offwidth="{W}" offheight="{H}"/>
+    <map znear="0.005" zfar="50"/>
+  </visual>
+  <worldbody>
+    <light pos="0.5 0 3" dir="0 0 -1" directional="true"/>
+    <geom name="floor" type="plane" size="30 30 0.1" rgba="0.6 0.6 0.6 1"/>
+    <body name="bottle" mocap="true" pos="{1.0 + RADIUS} 0 {HALF_HEIGHT}">
+      <geom type="cylinder" size="{RADIUS} {HALF_HEIGHT}" rgba="0.05 0.15 0.9 1"/>
+    </body>
+    <body name="box" mocap="true" pos="0 5 0.3">
+      <geom type="box" size="0.05 0.2 0.3" rgba="0.8 0.3 0.1 1"/>
+    </body>
+    <body name="rig" mocap="true" pos="0 0 {HALF_HEIGHT}">
+      <camera name="eye" xyaxes="0 -1 0 0 0 1" fovy="{FOVY}"/>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+BOTTLE, BOX, RIG = 0, 1, 2  # mocap indices, in body order
+
+
+class Scene:
+    """The test scene, its renderer and a detector; place things, then render and detect."""
+
+    def __init__(self) -> None:
+        self.model = mujoco.MjModel.from_xml_string(SCENE)
+        self.data = mujoco.MjData(self.model)
+        self.renderer = EyeInHandRenderer(self.model, "eye", W, H)
+        self.detector = ColourDetector(self.renderer.intrinsics)
+        self.home = self.data.mocap_pos.copy()
+
+    def place(self, bottle: FloatArray | None = None, box: FloatArray | None = None) -> None:
+        self.data.mocap_pos[:] = self.home
+        if bottle is not None:
+            self.data.mocap_pos[BOTTLE] = bottle
+        if box is not None:
+            self.data.mocap_pos[BOX] = box
+        mujoco.mj_forward(self.model, self.data)
+
+    def frame(self) -> RgbdFrame:
+        return self.renderer.render(self.data)
+
+
+@pytest.fixture(scope="module")
+def scene() -> Iterator[Scene]:
+    s = Scene()
+    yield s
+    s.renderer.close()
+
+
+def visible_surface_centre(axis_centre: FloatArray, cam: FloatArray) -> FloatArray:
+    """Point of the bottle's side facing the camera, at the axis-centre height [m]."""
+    d = cam - axis_centre
+    d[2] = 0.0
+    return axis_centre + RADIUS * d / np.linalg.norm(d)
+
+
+# --------------------------------------------------------------------------- camera model
+
+
+def test_intrinsics_from_fovy_and_round_trips() -> None:
+    K = Intrinsics.from_fovy(FOVY, W, H)
+    assert K.fy == pytest.approx(240.0 / np.tan(np.radians(FOVY / 2)))
+    assert K.fx == K.fy and (K.cx, K.cy) == (319.5, 239.5)
+    p_c = np.array([0.3, -0.2, 1.7])
+    u, v = K.project(p_c)
+    np.testing.assert_allclose(K.back_project(u, v, 1.7), p_c, atol=1e-12)
+    assert K.normalised_to_pixel(*K.pixel_to_normalised(12.0, 400.0)) == pytest.approx((12, 400))
+    with pytest.raises(ConfigError):
+        Intrinsics.from_fovy(0.0, W, H)
+
+
+def test_optical_frame_of_a_forward_looking_camera(scene: Scene) -> None:
+    scene.place()
+    frame = scene.frame()
+    # MuJoCo camera: x = -y_w, y = z_w, looks along -z = +x_w. Optical: z fwd, x right, y down.
+    np.testing.assert_allclose(frame.R_wc, [[0, 0, 1], [-1, 0, 0], [0, -1, 0]], atol=1e-12)
+    np.testing.assert_allclose(frame.p_wc, [0, 0, HALF_HEIGHT], atol=1e-12)
+    p, R = optical_pose_from_mujoco(np.zeros(3), np.eye(3).ravel())
+    np.testing.assert_array_equal(R, R_MJCAM_OPT)
+    assert frame.rgb.shape == (H, W, 3) and frame.rgb.dtype == np.uint8
+    assert frame.depth.shape == (H, W) and frame.depth.dtype == np.float32
+    assert not frame.rgb.flags.writeable
+
+
+def test_unknown_camera_lists_the_cameras(scene: Scene) -> None:
+    with pytest.raises(ModelError, match="eye"):
+        EyeInHandRenderer(scene.model, "nope", W, H)
+    with pytest.raises(ConfigError, match="off-screen"):
+        EyeInHandRenderer(scene.model, "eye", 2 * W, H)
+
+
+def test_rendered_depth_is_metric_z_depth(scene: Scene) -> None:
+    """Centre pixel sees the bottle's front at 1.0 m; the floor row obeys z = h / tan(angle)."""
+    scene.place()
+    frame = scene.frame()
+    assert float(frame.depth[H // 2, W // 2]) == pytest.approx(1.0, abs=2e-3)
+    K = frame.intrinsics
+    v = H - 1  # bottom row: the ray hits the floor at z-depth h / y (y normalised, down)
+    _, y = K.pixel_to_normalised(W / 2, v)
+    assert float(frame.depth[v, 60]) == pytest.approx(HALF_HEIGHT / y, rel=5e-3)
+
+
+# ------------------------------------------------------------------------------ detection
+
+
+@pytest.mark.parametrize(
+    "axis_centre",
+    [(1.0 + RADIUS, 0.0, HALF_HEIGHT), (1.0, 0.25, HALF_HEIGHT), (1.2, -0.3, 0.2)],
+)
+def test_3d_estimate_within_2cm_at_1m(scene: Scene, axis_centre: tuple) -> None:
+    c = np.array(axis_centre)
+    scene.place(bottle=c)
+    frame = scene.frame()
+    det = scene.detector.detect(frame)
+    assert det.visible and det.status is DetectionStatus.OK
+    surface = visible_surface_centre(c, frame.p_wc)
+    err_surface = float(np.linalg.norm(det.p_w - surface))
+    to_axis = ColourDetector(frame.intrinsics, axis_offset_m=np.sqrt(0.75) * RADIUS)
+    compensated = to_axis.detect(frame)
+    err_axis = float(np.linalg.norm(compensated.p_w - c))
+    # bbox centre vs the projection of the true axis centre, in normalised coordinates
+    P_c = frame.R_wc.T @ (c - frame.p_wc)
+    err_xy = float(np.hypot(det.x - P_c[0] / P_c[2], det.y - P_c[1] / P_c[2]))
+    log.info(
+        "bottle at %s: |p - surface| %.4f m, |p_comp - axis| %.4f m, |xy - proj(axis)| %.5f, "
+        "median depth %.4f m",
+        axis_centre,
+        err_surface,
+        err_axis,
+        err_xy,
+        det.depth,
+    )
+    assert err_surface < 0.02
+    assert err_axis < 0.02
+    assert err_xy < 0.005  # ~3 px at f = 617 px
+
+
+def test_centred_bottle_bbox_is_centred_and_depth_is_the_front(scene: Scene) -> None:
+    """Symmetric scene: the bbox centre is the principal point (pixel-centre convention)."""
+    scene.place()
+    det = scene.detector.detect(scene.frame())
+    assert det.u == pytest.approx(319.5, abs=0.6)
+    assert det.v == pytest.approx(239.5, abs=0.6)
+    # median over the silhouette of r sqrt(1 - u^2): 1 + r (1 - sqrt(3) / 2) for the axis at 1 + r
+    assert det.depth == pytest.approx(1.0 + RADIUS * (1.0 - np.sqrt(0.75)), abs=2e-3)
+    f = scene.renderer.intrinsics.fy
+    assert det.area_px == pytest.approx(2 * RADIUS * 2 * HALF_HEIGHT * f * f, rel=0.1)
+
+
+def test_base_frame_position(scene: Scene) -> None:
+    scene.place(bottle=np.array([1.0, 0.2, HALF_HEIGHT]))
+    frame = scene.frame()
+    yaw = 0.3
+    R_wb = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
+    p_wb = np.array([-0.5, 0.1, 0.6])
+    det = scene.detector.detect(frame, R_wb=R_wb, p_wb=p_wb)
+    assert det.p_b is not None
+    np.testing.assert_allclose(p_wb + R_wb @ det.p_b, det.p_w, atol=1e-12)
+    np.testing.assert_allclose(frame.p_wc + frame.R_wc @ det.p_c, det.p_w, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("bottle", "box", "config", "status"),
+    [
+        ((0.5, 2.0, HALF_HEIGHT), None, None, DetectionStatus.NO_BLOB),  # out of view
+        ((-1.0, 0.0, HALF_HEIGHT), None, None, DetectionStatus.NO_BLOB),  # behind the camera
+        (None, (0.6, 0.0, 0.3), None, DetectionStatus.NO_BLOB),  # hidden behind a box
+        ((5.0, 0.0, HALF_HEIGHT), None, DetectorConfig(min_area_px=400), DetectionStatus.TOO_SMALL),
+        ((0.12, 0.0, HALF_HEIGHT), None, None, DetectionStatus.TOO_CLOSE),
+        (
+            (1.0, 0.5, HALF_HEIGHT),
+            None,
+            DetectorConfig(reject_border=True),
+            DetectionStatus.TOUCHES_BORDER,
+        ),
+    ],
+)
+def test_not_visible_is_a_status(
+    scene: Scene,
+    bottle: tuple | None,
+    box: tuple | None,
+    config: DetectorConfig | None,
+    status: DetectionStatus,
+) -> None:
+    scene.place(
+        bottle=None if bottle is None else np.array(bottle),
+        box=None if box is None else np.array(box),
+    )
+    frame = scene.frame()
+    det = ColourDetector(frame.intrinsics, config).detect(frame)
+    assert det.status is status
+    assert not det.visible
+    assert np.isnan(det.x) and np.all(np.isnan(det.p_w))
+
+
+def test_far_small_and_clipped_bottles_are_still_seen(scene: Scene) -> None:
+    """The counterparts of the rejections above, with the default configuration."""
+    for bottle in ((5.0, 0.0, HALF_HEIGHT), (1.0, 0.5, HALF_HEIGHT)):
+        scene.place(bottle=np.array(bottle))
+        det = scene.detector.detect(scene.frame())
+        assert det.visible, bottle
+    assert det.touches_border
+
+
+def test_no_depth_on_a_synthetic_frame() -> None:
+    K = Intrinsics.from_fovy(FOVY, 64, 48)
+    rgb = np.zeros((48, 64, 3), np.uint8)
+    rgb[10:30, 20:40] = (10, 40, 230)
+    depth = np.full((48, 64), 50.0, np.float32)  # far plane everywhere: no return
+    frame = RgbdFrame(0.0, rgb, depth, K, np.zeros(3), np.eye(3))
+    det = ColourDetector(K, DetectorConfig(min_area_px=10)).detect(frame)
+    assert det.status is DetectionStatus.NO_DEPTH
+    assert det.bbox == (20, 10, 39, 29) and det.area_px == 400
+    assert det.mask is not None and int(det.mask.sum()) == 400 * 255
+
+
+def test_detector_config_is_validated() -> None:
+    with pytest.raises(ConfigError):
+        DetectorConfig(hsv_low=(130, 0, 0), hsv_high=(100, 255, 255))
+    with pytest.raises(ConfigError):
+        DetectorConfig(kernel_px=4)
+    with pytest.raises(ConfigError):
+        DetectorConfig(min_depth_m=2.0, max_depth_m=1.0)
+
+
+def test_detector_time_per_frame(scene: Scene) -> None:
+    """Measured (logged); the bound is loose because the machine is shared."""
+    scene.place()
+    frame = scene.frame()
+    scene.detector.detect(frame)
+    n = 20
+    t0 = time.perf_counter()
+    for _ in range(n):
+        det = scene.detector.detect(frame)
+    ms = (time.perf_counter() - t0) / n * 1e3
+    log.info("detector: %.2f ms per 640x480 frame", ms)
+    assert det.visible
+    assert ms < 33.0  # must fit the 30 Hz camera period
