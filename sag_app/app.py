@@ -71,7 +71,12 @@ class Run:
 def initial_data(model: mujoco.MjModel, robot: RobotModel, scenario: Scenario) -> mujoco.MjData:
     """MjData at the robot's home pose, yawed and perturbed with the scenario's generator."""
     data = mujoco.MjData(model)
-    robot.set_home(data, yaw=scenario.world.robot_yaw)
+    robot.set_home(data)
+    yaw = scenario.world.robot_yaw
+    if yaw != 0.0:
+        a = robot.index.root_qpos
+        turn = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+        mujoco.mju_mulQuat(data.qpos[a + 3 : a + 7], turn, data.qpos[a + 3 : a + 7].copy())
     rng = np.random.default_rng(scenario.seed)
     noise = scenario.world.init_joint_noise
     if noise > 0.0:

@@ -32,7 +32,11 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--out", type=Path, help="output directory (default runs/<scenario>)")
     run.add_argument("--no-record", action="store_true", help="do not write run.rrd")
     run.add_argument(
-        "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
         help="override a scenario key, e.g. --set sim.duration_s=3 (repeatable)",
     )
     replay = sub.add_parser("replay", help="re-run a recorded run and verify its state hash")
@@ -99,8 +103,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
         overrides.append("sim.realtime=true")
     scenario = load_scenario(args.scenario, overrides)
     out = args.out or Path("runs") / scenario.name
-    options = RunOptions(out, record=not args.no_record, overrides=tuple(overrides),
-                         progress=_progress_printer())
+    options = RunOptions(
+        out, record=not args.no_record, overrides=tuple(overrides), progress=_progress_printer()
+    )
     metrics = run_scenario(scenario, options)
     _print_summary(metrics, out)
     return 0

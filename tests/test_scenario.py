@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from sag_app.config import to_dict, build
+from sag_app.config import build, to_dict
 from sag_app.errors import ConfigError
 from sag_app.scenario import Scenario, Task, load_scenario, resolve_path, scenario_names
 
@@ -28,7 +28,9 @@ def test_every_shipped_scenario_loads() -> None:
 
 def test_unknown_key_names_file_and_key(tmp_path: Path) -> None:
     path = _write(tmp_path, "[sim]\nduraton_s = 3\n")
-    with pytest.raises(ConfigError, match=r"bad\.toml: key 'sim\.duraton_s': unknown key.*duration_s"):
+    with pytest.raises(
+        ConfigError, match=r"bad\.toml: key 'sim\.duraton_s': unknown key.*duration_s"
+    ):
         load_scenario(str(path))
 
 

@@ -1,4 +1,4 @@
-"""The eye-in-hand RGB-D camera as a sim handler: renders at its own rate, keeps the latest frame."""
+"""The eye-in-hand RGB-D camera as a sim handler: renders at its rate, keeps the latest frame."""
 
 from __future__ import annotations
 
@@ -31,9 +31,7 @@ class CameraSensor(Handler):
 
     def open(self, sim: Simulation) -> None:
         """Create the renderer on the sim thread."""
-        self._renderer = EyeInHandRenderer(
-            sim.model, CAMERA, self.params.width, self.params.height
-        )
+        self._renderer = EyeInHandRenderer(sim.model, CAMERA, self.params.width, self.params.height)
         self._period_ticks = max(1, round(1.0 / (self.params.rate_hz * sim.dt)))
 
     def after_step(self, sim: Simulation) -> None:

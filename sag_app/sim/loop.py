@@ -113,12 +113,12 @@ class Simulation:
     def close(self) -> None:
         """Close consumers and handlers; every one is closed even if one fails."""
         errors: list[BaseException] = []
-        for closable in [*self.consumers, *self.handlers]:
+        closers = [c.stop for c in self.consumers] + [
+            lambda h=h: h.close(self) for h in self.handlers
+        ]
+        for close in closers:
             try:
-                if isinstance(closable, ConsumerPort):
-                    closable.stop()
-                else:
-                    closable.close(self)
+                close()
             except Exception as exc:  # noqa: BLE001 - collected and re-raised below
                 errors.append(exc)
         if errors:

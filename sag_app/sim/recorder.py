@@ -106,6 +106,8 @@ class RerunRecorder(Handler):
             ".jpg", rgb[:, :, ::-1], [cv2.IMWRITE_JPEG_QUALITY, self.params.jpeg_quality]
         )
         if ok:
-            self.rec.log("camera/rgb", rr.EncodedImage(contents=jpeg.tobytes(), media_type="image/jpeg"))
+            self.rec.log(
+                "camera/rgb", rr.EncodedImage(contents=jpeg.tobytes(), media_type="image/jpeg")
+            )
         depth_mm = np.clip(depth[::2, ::2] * 1000.0, 0, 65535).astype(np.uint16)
         self.rec.log("camera/depth", rr.DepthImage(depth_mm, meter=1000.0))

@@ -27,6 +27,7 @@ def build_world(world: WorldParams, timestep_s: float) -> mujoco.MjModel:
     """
     spec = mujoco.MjSpec.from_file(str(SCENE_XML))
     spec.option.timestep = timestep_s
+    spec.visual.quality.offsamples = 0  # no multisampling: ~1.5x faster software rendering
     _set_floor_friction(spec, world.floor_friction)
     if world.stool.enabled:
         _add_stool(spec, world.stool.pos, world.stool.height)
@@ -46,9 +47,19 @@ def _set_floor_friction(spec: mujoco.MjSpec, friction: float) -> None:
 
 
 def _attach(spec: mujoco.MjSpec, path: Path, body: str, pos: tuple[float, float, float]) -> None:
-    child = mujoco.MjSpec.from_file(str(path))
+    _attach_body(spec, mujoco.MjSpec.from_file(str(path)), body, pos)
+
+
+def _attach_body(
+    spec: mujoco.MjSpec, child: mujoco.MjSpec, body: str, pos: tuple[float, float, float]
+) -> None:
+    """Attach a prop's body at ``pos`` keeping its element names (bottle, bottle_body, ...)."""
+    prefix = f"__{body}__"
     frame = spec.worldbody.add_frame(pos=list(pos))
-    frame.attach_body(child.body(body), "", "")
+    frame.attach_body(child.body(body), prefix, "")
+    for element in (*spec.bodies, *spec.geoms, *spec.joints, *spec.sites):
+        if element.name.startswith(prefix):
+            element.name = element.name[len(prefix) :]
 
 
 def _add_stool(spec: mujoco.MjSpec, xy: tuple[float, float], height: float) -> None:
@@ -57,5 +68,4 @@ def _add_stool(spec: mujoco.MjSpec, xy: tuple[float, float], height: float) -> N
     child.geom("stool_seat").pos = [0, 0, height - STOOL_SEAT_HALF]
     child.geom("stool_post").size[1] = post_half
     child.geom("stool_post").pos = [0, 0, post_half]
-    frame = spec.worldbody.add_frame(pos=[xy[0], xy[1], 0.0])
-    frame.attach_body(child.body("stool"), "", "")
+    _attach_body(spec, child, "stool", (xy[0], xy[1], 0.0))

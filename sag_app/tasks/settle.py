@@ -26,11 +26,12 @@ class JointPostureHold:
         self._q_idx = np.concatenate([index.leg_q.ravel(), index.arm_q])
         self._v_idx = np.concatenate([index.leg_v.ravel(), index.arm_v])
         self._cmd_idx = np.concatenate([self._legs, self._arm])
-        self._q0 = ctx.robot.home_q()[self._q_idx]
+        self._q0 = ctx.robot.q_home[self._q_idx]
         self._kp, self._kd = params.kp, params.damping
-        self._limit = ctx.robot.torque_limits()[self._cmd_idx]
+        ctrlrange = ctx.robot.mj.actuator_ctrlrange[index.actuators]
+        self._limit = np.abs(ctrlrange).max(axis=1)[self._cmd_idx]
         self._cmd = np.zeros(N_COMMANDS)
-        self._cmd[list(CMD_GRIPPER)] = ctx.robot.finger_open_position()
+        self._cmd[list(CMD_GRIPPER)] = ctx.robot.ctrl_home[list(CMD_GRIPPER)]
 
     def compute(self, state: RobotState, refs: References) -> np.ndarray:
         """Posture springs and dampers."""
