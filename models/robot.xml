@@ -212,17 +212,20 @@
                           <geom class="finger" type="box" size="0.011 0.005 0.035" pos="0 -0.013 0.035"/>
                           <geom name="pad_right" class="pad" pos="0 -0.004 0.04"/>
                         </body>
-                        <!-- ====== D435i-like camera, 6.5 cm off the gripper axis along flange +x.
-                             Body axes: x = flange y, y = flange x, z = -flange z.  MuJoCo camera
-                             convention: looks along its local -z (= approach direction), +y is
-                             image up (= flange +x, towards the camera side), +x is image right.
-                             The site "camera" has exactly the camera pose (pinocchio frame). -->
+                        <!-- ====== D435i-like camera, 5.75 cm off the gripper axis along flange +x.
+                             Camera axes in the flange frame: x = flange y, y = flange x,
+                             z = -flange z. MuJoCo camera convention: it looks along its local -z
+                             (= the approach direction), +y is image up (= flange +x, the camera
+                             side), +x is image right. The site "camera" has exactly the camera
+                             pose (pinocchio makes frames from sites, not cameras). Camera and site
+                             sit in this body, not in camera_d435i: pinocchio 4.1 misplaces sites of
+                             a fixed body nested in another fixed body. -->
+                        <camera name="eye_in_hand" pos="0.0575 0 0.0435" quat="0 0.707107 0.707107 0"
+                                fovy="42.5" resolution="640 480"/>
+                        <site name="camera" pos="0.0575 0 0.0435" quat="0 0.707107 0.707107 0" size="0.005"/>
                         <body name="camera_d435i" pos="0.0575 0 0.03" quat="0 0.707107 0.707107 0">
                           <inertial pos="0 0 0" mass="0.072" diaginertia="7.5e-06 5.0e-05 5.0e-05"/>
                           <geom type="box" size="0.045 0.0125 0.0125" rgba="0.1 0.1 0.12 1" group="1"/>
-                          <camera name="eye_in_hand" pos="0 0 -0.0135" quat="1 0 0 0" fovy="42.5"
-                                  resolution="640 480"/>
-                          <site name="camera" pos="0 0 -0.0135" quat="1 0 0 0" size="0.005"/>
                         </body>
                       </body>
                     </body>

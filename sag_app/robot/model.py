@@ -10,7 +10,10 @@ Conventions of the two free joints (converted by :meth:`RobotModel.mj_to_pin`):
 * pinocchio ``q``: ``[p (3), quat xyzw (4)]``; ``v``: ``[v_local (3), omega_local (3)]``.
 
 So ``qvel = T v`` with ``T = blockdiag(R_wb, I)``: mass matrices map as ``M_pin = T^T M_mj T``,
-generalised forces as ``f_pin = T^T f_mj`` and Jacobians as ``J_pin = J_mj T``.
+generalised forces as ``f_pin = T^T f_mj`` and Jacobians as ``J_pin = J_mj T``. Because ``T``
+depends on the base orientation, accelerations differ by more than ``T``:
+``qacc = T a + [R_wb (omega_b x v_b); 0]``, hence ``h_pin = T^T (qfrc_bias + M_mj dT/dt v)``
+(tested in ``tests/test_pin_vs_mujoco.py``).
 """
 
 from __future__ import annotations
