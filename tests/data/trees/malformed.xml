@@ -1,0 +1,7 @@
+<root BTCPP_format="4">
+  <BehaviorTree ID="Main">
+    <Sequence>
+      <AlwaysSuccess>
+    </Sequence>
+  </BehaviorTree>
+</root>
