@@ -277,3 +277,24 @@ def test_detector_time_per_frame(scene: Scene) -> None:
     log.info("detector: %.2f ms per 640x480 frame", ms)
     assert det.visible
     assert ms < 33.0  # must fit the 30 Hz camera period
+
+
+def test_renderer_matches_mujoco_renderer_and_restores_the_model(scene: Scene) -> None:
+    """Single-pass colour + depth equals mujoco.Renderer's two passes (no multisampling)."""
+    scene.place(bottle=np.array([1.0, 0.2, 0.15]))
+    frame = scene.frame()
+    assert scene.model.vis.quality.offsamples == 4  # MuJoCo's default, untouched
+    scene.model.vis.quality.offsamples = 0
+    ref = mujoco.Renderer(scene.model, H, W)
+    scene.model.vis.quality.offsamples = 4
+    try:
+        for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION):
+            ref.scene.flags[flag] = False
+        ref.update_scene(scene.data, camera="eye")
+        rgb = ref.render()
+        ref.enable_depth_rendering()
+        depth = ref.render()
+    finally:
+        ref.close()
+    np.testing.assert_array_equal(frame.rgb, rgb)
+    np.testing.assert_allclose(frame.depth, depth, atol=1e-6)

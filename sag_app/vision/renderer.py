@@ -14,6 +14,8 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+from numpy.typing import NDArray  # noqa: E402
 
 from sag_app.errors import ConfigError  # noqa: E402
 from sag_app.vision.camera_model import (  # noqa: E402
@@ -25,11 +27,17 @@ from sag_app.vision.camera_model import (  # noqa: E402
 
 
 class EyeInHandRenderer:
-    """Renders RGB and metric depth from one MuJoCo camera, shadows and reflections off.
+    """Renders RGB and metric depth of one MuJoCo camera in a single GL pass.
 
-    Each :meth:`render` makes two GL passes (colour, then depth) from the same scene update.
-    MuJoCo's renderer converts the depth buffer to z-distance in metres using the model's
-    ``znear``/``zfar`` (relative to ``stat.extent``); pixels seeing nothing hold the far plane.
+    Built on MuJoCo's low-level API rather than ``mujoco.Renderer``, which renders the scene
+    twice for colour and depth: here one ``mjr_render`` is read back as colour and depth
+    together. Shadows, reflections and the skybox are off, and multisampling is off by default
+    (the off-screen buffer is created with ``multisamples`` samples): on the software GL of a
+    headless machine (Mesa llvmpipe) each of these costs milliseconds per frame.
+
+    Depth is the z-distance along the optical axis in metres, recovered from MuJoCo's
+    reversed-Z depth buffer with the near/far planes ``vis.map.znear/zfar * stat.extent``
+    (the same conversion as ``mujoco.Renderer``); pixels seeing nothing hold the far distance.
 
     Args:
         model: the MuJoCo model; its ``<visual><global offwidth offheight>`` must be at least
@@ -37,26 +45,62 @@ class EyeInHandRenderer:
         camera_name: name of the camera (``sag_app.robot.names.CAMERA`` for the robot).
         width: image width [px].
         height: image height [px].
+        multisamples: anti-aliasing samples of the off-screen buffer (0 = none, MuJoCo's
+            default is 4). The model's ``vis.quality.offsamples`` is restored afterwards.
 
     Raises:
         ModelError: unknown camera.
         ConfigError: the image is larger than the model's off-screen buffer.
     """
 
-    def __init__(self, model: mujoco.MjModel, camera_name: str, width: int, height: int) -> None:
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        camera_name: str,
+        width: int,
+        height: int,
+        multisamples: int = 0,
+    ) -> None:
         off_w, off_h = int(model.vis.global_.offwidth), int(model.vis.global_.offheight)
         if width > off_w or height > off_h:
             raise ConfigError(
                 f"render size {width}x{height} exceeds the model's off-screen buffer "
                 f"{off_w}x{off_h}; raise <visual><global offwidth/offheight> in the MJCF"
             )
+        self._model = model
         self._cam_id = camera_id(model, camera_name)
         self.intrinsics = Intrinsics.from_mujoco(model, camera_name, width, height)
-        self._renderer = mujoco.Renderer(model, height=height, width=width)
-        flags = self._renderer.scene.flags
-        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
-        flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
-        flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = False
+        self._rect = mujoco.MjrRect(0, 0, width, height)
+        self._camera = mujoco.MjvCamera()
+        self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
+        self._camera.fixedcamid = self._cam_id
+        self._option = mujoco.MjvOption()
+        self._scene = mujoco.MjvScene(model, maxgeom=max(1000, 2 * model.ngeom))
+        for flag in (
+            mujoco.mjtRndFlag.mjRND_SHADOW,
+            mujoco.mjtRndFlag.mjRND_REFLECTION,
+            mujoco.mjtRndFlag.mjRND_SKYBOX,
+        ):
+            self._scene.flags[flag] = False
+        self._gl = mujoco.GLContext(off_w, off_h)
+        self._gl.make_current()
+        self._context = self._make_context(model, multisamples)
+        self._rgb_raw = np.empty((height, width, 3), np.uint8)
+        self._depth_raw = np.empty((height, width), np.float32)
+        self._depth_64 = np.empty((height, width), np.float64)
+
+    @staticmethod
+    def _make_context(model: mujoco.MjModel, multisamples: int) -> mujoco.MjrContext:
+        """Off-screen MjrContext with ``multisamples`` samples, reversed-Z depth read-back."""
+        saved = int(model.vis.quality.offsamples)
+        model.vis.quality.offsamples = multisamples
+        try:
+            context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
+        finally:
+            model.vis.quality.offsamples = saved
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, context)
+        context.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
+        return context
 
     def render(self, data: mujoco.MjData) -> RgbdFrame:
         """Render the current state of ``data`` (kinematics must be up to date).
@@ -67,22 +111,44 @@ class EyeInHandRenderer:
         Returns:
             A fresh :class:`RgbdFrame` (its arrays are read-only and not reused).
         """
-        r = self._renderer
-        r.update_scene(data, camera=self._cam_id)
-        r.disable_depth_rendering()
-        rgb = r.render()
-        r.enable_depth_rendering()
-        depth = r.render()
-        r.disable_depth_rendering()
+        self._gl.make_current()
+        mujoco.mjv_updateScene(
+            self._model,
+            data,
+            self._option,
+            None,
+            self._camera,
+            mujoco.mjtCatBit.mjCAT_ALL,
+            self._scene,
+        )
+        mujoco.mjr_render(self._rect, self._scene, self._context)
+        mujoco.mjr_readPixels(self._rgb_raw, self._depth_raw, self._rect, self._context)
+        rgb = np.ascontiguousarray(self._rgb_raw[::-1])  # GL rows start at the bottom
+        depth = self._metric_depth()
         rgb.flags.writeable = False
         depth.flags.writeable = False
         cam = self._cam_id
         p_wc, R_wc = optical_pose_from_mujoco(data.cam_xpos[cam], data.cam_xmat[cam])
         return RgbdFrame(float(data.time), rgb, depth, self.intrinsics, p_wc, R_wc)
 
+    def _metric_depth(self) -> NDArray[np.float32]:
+        """Reversed-Z window depth in [0, 1] → z-distance [m], flipped to row 0 at the top."""
+        extent = self._model.stat.extent
+        near = np.float32(self._model.vis.map.znear * extent)
+        far = np.float32(self._model.vis.map.zfar * extent)
+        # glFrustum's coefficients in float32 (as GL computes them), mapped to reversed Z
+        c = np.float32(-0.5) * (-(far + near) / (far - near)) - np.float32(0.5)
+        d = np.float32(-0.5) * (-(np.float32(2) * far * near) / (far - near))
+        np.add(self._depth_raw, np.float64(c), out=self._depth_64)
+        np.divide(np.float64(d), self._depth_64, out=self._depth_64)
+        return self._depth_64[::-1].astype(np.float32)
+
     def close(self) -> None:
-        """Release the GL context."""
-        self._renderer.close()
+        """Release the GL resources (idempotent)."""
+        if self._gl is not None:
+            self._context.free()
+            self._gl.free()
+            self._gl = None
 
     def __enter__(self) -> EyeInHandRenderer:
         return self
