@@ -5,7 +5,9 @@
   sag_app.robot.model.RobotModel.set_home(data), which writes by name.
 -->
 <mujoco model="sag_scene">
-  <option timestep="0.001" integrator="implicitfast" cone="elliptic"/>
+  <!-- elliptic cone + impratio 10: friction grasps hold without the slow creep of soft contacts
+       (a 0.52 kg bottle held by 2 x 40 N slipped ~7 mm/s with impratio 1, < 0.5 mm/s with 10) -->
+  <option timestep="0.001" integrator="implicitfast" cone="elliptic" impratio="10"/>
   <visual>
     <global offwidth="1280" offheight="960"/>
     <quality shadowsize="0"/>
