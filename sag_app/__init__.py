@@ -1,4 +1,4 @@
-"""sag: Search-Approach-Grasp on a quadruped manipulator with kinematically-decoupled impedance control."""
+"""sag: Search-Approach-Grasp on a quadruped manipulator, kinematically-decoupled impedance."""
 
 import os as _os
 

@@ -37,13 +37,13 @@ from sag_app.sim.monitor import FallMonitor  # noqa: E402
 from sag_app.sim.recorder import RerunRecorder, StateHasher  # noqa: E402
 from sag_app.sim.runner import ProgressFn, RunTiming, SimRunner  # noqa: E402
 from sag_app.sim.world import build_world  # noqa: E402
-from sag_app.tasks import settle  # noqa: E402
+from sag_app.tasks import locomotion, settle  # noqa: E402
 from sag_app.tasks.base import TaskContext, TaskParts  # noqa: E402
 
 log = logging.getLogger(__name__)
 
 TaskBuilder = Callable[[TaskContext], TaskParts]
-TASKS: dict[Task, TaskBuilder] = {Task.SETTLE: settle.build}
+TASKS: dict[Task, TaskBuilder] = {Task.SETTLE: settle.build, Task.LOCOMOTION: locomotion.build}
 
 
 @dataclass(frozen=True)
@@ -133,7 +133,7 @@ def collect_metrics(run: Run, timing: RunTiming) -> dict[str, Any]:
         "camera_frames": run.camera.n_frames if run.camera else 0,
     }
     metrics.update(run.falls.metrics())
-    metrics.update(run.parts.metrics())
+    metrics.update(run.parts.metrics(metrics))
     metrics["state_hash"] = run.hasher.hexdigest
     return metrics
 

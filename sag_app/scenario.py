@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from sag_app.config import apply_overrides, build, load_toml, param
+from sag_app.control.locomotion_params import LocomotionParams
 from sag_app.errors import ConfigError
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
@@ -22,7 +23,8 @@ SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 class Task(enum.Enum):
     """What drives the robot in a scenario."""
 
-    SETTLE = "settle"  # joint damping only: the robot settles onto the floor
+    SETTLE = "settle"  # joint posture springs only: the robot settles onto the floor
+    LOCOMOTION = "locomotion"  # base follows a schedule of references, arm holds or swings
 
 
 @dataclass(frozen=True)
@@ -114,6 +116,52 @@ class SettleParams:
 
 
 @dataclass(frozen=True)
+class BaseSegment:
+    """From ``t_s`` on, the base reference is this (locomotion scenarios)."""
+
+    t_s: float = param(0.0, lo=0.0, doc="start time of the entry [s]")
+    gait: str = param("stand", doc="'stand' or 'trot'")
+    v_forward: float = param(0.0, lo=-1.5, hi=1.5, doc="[m/s]")
+    v_lateral: float = param(0.0, lo=-1.0, hi=1.0, doc="[m/s]")
+    yaw_rate: float = param(0.0, lo=-2.0, hi=2.0, doc="[rad/s]")
+    heading: float | None = param(None, lo=-7.0, hi=7.0, doc="absolute yaw target [rad]")
+    height: float | None = param(None, lo=0.3, hi=0.7, doc="base height; none = home [m]")
+    pitch: float = param(0.0, lo=-0.5, hi=0.5, doc="base pitch, + nose down [rad]")
+
+    def __post_init__(self) -> None:
+        if self.gait not in ("stand", "trot"):
+            raise ConfigError(f"gait {self.gait!r} is not one of ['stand', 'trot']")
+
+
+@dataclass(frozen=True)
+class ArmMotionParams:
+    """Arm joint posture hold around home, plus an optional scripted sinusoid (locomotion)."""
+
+    kp: float = param(60.0, lo=0.0, hi=2000.0, doc="joint stiffness [N m/rad]")
+    kd: float = param(6.0, lo=0.0, hi=200.0, doc="joint damping [N m s/rad]")
+    t_start_s: float = param(1e9, lo=0.0, doc="start of the sinusoid [s] (default never)")
+    frequency_hz: float = param(0.25, lo=0.0, hi=5.0, doc="[Hz]")
+    amplitude_rad: tuple[float, float, float, float, float, float, float] = param(
+        (0.0,) * 7, lo=-3.0, hi=3.0, doc="per joint J1..J7 [rad]"
+    )
+
+
+@dataclass(frozen=True)
+class LocomotionGoals:
+    """Windows and thresholds of the locomotion metrics; ``success`` = all thresholds hold."""
+
+    settle_s: float = param(1.0, lo=0.0, doc="ignore the start for height/attitude [s]")
+    window_s: tuple[float, float] = param((0.0, 1e9), lo=0.0, doc="velocity window [s]")
+    height_m: float | None = param(None, lo=0.3, hi=0.7, doc="commanded height; none = home")
+    final_heading_deg: float | None = param(None, lo=-360.0, hi=360.0, doc="yaw target [deg]")
+    max_height_rms_err_m: float = param(0.01, lo=0.0)
+    max_roll_pitch_deg: float = param(3.0, lo=0.0)
+    max_xy_drift_m: float = param(1e9, lo=0.0)
+    max_vel_err_ratio: float = param(0.1, lo=0.0)
+    max_yaw_err_deg: float = param(5.0, lo=0.0)
+
+
+@dataclass(frozen=True)
 class Scenario:
     """One scenario, as loaded from its TOML file (+ CLI overrides)."""
 
@@ -127,6 +175,10 @@ class Scenario:
     world: WorldParams = param(WorldParams())
     disturbances: tuple[ForceWindow, ...] = param(())
     settle: SettleParams = param(SettleParams())
+    locomotion: LocomotionParams = param(LocomotionParams())
+    base_schedule: tuple[BaseSegment, ...] = param(())
+    arm_motion: ArmMotionParams = param(ArmMotionParams())
+    goals: LocomotionGoals = param(LocomotionGoals())
 
 
 def scenario_names(directory: Path = SCENARIO_DIR) -> list[str]:

@@ -17,9 +17,9 @@ class RobotState:
     Configuration and velocity are in pinocchio's conventions for the model built from
     ``models/robot.xml`` (free flyer first):
 
-    * ``q`` (nq,): ``[p_wb (3) [m], quat_wb xyzw (4), joints...]`` with the joints in pinocchio order;
-    * ``v`` (nv,): ``[v_b (3) [m/s], omega_b (3) [rad/s], joint rates...]`` with the base twist
-      expressed in the base (LOCAL) frame, as pinocchio's free flyer wants it.
+    * ``q`` (nq,): ``[p_wb (3) [m], quat_wb xyzw (4), joints...]``, joints in pinocchio order;
+    * ``v`` (nv,): ``[v_b (3) [m/s], omega_b (3) [rad/s], joint rates...]`` with the base
+      twist expressed in the base (LOCAL) frame, as pinocchio's free flyer wants it.
 
     Attributes:
         t: simulation time [s].

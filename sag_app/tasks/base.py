@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import mujoco
@@ -34,7 +35,8 @@ class TaskParts:
     controller: Controller
     handlers: list[Handler] = field(default_factory=list)
     consumers: list[ConsumerPort] = field(default_factory=list)
+    score: Callable[[Mapping[str, object]], dict[str, object]] | None = None
 
-    def metrics(self) -> dict[str, object]:
-        """Task metrics; ``success`` is None for a scenario without a goal."""
-        return {"success": None}
+    def metrics(self, common: Mapping[str, object]) -> dict[str, object]:
+        """Task metrics given the common ones (``fell``, ...); ``success`` None without a goal."""
+        return {"success": None} if self.score is None else self.score(common)
