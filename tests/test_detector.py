@@ -6,6 +6,7 @@ import logging
 import os
 import time
 from collections.abc import Iterator
+from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -15,6 +16,7 @@ import pytest  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
 from sag_app.errors import ConfigError, ModelError  # noqa: E402
+from sag_app.robot import names  # noqa: E402
 from sag_app.vision.camera_model import (  # noqa: E402
     R_MJCAM_OPT,
     Intrinsics,
@@ -31,6 +33,7 @@ from sag_app.vision.renderer import EyeInHandRenderer  # noqa: E402
 FloatArray = NDArray[np.float64]
 log = logging.getLogger(__name__)
 
+MODELS = Path(__file__).resolve().parents[1] / "models"
 W, H, FOVY = 640, 480, 42.5
 RADIUS, HALF_HEIGHT = 0.035, 0.1175  # the bottle: Ø 7 cm x 23.5 cm
 
@@ -298,3 +301,23 @@ def test_renderer_matches_mujoco_renderer_and_restores_the_model(scene: Scene) -
         ref.close()
     np.testing.assert_array_equal(frame.rgb, rgb)
     np.testing.assert_allclose(frame.depth, depth, atol=1e-6)
+
+
+def test_robot_camera_contract() -> None:
+    """models/scene.xml: the eye-in-hand camera, its site, fovy and an upright image at home."""
+    model = mujoco.MjModel.from_xml_path(str(MODELS / "scene.xml"))
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    mujoco.mj_forward(model, data)
+    with EyeInHandRenderer(model, names.CAMERA, W, H) as renderer:
+        frame = renderer.render(data)
+    assert renderer.intrinsics.fy == pytest.approx(Intrinsics.from_fovy(FOVY, W, H).fy, rel=0.02)
+    site = model.site(names.SITE_CAMERA).id
+    np.testing.assert_allclose(data.site_xpos[site], frame.p_wc, atol=1e-9)
+    np.testing.assert_allclose(
+        data.site_xmat[site].reshape(3, 3) @ R_MJCAM_OPT, frame.R_wc, atol=1e-9
+    )
+    # upright: the optical y axis (image down) points down in the world; the floor is nearer
+    # at the bottom of the image than at the top
+    assert frame.R_wc[2, 1] < 0.0
+    assert np.median(frame.depth[-20:]) < np.median(frame.depth[H // 2 : H // 2 + 20])

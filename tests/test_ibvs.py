@@ -246,6 +246,9 @@ def test_wrist_joint_rates_realise_the_twist_on_a_six_dof_chain() -> None:
     v_opt = R_wc.T @ fd_p
     w_opt = so3_log(R_wc.T @ R_p @ R_m.T @ R_wc) / 2e-6
     np.testing.assert_allclose(np.concatenate([v_opt, w_opt]), xi, rtol=1e-5, atol=1e-6)
+    # eq. 13 read literally with R^T (the paper's "R_cb from base to camera") does not
+    qdot_t = wrist_joint_rates(chain.jacobian(q), R_wc.T, xi)
+    assert np.linalg.norm(chain.jacobian(q) @ qdot_t - np.kron(np.eye(2), R_wc) @ xi) > 0.1
 
 
 def run_wrist_loop(

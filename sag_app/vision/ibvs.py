@@ -48,7 +48,9 @@ def interaction_matrix(x: float, y: float, Z: float, out: FloatArray | None = No
     Args:
         x: normalised image coordinate X/Z [-].
         y: normalised image coordinate Y/Z [-].
-        Z: depth of the point along the optical axis [m], > 0.
+        Z: depth of the point, its optical-frame z coordinate [m], > 0 (the paper calls it
+            "the 3D distance"; the law needs the z coordinate, which is what the depth image
+            gives).
         out: optional (2, 6) array to write into.
 
     Returns:
@@ -102,6 +104,10 @@ def stacked_interaction_matrix(
 
 def features(detection: Detection, R_cb: FloatArray) -> FloatArray:
     """Feature error ``e_s = [x, y, (R_cb)_zx]`` (eq. 11; the goal ``s*`` is 0).
+
+    ``R_cb`` comes from the measured poses at the frame's render time,
+    ``R_cb = R_wb^T @ frame.R_wc``, so the roll feature keeps the camera x axis horizontal in
+    the *base* frame, as the paper wants, even when the trunk rolls.
 
     Raises:
         IbvsError: the detection is not visible (callers check ``detection.visible`` first).

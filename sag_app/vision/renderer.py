@@ -17,7 +17,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
-from sag_app.errors import ConfigError  # noqa: E402
+from sag_app.errors import ConfigError, SagError  # noqa: E402
 from sag_app.vision.camera_model import (  # noqa: E402
     Intrinsics,
     RgbdFrame,
@@ -111,6 +111,8 @@ class EyeInHandRenderer:
         Returns:
             A fresh :class:`RgbdFrame` (its arrays are read-only and not reused).
         """
+        if self._gl is None:
+            raise SagError("EyeInHandRenderer.render() after close()")
         self._gl.make_current()
         mujoco.mjv_updateScene(
             self._model,
