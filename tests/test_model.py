@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from xml.etree import ElementTree
 
 import mujoco
 import numpy as np
@@ -35,6 +36,15 @@ def test_total_mass_matches_the_paper(robot: RobotModel) -> None:
 def test_scene_and_robot_paths_exist() -> None:
     assert ROBOT_XML.is_file() and SCENE_XML.is_file()
     assert ROBOT_XML.parent == SCENE_XML.parent
+
+
+def test_robot_file_is_self_contained_for_pinocchio() -> None:
+    """pinocchio's MJCF parser: no <include>, no <frame>, every body with an <inertial>."""
+    root = ElementTree.parse(ROBOT_XML).getroot()
+    assert root.find(".//include") is None and root.find(".//frame") is None
+    bodies = root.findall(".//worldbody//body")
+    assert len(bodies) > 20
+    assert all(body.find("inertial") is not None for body in bodies)
 
 
 def test_actuators_in_the_contract_order(robot: RobotModel) -> None:
@@ -156,6 +166,52 @@ def test_camera_at_home_looks_ahead_and_sees_past_the_fingers(robot: RobotModel)
     for pad in ix.pad_geoms:
         p_c = r_wc.T @ (data.geom_xpos[pad] - data.cam_xpos[ix.camera])
         assert abs(np.arctan2(p_c[1], -p_c[2])) > half_fovy  # pads outside the image
+
+
+def _hold_home(robot: RobotModel, data: mujoco.MjData, dyn: RobotDynamics, gripper: float) -> None:
+    """One tick of joint PD at the home angles (+ arm gravity) and a gripper target [m]."""
+    ix = robot.index
+    acts = np.concatenate([ix.leg_act.ravel(), ix.arm_act])
+    v_idx = np.concatenate([ix.leg_v.ravel(), ix.arm_v])
+    q, v = robot.mj_to_pin(data.qpos, data.qvel)
+    dyn.update(q, v)
+    q_idx = np.concatenate([ix.leg_q.ravel(), ix.arm_q])
+    kp = np.r_[np.full(12, 3000.0), np.full(4, 300.0), np.full(3, 50.0)]  # [N m/rad]
+    kd = np.r_[np.full(12, 100.0), np.full(4, 20.0), np.full(3, 2.0)]  # [N m s/rad]
+    tau = kp * (robot.q_home[q_idx] - q[q_idx]) - kd * v[v_idx]
+    tau[12:] += dyn.g[ix.arm_v]
+    data.ctrl[acts] = tau
+    data.ctrl[ix.gripper_act] = gripper
+
+
+def test_closed_fingers_hold_a_bottle_by_friction() -> None:
+    """A 0.52 kg, 7 cm bottle put between the open pads at home is held after closing."""
+    spec = mujoco.MjSpec.from_file(str(SCENE_XML))
+    body = spec.worldbody.add_body(name="test_bottle")
+    body.add_freejoint(name="test_bottle")
+    body.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.035, 0.1175, 0], mass=0.52)
+    robot = load_robot(spec.compile())
+    m, ix = robot.mj, robot.index
+    data = mujoco.MjData(m)
+    robot.set_home(data)
+    adr = m.joint("test_bottle").qposadr[0]
+    data.qpos[adr : adr + 3] = data.site_xpos[ix.site_ee]
+    mujoco.mj_forward(m, data)
+    dyn = RobotDynamics(robot)
+    for _ in range(1500):
+        _hold_home(robot, data, dyn, gripper=0.0)
+        mujoco.mj_step(m, data)
+    offset_after_close = data.qpos[adr : adr + 3] - data.site_xpos[ix.site_ee]
+    for _ in range(1000):
+        _hold_home(robot, data, dyn, gripper=0.0)
+        mujoco.mj_step(m, data)
+    offset = data.qpos[adr : adr + 3] - data.site_xpos[ix.site_ee]
+    assert np.linalg.norm(offset_after_close) < 0.03
+    assert np.linalg.norm(offset - offset_after_close) < 0.002  # no creep in 1 s [m]
+    bottle_geom = m.body("test_bottle").geomadr[0]
+    pairs = {(int(c.geom1), int(c.geom2)) for c in data.contact[: data.ncon]}
+    for pad in ix.pad_geoms:
+        assert (int(pad), bottle_geom) in pairs or (bottle_geom, int(pad)) in pairs
 
 
 def test_site_jacobian_matches_finite_differences(robot: RobotModel) -> None:
