@@ -20,14 +20,14 @@ from sag_app.tree.reference_owner import OwnershipError, ReferenceOwner, Referen
 from sag_app.tree.registry import Registry
 from sag_app.tree.scripted import Event, Journal, scripted_registry
 
-S, F, R, I = Status.SUCCESS, Status.FAILURE, Status.RUNNING, Status.INVALID
+S, F, R, INV = Status.SUCCESS, Status.FAILURE, Status.RUNNING, Status.INVALID
 TICK_S = 0.02  # the tree ticks every 20 ms of simulation time
 BASE = ReferencePart.BASE
 LETTER = {"S": S, "F": F, "R": R}
 
 
 class Drive(py_trees.behaviour.Behaviour):
-    """Stub action that drives the base forward; stops it when halted (if careful: if it owns it)."""
+    """Stub action driving the base forward; when halted it stops it (careful: if it owns it)."""
 
     def __init__(self, name: str, v_forward: float, careful: bool = True) -> None:
         super().__init__(name=name)
@@ -136,8 +136,8 @@ def test_reactive_sequence_reticks_its_condition_and_halts_the_action_on_failure
     assert h.tick() == {"rs": R, "visible": S, "track": R}
     assert h.events() == [("track", "update")]  # not re-initialised
     _set_flag("/visible", False)
-    assert h.tick() == {"rs": F, "visible": F, "track": I}
-    assert h.journal == [Event("track", "terminate", I)]
+    assert h.tick() == {"rs": F, "visible": F, "track": INV}
+    assert h.journal == [Event("track", "terminate", INV)]
     _set_flag("/visible", True)
     assert h.tick() == {"rs": R, "visible": S, "track": R}
     assert h.events() == [("track", "initialise"), ("track", "update")]
@@ -149,7 +149,7 @@ def test_fallback_with_memory_resumes_the_running_child() -> None:
         '<Scripted name="b" script="R,S"/></Fallback>'
     )
     assert h.tick() == {"fb": R, "a": F, "b": R}
-    assert h.tick() == {"fb": S, "a": I, "b": S}  # a is not re-ticked, only cleared
+    assert h.tick() == {"fb": S, "a": INV, "b": S}  # a is not re-ticked, only cleared
     assert ("a", "update") not in h.events()
 
 
@@ -165,8 +165,8 @@ REACTIVE_MISSION = (
 def test_reactive_fallback_switches_branches_both_ways() -> None:
     h = Harness(REACTIVE_MISSION)
     _set_flag("/visible", False)
-    lost = {"mission": R, "branch": F, "visible": F, "approach": I, "search": R}
-    seen = {"mission": R, "branch": R, "visible": S, "approach": R, "search": I}
+    lost = {"mission": R, "branch": F, "visible": F, "approach": INV, "search": R}
+    seen = {"mission": R, "branch": R, "visible": S, "approach": R, "search": INV}
     assert h.tick() == lost
     assert h.tick() == lost
     _set_flag("/visible", True)
@@ -198,7 +198,7 @@ def test_parallel_success_count_one_halts_the_others() -> None:
     )
     assert h.tick() == {"par": R, "a": R, "b": R}
     assert h.tick() == {"par": R, "a": R, "b": R}
-    assert h.tick() == {"par": S, "a": S, "b": I}
+    assert h.tick() == {"par": S, "a": S, "b": INV}
     # decided right after a, before b's turn; then the running b is halted
     assert h.events() == [("a", "update"), ("a", "terminate"), ("b", "terminate")]
 
@@ -221,7 +221,7 @@ def test_parallel_default_fails_on_the_first_failure() -> None:
         '<Scripted name="b" script="R,F"/></Parallel>'
     )
     assert h.tick() == {"par": R, "a": R, "b": R}
-    assert h.tick() == {"par": F, "a": I, "b": F}
+    assert h.tick() == {"par": F, "a": INV, "b": F}
 
 
 def test_parallel_fails_as_soon_as_success_is_impossible() -> None:
@@ -230,7 +230,7 @@ def test_parallel_fails_as_soon_as_success_is_impossible() -> None:
         '<Scripted name="a" script="F"/><Scripted name="b" script="F"/>'
         '<Scripted name="c" script="R"/></Parallel>'
     )
-    assert h.tick() == {"par": F, "a": F, "b": F, "c": I}
+    assert h.tick() == {"par": F, "a": F, "b": F, "c": INV}
     assert ("c", "update") not in h.events()
 
 
@@ -298,7 +298,7 @@ def test_timeout_halts_the_child_after_msec_of_sim_time() -> None:
     )
     for _ in range(5):  # t = 0, 20, 40, 60, 80 ms
         assert h.tick() == {"timeout": R, "leaf": R}
-    assert h.tick() == {"timeout": F, "leaf": I}  # t = 100 ms
+    assert h.tick() == {"timeout": F, "leaf": INV}  # t = 100 ms
     assert h.events() == [("leaf", "terminate")]
     assert h.tick() == {"timeout": R, "leaf": R}  # re-entry restarts the timer and the child
     assert h.events() == [("leaf", "initialise"), ("leaf", "update")]
@@ -323,8 +323,8 @@ def test_timeout_ignores_wall_time() -> None:
 
 def test_delay_waits_before_ticking_its_child() -> None:
     h = Harness('<Delay name="delay" delay_msec="40"><Scripted name="leaf" script="S"/></Delay>')
-    assert h.tick() == {"delay": R, "leaf": I}
-    assert h.tick() == {"delay": R, "leaf": I}
+    assert h.tick() == {"delay": R, "leaf": INV}
+    assert h.tick() == {"delay": R, "leaf": INV}
     assert h.tick() == {"delay": S, "leaf": S}  # t = 40 ms
 
 
@@ -333,7 +333,7 @@ def test_sleep_and_constant_leaves() -> None:
         '<Sequence name="seq"><Sleep name="sleep" msec="50"/><AlwaysSuccess name="ok"/>'
         '<ForceSuccess name="fs"><AlwaysFailure name="ko"/></ForceSuccess></Sequence>'
     )
-    waiting = {"seq": R, "sleep": R, "ok": I, "fs": I, "ko": I}
+    waiting = {"seq": R, "sleep": R, "ok": INV, "fs": INV, "ko": INV}
     assert [h.tick() for _ in range(3)] == [waiting] * 3  # t = 0, 20, 40 ms
     assert h.tick() == {"seq": S, "sleep": S, "ok": S, "fs": S, "ko": F}
 
@@ -379,7 +379,7 @@ def test_preempted_leaf_does_not_clobber_the_new_leafs_references() -> None:
     h.tick()
     assert h.refs.base.v_forward == 0.1
     _set_flag("/visible", True)
-    assert h.tick() == {"mission": R, "branch": R, "visible": S, "approach": R, "search": I}
+    assert h.tick() == {"mission": R, "branch": R, "visible": S, "approach": R, "search": INV}
     assert h.refs.base.v_forward == 0.5  # search's terminate() came after and left it alone
     assert h.refs.base.gait is GaitMode.TROT
     assert h.nodes["approach"].owner.owns(BASE)
@@ -411,7 +411,7 @@ def test_interrupting_the_tree_leaves_a_safe_reference() -> None:
     _set_flag("/visible", True)
     h.tick()
     h.root.stop(Status.INVALID)  # e.g. the mission is aborted
-    assert all(node.status == I for node in h.nodes.values())
+    assert all(node.status == INV for node in h.nodes.values())
     assert h.refs.base == BaseReference()  # the owner released with its fallback: stand still
 
 
