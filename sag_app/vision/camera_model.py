@@ -145,7 +145,7 @@ def optical_pose_from_mujoco(
     return np.array(cam_xpos, dtype=np.float64), R_w_mjcam @ R_MJCAM_OPT
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, eq=False)
 class RgbdFrame:
     """One rendered eye-in-hand RGB-D frame and the camera pose it was taken from.
 

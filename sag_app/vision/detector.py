@@ -76,7 +76,7 @@ class DetectorConfig:
             )
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, eq=False)
 class Detection:
     """Result of one detection. Geometric fields are NaN / zero when unavailable.
 
@@ -166,6 +166,7 @@ class ColourDetector:
         mask, bbox, area = blob
         h, w = mask.shape
         border = bbox[0] == 0 or bbox[1] == 0 or bbox[2] == w - 1 or bbox[3] == h - 1
+        # the blob's fields, shared by every outcome below; the status is replaced as needed
         blob_only = Detection(
             frame.t, DetectionStatus.TOO_SMALL, bbox, area, bool(border), mask=mask
         )
@@ -178,7 +179,7 @@ class ColourDetector:
             return replace(blob_only, status=DetectionStatus.NO_DEPTH)
         if z < self.config.min_depth_m:
             return replace(blob_only, status=DetectionStatus.TOO_CLOSE, depth=z)
-        return self._located(frame, blob_only, z, R_wb, p_wb)
+        return self._located(frame, blob_only, bbox, z, R_wb, p_wb)
 
     def _largest_blob(
         self, rgb: NDArray[np.uint8]
@@ -206,13 +207,12 @@ class ColourDetector:
         self,
         frame: RgbdFrame,
         blob_only: Detection,
+        bbox: tuple[int, int, int, int],
         z: float,
         R_wb: FloatArray | None,
         p_wb: FloatArray | None,
     ) -> Detection:
         """Fill the geometric fields of a successful detection."""
-        bbox = blob_only.bbox
-        assert bbox is not None
         u = 0.5 * (bbox[0] + bbox[2])
         v = 0.5 * (bbox[1] + bbox[3])
         x, y = self.intrinsics.pixel_to_normalised(u, v)
