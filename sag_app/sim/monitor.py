@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import mujoco
-import numpy as np
 
 from sag_app.sim.loop import Handler, Simulation
 
@@ -21,19 +20,21 @@ class FallMonitor(Handler):
         self.fall_time_s: float | None = None
         self.diverged = False
         self.min_height_m = math.inf
+        self._cos_fall_tilt = math.cos(FALL_TILT_RAD)
+        self._bad_qacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
 
     def after_step(self, sim: Simulation) -> None:
         """Check the state the controller saw this tick."""
         q = sim.state.q
-        bad = sim.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0
-        if bad or not np.isfinite(q[:7]).all():
+        height, x, y = float(q[2]), float(q[3]), float(q[4])
+        if sim.data.warning[self._bad_qacc].number > 0 or not math.isfinite(height + x + y):
             self.diverged = True
             self._fall(sim.time)
             return
-        x, y = q[3], q[4]  # quaternion xyzw: z axis tilt from x, y components
-        cos_tilt = 1.0 - 2.0 * (x * x + y * y)
-        self.min_height_m = min(self.min_height_m, float(q[2]))
-        if q[2] < FALL_HEIGHT_M or cos_tilt < math.cos(FALL_TILT_RAD):
+        cos_tilt = 1.0 - 2.0 * (x * x + y * y)  # quaternion xyzw: tilt of the trunk z axis
+        if height < self.min_height_m:
+            self.min_height_m = height
+        if height < FALL_HEIGHT_M or cos_tilt < self._cos_fall_tilt:
             self._fall(sim.time)
 
     def _fall(self, t: float) -> None:

@@ -16,6 +16,7 @@ class StateReader:
     def __init__(self, robot: RobotModel) -> None:
         self._robot = robot
         self._foot_geoms = np.asarray(robot.index.foot_geoms, dtype=np.int64)
+        self._touching = np.zeros(robot.mj.ngeom, dtype=bool)
 
     def read(self, data: mujoco.MjData, tau: NDArray[np.float64]) -> RobotState:
         """Snapshot of the robot at ``data.time``; ``tau`` is the last command applied."""
@@ -29,7 +30,8 @@ class StateReader:
         )
 
     def _foot_contacts(self, data: mujoco.MjData) -> NDArray[np.bool_]:
-        if data.ncon == 0:
-            return np.zeros(len(self._foot_geoms), dtype=bool)
-        geoms = data.contact.geom[: data.ncon]
-        return np.isin(self._foot_geoms, geoms)
+        touching = self._touching
+        touching[:] = False
+        if data.ncon:
+            touching[data.contact.geom[: data.ncon].ravel()] = True
+        return touching[self._foot_geoms]

@@ -10,7 +10,6 @@ from collections.abc import Mapping
 from dataclasses import replace
 
 import numpy as np
-import pinocchio as pin
 
 from sag_app.control.locomotion import LocomotionController
 from sag_app.control.references import BaseReference, GaitMode, References
@@ -103,8 +102,9 @@ class LocomotionTaskController:
 class LocomotionMetrics(Handler):
     """Accumulates the locomotion metrics over the run."""
 
-    def __init__(self, scenario: Scenario, refs: References) -> None:
+    def __init__(self, scenario: Scenario, refs: References, trunk_body: int) -> None:
         self.goals: LocomotionGoals = scenario.goals
+        self._trunk = trunk_body
         self._refs = refs
         self._sq_err = 0.0
         self._n_height = 0
@@ -119,7 +119,7 @@ class LocomotionMetrics(Handler):
     def after_step(self, sim: Simulation) -> None:
         """Fold this tick into the metrics."""
         state, t, g = sim.state, sim.time, self.goals
-        rot = _rotation(state.base_quat_xyzw)
+        rot = sim.data.xmat[self._trunk].reshape(3, 3)  # kinematics of sim.state
         self._yaw = math.atan2(rot[1, 0], rot[0, 0])
         if self._xy0 is None:
             self._xy0 = state.base_pos[:2].copy()
@@ -173,16 +173,12 @@ class LocomotionMetrics(Handler):
         return all(checks)
 
 
-def _rotation(quat_xyzw: np.ndarray) -> np.ndarray:
-    return np.asarray(pin.Quaternion(np.asarray(quat_xyzw)).toRotationMatrix())
-
-
 def build(ctx: TaskContext) -> TaskParts:
     """The locomotion task."""
     height = ctx.scenario.goals.height_m or float(ctx.robot.q_home[2])
     controller = LocomotionTaskController(ctx)
     schedule = BaseSchedule(ctx.scenario, ctx.refs, height)
-    tracker = LocomotionMetrics(ctx.scenario, ctx.refs)
+    tracker = LocomotionMetrics(ctx.scenario, ctx.refs, ctx.robot.index.trunk_body)
 
     def score(common: Mapping[str, object]) -> dict[str, object]:
         qp_failures = controller.loco.metrics["qp_failures"]
