@@ -321,3 +321,23 @@ def test_robot_camera_contract() -> None:
     # at the bottom of the image than at the top
     assert frame.R_wc[2, 1] < 0.0
     assert np.median(frame.depth[-20:]) < np.median(frame.depth[H // 2 : H // 2 + 20])
+
+
+@pytest.mark.parametrize("position", [(1.2, -0.1, 0.0), (0.9, 0.2, 0.05)])
+def test_prop_bottle_with_neck_within_2cm(position: tuple) -> None:
+    """models/props/bottle.xml (body + narrower neck) vs its ``bottle_centre`` site."""
+    spec = mujoco.MjSpec.from_string(SCENE)
+    prop = mujoco.MjSpec.from_file(str(MODELS / "props" / "bottle.xml"))
+    spec.worldbody.add_frame(pos=list(position)).attach_body(prop.body("bottle"), "prop_", "")
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    data.mocap_pos[BOTTLE] = (-3.0, 0.0, 0.0)  # the test cylinder: behind the camera
+    mujoco.mj_forward(model, data)
+    with EyeInHandRenderer(model, "eye", W, H) as renderer:
+        frame = renderer.render(data)
+    centre = data.site_xpos[model.site("prop_bottle_centre").id]
+    det = ColourDetector(frame.intrinsics, axis_offset_m=np.sqrt(0.75) * RADIUS).detect(frame)
+    err = float(np.linalg.norm(det.p_w - centre))
+    log.info("prop bottle at %s: |p_comp - centre| %.4f m", position, err)
+    assert det.visible
+    assert err < 0.02
