@@ -184,10 +184,11 @@ class Chain:
     ) -> None:
         self.offsets, self.axes, self.p_cam, self.R_cam = offsets, axes, p_cam, R_cam
         self.R_w0 = np.eye(3) if R_w0 is None else R_w0
+        self.root = np.array([0.3, 0.0, 0.6])  # where the chain is mounted in the world
 
     def fk(self, q: FloatArray) -> tuple[FloatArray, FloatArray, list, list]:
         """Camera (p, R) in the world, joint origins and world axes."""
-        p, R = np.array([0.3, 0.0, 0.6]), self.R_w0.copy()
+        p, R = self.root.copy(), self.R_w0.copy()
         origins, axes = [], []
         for off, ax, qi in zip(self.offsets, self.axes, q, strict=True):
             p = p + R @ off
@@ -357,3 +358,41 @@ def test_wrist_limits_are_validated() -> None:
         WristLimits((-0.01,), (0.01,), margin=0.05)
     with pytest.raises(ConfigError):
         WristLimits((-1.0,), (1.0,), max_rate=0.0)
+
+
+def sway_loop(compensate: bool, T: float = 3.0) -> tuple[FloatArray, FloatArray]:
+    """Direct law at 30 Hz while the chain's mount sways ±5 cm at 1 Hz along world y and z."""
+    chain, dt, q0, hold = wrist_chain(), 0.001, np.array([0.2, -0.3, 0.4]), 33
+    p0, R0, _, _ = chain.fk(q0)
+    P_w, root0 = p0 + R0 @ np.array([0.0, 0.0, 1.0]), chain.root.copy()
+    integ = WristReferenceIntegrator(WristLimits((-np.inf,) * 3, (np.inf,) * 3, max_rate=10), q0)
+    ts, errs, qdot, w = [], [], np.zeros(3), 2.0 * np.pi
+    for k in range(int(T / dt)):
+        t = k * dt
+        chain.root = root0 + 0.05 * np.sin(w * t) * np.array([0.0, 1.0, 1.0])
+        v_root = 0.05 * w * np.cos(w * t) * np.array([0.0, 1.0, 1.0])
+        q = integ.q_d.copy()
+        p_wc, R_wc, _, _ = chain.fk(q)
+        x, y, Z = project(P_w, p_wc, R_wc)
+        e = np.array([x, y, R_wc[2, 0]])
+        if k % hold == 0:
+            L = stacked_interaction_matrix(x, y, Z, R_wc)
+            xi_other = np.concatenate([R_wc.T @ v_root, np.zeros(3)]) if compensate else None
+            qdot = wrist_joint_rates_from_features(
+                e, L, chain.jacobian(q), R_wc, LAM, xi_other=xi_other
+            )
+        ts.append(t)
+        errs.append(np.linalg.norm(e[:2]))
+        integ.step(qdot, dt)
+    return np.array(ts), np.array(errs)
+
+
+def test_feed_forward_of_the_mount_motion_cuts_the_tracking_error() -> None:
+    ts, plain = sway_loop(compensate=False)
+    _, comp = sway_loop(compensate=True)
+    sel = ts > 1.0
+    rms_plain = float(np.sqrt(np.mean(plain[sel] ** 2)))
+    rms_comp = float(np.sqrt(np.mean(comp[sel] ** 2)))
+    log.info("sway: rms |(x, y)| without ff %.4f, with ff %.4f", rms_plain, rms_comp)
+    assert rms_plain > 0.01  # the sway does disturb the uncompensated loop
+    assert rms_comp < 0.3 * rms_plain

@@ -195,8 +195,9 @@ def wrist_joint_rates_from_features(
     R: FloatArray,
     lam: float,
     damping: float = 0.0,
+    xi_other: FloatArray | None = None,
 ) -> FloatArray:
-    """Alternative to eqs. 12–13: ``q̇ = -lam (L blockdiag(R^T, R^T) J_wr)⁺ e``.
+    """Alternative to eqs. 12–13: ``q̇ = (L blockdiag(R^T, R^T) J_wr)⁺ (-lam e - L xi_other)``.
 
     Eqs. 12–13 first pick the minimum-norm 6-D camera twist (which mixes translation and
     rotation) and then project it onto the 3-D twist space the wrist can produce; the features
@@ -206,6 +207,12 @@ def wrist_joint_rates_from_features(
     (3 features, 3 joints, away from singularities). Same frames and arguments as
     :func:`camera_twist` and :func:`wrist_joint_rates`.
 
+    Optional feed-forward (not in the paper): ``xi_other`` (6,) is the camera twist in the
+    optical frame produced by everything except the wrist joints — base motion and Shelbow
+    joint rates, e.g. ``B^T (J_rest q̇_rest + base twist at the camera)`` from the measured
+    state. Its effect on the features, ``L xi_other``, is cancelled by the wrist, so the
+    error no longer has to build up before the wrist reacts to a push or a step.
+
     Returns:
         q̇ (n,) [rad/s].
     """
@@ -214,5 +221,7 @@ def wrist_joint_rates_from_features(
     J_cam = np.empty_like(J_wr)  # the wrist Jacobian with rows in the optical frame
     np.matmul(R.T, J_wr[:3], out=J_cam[:3])
     np.matmul(R.T, J_wr[3:], out=J_cam[3:])
-    qdot: FloatArray = -lam * _damped_pinv_apply(L @ J_cam, e, damping)
-    return qdot
+    rhs = -lam * e
+    if xi_other is not None:
+        rhs -= L @ xi_other
+    return _damped_pinv_apply(L @ J_cam, rhs, damping)
