@@ -270,6 +270,12 @@ def test_unknown_subtree_lists_defined_trees() -> None:
     assert str(error) == "t.xml:3: SubTree ID 'Nope' is not defined; defined trees: Main"
 
 
+def test_subtree_port_that_nothing_uses_is_a_typo() -> None:
+    sub = '<BehaviorTree ID="S"><Echo source="{target}" sink="{out}"/></BehaviorTree>'
+    error = _error(_tree('<SubTree ID="S" traget="{obj}"/>', sub, main="Main"))
+    assert str(error) == "t.xml:3: SubTree 'S' uses no key traget; its keys: out, target"
+
+
 def test_bad_autoremap_value() -> None:
     sub = '<BehaviorTree ID="S"><AlwaysSuccess/></BehaviorTree>'
     error = _error(_tree('<SubTree ID="S" _autoremap="yes"/>', sub, main="Main"))

@@ -19,6 +19,7 @@ from sag_app.tree.ports import Port
 from sag_app.tree.reference_owner import OwnershipError, ReferenceOwner, ReferencePart
 from sag_app.tree.registry import Registry
 from sag_app.tree.scripted import Event, Journal, scripted_registry
+from sag_app.tree.ticker import TreeTicker
 
 S, F, R, INV = Status.SUCCESS, Status.FAILURE, Status.RUNNING, Status.INVALID
 TICK_S = 0.02  # the tree ticks every 20 ms of simulation time
@@ -449,3 +450,38 @@ def test_reference_owner_errors() -> None:
     with pytest.raises(OwnershipError, match="base takes a BaseReference"):
         owner.write(BASE, GripperReference())  # type: ignore[arg-type]
     assert not owner.owns(BASE)
+
+
+# --- ticking on sim time -------------------------------------------------------------------------
+
+
+def test_ticker_gives_every_node_the_snapshot_time() -> None:
+    text = (
+        '<root BTCPP_format="4"><BehaviorTree ID="T">'
+        '<Timeout name="timeout" msec="60"><Scripted name="leaf" script="R" then="R"/></Timeout>'
+        "</BehaviorTree></root>"
+    )
+    ticker = TreeTicker(load_tree_string(text, _registry()))
+    ticker.setup(journal=[])
+    statuses = [ticker.tick(k * TICK_S) for k in range(5)]  # t = 0, 20, 40, 60, 80 ms
+    assert statuses == [R, R, R, F, R]  # times out at 60 ms, then starts over
+    assert ticker.n_ticks == 5 and ticker.clock() == 4 * TICK_S
+    with pytest.raises(ValueError, match="backwards"):
+        ticker.tick(0.0)
+
+
+def test_ticker_active_path_snapshot_and_halt() -> None:
+    ticker = TreeTicker(_drive_mission(careful=True).root)
+    refs = References()
+    ticker.setup(refs=refs)  # re-binds the leaves to these references
+    _set_flag("/visible", False)
+    ticker.tick(0.0)
+    assert ticker.active_path() == ("mission", "search")
+    _set_flag("/visible", True)
+    ticker.tick(TICK_S)
+    assert ticker.active_path() == ("mission", "branch", "approach")
+    snapshot = ticker.snapshot()
+    assert "approach [*]" in snapshot and "search [-]" in snapshot
+    ticker.halt()
+    assert ticker.active_path() == () and ticker.status == INV
+    assert refs.base == BaseReference()

@@ -33,6 +33,12 @@ class ManualClock:
         """Current time [s]."""
         return self.t
 
+    def set(self, t: float) -> None:
+        """Jump to time ``t`` [s] (must not be earlier than now)."""
+        if t < self.t:
+            raise ValueError(f"time cannot go backwards ({t} s < {self.t} s)")
+        self.t = t
+
     def advance(self, dt: float) -> None:
         """Move time forward by ``dt`` [s] (must be >= 0)."""
         if dt < 0.0:

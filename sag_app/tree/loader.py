@@ -221,6 +221,12 @@ class _TreeBuilder:
         namespace = f"{scope.namespace}{tree_id}_{next(self._instances)}/"
         inner = scope.child(namespace, remaps, autoremap)
         root = self.tree(self.trees[tree_id], inner, (*stack, tree_id))
+        unused = inner.unused_remaps()
+        if unused:
+            used = ", ".join(sorted(key for key in inner.asked if not key.startswith("@")))
+            raise element.error(
+                f"SubTree '{tree_id}' uses no key {', '.join(unused)}; its keys: {used or '(none)'}"
+            )
         return SubTree(name, root, tree_id, namespace)
 
 

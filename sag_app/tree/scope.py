@@ -42,15 +42,18 @@ class Scope:
         remaps: subtree key → binding in the parent (already resolved).
         parent: scope of the including tree, None for the main tree.
         autoremap: unmapped keys resolve in the parent.
+        asked: every key resolved in this scope so far (to find remaps nothing uses).
     """
 
     namespace: str = ROOT_NAMESPACE
     remaps: Mapping[str, Binding] = field(default_factory=dict)
     parent: Scope | None = None
     autoremap: bool = False
+    asked: set[str] = field(default_factory=set, compare=False)
 
     def resolve(self, key: str) -> Binding:
         """Binding of ``key`` (without braces) as seen from this tree instance."""
+        self.asked.add(key)
         if key.startswith("@"):
             return BlackboardKey(ROOT_NAMESPACE + key[1:])
         if key in self.remaps:
@@ -62,3 +65,7 @@ class Scope:
     def child(self, namespace: str, remaps: Mapping[str, Binding], autoremap: bool) -> Scope:
         """Scope of a SubTree instance included from this one."""
         return Scope(namespace, dict(remaps), self, autoremap)
+
+    def unused_remaps(self) -> list[str]:
+        """Remapped ports that no node of this tree instance has used."""
+        return sorted(set(self.remaps) - self.asked)
