@@ -38,9 +38,7 @@ def test_log_of_known_rotations() -> None:
 @settings(max_examples=200, deadline=None)
 @given(
     axis=st.tuples(*[st.floats(-1, 1)] * 3).filter(lambda a: np.linalg.norm(a) > 0.1),
-    angle=st.one_of(
-        st.floats(0.0, math.pi - 1e-9), st.floats(math.pi - 1e-3, math.pi - 1e-9)
-    ),
+    angle=st.one_of(st.floats(0.0, math.pi - 1e-9), st.floats(math.pi - 1e-3, math.pi - 1e-9)),
 )
 def test_log_inverts_exp(axis: tuple[float, float, float], angle: float) -> None:
     w = _unit(np.array(axis)) * angle
