@@ -377,9 +377,11 @@ def sway_loop(compensate: bool, T: float = 3.0) -> tuple[FloatArray, FloatArray]
         e = np.array([x, y, R_wc[2, 0]])
         if k % hold == 0:
             L = stacked_interaction_matrix(x, y, Z, R_wc)
-            xi_other = np.concatenate([R_wc.T @ v_root, np.zeros(3)]) if compensate else None
+            # mount translation only: the point rows see it, the roll feature does not
+            xi_o = np.concatenate([R_wc.T @ v_root, np.zeros(3)])
+            ff = np.append(interaction_matrix(x, y, Z) @ xi_o, 0.0) if compensate else None
             qdot = wrist_joint_rates_from_features(
-                e, L, chain.jacobian(q), R_wc, LAM, xi_other=xi_other
+                e, L, chain.jacobian(q), R_wc, LAM, e_dot_other=ff
             )
         ts.append(t)
         errs.append(np.linalg.norm(e[:2]))

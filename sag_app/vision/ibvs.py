@@ -195,9 +195,9 @@ def wrist_joint_rates_from_features(
     R: FloatArray,
     lam: float,
     damping: float = 0.0,
-    xi_other: FloatArray | None = None,
+    e_dot_other: FloatArray | None = None,
 ) -> FloatArray:
-    """Alternative to eqs. 12–13: ``q̇ = (L blockdiag(R^T, R^T) J_wr)⁺ (-lam e - L xi_other)``.
+    """Alternative to eqs. 12–13: ``q̇ = (L blockdiag(R^T, R^T) J_wr)⁺ (-lam e - e_dot_other)``.
 
     Eqs. 12–13 first pick the minimum-norm 6-D camera twist (which mixes translation and
     rotation) and then project it onto the 3-D twist space the wrist can produce; the features
@@ -207,11 +207,14 @@ def wrist_joint_rates_from_features(
     (3 features, 3 joints, away from singularities). Same frames and arguments as
     :func:`camera_twist` and :func:`wrist_joint_rates`.
 
-    Optional feed-forward (not in the paper): ``xi_other`` (6,) is the camera twist in the
-    optical frame produced by everything except the wrist joints — base motion and Shelbow
-    joint rates, e.g. ``B^T (J_rest q̇_rest + base twist at the camera)`` from the measured
-    state. Its effect on the features, ``L xi_other``, is cancelled by the wrist, so the
-    error no longer has to build up before the wrist reacts to a push or a step.
+    Optional feed-forward (not in the paper): ``e_dot_other`` (k,) is the feature rate caused by
+    everything except the wrist joints, from the measured state; the wrist cancels it, so the
+    error no longer has to build up before the wrist reacts to a push or to the gait. With
+    ``xi_o`` the camera twist (optical frame) due to base motion and Shelbow rates w.r.t. the
+    world, and ``omega_rel`` the camera angular velocity relative to the base due to the
+    Shelbow rates (optical frame): rows 0–1 are ``interaction_matrix(x, y, Z) @ xi_o`` and
+    row 2 is ``roll_feature_row(R_cb)[3:] @ omega_rel`` (the roll feature lives in the base
+    frame, so base rotation alone does not change it).
 
     Returns:
         q̇ (n,) [rad/s].
@@ -222,6 +225,6 @@ def wrist_joint_rates_from_features(
     np.matmul(R.T, J_wr[:3], out=J_cam[:3])
     np.matmul(R.T, J_wr[3:], out=J_cam[3:])
     rhs = -lam * e
-    if xi_other is not None:
-        rhs -= L @ xi_other
+    if e_dot_other is not None:
+        rhs -= e_dot_other
     return _damped_pinv_apply(L @ J_cam, rhs, damping)
