@@ -25,7 +25,7 @@
 
   <default>
     <default class="robot">
-      <geom contype="2" conaffinity="1" group="3" rgba="0.3 0.3 0.3 1"/>
+      <geom contype="2" conaffinity="1" group="1" rgba="0.3 0.3 0.3 1"/>
       <default class="visual">
         <geom contype="0" conaffinity="0" group="1"/>
       </default>
@@ -34,16 +34,17 @@
         <geom group="1" rgba="0.85 0.55 0.1 1"/>
       </default>
       <default class="foot">
-        <geom type="sphere" size="0.032" friction="1.0 0.005 0.0001" condim="3" group="3"
+        <geom type="sphere" size="0.032" friction="1.0 0.005 0.0001" condim="3" group="1"
               rgba="0.1 0.1 0.1 1"/>
       </default>
       <default class="arm_large">
         <joint type="hinge" axis="0 0 1" damping="0.1" armature="0.05" frictionloss="0"/>
-        <geom group="1" rgba="0.75 0.75 0.78 1"/>
       </default>
       <default class="arm_small">
         <joint type="hinge" axis="0 0 1" damping="0.05" armature="0.02" frictionloss="0"/>
-        <geom group="1" rgba="0.75 0.75 0.78 1"/>
+      </default>
+      <default class="arm_link">
+        <geom rgba="0.75 0.75 0.78 1"/>
       </default>
       <default class="finger">
         <joint type="slide" range="0 0.0425" damping="2" armature="0.01" frictionloss="0"/>
@@ -51,7 +52,7 @@
       </default>
       <default class="pad">
         <geom type="box" size="0.011 0.004 0.019" friction="1.2 0.01 0.0001" condim="4"
-              solref="0.005 1" group="3" rgba="0.9 0.2 0.2 1"/>
+              solref="0.005 1" group="1" rgba="0.9 0.2 0.2 1"/>
       </default>
     </default>
   </default>
@@ -155,44 +156,44 @@
       <body name="arm_base" pos="0.35 0 0.21">
         <inertial pos="-0.000648 -0.000166 0.084487" mass="1.697"
                   fullinertia="0.004622 0.004495 0.002079 9e-06 6e-05 9e-06"/>
-        <geom type="cylinder" size="0.045" fromto="0 0 0 0 0 0.15"/>
+        <geom class="arm_link" type="cylinder" size="0.045" fromto="0 0 0 0 0 0.15"/>
         <body name="arm_shoulder" pos="0 0 0.15643" quat="0 1 0 0">
           <inertial pos="-2.3e-05 -0.010364 -0.07336" mass="1.3773"
                     fullinertia="0.00457 0.004831 0.001409 1e-06 2e-06 0.000448"/>
           <joint name="arm_j1" class="arm_large" limited="false"/>
-          <geom type="capsule" size="0.045" fromto="0 0 -0.02 0 0.005 -0.128"/>
+          <geom class="arm_link" type="capsule" size="0.045" fromto="0 0 -0.02 0 0.005 -0.128"/>
           <body name="arm_half_arm_1" pos="0 0.005375 -0.12838" quat="0.707107 0.707107 0 0">
             <inertial pos="-4.4e-05 -0.09958 -0.013278" mass="1.1636"
                       fullinertia="0.011088 0.001072 0.011255 5e-06 0 -0.000691"/>
             <joint name="arm_j2" class="arm_large" range="-2.24 2.24"/>
             <site name="shoulder" size="0.01"/>
-            <geom type="capsule" size="0.045" fromto="0 0 0 0 -0.2 -0.006"/>
+            <geom class="arm_link" type="capsule" size="0.045" fromto="0 0 0 0 -0.2 -0.006"/>
             <body name="arm_half_arm_2" pos="0 -0.21038 -0.006375" quat="0.707107 -0.707107 0 0">
               <inertial pos="-4.4e-05 -0.006641 -0.117892" mass="1.1636"
                         fullinertia="0.010932 0.011127 0.001043 0 -7e-06 0.000606"/>
               <joint name="arm_j3" class="arm_large" limited="false"/>
-              <geom type="capsule" size="0.045" fromto="0 0 0 0 0.006 -0.2"/>
+              <geom class="arm_link" type="capsule" size="0.045" fromto="0 0 0 0 0.006 -0.2"/>
               <body name="arm_forearm" pos="0 0.006375 -0.21038" quat="0.707107 0.707107 0 0">
                 <inertial pos="-1.8e-05 -0.075478 -0.015006" mass="0.9302"
                           fullinertia="0.008147 0.000631 0.008316 -1e-06 0 -0.0005"/>
                 <joint name="arm_j4" class="arm_large" range="-2.57 2.57"/>
-                <geom type="capsule" size="0.04" fromto="0 0 0 0 -0.2 -0.006"/>
+                <geom class="arm_link" type="capsule" size="0.04" fromto="0 0 0 0 -0.2 -0.006"/>
                 <body name="arm_wrist_1" pos="0 -0.20843 -0.006375" quat="0.707107 -0.707107 0 0">
                   <inertial pos="1e-06 -0.009432 -0.063883" mass="0.6781"
                             fullinertia="0.001596 0.001607 0.000399 0 0 0.000256"/>
                   <joint name="arm_j5" class="arm_small" limited="false"/>
-                  <geom type="capsule" size="0.035" fromto="0 0 0 0 0 -0.1"/>
+                  <geom class="arm_link" type="capsule" size="0.035" fromto="0 0 0 0 0 -0.1"/>
                   <body name="arm_wrist_2" pos="0 0.00017505 -0.10593" quat="0.707107 0.707107 0 0">
                     <inertial pos="1e-06 -0.045483 -0.00965" mass="0.6781"
                               fullinertia="0.001641 0.00041 0.001641 0 0 -0.000278"/>
                     <joint name="arm_j6" class="arm_small" range="-2.09 2.09"/>
                     <site name="wr" size="0.01"/>
-                    <geom type="capsule" size="0.035" fromto="0 0 0 0 -0.1 0"/>
+                    <geom class="arm_link" type="capsule" size="0.035" fromto="0 0 0 0 -0.1 0"/>
                     <body name="arm_bracelet" pos="0 -0.10593 -0.00017505" quat="0.707107 -0.707107 0 0">
                       <inertial pos="0.000281 0.011402 -0.029798" mass="0.5"
                                 fullinertia="0.000587 0.000369 0.000609 3e-06 3e-06 -0.000118"/>
                       <joint name="arm_j7" class="arm_small" limited="false"/>
-                      <geom type="cylinder" size="0.04" fromto="0 0 0 0 0 -0.06"/>
+                      <geom class="arm_link" type="cylinder" size="0.04" fromto="0 0 0 0 0 -0.06"/>
 
                       <!-- ====== gripper: tool flange frame (z = approach direction) ====== -->
                       <body name="gripper" pos="0 0 -0.061525" quat="0 1 0 0">
@@ -266,13 +267,15 @@
               forcerange="-40 40"/>
   </actuator>
   <!-- home: feet 6 mm above the floor (standing height 0.494 m from FK + margin), legs
-       (0, 0.9, -1.8), arm standing up in front (Kinova "home" with J6 0.96 -> 0.6 and J7 1.57 -> 0 so
-       the camera looks forward, 20 deg down, image upright), gripper open. -->
+       (0, 0.9, -1.8); arm up and folded back over the front of the trunk (J2 -0.7, elbow J4 -2.15,
+       J6 -0.82; J3 = pi, J1 = J5 = J7 = 0) so that the camera, 1.26 m above the floor and 0.59 m
+       ahead of the base origin, looks forward and 40 deg down with the image upright: a bottle on
+       a stool 1.0 to 2.5 m ahead of the base is in view. Gripper open. -->
   <keyframe>
     <key name="home"
          qpos="0 0 0.5 1 0 0 0
                0 0.9 -1.8  0 0.9 -1.8  0 0.9 -1.8  0 0.9 -1.8
-               0 0.26 3.14 -2.27 0 0.6 0
+               0 -0.7 3.141593 -2.15 0 -0.82 0
                0.0425 0.0425"
          ctrl="0 0 0 0 0 0 0 0 0 0 0 0  0 0 0 0 0 0 0  0.0425 0.0425"/>
   </keyframe>

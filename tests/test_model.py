@@ -158,8 +158,9 @@ def test_camera_at_home_looks_ahead_and_sees_past_the_fingers(robot: RobotModel)
     np.testing.assert_allclose(data.site_xmat[ix.site_camera], data.cam_xmat[ix.camera], atol=1e-12)
     r_wc = data.cam_xmat[ix.camera].reshape(3, 3)
     look, up = -r_wc[:, 2], r_wc[:, 1]
-    assert look[0] > 0.9 and -0.5 < look[2] < -0.1  # forward, slightly down
-    assert up[2] > 0.9  # image upright
+    pitch = np.degrees(np.arctan2(look[2], look[0]))
+    assert abs(look[1]) < 1e-3 and -45.0 < pitch < -30.0  # straight ahead, looking down
+    assert abs(up[1]) < 1e-3 and up[2] > 0.7  # image upright
     assert robot.mj.cam_fovy[ix.camera] == pytest.approx(42.5)
     assert robot.mj.cam_resolution[ix.camera].tolist() == [640, 480]
     half_fovy = np.deg2rad(robot.mj.cam_fovy[ix.camera]) / 2
