@@ -461,7 +461,7 @@ def test_ticker_gives_every_node_the_snapshot_time() -> None:
         '<Timeout name="timeout" msec="60"><Scripted name="leaf" script="R" then="R"/></Timeout>'
         "</BehaviorTree></root>"
     )
-    ticker = TreeTicker(load_tree_string(text, _registry()))
+    ticker = TreeTicker(load_tree_string(text, _registry()), restart_when_done=True)
     ticker.setup(journal=[])
     statuses = [ticker.tick(k * TICK_S) for k in range(5)]  # t = 0, 20, 40, 60, 80 ms
     assert statuses == [R, R, R, F, R]  # times out at 60 ms, then starts over
@@ -485,3 +485,20 @@ def test_ticker_active_path_snapshot_and_halt() -> None:
     ticker.halt()
     assert ticker.active_path() == () and ticker.status == INV
     assert refs.base == BaseReference()
+
+
+def test_ticker_does_not_restart_a_finished_mission() -> None:
+    text = (
+        '<root BTCPP_format="4"><BehaviorTree ID="T">'
+        '<Scripted name="leaf" script="R,S"/></BehaviorTree></root>'
+    )
+    journal: Journal = []
+    ticker = TreeTicker(load_tree_string(text, _registry()))
+    ticker.setup(journal=journal)
+    assert [ticker.tick(k * TICK_S) for k in range(4)] == [R, S, S, S]
+    assert ticker.done and ticker.n_ticks == 2
+    assert [event.what for event in journal].count("update") == 2
+    again = TreeTicker(load_tree_string(text, _registry()), restart_when_done=True)
+    again.setup()
+    assert [again.tick(k * TICK_S) for k in range(3)] == [R, S, S]
+    assert again.n_ticks == 3

@@ -21,23 +21,39 @@ from sag_app.tree.render import status_snapshot
 class TreeTicker:
     """A tree, its sim clock and its tick count.
 
+    Like BehaviorTree.CPP's ``tickWhileRunning`` (and unlike a bare py_trees tree, which would
+    start the mission over), once the root has finished with SUCCESS or FAILURE further ticks
+    do nothing unless ``restart_when_done`` is set.
+
     Args:
         root: root behaviour, e.g. from :func:`~sag_app.tree.loader.load_tree`.
+        restart_when_done: tick a finished tree again (it starts from scratch).
     """
 
-    def __init__(self, root: Behaviour) -> None:
+    def __init__(self, root: Behaviour, *, restart_when_done: bool = False) -> None:
         self.root = root
         self.clock = ManualClock()
         self.tree = py_trees.trees.BehaviourTree(root)
+        self.restart_when_done = restart_when_done
         self.n_ticks = 0
+
+    @property
+    def done(self) -> bool:
+        """Whether the root has finished (SUCCESS or FAILURE)."""
+        return self.root.status in (Status.SUCCESS, Status.FAILURE)
 
     def setup(self, **handles: typing.Any) -> None:
         """Run every node's ``setup()`` with ``handles`` plus ``clock=self.clock``."""
         self.tree.setup(clock=self.clock, **handles)
 
     def tick(self, t: float) -> Status:
-        """Tick once at sim time ``t`` [s] (non-decreasing) and return the root status."""
+        """Tick once at sim time ``t`` [s] (non-decreasing) and return the root status.
+
+        A finished tree is not ticked again (see the class docstring).
+        """
         self.clock.set(t)
+        if self.done and not self.restart_when_done:
+            return self.status
         self.tree.tick()
         self.n_ticks += 1
         return self.status
