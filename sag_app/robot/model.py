@@ -99,14 +99,15 @@ class RobotModel:
         q = np.empty(self.pin.nq) if q_out is None else q_out
         v = np.empty(self.pin.nv) if v_out is None else v_out
         a, b = ix.root_qpos, ix.root_qvel
-        quat = qpos[a + 3 : a + 7]
-        quat_unit = quat / np.sqrt(quat @ quat)
+        quat = np.array(qpos[a + 3 : a + 7])
+        mujoco.mju_normalize4(quat)
         q[0:3] = qpos[a : a + 3]
-        q[3:6] = quat_unit[1:4]
-        q[6] = quat_unit[0]
+        q[3:6] = quat[1:4]
+        q[6] = quat[0]
         q[7:] = qpos[ix.joint_qpos]
-        rot = _quat_wxyz_to_matrix(quat_unit)
-        v[0:3] = rot.T @ qvel[b : b + 3]
+        quat_bw = np.empty(4)
+        mujoco.mju_negQuat(quat_bw, quat)
+        mujoco.mju_rotVecQuat(v[0:3], np.ascontiguousarray(qvel[b : b + 3]), quat_bw)  # R^T v
         v[3:6] = qvel[b + 3 : b + 6]
         v[6:] = qvel[ix.joint_qvel]
         return q, v
@@ -122,12 +123,14 @@ class RobotModel:
         """
         ix = self.index
         a, b = ix.root_qpos, ix.root_qvel
-        quat_wxyz = np.array([q[6], q[3], q[4], q[5]])
-        quat_wxyz /= np.sqrt(quat_wxyz @ quat_wxyz)
+        quat = np.array([q[6], q[3], q[4], q[5]])
+        mujoco.mju_normalize4(quat)
         qpos[a : a + 3] = q[0:3]
-        qpos[a + 3 : a + 7] = quat_wxyz
+        qpos[a + 3 : a + 7] = quat
         qpos[ix.joint_qpos] = q[7:]
-        qvel[b : b + 3] = _quat_wxyz_to_matrix(quat_wxyz) @ v[0:3]
+        v_world = np.empty(3)
+        mujoco.mju_rotVecQuat(v_world, np.ascontiguousarray(v[0:3]), quat)  # R v
+        qvel[b : b + 3] = v_world
         qvel[b + 3 : b + 6] = v[3:6]
         qvel[ix.joint_qvel] = v[6:]
 
@@ -144,9 +147,12 @@ class RobotModel:
     def base_velocity_map(self, qpos: FloatArray) -> FloatArray:
         """``T`` (6, 6) with ``qvel_base = T v_base`` (MuJoCo ← pinocchio), see module doc."""
         a = self.index.root_qpos
-        quat = qpos[a + 3 : a + 7]
+        quat = np.array(qpos[a + 3 : a + 7])
+        mujoco.mju_normalize4(quat)
+        rot = np.empty(9)
+        mujoco.mju_quat2Mat(rot, quat)
         t_map = np.eye(6)
-        t_map[0:3, 0:3] = _quat_wxyz_to_matrix(quat / np.linalg.norm(quat))
+        t_map[0:3, 0:3] = rot.reshape(3, 3)
         return t_map
 
 
@@ -200,15 +206,3 @@ def _copy_effort_limits(mj_model: mujoco.MjModel, pin_model: pin.Model, ix: Robo
     ).max(axis=1)
     effort[ix.finger_v] = np.abs(mj_model.actuator_forcerange[ix.gripper_act]).max(axis=1)
     pin_model.effortLimit = effort
-
-
-def _quat_wxyz_to_matrix(quat: FloatArray) -> FloatArray:
-    """Rotation matrix (3, 3) of a unit quaternion (w, x, y, z)."""
-    w, x, y, z = quat
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
