@@ -34,6 +34,7 @@ from sag_app.sim.camera import CameraSensor  # noqa: E402
 from sag_app.sim.disturbance import ExternalForces  # noqa: E402
 from sag_app.sim.loop import Handler, Simulation  # noqa: E402
 from sag_app.sim.monitor import FallMonitor  # noqa: E402
+from sag_app.sim.people import People  # noqa: E402
 from sag_app.sim.recorder import RerunRecorder, StateHasher  # noqa: E402
 from sag_app.sim.runner import ProgressFn, RunTiming, SimRunner  # noqa: E402
 from sag_app.sim.world import build_world  # noqa: E402
@@ -66,6 +67,7 @@ class Run:
     hasher: StateHasher
     falls: FallMonitor
     camera: CameraSensor | None
+    people: People | None = None
 
 
 def initial_data(model: mujoco.MjModel, robot: RobotModel, scenario: Scenario) -> mujoco.MjData:
@@ -96,7 +98,9 @@ def assemble(scenario: Scenario, options: RunOptions) -> Run:
     rng = np.random.default_rng([scenario.seed, 1])
     parts = TASKS[scenario.task](TaskContext(scenario, model, robot, refs, camera, rng))
     hasher, falls = StateHasher(), FallMonitor()
+    people = People(model, scenario.world, robot) if _has_people(scenario) else None
     handlers: list[Handler] = [ExternalForces(model, scenario.disturbances)]
+    handlers += [h for h in (people,) if h is not None]
     handlers += [h for h in (camera,) if h is not None]
     handlers += [*parts.handlers, hasher, falls]
     if options.record and scenario.record.enabled:
@@ -104,7 +108,11 @@ def assemble(scenario: Scenario, options: RunOptions) -> Run:
             RerunRecorder(options.out_dir / "run.rrd", scenario.record, camera, scenario.name)
         )
     sim = Simulation(model, data, robot, parts.controller, refs, handlers, parts.consumers)
-    return Run(scenario, sim, parts, hasher, falls, camera)
+    return Run(scenario, sim, parts, hasher, falls, camera, people)
+
+
+def _has_people(scenario: Scenario) -> bool:
+    return bool(scenario.world.people) and scenario.world.bottle.enabled
 
 
 def run_scenario(scenario: Scenario, options: RunOptions) -> dict[str, Any]:
@@ -133,6 +141,8 @@ def collect_metrics(run: Run, timing: RunTiming) -> dict[str, Any]:
         "camera_frames": run.camera.n_frames if run.camera else 0,
     }
     metrics.update(run.falls.metrics())
+    if run.people is not None:
+        metrics.update(run.people.metrics())
     metrics.update(run.parts.metrics(metrics))
     metrics["state_hash"] = run.hasher.hexdigest
     return metrics

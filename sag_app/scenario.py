@@ -85,6 +85,35 @@ class BottleParams:
     enabled: bool = param(True)
     pos: tuple[float, float, float] = param((2.0, 0.0, 0.0), lo=-50.0, hi=50.0, doc="[m]")
     on_stool: bool = param(True, doc="stand it on the stool (pos z is then ignored)")
+    held_by: str | None = param(None, doc="name of the person holding it at the start")
+
+
+@dataclass(frozen=True)
+class PersonParams:
+    """A person stand-in (static torso) with a mocap hand that may hold the bottle by weld."""
+
+    name: str = param("alice", doc="unique name; bodies are '<name>' and '<name>_hand'")
+    pos: tuple[float, float] = param((2.5, 1.0), lo=-50.0, hi=50.0, doc="feet x, y [m]")
+    hand: tuple[float, float, float] = param((2.3, 0.9, 1.1), lo=-50.0, hi=50.0, doc="[m]")
+
+
+@dataclass(frozen=True)
+class ThrowParams:
+    """The holder throws the bottle to another person, who catches it near the hand."""
+
+    enabled: bool = param(False)
+    t_s: float = param(6.0, lo=0.0, doc="release time [s]")
+    to: str = param("bob", doc="name of the catcher")
+    flight_s: float = param(0.75, lo=0.2, hi=2.0, doc="ballistic flight time [s]")
+    catch_radius_m: float = param(0.12, lo=0.01, hi=0.5, doc="catch when this close [m]")
+
+
+@dataclass(frozen=True)
+class HandoverParams:
+    """The holder lets go once both gripper pads have squeezed the bottle for a while."""
+
+    enabled: bool = param(True)
+    squeeze_s: float = param(0.3, lo=0.0, hi=5.0, doc="both pads in contact this long [s]")
 
 
 @dataclass(frozen=True)
@@ -105,6 +134,19 @@ class WorldParams:
     floor_friction: float = param(1.0, lo=0.05, hi=3.0)
     bottle: BottleParams = param(BottleParams())
     stool: StoolParams = param(StoolParams())
+    people: tuple[PersonParams, ...] = param(())
+    throw: ThrowParams = param(ThrowParams())
+    handover: HandoverParams = param(HandoverParams())
+
+    def __post_init__(self) -> None:
+        names = [p.name for p in self.people]
+        if len(set(names)) != len(names):
+            raise ConfigError(f"people: duplicate names in {names}")
+        held = self.bottle.held_by
+        if held is not None and held not in names:
+            raise ConfigError(f"bottle.held_by {held!r} is not one of the people {names}")
+        if self.throw.enabled and (held is None or self.throw.to not in names):
+            raise ConfigError("throw needs bottle.held_by and throw.to naming people")
 
 
 @dataclass(frozen=True)

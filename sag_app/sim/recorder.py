@@ -39,7 +39,7 @@ class RerunRecorder(Handler):
     """Logs base pose, joint torques and the eye-in-hand camera to ``run.rrd``.
 
     Scalars and poses are logged at ``state_rate_hz``, the camera at ``camera_rate_hz`` as JPEG
-    colour plus a half-resolution depth image in millimetres, which keeps a two-minute run to
+    colour plus a quarter-resolution depth image in millimetres, which keeps a two-minute run to
     tens of MB.
     """
 
@@ -109,5 +109,5 @@ class RerunRecorder(Handler):
             self.rec.log(
                 "camera/rgb", rr.EncodedImage(contents=jpeg.tobytes(), media_type="image/jpeg")
             )
-        depth_mm = np.clip(depth[::2, ::2] * 1000.0, 0, 65535).astype(np.uint16)
+        depth_mm = np.clip(depth[::4, ::4] * 1000.0, 0, 65535).astype(np.uint16)
         self.rec.log("camera/depth", rr.DepthImage(depth_mm, meter=1000.0))

@@ -12,10 +12,11 @@ from pathlib import Path
 import mujoco
 
 from sag_app.robot.model import SCENE_XML
-from sag_app.scenario import WorldParams
+from sag_app.scenario import PersonParams, WorldParams
 
 PROPS_DIR = SCENE_XML.parent / "props"
 STOOL_SEAT_HALF = 0.015  # half thickness of the seat [m]
+BOTTLE_GRIP_HEIGHT = 0.17  # a held bottle hangs this far below the hand (body frame) [m]
 
 
 def build_world(world: WorldParams, timestep_s: float) -> mujoco.MjModel:
@@ -31,13 +32,47 @@ def build_world(world: WorldParams, timestep_s: float) -> mujoco.MjModel:
     _set_floor_friction(spec, world.floor_friction)
     if world.stool.enabled:
         _add_stool(spec, world.stool.pos, world.stool.height)
+    for person in world.people:
+        _add_person(spec, person)
     if world.bottle.enabled:
-        x, y, z = world.bottle.pos
-        if world.bottle.on_stool and world.stool.enabled:
-            x, y = world.stool.pos
-            z = world.stool.height + 1e-4
-        _attach(spec, PROPS_DIR / "bottle.xml", "bottle", (x, y, z))
+        _attach(spec, PROPS_DIR / "bottle.xml", "bottle", bottle_start(world))
+        for person in world.people:
+            _add_grip(spec, person.name, active=world.bottle.held_by == person.name)
     return spec.compile()
+
+
+def bottle_start(world: WorldParams) -> tuple[float, float, float]:
+    """Where the bottle's body frame (centre of its bottom) starts [m]."""
+    if world.bottle.held_by is not None:
+        hand = next(p.hand for p in world.people if p.name == world.bottle.held_by)
+        return (hand[0], hand[1], hand[2] - BOTTLE_GRIP_HEIGHT)
+    if world.bottle.on_stool and world.stool.enabled:
+        return (*world.stool.pos, world.stool.height + 1e-4)
+    return world.bottle.pos
+
+
+def grip_name(person: str) -> str:
+    """Name of the weld equality by which ``person`` holds the bottle."""
+    return f"{person}_grip"
+
+
+def _add_person(spec: mujoco.MjSpec, person: PersonParams) -> None:
+    child = mujoco.MjSpec.from_file(str(PROPS_DIR / "person.xml"))
+    _attach_body(spec, child, "person", (*person.pos, 0.0), rename=person.name)
+    _attach_body(spec, child, "hand", person.hand, rename=f"{person.name}_hand")
+
+
+def _add_grip(spec: mujoco.MjSpec, person: str, *, active: bool) -> None:
+    """Weld between the person's hand and the bottle; its relative pose is set when it closes."""
+    eq = spec.add_equality()
+    eq.name = grip_name(person)
+    eq.type = mujoco.mjtEq.mjEQ_WELD
+    eq.objtype = mujoco.mjtObj.mjOBJ_BODY
+    eq.name1 = f"{person}_hand"
+    eq.name2 = "bottle"
+    eq.active = active
+    # anchor (3), pose of the bottle in the hand frame (3 + quat 4), torque scale
+    eq.data[0:11] = [0, 0, 0, 0, 0, -BOTTLE_GRIP_HEIGHT, 1, 0, 0, 0, 1]
 
 
 def _set_floor_friction(spec: mujoco.MjSpec, friction: float) -> None:
@@ -51,15 +86,26 @@ def _attach(spec: mujoco.MjSpec, path: Path, body: str, pos: tuple[float, float,
 
 
 def _attach_body(
-    spec: mujoco.MjSpec, child: mujoco.MjSpec, body: str, pos: tuple[float, float, float]
+    spec: mujoco.MjSpec,
+    child: mujoco.MjSpec,
+    body: str,
+    pos: tuple[float, float, float],
+    rename: str | None = None,
 ) -> None:
-    """Attach a prop's body at ``pos`` keeping its element names (bottle, bottle_body, ...)."""
+    """Attach a prop's body at ``pos``, keeping its element names or renaming its prefix.
+
+    With ``rename``, names that start with ``body`` start with ``rename`` instead
+    (``person_torso`` → ``alice_torso``).
+    """
     prefix = f"__{body}__"
     frame = spec.worldbody.add_frame(pos=list(pos))
     frame.attach_body(child.body(body), prefix, "")
     for element in (*spec.bodies, *spec.geoms, *spec.joints, *spec.sites):
         if element.name.startswith(prefix):
-            element.name = element.name[len(prefix) :]
+            name = element.name[len(prefix) :]
+            if rename is not None and name.startswith(body):
+                name = rename + name[len(body) :]
+            element.name = name
 
 
 def _add_stool(spec: mujoco.MjSpec, xy: tuple[float, float], height: float) -> None:
