@@ -71,9 +71,19 @@ class Scene:
         self.renderer = EyeInHandRenderer(self.model, "eye", W, H)
         self.detector = ColourDetector(self.renderer.intrinsics)
         self.home = self.data.mocap_pos.copy()
+        self.home_quat = self.data.mocap_quat.copy()
 
-    def place(self, bottle: FloatArray | None = None, box: FloatArray | None = None) -> None:
+    def place(
+        self,
+        bottle: FloatArray | None = None,
+        box: FloatArray | None = None,
+        camera: tuple[FloatArray, FloatArray] | None = None,
+    ) -> None:
+        """Move the mocap bodies (``camera`` = rig position and wxyz quaternion); the rest home."""
         self.data.mocap_pos[:] = self.home
+        self.data.mocap_quat[:] = self.home_quat
+        if camera is not None:
+            self.data.mocap_pos[RIG], self.data.mocap_quat[RIG] = camera
         if bottle is not None:
             self.data.mocap_pos[BOTTLE] = bottle
         if box is not None:
@@ -177,6 +187,24 @@ def test_3d_estimate_within_2cm_at_1m(scene: Scene, axis_centre: tuple) -> None:
     assert err_surface < 0.02
     assert err_axis < 0.02
     assert err_xy < 0.005  # ~3 px at f = 617 px
+
+
+@pytest.mark.parametrize("pitch_deg", [0.0, 20.0, 40.0])
+def test_3d_estimate_from_above_within_2cm(scene: Scene, pitch_deg: float) -> None:
+    """Camera 1 m from the axis looking down at it (the robot's camera is pitched 40 deg down at
+    home): the visible top cap pulls the bbox centre up, the error grows but stays < 2 cm."""
+    pitch = np.radians(pitch_deg)
+    c = np.array([1.0 + RADIUS, 0.0, HALF_HEIGHT])
+    cam = c - np.array([np.cos(pitch), 0.0, -np.sin(pitch)])
+    quat = np.array([np.cos(pitch / 2), 0.0, np.sin(pitch / 2), 0.0])  # about world y: down
+    scene.place(bottle=c, camera=(cam, quat))
+    frame = scene.frame()
+    np.testing.assert_allclose(frame.R_wc[:, 2], (c - cam), atol=1e-9)  # looks at the axis
+    det = ColourDetector(frame.intrinsics, axis_offset_m=np.sqrt(0.75) * RADIUS).detect(frame)
+    err = float(np.linalg.norm(det.p_w - c))
+    log.info("pitch %.0f deg: |p_comp - axis| %.4f m (%s)", pitch_deg, err, det.p_w - c)
+    assert det.visible
+    assert err < 0.02
 
 
 def test_centred_bottle_bbox_is_centred_and_depth_is_the_front(scene: Scene) -> None:

@@ -9,6 +9,8 @@ Which 3D point: the bounding-box centre ray at the *median visible-surface depth
 cylinder seen side-on that is about ``0.87 r`` in front of the axis (the median of
 ``r sqrt(1 - u^2)`` over the uniformly sampled silhouette width ``u``); pass
 ``axis_offset_m = (sqrt(3) / 2) r`` to push the point back along the ray onto the axis.
+Measured on rendered 640x480 frames at 1 m (``tests/test_detector.py``): 0.4–5 mm seen
+side-on; 1.6 cm from 40 deg above, where the visible top cap lifts the bbox centre.
 
 Not seeing the target is a status (:class:`DetectionStatus`), never an exception.
 """
