@@ -336,6 +336,8 @@ def test_unknown_node_lists_known_ids() -> None:
         ('<Probe count="1"><AlwaysSuccess/></Probe>', "cannot have children"),
         ('<Sequence foo="1"><AlwaysSuccess/></Sequence>', "unknown port 'foo' on Sequence"),
         ("<Action/>", "needs an ID attribute"),
+        ("<SubTree/>", "SubTree needs an ID; defined trees: Main"),
+        ('<Control ID="Parallel"/>', "Parallel takes at least one child, got 0"),
         ('<Scripted script="R,X"/>', "must be a comma list of S, F, R"),
     ],
 )
@@ -366,6 +368,12 @@ def test_document_errors(text: str, message: str) -> None:
 def test_duplicate_tree_id() -> None:
     tree = '<BehaviorTree ID="Main"><AlwaysSuccess/></BehaviorTree>'
     assert "defined twice" in str(_error(_tree("<AlwaysSuccess/>", tree)))
+
+
+def test_generic_bt_cpp_spelling_is_accepted() -> None:
+    body = '<Decorator ID="Inverter"><Action ID="AlwaysSuccess" name="leaf"/></Decorator>'
+    root = load_tree_string(_tree(body), _registry())
+    assert type(root) is py_trees.decorators.Inverter and root.children[0].name == "leaf"
 
 
 def test_tree_nodes_model_is_ignored() -> None:

@@ -18,17 +18,23 @@ import itertools
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 from py_trees.behaviour import Behaviour
 
+from sag_app.tree.attributes import (
+    autoremap_flag,
+    leaf_param,
+    literal_params,
+    located,
+    reject_unknown,
+    remap,
+)
 from sag_app.tree.builtins import BUILTINS, Arity, BuiltinSpec, NodeArgs
 from sag_app.tree.clock import Clock
 from sag_app.tree.decorators import SubTree
-from sag_app.tree.errors import TreeError
-from sag_app.tree.ports import KEY_PATTERN, BlackboardRef, Port, PortError, parse_key_reference
+from sag_app.tree.ports import PortError
 from sag_app.tree.registry import Registry
-from sag_app.tree.scope import Binding, LiteralText, Scope
+from sag_app.tree.scope import Scope
 from sag_app.tree.xml_parser import XmlElement, parse_xml_file, parse_xml_string
 
 #: BehaviorTree.CPP's explicit forms ``<Action ID="X"/>`` etc.
@@ -122,10 +128,6 @@ def _check_attrs(element: XmlElement, valid: Sequence[str], what: str) -> None:
             raise element.error(f"unknown attribute '{attr}' on {what}; valid: {allowed}")
 
 
-def _wrap_port_error(element: XmlElement, exc: PortError, node: str) -> TreeError:
-    return element.error(f"{node}: {exc}")
-
-
 @dataclass
 class _TreeBuilder:
     trees: Mapping[str, XmlElement]
@@ -162,12 +164,13 @@ class _TreeBuilder:
         return ", ".join([*BUILTINS, "SubTree", *self.registry.ids])
 
     def _children(
-        self, element: XmlElement, arity: Arity, scope: Scope, stack: tuple[str, ...]
+        self, element: XmlElement, spec: BuiltinSpec, scope: Scope, stack: tuple[str, ...]
     ) -> list[Behaviour]:
         count = len(element.children)
+        arity = spec.arity
         valid = {Arity.NONE: count == 0, Arity.ONE: count == 1, Arity.MANY: count >= 1}[arity]
         if not valid:
-            raise element.error(f"{element.tag} takes {arity.value}, got {count}")
+            raise element.error(f"{spec.tag} takes {arity.value}, got {count}")
         return [self.node(child, scope, stack) for child in element.children]
 
     def builtin(
@@ -179,8 +182,8 @@ class _TreeBuilder:
         stack: tuple[str, ...],
     ) -> Behaviour:
         name = attrs.pop("name", spec.tag)
-        params = _literal_params(element, spec.tag, spec.port_table, attrs)
-        children = self._children(element, spec.arity, scope, stack)
+        params = literal_params(element, spec.tag, spec.port_table, attrs)
+        children = self._children(element, spec, scope, stack)
         problem = spec.check(params, len(children)) if spec.check else None
         if problem is not None:
             raise element.error(problem)
@@ -193,20 +196,22 @@ class _TreeBuilder:
         if element.children:
             raise element.error(f"leaf '{node_id}' cannot have children")
         name = attrs.pop("name", node_id)
-        _reject_unknown(element, node_id, spec.ports, attrs)
+        reject_unknown(element, node_id, spec.ports, attrs)
         params = {
-            port.name: _leaf_param(element, node_id, port, attrs.get(port.name), scope, name)
+            port.name: leaf_param(element, node_id, port, attrs.get(port.name), scope, name)
             for port in spec.ports.values()
         }
         try:
             return self.registry.build(node_id, name, params)
         except PortError as exc:
-            raise _wrap_port_error(element, exc, node_id) from None
+            raise located(element, exc, node_id) from None
 
     def subtree(
         self, element: XmlElement, attrs: dict[str, str], scope: Scope, stack: tuple[str, ...]
     ) -> Behaviour:
         tree_id = attrs.pop("ID", "")
+        if not tree_id:
+            raise element.error(f"SubTree needs an ID; defined trees: {', '.join(self.trees)}")
         if tree_id not in self.trees:
             defined = ", ".join(self.trees)
             raise element.error(f"SubTree ID '{tree_id}' is not defined; defined trees: {defined}")
@@ -216,8 +221,8 @@ class _TreeBuilder:
         if element.children:
             raise element.error("SubTree takes no children; its content is the BehaviorTree")
         name = attrs.pop("name", tree_id)
-        autoremap = _autoremap(element, attrs.pop("_autoremap", "false"))
-        remaps = {port: _remap(element, port, text, scope) for port, text in attrs.items()}
+        autoremap = autoremap_flag(element, attrs.pop("_autoremap", "false"))
+        remaps = {port: remap(element, port, text, scope) for port, text in attrs.items()}
         namespace = f"{scope.namespace}{tree_id}_{next(self._instances)}/"
         inner = scope.child(namespace, remaps, autoremap)
         root = self.tree(self.trees[tree_id], inner, (*stack, tree_id))
@@ -228,73 +233,3 @@ class _TreeBuilder:
                 f"SubTree '{tree_id}' uses no key {', '.join(unused)}; its keys: {used or '(none)'}"
             )
         return SubTree(name, root, tree_id, namespace)
-
-
-def _literal_params(
-    element: XmlElement, node: str, ports: Mapping[str, Port], attrs: Mapping[str, str]
-) -> dict[str, Any]:
-    _reject_unknown(element, node, ports, attrs)
-    params: dict[str, Any] = {}
-    for port in ports.values():
-        text = attrs.get(port.name)
-        if text is None:
-            if port.required:
-                raise element.error(f"{node} needs attribute {port.signature()}")
-            params[port.name] = port.default
-            continue
-        try:
-            if parse_key_reference(text) is not None:
-                raise PortError(f"'{port.name}' must be a literal, not a blackboard reference")
-            params[port.name] = port.convert(text)
-        except PortError as exc:
-            raise _wrap_port_error(element, exc, node) from None
-    return params
-
-
-def _reject_unknown(
-    element: XmlElement, node: str, ports: Mapping[str, Port], attrs: Mapping[str, str]
-) -> None:
-    for attr in attrs:
-        if attr in ports:
-            continue
-        valid = ", ".join(["name", *(port.signature() for port in ports.values())])
-        hint = " (BT.CPP scripting attributes are not supported)" if attr.startswith("_") else ""
-        raise element.error(f"unknown port '{attr}' on {node}{hint}; valid: {valid}")
-
-
-def _leaf_param(
-    element: XmlElement, node: str, port: Port, text: str | None, scope: Scope, owner: str
-) -> Any:
-    if text is None:
-        if port.required:
-            raise element.error(f"{node} needs port {port.signature()}")
-        return port.default
-    try:
-        key = parse_key_reference(text)
-        if key is None:
-            return port.convert(text)
-        binding = scope.resolve(port.name if key == "=" else key)
-        if isinstance(binding, LiteralText):
-            return port.convert(binding.text)
-        return BlackboardRef(port, binding.path, owner)
-    except PortError as exc:
-        raise _wrap_port_error(element, exc, node) from None
-
-
-def _autoremap(element: XmlElement, text: str) -> bool:
-    try:
-        return bool(Port("_autoremap", bool).convert(text))
-    except PortError as exc:
-        raise _wrap_port_error(element, exc, "SubTree") from None
-
-
-def _remap(element: XmlElement, port: str, text: str, scope: Scope) -> Binding:
-    if KEY_PATTERN.fullmatch(port) is None or port.startswith("@"):
-        raise element.error(f"SubTree port name '{port}' is not a valid blackboard key")
-    try:
-        key = parse_key_reference(text)
-    except PortError as exc:
-        raise _wrap_port_error(element, exc, "SubTree") from None
-    if key is None:
-        return LiteralText(text)
-    return scope.resolve(port if key == "=" else key)
