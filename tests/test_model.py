@@ -69,6 +69,8 @@ def test_pinocchio_indices_name_the_right_joints(robot: RobotModel) -> None:
     assert [v_name[int(i)] for i in ix.arm_v] == list(names.ARM_JOINTS)
     assert [v_name[int(i)] for i in ix.shelbow_v] == list(names.SHELBOW_JOINTS)
     assert [v_name[int(i)] for i in ix.wrist_v] == list(names.WRIST_JOINTS)
+    assert [q_name[int(i)] for i in ix.shelbow_q] == list(names.SHELBOW_JOINTS)
+    assert [q_name[int(i)] for i in ix.wrist_q] == list(names.WRIST_JOINTS)
     assert [q_name[int(i)] for i in ix.finger_q] == list(names.FINGER_JOINTS)
     assert model.frames[ix.frame_wr].name == names.SITE_WR
     assert [model.frames[int(f)].name for f in ix.frame_feet] == [
@@ -121,6 +123,7 @@ def test_home_keyframe_matches_set_home(robot: RobotModel) -> None:
     data = mujoco.MjData(robot.mj)
     robot.set_home(data)
     np.testing.assert_allclose(data.qpos, data_key.qpos, atol=1e-12)
+    np.testing.assert_allclose(robot.home_qpos(), data_key.qpos, atol=1e-12)
     np.testing.assert_allclose(data.ctrl, data_key.ctrl, atol=1e-12)
 
 

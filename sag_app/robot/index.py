@@ -36,7 +36,8 @@ class RobotIndex:
         actuators: (21,) actuator ids: legs FL, FR, RL, RR x (HAA, HFE, KFE), arm J1..J7, fingers.
         leg_act, arm_act, gripper_act: (4, 3), (7,), (2,) views of ``actuators``.
         leg_q, leg_v: (4, 3) pinocchio q / v index per leg (FL, FR, RL, RR) and joint.
-        arm_q, arm_v: (7,) J1..J7; shelbow_v (4,) J1..J4 and wrist_v (3,) J5..J7 (paper II-D).
+        arm_q, arm_v: (7,) J1..J7; shelbow_q/_v (4,) J1..J4 and wrist_q/_v (3,) J5..J7
+            (paper Sec. II-D).
         finger_q, finger_v: (2,) left, right.
         trunk_body, arm_base_body, forearm_body: MuJoCo body ids.
         foot_geoms: (4,) foot sphere geoms; pad_geoms: (2,) finger pads.
@@ -57,7 +58,9 @@ class RobotIndex:
     leg_v: IntArray
     arm_q: IntArray
     arm_v: IntArray
+    shelbow_q: IntArray
     shelbow_v: IntArray
+    wrist_q: IntArray
     wrist_v: IntArray
     finger_q: IntArray
     finger_v: IntArray
@@ -177,7 +180,9 @@ def resolve_index(mj_model: mujoco.MjModel, pin_model: pin.Model) -> RobotIndex:
         leg_v=_frozen([[v_of(n) for n in leg] for leg in legs]),
         arm_q=_frozen([q_of(n) for n in arm]),
         arm_v=_frozen([v_of(n) for n in arm]),
+        shelbow_q=_frozen([q_of(n) for n in names.SHELBOW_JOINTS]),
         shelbow_v=_frozen([v_of(n) for n in names.SHELBOW_JOINTS]),
+        wrist_q=_frozen([q_of(n) for n in names.WRIST_JOINTS]),
         wrist_v=_frozen([v_of(n) for n in names.WRIST_JOINTS]),
         finger_q=_frozen([q_of(n) for n in fingers]),
         finger_v=_frozen([v_of(n) for n in fingers]),

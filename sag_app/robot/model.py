@@ -134,6 +134,12 @@ class RobotModel:
         qvel[b + 3 : b + 6] = v[3:6]
         qvel[ix.joint_qvel] = v[6:]
 
+    def home_qpos(self) -> FloatArray:
+        """World configuration (mj.nq,): ``qpos0`` of the world with the robot at home."""
+        qpos = np.array(self.mj.qpos0)
+        self.pin_to_mj(self.q_home, np.zeros(self.pin.nv), qpos, np.zeros(self.mj.nv))
+        return qpos
+
     def set_home(self, data: mujoco.MjData) -> None:
         """Put the robot of a world ``data`` in the home pose at rest (other bodies untouched).
 
