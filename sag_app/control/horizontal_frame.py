@@ -1,0 +1,124 @@
+"""The Horizontal Frame H (paper Sec. II-D): base origin, xy horizontal, x = base x projected.
+
+``R_wh = Rz(ψ)`` with ψ the yaw of the base x axis, ``ψ = atan2(a_y, a_x)``, ``a = R_wb e_x``;
+so base roll and pitch do not enter the arm impedance. For a frame F of the robot:
+
+* position ``p_h = R_whᵀ (p_wf − p_wb)``;
+* velocity ``ṗ_h = J_h,lin v`` (the rate of change of H coordinates, the frame's own motion
+  included), with
+  ``J_h,lin = R_whᵀ (J_f,lin − J_b,lin) − R_whᵀ [e_z]× (p_wf − p_wb) ∂ψ/∂v``;
+* angular velocity relative to H, in H axes: ``ω_h = R_whᵀ (ω_f − ψ̇ e_z)``,
+  ``J_h,ang = R_whᵀ (J_f,ang − e_z ∂ψ/∂v)``.
+
+``∂ψ/∂v`` follows from ``ȧ = ω_w × a``: ``ψ̇ = ω_z − a_z (a_x ω_x + a_y ω_y) / (a_x² + a_y²)``
+with ``ω_w = R_wb ω_b`` (pinocchio's base angular velocity is in the base frame).
+The arm-joint columns of ``J_h`` are simply the world Jacobian rotated by ``R_whᵀ``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sag_app.errors import SagError
+from sag_app.robot.dynamics import RobotDynamics
+
+__all__ = ["HorizontalFrame"]
+
+FloatArray = NDArray[np.float64]
+
+_ROOT_JOINT = 1  # pinocchio joint id of the free flyer (0 is the universe)
+
+
+class HorizontalFrame:
+    """The Horizontal Frame at one state, and frame quantities expressed in it.
+
+    Call :meth:`update` once per tick after :meth:`RobotDynamics.update`; the accessors then
+    read the cached pose. Returned arrays are internal buffers, valid until the next update.
+
+    Args:
+        nv: size of the generalised velocity of the robot model.
+    """
+
+    def __init__(self, nv: int) -> None:
+        self.R_wh = np.eye(3)
+        self.p_wb = np.zeros(3)
+        self.yaw = 0.0
+        self.yaw_row = np.zeros(nv)  # ∂ψ/∂v (nv,)
+        self._R_wb = np.eye(3)
+        self._jac: dict[int, FloatArray] = {}
+        self._jac_stamp: dict[int, int] = {}
+        self._stamp = 0
+        self._p_rel = np.zeros(3)
+        self._dyn: RobotDynamics | None = None
+
+    def update(self, dyn: RobotDynamics) -> None:
+        """Read the base pose from ``dyn`` (already updated for this tick)."""
+        base = dyn.data.oMi[_ROOT_JOINT]
+        np.copyto(self._R_wb, base.rotation)
+        np.copyto(self.p_wb, base.translation)
+        a = self._R_wb[:, 0]
+        n2 = a[0] * a[0] + a[1] * a[1]
+        self.yaw = math.atan2(a[1], a[0])
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        self.R_wh[0, 0], self.R_wh[0, 1] = c, -s
+        self.R_wh[1, 0], self.R_wh[1, 1] = s, c
+        row_w = np.array([-a[2] * a[0] / n2, -a[2] * a[1] / n2, 1.0])
+        self.yaw_row[3:6] = row_w @ self._R_wb
+        self._dyn = dyn
+        self._stamp += 1
+
+    def rotate_in(self, vec_w: FloatArray) -> FloatArray:
+        """A world vector (3,) in H axes, ``R_whᵀ vec_w`` (no translation)."""
+        out: FloatArray = self.R_wh.T @ vec_w
+        return out
+
+    def to_world(self, p_h: FloatArray) -> FloatArray:
+        """A point given in H [m] (3,) in world coordinates, ``p_wb + R_wh p_h``."""
+        out: FloatArray = self.p_wb + self.R_wh @ p_h
+        return out
+
+    def position(self, frame: int) -> FloatArray:
+        """Origin of the pinocchio ``frame`` in H [m], (3,)."""
+        dyn = self._require()
+        out: FloatArray = self.R_wh.T @ (dyn.frame_position(frame) - self.p_wb)
+        return out
+
+    def rotation(self, frame: int) -> FloatArray:
+        """Orientation ``R_hf = R_whᵀ R_wf`` (3, 3)."""
+        dyn = self._require()
+        out: FloatArray = self.R_wh.T @ dyn.frame_rotation(frame)
+        return out
+
+    def jacobian(self, frame: int) -> FloatArray:
+        """``J_h`` (6, nv): ``[ṗ_h; ω_h] = J_h v`` (module doc), cached per update."""
+        dyn = self._require()
+        if self._jac_stamp.get(frame) == self._stamp:
+            return self._jac[frame]
+        J_w = dyn.jacobian(frame)
+        J_h = self._jac.get(frame)
+        if J_h is None:
+            J_h = self._jac[frame] = np.empty_like(J_w)
+        np.subtract(dyn.frame_position(frame), self.p_wb, out=self._p_rel)
+        lin = J_w[:3].copy()
+        lin[:, 0:3] -= self._R_wb  # base origin velocity R_wb v_b
+        lin[0] += self._p_rel[1] * self.yaw_row  # -[e_z]x p_rel ∂ψ/∂v
+        lin[1] -= self._p_rel[0] * self.yaw_row
+        np.matmul(self.R_wh.T, lin, out=J_h[:3])
+        ang = J_w[3:].copy()
+        ang[2] -= self.yaw_row
+        np.matmul(self.R_wh.T, ang, out=J_h[3:])
+        self._jac_stamp[frame] = self._stamp
+        return J_h
+
+    def velocity(self, frame: int, v: FloatArray) -> FloatArray:
+        """``[ṗ_h; ω_h]`` (6,) of ``frame`` at velocity ``v`` (nv,) [m/s, rad/s]."""
+        out: FloatArray = self.jacobian(frame) @ v
+        return out
+
+    def _require(self) -> RobotDynamics:
+        if self._dyn is None:
+            raise SagError("HorizontalFrame.update() must be called first")
+        return self._dyn
