@@ -16,9 +16,17 @@
   no <frame>, an explicit <inertial> on every body). Names are the contract of
   sag_app/robot/names.py.
 
+  Joint damping/armature: legs 0.6 N m s/rad / 0.01 kg m2 (HR2-XML); arm 0.1 / 0.05 (J1-J4) and
+  0.05 / 0.02 (J5-J7); frictionloss 0 everywhere (HR2-XML has 0.2) because pinocchio does not
+  model dry friction and the controller's model must match the simulated one.
+
   Collision filtering: robot geoms have contype=2 conaffinity=1, world geoms keep the default
   contype=conaffinity=1, so robot links never collide with each other but do collide with the
-  floor and props. Visual-only geoms have contype=conaffinity=0 (group 1).
+  floor and props (pads included). Visual-only geoms have contype=conaffinity=0. All robot geoms
+  are in group 1.
+
+  Keyframe "home" at the end of the file; worlds with extra degrees of freedom should use
+  sag_app.robot.model.RobotModel.set_home(data) / home_qpos(), which write by name.
 -->
 <mujoco model="sag_robot">
   <compiler angle="radian" autolimits="true"/>
