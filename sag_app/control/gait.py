@@ -23,6 +23,7 @@ BoolArray = NDArray[np.bool_]
 
 #: phase offsets of FL, FR, RL, RR: diagonal pairs share a phase
 TROT_OFFSETS = np.array([0.0, 0.5, 0.5, 0.0])
+_OFFSETS = tuple(float(o) for o in TROT_OFFSETS)
 
 
 class GaitSchedule:
@@ -51,7 +52,6 @@ class GaitSchedule:
         self.lift_off = np.zeros(4, dtype=bool)
         self.touch_down = np.zeros(4, dtype=bool)
         self._prev_stance = np.ones(4, dtype=bool)
-        self._leg_phase = np.zeros(4)
 
     @property
     def period(self) -> float:
@@ -89,21 +89,17 @@ class GaitSchedule:
         return crossed_half or wrapped or self._all_down(new)
 
     def _all_down(self, phase: float) -> bool:
-        phi = (phase + TROT_OFFSETS) % 1.0
-        return bool(np.all(phi < self.params.duty))
+        return all((phase + o) % 1.0 < self.params.duty for o in _OFFSETS)
 
     def _update_legs(self) -> None:
+        """Per-leg stance flags and swing phases (scalar maths: four legs, two phases)."""
         duty = self.params.duty
-        if self.mode is GaitMode.STAND:
-            self.stance[:] = True
-            self.swing_phase[:] = 0.0
-        else:
-            np.add(self.phase, TROT_OFFSETS, out=self._leg_phase)
-            np.mod(self._leg_phase, 1.0, out=self._leg_phase)
-            np.less(self._leg_phase, duty, out=self.stance)
-            np.subtract(self._leg_phase, duty, out=self.swing_phase)
-            self.swing_phase *= 1.0 / (1.0 - duty)
-            self.swing_phase[self.stance] = 0.0
+        trot = self.mode is GaitMode.TROT
+        for leg, offset in enumerate(_OFFSETS):
+            phi = (self.phase + offset) % 1.0
+            in_stance = (not trot) or phi < duty
+            self.stance[leg] = in_stance
+            self.swing_phase[leg] = 0.0 if in_stance else (phi - duty) / (1.0 - duty)
         np.greater(self._prev_stance, self.stance, out=self.lift_off)
         np.greater(self.stance, self._prev_stance, out=self.touch_down)
 
@@ -118,7 +114,7 @@ class GaitSchedule:
             ``out``: the legs to treat as stance this tick.
         """
         np.copyto(out, self.stance)
-        if self.params.early_touchdown:
+        if self.params.early_touchdown and not out.all():
             late = self.swing_phase > self.params.early_touchdown_phase
             out |= late & contact
         return out

@@ -84,6 +84,11 @@ class LocomotionController:
         self.p_feet = np.zeros((4, 3))
         self._v_feet = np.zeros((4, 3))
         self._j_legs = np.zeros((4, 3, 3))
+        self._j_feet = np.zeros((12, robot.pin.nv))
+        rows = np.arange(12).reshape(4, 3, 1)
+        cols = self._leg_v[:, None, :]
+        self._leg_block = (rows * robot.pin.nv + cols).ravel()  # flat indices into _j_feet
+        self._started = False
         self._p_rel = np.zeros((4, 3))
         self._p_err = np.zeros((4, 3))
         self._v_err = np.zeros((4, 3))
@@ -153,14 +158,16 @@ class LocomotionController:
 
     def _read_feet(self, dyn: RobotDynamics, v: FloatArray) -> None:
         """Foot positions, velocities and leg Jacobian blocks, world-aligned."""
-        first = self._t_prev is not None and not self.swing.p_start.any()
+        j_feet = self._j_feet
         for i, frame in enumerate(self._feet):
-            jac = dyn.jacobian(frame)
+            j_feet[3 * i : 3 * i + 3] = dyn.jacobian(frame)[0:3]
             self.p_feet[i] = dyn.frame_position(frame)
-            np.matmul(jac[0:3], v, out=self._v_feet[i])
-            self._j_legs[i] = jac[0:3, self._leg_v[i]]
-        if first:
+        np.matmul(j_feet, v, out=self._v_feet.reshape(12))
+        # (4, 3, 3) blocks: rows of leg i, columns of leg i's joints
+        self._j_legs.reshape(36)[:] = j_feet.take(self._leg_block)
+        if not self._started:
             self.swing.lift_off(np.ones(4, dtype=bool), self.p_feet)
+            self._started = True
 
     def _swing_errors(self, p_base: FloatArray, yaw: float) -> None:
         gait, trunk = self.gait, self.trunk

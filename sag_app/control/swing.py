@@ -49,7 +49,7 @@ class SwingPlanner:
         self.p_target = np.zeros((4, 3))
         self.p_des = np.zeros((4, 3))
         self.v_des = np.zeros((4, 3))
-        self._hip = np.zeros((4, 2))
+        self._hip = np.zeros((4, 3))
         self._corr = np.zeros(2)
 
     def lift_off(self, legs: BoolArray, p_feet_w: FloatArray) -> None:
@@ -103,10 +103,11 @@ class SwingPlanner:
         ang = yaw + yaw_rate * t_rem
         c, sn = np.cos(ang), np.sin(ang)
         x, y = self.nominal_xy[:, 0], self.nominal_xy[:, 1]
-        self._hip[:, 0] = p_base[0] + c * x - sn * y + v_ref_w[0] * t_rem
-        self._hip[:, 1] = p_base[1] + sn * x + c * y + v_ref_w[1] * t_rem
-        self.p_target[legs, 0:2] = self._hip[legs]
-        self.p_target[legs, 2] = self.p_start[legs, 2] - self.params.touchdown_depth
+        hip = self._hip
+        hip[:, 0] = p_base[0] + c * x - sn * y + v_ref_w[0] * t_rem
+        hip[:, 1] = p_base[1] + sn * x + c * y + v_ref_w[1] * t_rem
+        hip[:, 2] = self.p_start[:, 2] - self.params.touchdown_depth
+        np.copyto(self.p_target, hip, where=legs[:, None])
 
     def _add_correction(
         self,
@@ -118,13 +119,14 @@ class SwingPlanner:
     ) -> None:
         """Raibert ``v T_st / 2`` plus the (v - v_ref) feedback, clipped to ``max_step``."""
         p = self.params
-        height = max(0.05, float(p_base[2] - np.mean(self.p_start[:, 2])))
+        st = self.p_start
+        height = max(0.05, p_base[2] - 0.25 * (st[0, 2] + st[1, 2] + st[2, 2] + st[3, 2]))
         k = p.k_raibert + p.k_capture * math.sqrt(height / GRAVITY)
         self._corr[:] = v_w[0:2] * (0.5 * t_stance) + k * (v_w[0:2] - v_ref_w[0:2])
         n = math.hypot(self._corr[0], self._corr[1])
         if n > p.max_step:
             self._corr *= p.max_step / n
-        self.p_target[legs, 0:2] += self._corr
+        np.add(self.p_target[:, 0:2], self._corr, out=self.p_target[:, 0:2], where=legs[:, None])
 
     def _trajectory(self, s: FloatArray, t_swing: float) -> None:
         """Minimum-jerk blend in x, y, z plus the step-height bump in z (see module doc)."""

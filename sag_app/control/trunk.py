@@ -100,10 +100,10 @@ class TrunkController:
         self._initialised = False
         self.v_ref_w = np.zeros(3)
         self.w_ref_w = np.zeros(3)
-        self._kp_lin = np.array(params.kp_lin)
-        self._kd_lin = np.array(params.kd_lin)
-        self._kp_rot = np.array(params.kp_rot)
-        self._kd_rot = np.array(params.kd_rot)
+        self._gains = np.array([params.kp_lin, params.kd_lin, params.kp_rot, params.kd_rot])
+        self._err = np.zeros((4, 3))
+        self._err_h = np.zeros((4, 3))
+        self._pd_h = np.zeros((2, 3))
         self._qdd = np.zeros(n_joints)
         self._v_prev = np.zeros(n_joints)
 
@@ -127,40 +127,42 @@ class TrunkController:
         does not wind them up.
         """
         p = self.params
+        px, py = float(p_base[0]), float(p_base[1])
         if not self._initialised:
             self.reset(p_base, yaw, float(p_base[2]), 0.0)
         trot = ref.gait is GaitMode.TROT
         dv = p.max_accel * dt
-        self.v_ref_h[0] = _step_towards(self.v_ref_h[0], ref.v_forward if trot else 0.0, dv)
-        self.v_ref_h[1] = _step_towards(self.v_ref_h[1], ref.v_lateral if trot else 0.0, dv)
+        vx = _step_towards(float(self.v_ref_h[0]), ref.v_forward if trot else 0.0, dv)
+        vy = _step_towards(float(self.v_ref_h[1]), ref.v_lateral if trot else 0.0, dv)
         self.yaw_rate_ref = _step_towards(
             self.yaw_rate_ref, self._yaw_rate_target(ref, trot), p.max_yaw_accel * dt
         )
         c, s = math.cos(yaw), math.sin(yaw)
-        vx, vy = self.v_ref_h
-        self.v_ref_w[0] = c * vx - s * vy
-        self.v_ref_w[1] = s * vx + c * vy
-        self.p_ref[0:2] += self.v_ref_w[0:2] * dt
-        self._leash_position(p_base)
-        self.yaw_ref += self.yaw_rate_ref * dt
-        self.yaw_ref = yaw + min(p.max_yaw_err, max(-p.max_yaw_err, self.yaw_ref - yaw))
-        self.p_ref[2] = _step_towards(self.p_ref[2], ref.height, p.max_height_rate * dt)
-        self.v_ref_w[2] = 0.0
+        vwx, vwy = c * vx - s * vy, s * vx + c * vy
+        # integrate, then keep on the leash around the measured position
+        dx = float(self.p_ref[0]) + vwx * dt - px
+        dy = float(self.p_ref[1]) + vwy * dt - py
+        n = math.hypot(dx, dy)
+        if n > p.max_pos_err:
+            dx, dy = dx * p.max_pos_err / n, dy * p.max_pos_err / n
+        z = _step_towards(float(self.p_ref[2]), ref.height, p.max_height_rate * dt)
+        yaw_ref = self.yaw_ref + self.yaw_rate_ref * dt
+        self.yaw_ref = yaw + min(p.max_yaw_err, max(-p.max_yaw_err, yaw_ref - yaw))
         self.pitch_ref = _step_towards(self.pitch_ref, ref.pitch, p.max_pitch_rate * dt)
+        self.p_ref[:] = (px + dx, py + dy, z)
+        self.v_ref_h[:] = (vx, vy)
+        self.v_ref_w[:] = (vwx, vwy, 0.0)
         self.w_ref_w[2] = self.yaw_rate_ref
 
     def _yaw_rate_target(self, ref: BaseReference, trot: bool) -> float:
+        """Commanded yaw rate; a heading target is tracked at a capped rate; none standing."""
         p = self.params
+        if not trot:
+            return 0.0
         if ref.heading is not None:
             err = wrap_angle(ref.heading - self.yaw_ref)
             return min(p.max_yaw_rate, max(-p.max_yaw_rate, p.heading_gain * err))
-        return ref.yaw_rate if trot else 0.0
-
-    def _leash_position(self, p_base: FloatArray) -> None:
-        d = self.p_ref[0:2] - p_base[0:2]
-        n = math.hypot(d[0], d[1])
-        if n > self.params.max_pos_err:
-            self.p_ref[0:2] = p_base[0:2] + d * (self.params.max_pos_err / n)
+        return ref.yaw_rate
 
     def compute_wrench(
         self,
@@ -190,15 +192,17 @@ class TrunkController:
         """
         r_yaw = rot_z(yaw_of(rot))
         rot_d = rot_z(self.yaw_ref) @ rot_y(self.pitch_ref)
-        e_r = so3_log(rot_d @ rot.T)  # world-aligned rotation error
-        e_p = self.p_ref - p_base
-        e_v = self.v_ref_w - v_w
-        e_w = self.w_ref_w - omega_w
-        # eq. 3 and eq. 4 with diagonal gains in the yaw frame
-        force = r_yaw @ (self._kp_lin * (r_yaw.T @ e_p) + self._kd_lin * (r_yaw.T @ e_v))
-        torque = r_yaw @ (self._kp_rot * (r_yaw.T @ e_r) + self._kd_rot * (r_yaw.T @ e_w))
-        self.wrench[0:3] = force
-        self.wrench[3:6] = torque
+        err = self._err  # rows: e_p, e_v, e_r, e_w (world-aligned)
+        np.subtract(self.p_ref, p_base, out=err[0])
+        np.subtract(self.v_ref_w, v_w, out=err[1])
+        err[2] = so3_log(rot_d @ rot.T)
+        np.subtract(self.w_ref_w, omega_w, out=err[3])
+        # eqs. 3-4 with diagonal gains in the yaw frame: rows e^T R_yaw = (R_yaw^T e)^T
+        np.matmul(err, r_yaw, out=self._err_h)
+        self._err_h *= self._gains
+        self._pd_h[0] = self._err_h[0] + self._err_h[1]
+        self._pd_h[1] = self._err_h[2] + self._err_h[3]
+        np.matmul(self._pd_h, r_yaw.T, out=self.wrench.reshape(2, 3))
         self._add_feed_forward(rot, m_bj, h_b, v_joints, dt)
         return self.wrench
 
@@ -215,5 +219,4 @@ class TrunkController:
             self._qdd += alpha * ((v_joints - self._v_prev) / dt - self._qdd)
             ff = h_b + m_bj @ self._qdd
         self._v_prev[:] = v_joints
-        self.wrench[0:3] += rot @ ff[0:3]
-        self.wrench[3:6] += rot @ ff[3:6]
+        self.wrench.reshape(2, 3)[:] += ff.reshape(2, 3) @ rot.T
