@@ -6,7 +6,9 @@ were pre-empted or never reached, and, where order matters, the journal of leaf 
 
 from __future__ import annotations
 
+import enum
 import typing
+from pathlib import Path
 
 import py_trees
 import pytest
@@ -14,11 +16,17 @@ from py_trees.common import Status
 
 from sag_app.control.references import BaseReference, GaitMode, GripperReference, References
 from sag_app.tree.clock import ClockError, ManualClock
-from sag_app.tree.loader import load_tree_string
-from sag_app.tree.ports import Port
+from sag_app.tree.loader import load_tree, load_tree_string
+from sag_app.tree.ports import BlackboardRef, Port, PortDirection
 from sag_app.tree.reference_owner import OwnershipError, ReferenceOwner, ReferencePart
-from sag_app.tree.registry import Registry
-from sag_app.tree.scripted import Event, Journal, scripted_registry
+from sag_app.tree.registry import LeafKind, Registry
+from sag_app.tree.scripted import (
+    Event,
+    FlagCondition,
+    Journal,
+    ScriptedLeaf,
+    scripted_registry,
+)
 from sag_app.tree.ticker import TreeTicker
 
 S, F, R, INV = Status.SUCCESS, Status.FAILURE, Status.RUNNING, Status.INVALID
@@ -502,3 +510,122 @@ def test_ticker_does_not_restart_a_finished_mission() -> None:
     again.setup()
     assert [again.tick(k * TICK_S) for k in range(3)] == [R, S, S]
     assert again.n_ticks == 3
+
+
+# --- the mission tree (trees/sag.xml) on stub leaves ---------------------------------------------
+
+SAG_TREE = Path(__file__).resolve().parents[1] / "trees" / "sag.xml"
+
+
+class Side(enum.Enum):
+    A = "A"
+    B = "B"
+
+
+class Posture(enum.Enum):
+    HOME = "home"
+    CARRY = "carry"
+
+
+def _target(direction: PortDirection = PortDirection.IN) -> Port:
+    return Port("target", object, direction=direction)
+
+
+#: the leaf contract of trees/sag.xml: ID -> ports (the mission registry must match it)
+SAG_LEAVES: dict[str, tuple[Port, ...]] = {
+    "ArmPosture": (Port("posture", Posture),),
+    "WristArc": (Port("to", Side),),
+    "EndEffectorScan": (Port("at", Side),),
+    "TurnBase": (Port("angle_deg", float, low=-360.0, high=360.0),),
+    "WristToSearchCircle": (_target(),),
+    "AlignHeading": (_target(), Port("tolerance_deg", float, low=0.1)),
+    "WalkToObject": (_target(), Port("distance_m", float, low=0.3)),
+    "Gripper": (Port("opening_m", float, low=0.0, high=0.085),),
+    "WristToObjectHeight": (_target(),),
+    "WalkIntoWorkspace": (_target(),),
+    "PitchToObject": (_target(),),
+    "ComputeGraspPose": (_target(), Port("pose", object, direction=PortDirection.OUT)),
+    "ReachGraspPose": (Port("pose", object),),
+    "PitchBase": (Port("pitch_deg", float, low=-30.0, high=30.0),),
+}
+
+
+def _sag_stub_registry() -> Registry:
+    """Every action takes two ticks; ObjectDetected follows the test's ``/visible`` flag."""
+    registry = Registry()
+    for node_id, ports in SAG_LEAVES.items():
+        registry.register(node_id, _two_tick_action, ports)
+    registry.register(
+        "ObjectDetected",
+        _visibility,
+        (_target(PortDirection.OUT), Port("grace_msec", int, 0, low=0)),
+        kind=LeafKind.CONDITION,
+    )
+    return registry
+
+
+def _two_tick_action(name: str, **_ports: typing.Any) -> ScriptedLeaf:
+    return ScriptedLeaf(name, "R,S", restart=True)
+
+
+def _visibility(name: str, target: BlackboardRef, grace_msec: int) -> FlagCondition:
+    assert target.key == "/object" and grace_msec >= 0
+    return FlagCondition(name, BlackboardRef(Port("flag", bool), "/visible", name))
+
+
+def _run_until(ticker: TreeTicker, leaf: str, limit: int = 200) -> None:
+    for _ in range(limit):
+        if ticker.active_path()[-1:] == (leaf,):
+            return
+        ticker.tick(ticker.clock() + TICK_S)
+    raise AssertionError(f"{leaf} never ran; active {ticker.active_path()}")
+
+
+def test_sag_tree_returns_to_search_when_the_object_is_lost_and_then_grasps() -> None:
+    journal: Journal = []
+    ticker = TreeTicker(load_tree(SAG_TREE, _sag_stub_registry()))
+    ticker.setup(journal=journal)
+    nodes = {node.name: node for node in ticker.root.iterate()}
+    _set_flag("/visible", False)
+    ticker.tick(0.0)
+    _run_until(ticker, "scan_at_B")
+    assert ticker.active_path()[:5] == (
+        "sag",
+        "until_grasped",
+        "search_approach_grasp",
+        "Search",
+        "search",
+    )
+    _set_flag("/visible", True)
+    ticker.tick(ticker.clock() + TICK_S)  # detection pre-empts the scan; Approach starts at once
+    assert ticker.active_path()[-3:] == ("approach", "approach_steps", "wrist_toward_object")
+    assert (nodes["object_found"].status, nodes["scan_forever"].status) == (S, INV)
+    assert nodes["scan_at_B"].status == INV
+    _run_until(ticker, "align_heading")
+    _set_flag("/visible", False)  # lost during Approach
+    ticker.tick(ticker.clock() + TICK_S)
+    assert [nodes[n].status for n in ("object_in_view", "approach", "align_heading")] == [F, F, INV]
+    assert (nodes["search_approach_grasp"].status, nodes["until_grasped"].status) == (F, R)
+    ticker.tick(ticker.clock() + TICK_S)  # back to Search, from the arm's home posture
+    assert ticker.active_path()[-2:] == ("scan", "arm_home")
+    _set_flag("/visible", True)
+    _run_until(ticker, "reach_open_loop")
+    journal.clear()
+    _set_flag("/visible", False)  # too close to see: the open-loop reach is not interrupted
+    while not ticker.done:
+        ticker.tick(ticker.clock() + TICK_S)
+    assert ticker.status == S
+    started = [event.leaf for event in journal if event.what == "initialise"]
+    assert started == ["close_gripper", "level_base", "carry_posture"]
+
+
+def test_sag_tree_grasp_phase_is_reactive_until_the_reach() -> None:
+    ticker = TreeTicker(load_tree(SAG_TREE, _sag_stub_registry()))
+    ticker.setup()
+    _set_flag("/visible", True)
+    ticker.tick(0.0)
+    _run_until(ticker, "pitch_to_object")
+    _set_flag("/visible", False)
+    ticker.tick(ticker.clock() + TICK_S)
+    ticker.tick(ticker.clock() + TICK_S)
+    assert ticker.active_path()[-2:] == ("scan", "arm_home")
