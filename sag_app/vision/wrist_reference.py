@@ -97,14 +97,16 @@ class WristReferenceIntegrator:
         Raises:
             IbvsError: non-finite rate or non-positive ``dt`` (the reference is left unchanged).
         """
-        if not dt > 0.0 or not np.all(np.isfinite(qdot)):
+        if not (dt > 0.0 and math.isfinite(float(np.sum(qdot)))):  # sum is NaN/inf if any is
             raise IbvsError(f"bad wrist rate step: dt={dt}, qdot={qdot}")
         rate = self.limits.max_rate
         np.copyto(self._prev, self._q)
-        np.clip(qdot, -rate, rate, out=self._qdot)
+        np.minimum(qdot, rate, out=self._qdot)
+        np.maximum(self._qdot, -rate, out=self._qdot)
         self._qdot *= dt
         self._q += self._qdot
-        np.clip(self._q, self._lo, self._hi, out=self._q)
+        np.minimum(self._q, self._hi, out=self._q)
+        np.maximum(self._q, self._lo, out=self._q)
         np.subtract(self._q, self._prev, out=self._qdot)
         self._qdot /= dt
         return self._q_view
