@@ -1,0 +1,116 @@
+"""Arm controller: the decoupled Shelbow + wrist laws (the paper) or the coupled baseline.
+
+* ``DECOUPLED`` (paper Sec. II-D): J1-J4 from :class:`ShelbowController` (eq. 6), J5-J7 from
+  :class:`WristController` (eqs. 7, 8).
+* ``COUPLED`` (the conventional approach, issue 4 item 6): stiff joint impedance
+  ``τ = K_p (q_d − q) + K_d (q̇_d − q̇) + h`` on all seven joints, tracking a 7-joint
+  :class:`ArmJointTarget` that the visual servo integrates from IBVS on all 7 joints. Before
+  the servo writes one, the target holds the configuration measured at the first tick.
+
+Torques are clipped to 39 N m (J1-J4) and 9 N m (J5-J7) (``ArmParams``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sag_app.control.arm_params import ArmMode, ArmParams
+from sag_app.control.horizontal_frame import HorizontalFrame
+from sag_app.control.references import ArmReference
+from sag_app.control.shelbow import ShelbowController
+from sag_app.control.wrist import WristController
+from sag_app.robot.dynamics import RobotDynamics
+from sag_app.robot.model import RobotModel
+
+__all__ = ["ArmController", "ArmJointTarget"]
+
+FloatArray = NDArray[np.float64]
+
+
+class ArmJointTarget:
+    """Joint position/rate targets of all 7 arm joints (coupled mode), written by the servo.
+
+    Attributes:
+        q_d: (7,) [rad]; qd_d: (7,) [rad/s]; valid: False until the first write.
+    """
+
+    def __init__(self) -> None:
+        self.q_d = np.zeros(7)
+        self.qd_d = np.zeros(7)
+        self.valid = False
+
+    def set(self, q_d: FloatArray, qd_d: FloatArray) -> None:
+        """Copy new targets in."""
+        np.copyto(self.q_d, q_d)
+        np.copyto(self.qd_d, qd_d)
+        self.valid = True
+
+
+class ArmController:
+    """J1-J7 torques [N m] (7,) for the arm reference, clipped to the torque limits.
+
+    Args:
+        robot: the loaded robot.
+        params: arm gains and mode.
+
+    Attributes:
+        shelbow, wrist: the two layers (their last-call attributes feed logging).
+        joint_target: the coupled-mode target (hand it to the visual servo).
+        tau: the last torques (7,), after clipping.
+    """
+
+    def __init__(self, robot: RobotModel, params: ArmParams) -> None:
+        ix = robot.index
+        self.params = params
+        self.shelbow = ShelbowController(robot, params.shelbow)
+        self.wrist = WristController(robot, params.wrist)
+        self.joint_target = ArmJointTarget()
+        self.tau = np.zeros(7)
+        self._q = np.asarray(ix.arm_q)
+        self._v = np.asarray(ix.arm_v)
+        self._limit = np.array([params.shelbow.tau_max] * 4 + [params.wrist.tau_max] * 3)
+        c = params.coupled
+        self._kp_c = np.array([c.kp_shelbow] * 4 + [c.kp_wrist] * 3)
+        self._kd_c = np.array([c.kd_shelbow] * 4 + [c.kd_wrist] * 3)
+
+    @property
+    def mode(self) -> ArmMode:
+        """Decoupled (paper) or coupled (baseline)."""
+        return self.params.mode
+
+    def compute(
+        self,
+        q: FloatArray,
+        v: FloatArray,
+        dyn: RobotDynamics,
+        hf: HorizontalFrame,
+        ref: ArmReference,
+        out: FloatArray | None = None,
+    ) -> FloatArray:
+        """Arm torques (7,) [N m].
+
+        Args:
+            q: configuration (nq,); v: velocity (nv,) (pinocchio conventions).
+            dyn: dynamics updated at ``(q, v)``; hf: Horizontal Frame updated from ``dyn``.
+            ref: the arm reference.
+            out: optional (7,) output (defaults to :attr:`tau`).
+        """
+        tau = self.tau if out is None else out
+        if self.params.mode is ArmMode.COUPLED:
+            self._coupled(q, v, dyn, tau)
+        else:
+            self.shelbow.compute(q, v, dyn, hf, ref, tau[:4])
+            self.wrist.compute(q, v, dyn, hf, ref, tau[4:])
+        np.clip(tau, -self._limit, self._limit, out=tau)
+        if out is not None:
+            np.copyto(self.tau, tau)
+        return tau
+
+    def _coupled(self, q: FloatArray, v: FloatArray, dyn: RobotDynamics, out: FloatArray) -> None:
+        """Stiff joint impedance on all 7 joints + h (the conventional baseline)."""
+        target = self.joint_target
+        if not target.valid:
+            target.set(q[self._q], np.zeros(7))
+        out[:] = self._kp_c * (target.q_d - q[self._q]) + self._kd_c * (target.qd_d - v[self._v])
+        out += dyn.h[self._v]

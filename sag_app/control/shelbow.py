@@ -1,0 +1,104 @@
+"""Shelbow (J1-J4): Cartesian impedance of the wrist point WR in the Horizontal Frame (eq. 6).
+
+::
+
+    τ_sh = J_shᵀ [K_p (x_d − x) + K_d (ẋ_d − ẋ)] + h_sh + N τ_posture          (eq. 6)
+    N = I − J_shᵀ (J_sh J_shᵀ)⁻¹ J_sh,   τ_posture = k_q (q_0 − q_sh) − d_q q̇_sh
+
+* ``x``, ``ẋ``: WR in H and its rate, ``J_h v`` with the *full* v (base motion included), so
+  the spring connects WR to a point that moves with the base's horizontal pose;
+* ``J_sh`` (3, 4): translational rows of the H-frame WR Jacobian, Shelbow columns (the base
+  columns are not actuated);
+* ``h_sh``: the J1-J4 rows of the floating-base ``nle = C(q, v) v + g(q)``. They hold the arm's
+  gravity and every velocity-product term, including the centrifugal and Coriolis torques that
+  base rotation induces on the arm, all computable from the measured state. What eq. 1 adds on
+  a floating base, ``M_ab q̈_b``, needs the base acceleration, which is not measured: it acts
+  as an inertial disturbance that the soft spring absorbs (the paper's "effects of the legs are
+  indirectly transmitted to the camera through the arm").
+* ``N``: the static null-space projector of ``J_shᵀ``: ``(J_sh⁺)ᵀ N = 0``, so at equilibrium
+  the posture term adds no force at WR and the stiffness seen by a push stays ``K_p``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sag_app.control.arm_params import ShelbowParams
+from sag_app.control.horizontal_frame import HorizontalFrame
+from sag_app.control.references import ArmReference
+from sag_app.robot.dynamics import RobotDynamics
+from sag_app.robot.model import RobotModel
+
+__all__ = ["ShelbowController"]
+
+FloatArray = NDArray[np.float64]
+
+
+class ShelbowController:
+    """Torques of J1-J4 from eq. 6 (unclipped; the arm controller clips).
+
+    Args:
+        robot: the loaded robot (indices, home pose).
+        params: gains.
+
+    Attributes:
+        x_h: WR in H at the last call [m] (3,).
+        xd_h: WR rate in H at the last call [m/s] (3,).
+        force_h: the impedance force at WR in H at the last call [N] (3,).
+    """
+
+    def __init__(self, robot: RobotModel, params: ShelbowParams) -> None:
+        ix = robot.index
+        self.params = params
+        self._frame = ix.frame_wr
+        self._v = np.asarray(ix.shelbow_v)
+        self._q = np.asarray(ix.arm_q[:4])
+        posture = params.q_posture
+        self._q0 = np.array(robot.q_home[self._q] if posture is None else posture, dtype=float)
+        self._kp = np.array(params.kp)
+        self._kd = np.array(params.kd)
+        self.x_h = np.zeros(3)
+        self.xd_h = np.zeros(3)
+        self.force_h = np.zeros(3)
+        self._eye = np.eye(4)
+
+    def compute(
+        self,
+        q: FloatArray,
+        v: FloatArray,
+        dyn: RobotDynamics,
+        hf: HorizontalFrame,
+        ref: ArmReference,
+        out: FloatArray,
+    ) -> FloatArray:
+        """Write τ_sh (4,) [N m] into ``out``.
+
+        Args:
+            q: configuration (nq,); v: velocity (nv,) (pinocchio conventions).
+            dyn: dynamics updated at ``(q, v)``; hf: Horizontal Frame updated from ``dyn``.
+            ref: the arm reference (``p_wr_h``, ``v_wr_h``).
+            out: (4,) output.
+        """
+        J_h = hf.jacobian(self._frame)
+        np.copyto(self.x_h, hf.position(self._frame))
+        np.matmul(J_h[:3], v, out=self.xd_h)
+        J_sh = J_h[:3, self._v]
+        # eq. 6: spring-damper at WR in H, mapped through J_shᵀ, plus h_sh
+        self.force_h[:] = self._kp * (ref.p_wr_h - self.x_h) + self._kd * (ref.v_wr_h - self.xd_h)
+        np.matmul(J_sh.T, self.force_h, out=out)
+        out += dyn.h[self._v]
+        out += self._null_space_posture(J_sh, q[self._q], v[self._v])
+        return out
+
+    def _null_space_posture(
+        self, J_sh: FloatArray, q_sh: FloatArray, qd_sh: FloatArray
+    ) -> FloatArray:
+        """``N τ_posture`` (4,): the weak elbow posture spring, invisible at WR statically."""
+        p = self.params
+        tau0 = p.kp_null * (self._q0 - q_sh) - p.kd_null * qd_sh
+        if p.kp_null == 0.0 and p.kd_null == 0.0:
+            return tau0
+        projector = self._eye - J_sh.T @ np.linalg.solve(J_sh @ J_sh.T, J_sh)
+        out: FloatArray = projector @ tau0
+        return out

@@ -1,0 +1,129 @@
+"""Whole-body controller: the sim's :class:`~sag_app.sim.loop.Controller` at 1 kHz.
+
+Per tick: update the rigid-body terms once (:class:`RobotDynamics`) and the Horizontal Frame,
+then ask each layer for its part of the command vector (layout of ``names.CMD_*``): leg torques
+from the injected leg layer (the locomotion controller, or :class:`LegPostureHold` in tests),
+arm torques from :class:`ArmController`, finger targets from :class:`GripperController`.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sag_app.control.arm import ArmController
+from sag_app.control.gripper import GripperController
+from sag_app.control.horizontal_frame import HorizontalFrame
+from sag_app.control.references import BaseReference, References
+from sag_app.robot.dynamics import RobotDynamics
+from sag_app.robot.model import RobotModel
+from sag_app.robot.names import CMD_ARM, CMD_GRIPPER, CMD_LEGS, N_COMMANDS
+from sag_app.robot.state import RobotState
+
+__all__ = ["LegLayer", "LegPostureHold", "WholeBodyController"]
+
+FloatArray = NDArray[np.float64]
+
+
+class LegLayer(Protocol):
+    """What the whole-body controller needs from a leg controller."""
+
+    def compute(
+        self,
+        state: RobotState,
+        dyn: RobotDynamics,
+        ref: BaseReference,
+        out: FloatArray | None = None,
+    ) -> FloatArray:
+        """Leg torques (4, 3) [N m], legs FL, FR, RL, RR x (HAA, HFE, KFE)."""
+        ...
+
+
+class LegPostureHold:
+    """Stand-in leg layer: ``τ = k_p (q_0 − q) − k_d q̇ + g_l`` at the home posture, clipped.
+
+    Keeps a standing robot up for arm and vision tests without the locomotion stack.
+
+    Args:
+        robot: the loaded robot.
+        kp: joint stiffness [N m/rad]; kd: joint damping [N m s/rad].
+    """
+
+    def __init__(self, robot: RobotModel, kp: float = 300.0, kd: float = 20.0) -> None:
+        ix = robot.index
+        self._q = np.asarray(ix.leg_q)
+        self._v = np.asarray(ix.leg_v)
+        self._q0 = robot.q_home[self._q].copy()
+        self._kp, self._kd = kp, kd
+        ctrlrange = robot.mj.actuator_ctrlrange[ix.leg_act.ravel()]
+        self._limit = np.abs(ctrlrange).max(axis=1).reshape(4, 3)
+        self._tau = np.zeros((4, 3))
+
+    def compute(
+        self,
+        state: RobotState,
+        dyn: RobotDynamics,
+        ref: BaseReference,
+        out: FloatArray | None = None,
+    ) -> FloatArray:
+        """Posture springs (the base reference is ignored)."""
+        del dyn, ref
+        tau = self._tau if out is None else out
+        tau[:] = self._kp * (self._q0 - state.q[self._q]) - self._kd * state.v[self._v]
+        np.clip(tau, -self._limit, self._limit, out=tau)
+        return tau
+
+
+class WholeBodyController:
+    """Legs + arm + gripper → the (21,) robot command vector.
+
+    Args:
+        robot: the loaded robot.
+        arm: the arm controller.
+        legs: the leg layer (e.g. ``LocomotionController(robot, params)``).
+        gripper: the gripper controller (default: built from ``robot``).
+
+    Attributes:
+        dyn: the rigid-body terms of the last tick (shared with every layer).
+        hf: the Horizontal Frame of the last tick.
+        cost_s: wall time of the last :meth:`compute` [s]; ``cost_total_s``, ``n_ticks``.
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        arm: ArmController,
+        legs: LegLayer,
+        gripper: GripperController | None = None,
+    ) -> None:
+        self.robot = robot
+        self.arm = arm
+        self.legs = legs
+        self.gripper = gripper or GripperController(robot)
+        self.dyn = RobotDynamics(robot)
+        self.hf = HorizontalFrame(robot.pin.nv)
+        self._cmd = np.zeros(N_COMMANDS)
+        self._legs = np.array(CMD_LEGS)
+        self._arm = slice(CMD_ARM[0], CMD_ARM[-1] + 1)
+        self._grip = slice(CMD_GRIPPER[0], CMD_GRIPPER[-1] + 1)
+        self._leg_tau = np.zeros((4, 3))
+        self.cost_s = 0.0
+        self.cost_total_s = 0.0
+        self.n_ticks = 0
+
+    def compute(self, state: RobotState, refs: References) -> FloatArray:
+        """The command vector (21,) for this tick (an internal buffer, valid until the next)."""
+        start = time.perf_counter()
+        self.dyn.update(state.q, state.v)
+        self.hf.update(self.dyn)
+        legs = self.legs.compute(state, self.dyn, refs.base, self._leg_tau)
+        self._cmd[self._legs] = legs
+        self.arm.compute(state.q, state.v, self.dyn, self.hf, refs.arm, self._cmd[self._arm])
+        self.gripper.compute(refs.gripper, self._cmd[self._grip])
+        self.cost_s = time.perf_counter() - start
+        self.cost_total_s += self.cost_s
+        self.n_ticks += 1
+        return self._cmd

@@ -1,0 +1,154 @@
+"""Wrist (J5-J7): joint impedance (eq. 8), EE Cartesian impedance (eq. 7), open-loop reach.
+
+::
+
+    HOLD, IBVS: τ_wr = K_pj (q_d − q_wr) + K_dj (q̇_d − q̇_wr) + h_wr                  (eq. 8)
+    CARTESIAN:  τ_wr = J_wrᵀ [K_pc (x_e^d − x_e) + K_dc (ẋ_e^d − ẋ_e)] + h_wr + N τ_0  (eq. 7)
+    REACH:      eq. 8 on joint targets solved once, when REACH starts (:func:`solve_reach`)
+
+``J_wr`` (3, 3): translational rows of the H-frame EE Jacobian, wrist columns. The EE point lies
+on the J7 axis, so J_wr has rank 2; ``N τ_0`` (a weak spring to ``q_wr_d``, projected onto the
+directions J_wr cannot see) holds J7 and keeps the law well posed. ``h_wr``: J5-J7 rows of the
+floating-base ``nle`` (see :mod:`sag_app.control.shelbow` for what it does and does not hold).
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from sag_app.control.arm_params import WristParams
+from sag_app.control.horizontal_frame import HorizontalFrame
+from sag_app.control.references import ArmReference, WristMode
+from sag_app.robot.dynamics import RobotDynamics
+from sag_app.robot.model import RobotModel
+
+__all__ = ["WristController", "solve_reach"]
+
+log = logging.getLogger(__name__)
+
+FloatArray = NDArray[np.float64]
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class WristController:
+    """Torques of J5-J7 for the wrist mode of the reference (unclipped).
+
+    Args:
+        robot: the loaded robot.
+        params: gains.
+
+    Attributes:
+        q_reach: joint targets of the current REACH (3,), or None outside REACH.
+    """
+
+    def __init__(self, robot: RobotModel, params: WristParams) -> None:
+        ix = robot.index
+        self.robot = robot
+        self.params = params
+        self._v = np.asarray(ix.wrist_v)
+        self._q = np.asarray(ix.arm_q[4:])
+        self._frame_ee = ix.frame_ee
+        self.q_reach: FloatArray | None = None
+        self._reach_data = robot.pin.createData()
+
+    def compute(
+        self,
+        q: FloatArray,
+        v: FloatArray,
+        dyn: RobotDynamics,
+        hf: HorizontalFrame,
+        ref: ArmReference,
+        out: FloatArray,
+    ) -> FloatArray:
+        """Write τ_wr (3,) [N m] into ``out`` (same arguments as the Shelbow's ``compute``)."""
+        mode = ref.wrist_mode
+        if mode is not WristMode.REACH:
+            self.q_reach = None
+        if mode is WristMode.CARTESIAN:
+            self._cartesian(q, v, hf, ref, out)
+        elif mode is WristMode.REACH:
+            if self.q_reach is None:
+                self.q_reach = solve_reach(self.robot, q, hf, ref, self._reach_data)[4:]
+            self._joint(q, v, self.q_reach, np.zeros(3), out)
+        else:  # HOLD, IBVS
+            self._joint(q, v, ref.q_wr_d, ref.qd_wr_d, out)
+        out += dyn.h[self._v]
+        return out
+
+    def _joint(
+        self, q: FloatArray, v: FloatArray, q_d: FloatArray, qd_d: FloatArray, out: FloatArray
+    ) -> None:
+        """Eq. 8 without h."""
+        p = self.params
+        out[:] = p.kp * (q_d - q[self._q]) + p.kd * (qd_d - v[self._v])
+
+    def _cartesian(
+        self, q: FloatArray, v: FloatArray, hf: HorizontalFrame, ref: ArmReference, out: FloatArray
+    ) -> None:
+        """Eq. 7 without h, plus the null-space posture spring."""
+        p = self.params
+        J_h = hf.jacobian(self._frame_ee)
+        J_wr = J_h[:3, self._v]
+        x_e = hf.position(self._frame_ee)
+        xd_e = J_h[:3] @ v
+        force = p.kp_cart * (ref.p_ee_h - x_e) + p.kd_cart * (ref.v_ee_h - xd_e)
+        tau0 = p.kp_null * (ref.q_wr_d - q[self._q]) - p.kd_null * v[self._v]
+        projector = np.eye(3) - np.linalg.pinv(J_wr, rcond=1e-3) @ J_wr
+        out[:] = J_wr.T @ force + projector @ tau0
+
+
+def solve_reach(
+    robot: RobotModel,
+    q: FloatArray,
+    hf: HorizontalFrame,
+    ref: ArmReference,
+    data: pin.Data,
+    iterations: int = 60,
+    damping: float = 1e-3,
+) -> FloatArray:
+    """Arm joint targets (7,) [rad] for a grasp pose, by damped least squares (run once).
+
+    Seven equations for seven joints, with the base frozen at its current pose: WR at
+    ``ref.p_wr_h``, EE at ``ref.p_ee_h`` (both in H) and the finger axis (the gripper y axis)
+    horizontal, so the fingers close in a horizontal plane around an upright bottle. The pose is
+    reachable only if ``|p_ee_h − p_wr_h|`` equals the wrist length (J6's axis passes through WR
+    and the EE lies on J7's axis, ≈ 0.29 m here); otherwise the result is the least-squares
+    compromise and a warning is logged.
+
+    Args:
+        robot: the loaded robot.
+        q: current configuration (nq,), the initial guess.
+        hf: Horizontal Frame of the current tick.
+        ref: the arm reference (``p_wr_h``, ``p_ee_h``).
+        data: a pinocchio Data of ``robot.pin`` to work in.
+        iterations: DLS iterations; damping: μ² of the DLS.
+    """
+    ix = robot.index
+    arm_q, arm_v = np.asarray(ix.arm_q), np.asarray(ix.arm_v)
+    target_wr, target_ee = hf.to_world(ref.p_wr_h), hf.to_world(ref.p_ee_h)
+    qi = q.copy()
+    err, jac = np.zeros(7), np.zeros((7, 7))
+    for _ in range(iterations):
+        pin.framesForwardKinematics(robot.pin, data, qi)
+        pin.computeJointJacobians(robot.pin, data, qi)
+        J_wr = pin.getFrameJacobian(robot.pin, data, ix.frame_wr, _LWA)[:, arm_v]
+        J_ee = pin.getFrameJacobian(robot.pin, data, ix.frame_ee, _LWA)[:, arm_v]
+        y_axis = data.oMf[ix.frame_ee].rotation[:, 1]
+        err[0:3] = target_wr - data.oMf[ix.frame_wr].translation
+        err[3:6] = target_ee - data.oMf[ix.frame_ee].translation
+        err[6] = -y_axis[2]
+        jac[0:3], jac[3:6] = J_wr[:3], J_ee[:3]
+        jac[6] = y_axis[1] * J_ee[3] - y_axis[0] * J_ee[4]  # d(y_z)/dt = (ω × y)_z
+        if float(err @ err) < 1e-10:
+            break
+        qi[arm_q] += jac.T @ np.linalg.solve(jac @ jac.T + damping * np.eye(7), err)
+    if float(err @ err) > 1e-6:
+        log.warning("reach pose not met: residual %.3g m", float(np.sqrt(err @ err)))
+    lo, hi = robot.pin.lowerPositionLimit[arm_q], robot.pin.upperPositionLimit[arm_q]
+    out: FloatArray = np.clip(qi[arm_q], lo, hi)
+    return out

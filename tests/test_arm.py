@@ -1,0 +1,262 @@
+"""Arm layers on a robot whose trunk is welded to a mocap anchor (test worlds only).
+
+The Shelbow spring (eq. 6) yields F / K_p to a static push at WR; the wrist joint impedance
+(eq. 8) tracks a step and yields τ / K_p; h keeps the arm still; torques stay inside the limits.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import mujoco
+import numpy as np
+import pytest
+
+from sag_app.control.arm import ArmController
+from sag_app.control.arm_params import ArmMode, ArmParams, ShelbowParams
+from sag_app.control.gripper import GripperController
+from sag_app.control.horizontal_frame import HorizontalFrame
+from sag_app.control.references import ArmReference, GripperReference, References, WristMode
+from sag_app.control.shelbow import ShelbowController
+from sag_app.control.whole_body import LegPostureHold, WholeBodyController
+from sag_app.control.wrist import solve_reach
+from sag_app.robot.dynamics import RobotDynamics
+from sag_app.robot.model import ROBOT_XML, RobotModel, load_robot
+from sag_app.robot.names import CMD_ARM, CMD_GRIPPER, N_COMMANDS
+from sag_app.sim.loop import Handler, Simulation
+
+log = logging.getLogger(__name__)
+
+
+def welded_world() -> mujoco.MjModel:
+    """robot.xml with the trunk welded to a mocap body at its home pose (no floor)."""
+    spec = mujoco.MjSpec.from_file(str(ROBOT_XML))
+    spec.worldbody.add_body(name="anchor", pos=[0.0, 0.0, 0.5], mocap=True)
+    weld = spec.add_equality(
+        type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY, name1="anchor", name2="trunk"
+    )
+    weld.solref = [0.002, 1.0]
+    return spec.compile()
+
+
+@pytest.fixture(scope="module")
+def world() -> tuple[mujoco.MjModel, RobotModel]:
+    model = welded_world()
+    return model, load_robot(model)
+
+
+class PointForce(Handler):
+    """A constant world force [N] at the WR point (or joint torques), applied every step."""
+
+    def __init__(
+        self, force: np.ndarray | None = None, joint_torque: dict[int, float] | None = None
+    ):
+        self.force = np.zeros(3) if force is None else force
+        self.joint_torque = joint_torque or {}
+
+    def before_step(self, sim: Simulation) -> None:
+        ix = sim.robot.index
+        sim.data.qfrc_applied[:] = 0.0
+        body = int(sim.model.site_bodyid[ix.site_wr])
+        point = sim.data.site_xpos[ix.site_wr]
+        mujoco.mj_applyFT(
+            sim.model, sim.data, self.force, np.zeros(3), point, body, sim.data.qfrc_applied
+        )
+        for dof, tau in self.joint_torque.items():
+            sim.data.qfrc_applied[dof] += tau
+
+
+def home_reference(robot: RobotModel) -> ArmReference:
+    dyn = RobotDynamics(robot)
+    hf = HorizontalFrame(robot.pin.nv)
+    hf.update(dyn)
+    q_wr = robot.q_home[robot.index.arm_q[4:]].copy()
+    return ArmReference(p_wr_h=hf.position(robot.index.frame_wr).copy(), q_wr_d=q_wr)
+
+
+def make_sim(
+    world: tuple[mujoco.MjModel, RobotModel],
+    params: ArmParams | None = None,
+    handlers: list[Handler] | None = None,
+) -> tuple[Simulation, WholeBodyController]:
+    model, robot = world
+    data = mujoco.MjData(model)
+    robot.set_home(data)
+    wbc = WholeBodyController(
+        robot, ArmController(robot, params or ArmParams()), LegPostureHold(robot)
+    )
+    refs = References(arm=home_reference(robot))
+    return Simulation(model, data, robot, wbc, refs, handlers or []), wbc
+
+
+def run(sim: Simulation, seconds: float) -> None:
+    for _ in range(round(seconds / sim.dt)):
+        sim.step()
+
+
+def wr_position(sim: Simulation, wbc: WholeBodyController) -> np.ndarray:
+    wbc.dyn.update(sim.state.q, sim.state.v)
+    wbc.hf.update(wbc.dyn)
+    return wbc.hf.position(sim.robot.index.frame_wr).copy()
+
+
+@pytest.mark.parametrize(("axis", "force"), [(1, 5.0), (1, -5.0), (2, 5.0), (2, -5.0)])
+def test_static_push_at_wr_displaces_it_by_f_over_kp(world, axis: int, force: float) -> None:
+    """Eq. 6: a 5 N push along y or z of H moves WR by F / K_p = 0.1 m (within 15 %)."""
+    f = np.zeros(3)
+    f[axis] = force  # trunk is level and unyawed: H axes = world axes
+    push = PointForce(f)
+    sim, wbc = make_sim(world, handlers=[push])
+    x0 = wr_position(sim, wbc)
+    run(sim, 4.0)  # the light damping (ζ ≈ 0.15) leaves a slow ringing: average over [4, 6] s
+    samples = []
+    for _ in range(40):
+        run(sim, 0.05)
+        samples.append(wr_position(sim, wbc) - x0)
+    dx = np.mean(samples, axis=0)
+    kp = ArmParams().shelbow.kp[axis]
+    log.info(
+        "push %+.1f N along %s: displacement %s m (F/K_p = %.3f)",
+        force,
+        "xyz"[axis],
+        dx,
+        force / kp,
+    )
+    assert dx[axis] == pytest.approx(force / kp, rel=0.15)
+    assert np.linalg.norm(np.delete(dx, axis)) < 0.3 * abs(force / kp)
+
+
+def test_gravity_compensation_keeps_the_arm_still(world) -> None:
+    sim, wbc = make_sim(world)
+    x0 = wr_position(sim, wbc)
+    run(sim, 1.0)
+    ix = sim.robot.index
+    assert np.linalg.norm(wr_position(sim, wbc) - x0) < 1e-3
+    q_wr = sim.state.q[ix.arm_q[4:]]
+    assert q_wr == pytest.approx(sim.refs.arm.q_wr_d, abs=1e-3)
+    assert np.abs(sim.state.v[ix.arm_v]).max() < 1e-2
+
+
+def test_wrist_joint_impedance_tracks_a_step_with_stiffness_kp(world) -> None:
+    """Eq. 8: q_wr → q_wr_d after a step; a 0.5 N m joint torque then deflects by 0.5 / K_p."""
+    sim, wbc = make_sim(world)
+    ix = sim.robot.index
+    q_d = sim.refs.arm.q_wr_d + np.array([0.2, -0.2, 0.3])
+    sim.refs.arm = ArmReference(p_wr_h=sim.refs.arm.p_wr_h, q_wr_d=q_d)
+    run(sim, 1.0)
+    assert sim.state.q[ix.arm_q[4:]] == pytest.approx(q_d, abs=3e-3)
+    tau = 0.5
+    dofs = sim.robot.index
+    mj_dofs = [int(sim.model.jnt_dofadr[sim.model.actuator_trnid[a, 0]]) for a in dofs.arm_act[4:]]
+    sim.handlers.append(PointForce(joint_torque={d: tau for d in mj_dofs}))
+    run(sim, 1.5)
+    deflection = sim.state.q[ix.arm_q[4:]] - q_d
+    log.info(
+        "wrist deflection under %.1f N m: %s rad (tau/K_p = %.4f)", tau, deflection, tau / 100.0
+    )
+    assert deflection == pytest.approx(np.full(3, tau / ArmParams().wrist.kp), rel=0.1)
+
+
+def test_torques_respect_the_limits(world) -> None:
+    _, robot = world
+    arm = ArmController(robot, ArmParams())
+    dyn = RobotDynamics(robot)
+    hf = HorizontalFrame(robot.pin.nv)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        q = robot.q_home.copy()
+        q[robot.index.arm_q] += rng.uniform(-1.0, 1.0, 7)
+        v = rng.normal(scale=3.0, size=robot.pin.nv)
+        dyn.update(q, v)
+        hf.update(dyn)
+        ref = ArmReference(p_wr_h=rng.uniform(-3, 3, 3), q_wr_d=rng.uniform(-3, 3, 3))
+        tau = arm.compute(q, v, dyn, hf, ref)
+        assert np.all(np.abs(tau[:4]) <= 39.0) and np.all(np.abs(tau[4:]) <= 9.0)
+    assert np.abs(tau).max() > 8.0  # the limits were actually reached
+
+
+def test_null_space_posture_exerts_no_force_at_wr(world) -> None:
+    """(J_sh⁺)ᵀ N τ_0 = 0: the posture spring is invisible at WR statically."""
+    _, robot = world
+    params = ShelbowParams(kp=(0.0, 0.0, 0.0), kd=(0.0, 0.0, 0.0), kp_null=50.0, kd_null=0.0)
+    shelbow = ShelbowController(robot, params)
+    dyn = RobotDynamics(robot)
+    hf = HorizontalFrame(robot.pin.nv)
+    q = robot.q_home.copy()
+    q[robot.index.arm_q[:4]] += np.array([0.3, -0.2, 0.4, 0.1])  # away from the posture
+    v = np.zeros(robot.pin.nv)
+    dyn.update(q, v)
+    hf.update(dyn)
+    tau = shelbow.compute(q, v, dyn, hf, ArmReference(), np.zeros(4))
+    tau_posture = tau - dyn.h[robot.index.shelbow_v]
+    J_sh = hf.jacobian(robot.index.frame_wr)[:3, robot.index.shelbow_v]
+    assert np.linalg.norm(tau_posture) > 1.0
+    assert np.linalg.pinv(J_sh).T @ tau_posture == pytest.approx(np.zeros(3), abs=1e-9)
+
+
+def test_cartesian_mode_moves_the_end_effector(world) -> None:
+    """Eq. 7: the EE follows a 5 cm target offset with the wrist joints alone."""
+    sim, wbc = make_sim(world)
+    ix = sim.robot.index
+    wbc.dyn.update(sim.state.q, sim.state.v)
+    wbc.hf.update(wbc.dyn)
+    p_ee = wbc.hf.position(ix.frame_ee) + np.array([0.0, 0.05, 0.0])
+    sim.refs.arm = ArmReference(
+        p_wr_h=sim.refs.arm.p_wr_h,
+        q_wr_d=sim.refs.arm.q_wr_d,
+        wrist_mode=WristMode.CARTESIAN,
+        p_ee_h=p_ee,
+    )
+    run(sim, 1.5)
+    wbc.dyn.update(sim.state.q, sim.state.v)
+    wbc.hf.update(wbc.dyn)
+    err = np.linalg.norm(wbc.hf.position(ix.frame_ee) - p_ee)
+    assert err < 0.02  # soft Shelbow and a rank-2 J_wr: a cm-level tracking error
+
+
+def test_reach_solution_meets_the_grasp_pose(world) -> None:
+    _, robot = world
+    dyn = RobotDynamics(robot)
+    hf = HorizontalFrame(robot.pin.nv)
+    hf.update(dyn)
+    ix = robot.index
+    p_wr, p_ee = hf.position(ix.frame_wr), hf.position(ix.frame_ee)
+    # a feasible pose keeps |EE - WR| (J6's axis passes through WR, the EE lies on J7's axis)
+    p_wr_d = p_wr + [0.1, 0.05, -0.15]
+    pitch = np.radians(-25.0)
+    p_ee_d = p_wr_d + np.linalg.norm(p_ee - p_wr) * np.array([np.cos(pitch), 0.0, np.sin(pitch)])
+    ref = ArmReference(p_wr_h=p_wr_d, p_ee_h=p_ee_d)
+    q_arm = solve_reach(robot, robot.q_home, hf, ref, robot.pin.createData())
+    q = robot.q_home.copy()
+    q[ix.arm_q] = q_arm
+    dyn.update(q, np.zeros(robot.pin.nv))
+    hf.update(dyn)
+    assert hf.position(ix.frame_wr) == pytest.approx(ref.p_wr_h, abs=1e-4)
+    assert hf.position(ix.frame_ee) == pytest.approx(ref.p_ee_h, abs=1e-4)
+    assert abs(hf.rotation(ix.frame_ee)[2, 1]) < 1e-4  # finger axis horizontal
+
+
+def test_gripper_targets_are_half_the_opening(world) -> None:
+    _, robot = world
+    gripper = GripperController(robot)
+    out = np.zeros(2)
+    assert gripper.compute(GripperReference(0.06), out) == pytest.approx([0.03, 0.03])
+    assert gripper.compute(GripperReference(0.0), out) == pytest.approx([0.0, 0.0])
+    assert gripper.compute(GripperReference(0.5), out) == pytest.approx([0.0425, 0.0425])
+
+
+def test_whole_body_command_layout_and_coupled_hold(world) -> None:
+    """The command vector follows names.CMD_*; coupled mode holds the initial joints stiffly."""
+    sim, wbc = make_sim(
+        world, ArmParams(mode=ArmMode.COUPLED), [PointForce(np.array([0.0, 5.0, 0.0]))]
+    )
+    x0 = wr_position(sim, wbc)
+    run(sim, 1.0)
+    cmd = sim.command
+    assert cmd.shape == (N_COMMANDS,)
+    assert cmd[list(CMD_GRIPPER)] == pytest.approx([0.0425, 0.0425])
+    assert cmd[list(CMD_ARM)] == pytest.approx(wbc.arm.tau)
+    dy = wr_position(sim, wbc)[1] - x0[1]
+    log.info("coupled: a 5 N push moves WR by %.4f m", dy)
+    assert abs(dy) < 0.02  # stiff: far less than the 0.1 m of the decoupled spring
+    log.info("whole-body controller cost: %.1f us/tick", 1e6 * wbc.cost_total_s / wbc.n_ticks)
