@@ -55,13 +55,12 @@ class Probe(py_trees.behaviour.Behaviour):
         return Status.SUCCESS
 
 
+_ECHO_PORTS = (Port("source", object), Port("sink", object, direction=PortDirection.OUT))
+
+
 def _registry() -> Registry:
     registry = scripted_registry()
-    registry.register(
-        "Echo",
-        Echo,
-        (Port("source", object), Port("sink", object, direction=PortDirection.OUT)),
-    )
+    registry.register("Echo", Echo, _ECHO_PORTS)
     registry.register("Mode", Probe, (Port("mode", Mode),))
     registry.register(
         "Probe",
@@ -392,6 +391,16 @@ def test_registry_refuses_builtin_duplicate_and_reserved_names() -> None:
         registry.register("Other", Probe, (Port("name", str),))
     with pytest.raises(RegistryError, match="twice"):
         registry.register("Twice", Probe, (Port("a", str), Port("a", int)))
+
+
+def test_registry_checks_the_factory_takes_the_ports() -> None:
+    registry = Registry()
+    with pytest.raises(RegistryError, match="factory cannot take name"):
+        registry.register("Echo", Echo, (Port("source", object),))  # sink missing
+    with pytest.raises(RegistryError, match="factory cannot take name"):
+        registry.register("Flagged", Echo, (*_ECHO_PORTS, Port("extra", int)))
+    registry.register("Echo", Echo, _ECHO_PORTS)
+    assert registry.spec("Echo").describe_ports() == "source: object, sink: object (out, {key})"
 
 
 # --- rendering -----------------------------------------------------------------------------------

@@ -9,6 +9,7 @@ simulator; :meth:`setup` receives the handles.
 from __future__ import annotations
 
 import enum
+import inspect
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -109,6 +110,7 @@ class Registry:
             raise RegistryError(f"leaf '{node_id}' declares a port twice")
         if "name" in table or "ID" in table or any(name.startswith("_") for name in table):
             raise RegistryError(f"leaf '{node_id}': 'name', 'ID' and '_...' are reserved")
+        _check_signature(node_id, factory, table)
         self._specs[node_id] = LeafSpec(node_id, factory, table, kind, description)
 
     def __contains__(self, node_id: object) -> bool:
@@ -130,3 +132,15 @@ class Registry:
     def build(self, node_id: str, name: str, params: Mapping[str, Any]) -> Behaviour:
         """Instantiate a leaf with already validated parameters."""
         return self._specs[node_id].factory(name=name, **params)
+
+
+def _check_signature(node_id: str, factory: LeafFactory, ports: Mapping[str, Port]) -> None:
+    """Fail at registration, not at load time, when the factory cannot take the ports."""
+    try:
+        signature = inspect.signature(factory)
+    except (TypeError, ValueError):  # builtins without introspectable signatures
+        return
+    try:
+        signature.bind(name=node_id, **dict.fromkeys(ports))
+    except TypeError as exc:
+        raise RegistryError(f"leaf '{node_id}': factory cannot take name + ports: {exc}") from None
