@@ -249,6 +249,7 @@ def test_subtree_literal_is_validated_against_the_leaf_port() -> None:
     sub = '<BehaviorTree ID="S"><Mode mode="{m}"/></BehaviorTree>'
     error = _error(_tree('<SubTree ID="S" m="turbo"/>', sub, main="Main"))
     assert re.match(r"t\.xml:\d+: Mode: 'turbo' is not one of fast\|safe", str(error))
+    assert str(error).endswith("(set by a SubTree remapping of {m})")
 
 
 def test_subtree_cycle_is_reported_where_it_closes() -> None:

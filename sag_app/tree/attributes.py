@@ -66,11 +66,14 @@ def leaf_param(
         if key is None:
             return port.convert(text)
         binding = scope.resolve(port.name if key == "=" else key)
-        if isinstance(binding, LiteralText):
-            return port.convert(binding.text)
-        return BlackboardRef(port, binding.path, owner)
     except PortError as exc:
         raise located(element, exc, node) from None
+    if isinstance(binding, LiteralText):
+        try:
+            return port.convert(binding.text)
+        except PortError as exc:
+            raise element.error(f"{node}: {exc} (set by a SubTree remapping of {text})") from None
+    return BlackboardRef(port, binding.path, owner)
 
 
 def autoremap_flag(element: XmlElement, text: str) -> bool:
