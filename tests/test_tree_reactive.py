@@ -353,6 +353,17 @@ def test_timed_nodes_need_a_clock() -> None:
         h.tick()
 
 
+def test_clock_given_at_load_time_needs_no_setup() -> None:
+    clock = ManualClock()
+    text = '<root BTCPP_format="4"><BehaviorTree ID="T"><Sleep msec="20"/></BehaviorTree></root>'
+    root = load_tree_string(text, _registry(), clock=clock)
+    root.tick_once()
+    assert root.status == R
+    clock.advance(TICK_S)
+    root.tick_once()
+    assert root.status == S
+
+
 def test_subtree_mirrors_its_root() -> None:
     text = (
         '<root BTCPP_format="4" main_tree_to_execute="Main">'
