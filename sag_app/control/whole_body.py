@@ -43,21 +43,29 @@ class LegLayer(Protocol):
 
 
 class LegPostureHold:
-    """Stand-in leg layer: ``τ = k_p (q_0 − q) − k_d q̇ + g_l`` at the home posture, clipped.
+    """Stand-in leg layer: home posture PD plus the stance feed-forward of eq. 5, clipped.
 
-    Keeps a standing robot up for arm and vision tests without the locomotion stack.
+    ``τ_l = k_p (q_0 − q) − k_d q̇ − J_lᵀ F_g`` with ``F_g = (0, 0, m g / 4)`` per foot, the
+    robot's weight shared evenly (no QP, no gait): keeps a standing robot up for arm and vision
+    tests without the locomotion stack.
 
     Args:
         robot: the loaded robot.
         kp: joint stiffness [N m/rad]; kd: joint damping [N m s/rad].
+        weight_ff: add the weight-sharing feed-forward.
     """
 
-    def __init__(self, robot: RobotModel, kp: float = 300.0, kd: float = 20.0) -> None:
+    def __init__(
+        self, robot: RobotModel, kp: float = 600.0, kd: float = 30.0, weight_ff: bool = True
+    ) -> None:
         ix = robot.index
         self._q = np.asarray(ix.leg_q)
         self._v = np.asarray(ix.leg_v)
         self._q0 = robot.q_home[self._q].copy()
         self._kp, self._kd = kp, kd
+        g = float(np.linalg.norm(robot.pin.gravity.linear))
+        self._f_foot = np.array([0.0, 0.0, robot.mass * g / 4.0]) if weight_ff else np.zeros(3)
+        self._feet = [int(f) for f in ix.frame_feet]
         ctrlrange = robot.mj.actuator_ctrlrange[ix.leg_act.ravel()]
         self._limit = np.abs(ctrlrange).max(axis=1).reshape(4, 3)
         self._tau = np.zeros((4, 3))
@@ -69,10 +77,12 @@ class LegPostureHold:
         ref: BaseReference,
         out: FloatArray | None = None,
     ) -> FloatArray:
-        """Posture springs (the base reference is ignored)."""
-        del dyn, ref
+        """Posture springs and weight sharing (the base reference is ignored)."""
+        del ref
         tau = self._tau if out is None else out
         tau[:] = self._kp * (self._q0 - state.q[self._q]) - self._kd * state.v[self._v]
+        for leg, frame in enumerate(self._feet):
+            tau[leg] -= dyn.jacobian(frame)[:3, self._v[leg]].T @ self._f_foot  # eq. 5 stance
         np.clip(tau, -self._limit, self._limit, out=tau)
         return tau
 
