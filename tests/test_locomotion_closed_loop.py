@@ -146,7 +146,7 @@ def test_turn_180_in_place() -> None:
     assert np.hypot(*tr.p[-1, 0:2]) <= 0.2
 
 
-@pytest.mark.parametrize("force", [150.0])
+@pytest.mark.parametrize("force", [150.0, 400.0])
 def test_survives_lateral_push_while_trotting(force: float) -> None:
     def push(t: float) -> np.ndarray:
         return np.array([0.0, force, 0.0]) if 3.0 <= t < 3.2 else np.zeros(3)
@@ -166,3 +166,16 @@ def test_base_holds_while_arm_swings_and_trotting() -> None:
     assert not tr.fell and tr.qp_failures == 0
     assert _max_roll_pitch_deg(tr) <= 3.0
     assert np.hypot(*tr.p[-1, 0:2]) <= 0.15
+
+
+def test_arm_swing_while_standing_is_compensated() -> None:
+    """h_b + M_bj q̈_j (eq. 1) cancels the arm's reaction on the base: it barely moves."""
+
+    def arm(t: float) -> np.ndarray:
+        s = math.sin(2.0 * math.pi * 0.5 * t)
+        return np.array([0.8 * s, 0.5 * s, 0.0, -0.6 * s, 0.0, 0.5 * s, 0.0])
+
+    tr = simulate(lambda t: BaseReference(), 4.0, arm_fn=arm)
+    assert not tr.fell and tr.qp_failures == 0
+    assert _max_roll_pitch_deg(tr, 1.0) <= 0.3
+    assert np.abs(tr.p[tr.window(1.0)] - [0.0, 0.0, 0.5]).max() <= 0.005

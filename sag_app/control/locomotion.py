@@ -79,6 +79,7 @@ class LocomotionController:
         self._trunk_frame = _trunk_frame(robot)
         self._feet = [int(f) for f in robot.index.frame_feet]
         self._leg_v = np.asarray(robot.index.leg_v)
+        self._leg_j = self._leg_v - 6  # leg columns among the joints
         self.stance = np.ones(4, dtype=bool)
         self.f_ground = np.zeros((4, 3))
         self.p_feet = np.zeros((4, 3))
@@ -134,6 +135,7 @@ class LocomotionController:
         trunk.update_reference(ref, p_base, yaw, dt)
         np.matmul(rot, v[0:3], out=self._v_w)
         np.matmul(rot, v[3:6], out=self._w_w)
+        trunk.coupling_mask[self._leg_j] = ~self.stance[:, None]
         m, h = dyn.M, dyn.h
         wrench = trunk.compute_wrench(
             rot, p_base, self._v_w, self._w_w, m[0:6, 6:], h[0:6], v[6:], dt

@@ -39,7 +39,7 @@ class TrunkParams:
     max_pitch_rate: float = param(0.3, lo=0.001, hi=5.0, doc="rate limit of the pitch [rad/s]")
     coupling_comp: bool = param(True, doc="compensate leg/arm coupling with h_b (eq. 1)")
     accel_filter_hz: float = param(
-        0.0, lo=0.0, hi=200.0, doc="cut-off of the joint-acceleration estimate, 0 = off [Hz]"
+        20.0, lo=0.0, hi=200.0, doc="cut-off of the q̈_j estimate for M_bj q̈_j, 0 = off [Hz]"
     )
 
 

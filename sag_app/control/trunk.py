@@ -105,6 +105,10 @@ class TrunkController:
         self._err_h = np.zeros((4, 3))
         self._pd_h = np.zeros((2, 3))
         self._qdd = np.zeros(n_joints)
+        #: (nv - 6,) 1 for the joints whose acceleration enters M_bj q̈_j (arm, swing legs);
+        #: stance legs move with the base through the closed chain and are left out
+        self.coupling_mask = np.ones(n_joints)
+        self._qdd_masked = np.zeros(n_joints)
         self._v_prev = np.zeros(n_joints)
 
     def reset(self, p_base: FloatArray, yaw: float, height: float, pitch: float) -> None:
@@ -217,6 +221,7 @@ class TrunkController:
         if self.params.accel_filter_hz > 0.0 and dt > 0.0:
             alpha = min(1.0, 2.0 * math.pi * self.params.accel_filter_hz * dt)
             self._qdd += alpha * ((v_joints - self._v_prev) / dt - self._qdd)
-            ff = h_b + m_bj @ self._qdd
+            np.multiply(self._qdd, self.coupling_mask, out=self._qdd_masked)
+            ff = h_b + m_bj @ self._qdd_masked
         self._v_prev[:] = v_joints
         self.wrench.reshape(2, 3)[:] += ff.reshape(2, 3) @ rot.T
