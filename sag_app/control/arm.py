@@ -99,6 +99,7 @@ class ArmController:
         tau = self.tau if out is None else out
         if self.params.mode is ArmMode.COUPLED:
             self._coupled(q, v, dyn, tau)
+            self._measure_wr(v, hf)
         else:
             self.shelbow.compute(q, v, dyn, hf, ref, tau[:4])
             self.wrist.compute(q, v, dyn, hf, ref, tau[4:])
@@ -106,6 +107,21 @@ class ArmController:
         if out is not None:
             np.copyto(self.tau, tau)
         return tau
+
+    @property
+    def p_wr_h(self) -> FloatArray:
+        """WR in the Horizontal Frame at the last tick [m] (3,), in both modes."""
+        return self.shelbow.x_h
+
+    @property
+    def v_wr_h(self) -> FloatArray:
+        """WR rate in the Horizontal Frame at the last tick [m/s] (3,), in both modes."""
+        return self.shelbow.xd_h
+
+    def _measure_wr(self, v: FloatArray, hf: HorizontalFrame) -> None:
+        frame = self.shelbow.frame
+        np.copyto(self.shelbow.x_h, hf.position(frame))
+        np.matmul(hf.jacobian(frame)[:3], v, out=self.shelbow.xd_h)
 
     def _coupled(self, q: FloatArray, v: FloatArray, dyn: RobotDynamics, out: FloatArray) -> None:
         """Stiff joint impedance on all 7 joints + h (the conventional baseline)."""

@@ -51,7 +51,7 @@ class ShelbowController:
     def __init__(self, robot: RobotModel, params: ShelbowParams) -> None:
         ix = robot.index
         self.params = params
-        self._frame = ix.frame_wr
+        self.frame = ix.frame_wr  # pinocchio frame of WR
         self._v = np.asarray(ix.shelbow_v)
         self._q = np.asarray(ix.arm_q[:4])
         posture = params.q_posture
@@ -62,6 +62,7 @@ class ShelbowController:
         self.xd_h = np.zeros(3)
         self.force_h = np.zeros(3)
         self._eye = np.eye(4)
+        self._reg = 1e-8 * np.eye(3)
 
     def compute(
         self,
@@ -80,8 +81,8 @@ class ShelbowController:
             ref: the arm reference (``p_wr_h``, ``v_wr_h``).
             out: (4,) output.
         """
-        J_h = hf.jacobian(self._frame)
-        np.copyto(self.x_h, hf.position(self._frame))
+        J_h = hf.jacobian(self.frame)
+        np.copyto(self.x_h, hf.position(self.frame))
         np.matmul(J_h[:3], v, out=self.xd_h)
         J_sh = J_h[:3, self._v]
         # eq. 6: spring-damper at WR in H, mapped through J_shᵀ, plus h_sh
@@ -99,6 +100,7 @@ class ShelbowController:
         tau0 = p.kp_null * (self._q0 - q_sh) - p.kd_null * qd_sh
         if p.kp_null == 0.0 and p.kd_null == 0.0:
             return tau0
-        projector = self._eye - J_sh.T @ np.linalg.solve(J_sh @ J_sh.T, J_sh)
+        # μ² = 1e-8 m² keeps the solve finite at a stretched-arm singularity (no effect elsewhere)
+        projector = self._eye - J_sh.T @ np.linalg.solve(J_sh @ J_sh.T + self._reg, J_sh)
         out: FloatArray = projector @ tau0
         return out

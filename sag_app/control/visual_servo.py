@@ -142,7 +142,8 @@ class VisualServo(Handler):
             self._active, self._needs_reset = True, True
 
     def deactivate(self) -> None:
-        """Stop writing references (the last ones stay in the References)."""
+        """Stop writing references (the last ones stay in the References); frames are still
+        detected, so :attr:`last_detection` stays current."""
         self._active = False
 
     def open(self, sim: Simulation) -> None:
@@ -154,16 +155,16 @@ class VisualServo(Handler):
 
     def after_step(self, sim: Simulation) -> None:
         """Process a new frame if there is one, then integrate and write the references."""
-        if not self._active:
-            return
         self.robot.mj_to_pin(sim.data.qpos, sim.data.qvel, self._q, self._v)
-        if self._needs_reset:
+        if self._active and self._needs_reset:
             self.integrator.reset(self._q[self._servo_q])
             self._qdot_frame.fill(0.0)
             self._needs_reset = False
         frame = self.camera.latest
         if frame is not None and frame.t > self._last_frame_t:
-            self._on_frame(frame)
+            self._on_frame(frame)  # detect on every frame: the mission watches while searching
+        if not self._active:
+            return
         self._integrate()
         self._write(sim)
 
