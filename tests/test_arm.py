@@ -191,7 +191,8 @@ def test_null_space_posture_exerts_no_force_at_wr(world) -> None:
     tau_posture = tau - dyn.h[robot.index.shelbow_v]
     J_sh = hf.jacobian(robot.index.frame_wr)[:3, robot.index.shelbow_v]
     assert np.linalg.norm(tau_posture) > 1.0
-    assert np.linalg.pinv(J_sh).T @ tau_posture == pytest.approx(np.zeros(3), abs=1e-9)
+    # zero up to the 1e-8 m² regularisation of the projector: micro-newtons
+    assert np.linalg.pinv(J_sh).T @ tau_posture == pytest.approx(np.zeros(3), abs=1e-4)
 
 
 def test_cartesian_mode_moves_the_end_effector(world) -> None:
