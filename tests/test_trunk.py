@@ -11,7 +11,15 @@ from hypothesis import strategies as st
 
 from sag_app.control.locomotion_params import TrunkParams
 from sag_app.control.references import BaseReference, GaitMode
-from sag_app.control.trunk import TrunkController, rot_y, rot_z, so3_log, wrap_angle, yaw_of
+from sag_app.control.trunk import (
+    TrunkController,
+    rot_y,
+    rot_z,
+    rot_zy,
+    so3_log,
+    wrap_angle,
+    yaw_of,
+)
 
 
 def _exp(w: np.ndarray) -> np.ndarray:
@@ -71,6 +79,10 @@ def test_error_is_world_frame_rotation_from_actual_to_desired() -> None:
         delta = 0.5 * _unit(rng.normal(size=3))
         rot_d = _exp(delta) @ rot
         np.testing.assert_allclose(so3_log(rot_d @ rot.T), delta, atol=1e-10)
+
+
+def test_rot_zy_closed_form() -> None:
+    np.testing.assert_allclose(rot_zy(0.7, -0.4), rot_z(0.7) @ rot_y(-0.4), atol=1e-15)
 
 
 def test_yaw_and_wrap() -> None:

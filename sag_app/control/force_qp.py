@@ -97,7 +97,7 @@ class ForceQP:
         self._lo = np.zeros(_N)
         self._hi = np.zeros(_N)
         self._F = np.zeros((4, 3))
-        self._fallback = np.zeros((4, 3))
+        self._bounds_stance = np.ones(4, dtype=bool)  # stance set the box bounds encode
         self._qp = self._make_solver()
 
     def _make_solver(self) -> object:
@@ -120,6 +120,7 @@ class ForceQP:
         return qp
 
     def _set_bounds(self, stance: BoolArray) -> None:
+        np.copyto(self._bounds_stance, stance)
         p = self.params
         lim = p.mu * p.f_max
         s = stance.astype(np.float64)[:, None]
@@ -143,9 +144,12 @@ class ForceQP:
             self._F[:] = 0.0
             return self._F
         self._fill_cost(wrench, p_feet)
-        self._set_bounds(stance)
         qp = self._qp
-        qp.update(H=self._H, g=self._g, l_box=self._lo, u_box=self._hi)  # type: ignore[attr-defined]
+        if np.array_equal(stance, self._bounds_stance):
+            qp.update(H=self._H, g=self._g)  # type: ignore[attr-defined]
+        else:  # passing the box costs ~30 us even unchanged (measured): only on a switch
+            self._set_bounds(stance)
+            qp.update(H=self._H, g=self._g, l_box=self._lo, u_box=self._hi)  # type: ignore[attr-defined]
         qp.solve()  # type: ignore[attr-defined]
         res = qp.results  # type: ignore[attr-defined]
         self.last_status = res.info.status

@@ -77,12 +77,13 @@ class LegController:
         np.copyto(self.f_foot, self._f_swing)
         np.negative(f_ground, out=self.f_foot, where=st)
         # tau = J^T f for each leg: (4, 3, 3)^T @ (4, 3, 1)
-        np.matmul(j_legs.transpose(0, 2, 1), self.f_foot[:, :, None], out=out[:, :, None])
+        np.matmul(self.f_foot[:, None, :], j_legs, out=out[:, None, :])
         if self.params.gravity_comp:
             out += h_legs
         if self.params.kd_stance > 0.0:
             np.multiply(qd_legs, self.params.kd_stance, out=self._tmp)
             np.subtract(out, self._tmp, out=out, where=st)
-        np.greater(np.abs(out), self._tau_max, out=self.saturated)
+        np.abs(out, out=self._tmp)
+        np.greater(self._tmp, self._tau_max, out=self.saturated)
         np.clip(out, -self._tau_max, self._tau_max, out=out)
         return out

@@ -53,7 +53,7 @@ class ForceQPParams:
     q_force: Vec3 = param((1.0, 1.0, 1.0), lo=1e-6, hi=1e6, doc="Q weight on force rows")
     q_torque: Vec3 = param((20.0, 20.0, 10.0), lo=1e-6, hi=1e6, doc="Q weight on torque rows")
     r_reg: float = param(1e-3, lo=1e-9, hi=1e3, doc="R: force regularisation weight")
-    eps_abs: float = param(1e-4, lo=1e-10, hi=1.0, doc="solver absolute tolerance")
+    eps_abs: float = param(1e-3, lo=1e-10, hi=10.0, doc="solver absolute tolerance [N]")
     max_iter: int = param(200, lo=1, hi=100000, doc="solver iteration cap")
 
     def __post_init__(self) -> None:

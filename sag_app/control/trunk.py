@@ -34,6 +34,12 @@ def rot_y(pitch: float) -> FloatArray:
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
+def rot_zy(yaw: float, pitch: float) -> FloatArray:
+    """``rot_z(yaw) @ rot_y(pitch)`` (3, 3) in closed form."""
+    cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
+    return np.array([[cy * cp, -sy, cy * sp], [sy * cp, cy, sy * sp], [-sp, 0.0, cp]])
+
+
 def yaw_of(rot: FloatArray) -> float:
     """Heading of the body x axis projected on the ground plane [rad]."""
     return math.atan2(rot[1, 0], rot[0, 0])
@@ -109,6 +115,8 @@ class TrunkController:
         #: stance legs move with the base through the closed chain and are left out
         self.coupling_mask = np.ones(n_joints)
         self._qdd_masked = np.zeros(n_joints)
+        self._ff = np.zeros(6)
+        self._wrench_2x3 = self.wrench.reshape(2, 3)
         self._v_prev = np.zeros(n_joints)
 
     def reset(self, p_base: FloatArray, yaw: float, height: float, pitch: float) -> None:
@@ -195,7 +203,7 @@ class TrunkController:
             The wrench (owned by the controller, overwritten next call).
         """
         r_yaw = rot_z(yaw_of(rot))
-        rot_d = rot_z(self.yaw_ref) @ rot_y(self.pitch_ref)
+        rot_d = rot_zy(self.yaw_ref, self.pitch_ref)
         err = self._err  # rows: e_p, e_v, e_r, e_w (world-aligned)
         np.subtract(self.p_ref, p_base, out=err[0])
         np.subtract(self.v_ref_w, v_w, out=err[1])
@@ -206,7 +214,7 @@ class TrunkController:
         self._err_h *= self._gains
         self._pd_h[0] = self._err_h[0] + self._err_h[1]
         self._pd_h[1] = self._err_h[2] + self._err_h[3]
-        np.matmul(self._pd_h, r_yaw.T, out=self.wrench.reshape(2, 3))
+        np.matmul(self._pd_h, r_yaw.T, out=self._wrench_2x3)
         self._add_feed_forward(rot, m_bj, h_b, v_joints, dt)
         return self.wrench
 
@@ -217,11 +225,17 @@ class TrunkController:
         if not self.params.coupling_comp:
             self.wrench[2] += self.mass * GRAVITY
             return
-        ff = h_b
+        ff = self._ff
+        ff[:] = h_b
         if self.params.accel_filter_hz > 0.0 and dt > 0.0:
+            # first-order low-pass of the finite-difference joint accelerations
             alpha = min(1.0, 2.0 * math.pi * self.params.accel_filter_hz * dt)
-            self._qdd += alpha * ((v_joints - self._v_prev) / dt - self._qdd)
-            np.multiply(self._qdd, self.coupling_mask, out=self._qdd_masked)
-            ff = h_b + m_bj @ self._qdd_masked
-        self._v_prev[:] = v_joints
-        self.wrench.reshape(2, 3)[:] += ff.reshape(2, 3) @ rot.T
+            tmp = self._qdd_masked
+            np.subtract(v_joints, self._v_prev, out=tmp)
+            tmp *= alpha / dt
+            self._qdd *= 1.0 - alpha
+            self._qdd += tmp
+            np.multiply(self._qdd, self.coupling_mask, out=tmp)
+            ff += m_bj @ tmp
+        np.copyto(self._v_prev, v_joints)
+        self._wrench_2x3 += ff.reshape(2, 3) @ rot.T
