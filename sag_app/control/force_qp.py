@@ -16,6 +16,7 @@ bounds ``f_min <= f_z <= f_max`` of the stance feet (as box bounds).
 from __future__ import annotations
 
 import logging
+import math
 
 import numpy as np
 import proxsuite
@@ -30,6 +31,7 @@ _log = logging.getLogger(__name__)
 _PROXQP = proxsuite.proxqp
 _N = 12  # 4 feet x 3 force components
 _N_IN = 16  # 4 feet x 4 pyramid faces
+_NO_STANCE = np.zeros(4, dtype=bool).tobytes()
 
 # entries of the 3x3 skew matrix [p]x: (row, col, component of p, sign)
 _SKEW_R = np.array([0, 0, 1, 1, 2, 2])
@@ -97,7 +99,7 @@ class ForceQP:
         self._lo = np.zeros(_N)
         self._hi = np.zeros(_N)
         self._F = np.zeros((4, 3))
-        self._bounds_stance = np.ones(4, dtype=bool)  # stance set the box bounds encode
+        self._bounds_key = b""  # stance.tobytes() of the set the box bounds encode
         self._qp = self._make_solver()
 
     def _make_solver(self) -> object:
@@ -120,7 +122,7 @@ class ForceQP:
         return qp
 
     def _set_bounds(self, stance: BoolArray) -> None:
-        np.copyto(self._bounds_stance, stance)
+        self._bounds_key = stance.astype(bool).tobytes()
         p = self.params
         lim = p.mu * p.f_max
         s = stance.astype(np.float64)[:, None]
@@ -140,12 +142,13 @@ class ForceQP:
             (4, 3) ground reaction forces on the feet, world-aligned [N]; zero for swing feet.
             The array is owned by the solver and overwritten by the next call.
         """
-        if not stance.any():
+        key = stance.tobytes()  # a cheap, exact key of the stance set (4 bytes)
+        if key == _NO_STANCE:
             self._F[:] = 0.0
             return self._F
         self._fill_cost(wrench, p_feet)
         qp = self._qp
-        if np.array_equal(stance, self._bounds_stance):
+        if key == self._bounds_key:
             qp.update(H=self._H, g=self._g)  # type: ignore[attr-defined]
         else:  # passing the box costs ~30 us even unchanged (measured): only on a switch
             self._set_bounds(stance)
@@ -154,7 +157,7 @@ class ForceQP:
         res = qp.results  # type: ignore[attr-defined]
         self.last_status = res.info.status
         x = res.x
-        if self.last_status != _PROXQP.PROXQP_SOLVED or not np.all(np.isfinite(x)):
+        if self.last_status != _PROXQP.PROXQP_SOLVED or not math.isfinite(x.sum()):
             return self._fail(wrench, stance)
         self._F.ravel()[:] = x
         self._F[~stance] = 0.0
