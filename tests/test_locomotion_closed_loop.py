@@ -179,3 +179,16 @@ def test_arm_swing_while_standing_is_compensated() -> None:
     assert not tr.fell and tr.qp_failures == 0
     assert _max_roll_pitch_deg(tr, 1.0) <= 0.3
     assert np.abs(tr.p[tr.window(1.0)] - [0.0, 0.0, 0.5]).max() <= 0.005
+
+
+def test_stand_follows_pitch_and_height_commands() -> None:
+    """Base pitch (nose down, eq. 14) and height references, rate-limited, tracked standing."""
+
+    def ref(t: float) -> BaseReference:
+        return BaseReference(height=0.45, pitch=0.15) if t >= 0.5 else BaseReference()
+
+    tr = simulate(ref, 3.0)
+    assert not tr.fell and tr.qp_failures == 0
+    final = tr.window(2.5)
+    assert np.abs(tr.p[final, 2] - 0.45).max() <= 0.005
+    assert np.abs(np.degrees(tr.rpy[final, 1] - 0.15)).max() <= 0.5
