@@ -14,12 +14,16 @@ loop feeding a 1 kHz joint controller does): ``q_wr_d`` is then a continuous ram
 exactly the ``q̇_wr_d`` fed to eq. 8, so the joint impedance tracks it without the 33 ms steps
 (and the velocity-reference mismatch) of holding ``q_wr_d``; per frame the error shrinks by
 ``(1 − λ T) = 0.9`` for λ = 3, T = 1/30 s, close to ``exp(−λ T)``. ``hold_rate_between_frames =
-false`` instead applies each frame's full step ``λ T`` at once. A lost target holds the reference.
+false`` instead applies each frame's step ``q̇ T`` at once and holds ``q_wr_d`` (``q̇_wr_d = 0``)
+until the next frame (with compensation on, that is only sampled at 30 Hz). A lost target holds
+the reference.
 
 Optional (``compensate_camera_motion``): the features also move because the Shelbow and the base
 move the camera. That part, ``ė_o = L ξ_o`` with ``ξ_o`` the camera twist produced by all
 non-wrist joints (the roll row uses the camera rotation relative to the base), is measured at
-1 kHz from the joint and base velocities, and cancelled by ``q̇_c = −(L J_wr,c)⁺ ė_o``.
+1 kHz from the joint and base velocities, and cancelled by ``q̇_c = −(L J_wr,c)⁺ ė_o``. While the
+target is lost it keeps running on the last interaction matrix, holding the line of sight to
+where the target was last seen (dead reckoning); the IBVS rate itself is then zero.
 
 In ``COUPLED`` mode (the baseline) the same law runs on all 7 joints and writes an
 :class:`~sag_app.control.arm.ArmJointTarget` instead.
@@ -116,6 +120,8 @@ class VisualServo(Handler):
         self.integrator = WristReferenceIntegrator(self._limits(), self._q[self._servo_q])
         self._qdot_frame = np.zeros(len(self._servo_v))
         self._qdot = np.zeros(len(self._servo_v))
+        self._zero = np.zeros(len(self._servo_v))
+        self._step_pending = False
         self._L = np.zeros((3, 6))
         self._L_valid = False
         self._last_frame_t = -np.inf
@@ -177,8 +183,7 @@ class VisualServo(Handler):
         R_wb = self._data.oMi[1].rotation
         det = self._detector.detect(frame, R_wb, self._data.oMi[1].translation)
         self.last_detection = det
-        if not det.visible:
-            self._L_valid = False
+        if not det.visible:  # hold; the compensation keeps the last L (dead reckoning)
             self._qdot_frame.fill(0.0)
             self.last_features = np.full(3, np.nan)
             self._record(frame.t, det)
@@ -189,8 +194,7 @@ class VisualServo(Handler):
         self._L_valid = True
         J = self._camera_jacobian()[:, self._servo_v]
         self._qdot_frame[:] = self._rates(e, J, frame.R_wc)
-        if not self.params.hold_rate_between_frames:
-            self._qdot_frame *= (1.0 / self.camera.params.rate_hz) / self._dt
+        self._step_pending = True
         self.last_features = e
         self._record(frame.t, det)
 
@@ -207,12 +211,16 @@ class VisualServo(Handler):
         return J
 
     def _integrate(self) -> None:
+        """Rate hold: integrate every tick; else one frame-period step per frame, then hold."""
+        hold_rate = self.params.hold_rate_between_frames
+        if not (hold_rate or self._step_pending):
+            return
         np.copyto(self._qdot, self._qdot_frame)
         if self.params.compensate_camera_motion and self._L_valid:
             self._qdot += self._compensation()
-        self.integrator.step(self._qdot, self._dt)
-        if not self.params.hold_rate_between_frames:
-            self._qdot_frame.fill(0.0)
+        dt = self._dt if hold_rate else 1.0 / self.camera.params.rate_hz
+        self.integrator.step(self._qdot, dt)
+        self._step_pending = False
 
     def _compensation(self) -> FloatArray:
         """``q̇_c = −(L J_servo,c)⁺ L ξ_o``: cancel the feature motion of the other joints."""
@@ -230,7 +238,8 @@ class VisualServo(Handler):
         return out
 
     def _write(self, sim: Simulation) -> None:
-        q_d, qd_d = self.integrator.q_d, self.integrator.qdot_d
+        q_d = self.integrator.q_d
+        qd_d = self.integrator.qdot_d if self.params.hold_rate_between_frames else self._zero
         if self.mode is ArmMode.COUPLED:
             assert self.joint_target is not None
             self.joint_target.set(q_d, qd_d)
