@@ -61,7 +61,7 @@ def make_sim(
         arm=ArmReference(p_wr_h=hf.position(robot.index.frame_wr).copy(), q_wr_d=q_wr)
     )
     camera = CameraSensor(CameraParams(width=320, height=240))
-    servo = VisualServo(robot, params.ibvs, camera, params.mode, arm.joint_target)
+    servo = VisualServo(robot, params.ibvs, camera, params.mode, arm.joint_target, dynamics=wbc.dyn)
     return Simulation(model, data, robot, wbc, refs, [camera, servo]), servo
 
 
@@ -138,3 +138,18 @@ def test_servo_is_deterministic_in_lockstep(scene) -> None:
         results.append((np.array([s.e for s in servo.samples]), sim.data.qpos.copy()))
     assert np.array_equal(results[0][0], results[1][0])
     assert np.array_equal(results[0][1], results[1][1])
+
+
+def test_compensation_with_shared_or_own_kinematics_agree(scene) -> None:
+    """The 1 kHz compensation gives the same rates from the controller's terms or its own."""
+    sim, servo = make_sim(scene, ArmParams(ibvs=IbvsParams(compensate_camera_motion=True)))
+    run(sim, 0.2)
+    sim.state = sim.reader.read(sim.data, sim.command)  # both paths at the same state
+    sim.robot.mj_to_pin(sim.data.qpos, sim.data.qvel, servo._q, servo._v)
+    assert isinstance(sim.controller, WholeBodyController)
+    sim.controller.dyn.update(sim.state.q, sim.state.v)
+    shared = servo._compensation(sim).copy()
+    servo.dynamics = None
+    own = servo._compensation(sim)
+    assert np.linalg.norm(shared) > 1e-4  # the robot moves: something to compensate
+    assert own == pytest.approx(shared, rel=1e-9, abs=1e-12)

@@ -42,6 +42,7 @@ from sag_app.control.arm import ArmJointTarget
 from sag_app.control.arm_params import ArmMode, IbvsLaw, IbvsParams
 from sag_app.control.references import WristMode
 from sag_app.errors import ConfigError
+from sag_app.robot.dynamics import RobotDynamics
 from sag_app.robot.model import RobotModel
 from sag_app.robot.names import CAMERA
 from sag_app.sim.camera import CameraSensor
@@ -87,6 +88,9 @@ class VisualServo(Handler):
         joint_target: the arm controller's 7-joint target, required in coupled mode.
         detector: detector thresholds (default: the blue target).
         active: servo from the start; see :meth:`activate` / :meth:`deactivate`.
+        dynamics: the whole-body controller's :class:`RobotDynamics` (updated at ``sim.state``
+            every tick); if given, the 1 kHz compensation reads its camera Jacobian instead of
+            running its own kinematics (≈ 100 µs less per tick). Frames always use their own.
 
     Attributes:
         last_detection: the last detection (None before the first frame).
@@ -103,12 +107,14 @@ class VisualServo(Handler):
         joint_target: ArmJointTarget | None = None,
         detector: DetectorConfig | None = None,
         active: bool = True,
+        dynamics: RobotDynamics | None = None,
     ) -> None:
         if mode is ArmMode.COUPLED and joint_target is None:
             raise ConfigError("coupled IBVS needs the arm controller's joint_target")
         ix = robot.index
         self.robot, self.params, self.camera, self.mode = robot, params, camera, mode
         self.joint_target = joint_target
+        self.dynamics = dynamics
         self._detector_config = detector
         self._detector: ColourDetector | None = None
         self._data = robot.pin.createData()
@@ -116,7 +122,6 @@ class VisualServo(Handler):
         coupled = mode is ArmMode.COUPLED
         self._servo_v = np.asarray(ix.arm_v if coupled else ix.wrist_v)
         self._servo_q = np.asarray(ix.arm_q if coupled else ix.arm_q[4:])
-        self._other_v = np.setdiff1d(np.arange(robot.pin.nv), self._servo_v)
         self.integrator = WristReferenceIntegrator(self._limits(), self._q[self._servo_q])
         self._qdot_frame = np.zeros(len(self._servo_v))
         self._qdot = np.zeros(len(self._servo_v))
@@ -171,7 +176,7 @@ class VisualServo(Handler):
             self._on_frame(frame)  # detect on every frame: the mission watches while searching
         if not self._active:
             return
-        self._integrate()
+        self._integrate(sim)
         self._write(sim)
 
     def _on_frame(self, frame: RgbdFrame) -> None:
@@ -210,31 +215,42 @@ class VisualServo(Handler):
         J: FloatArray = pin.getFrameJacobian(self.robot.pin, self._data, frame, _LWA)
         return J
 
-    def _integrate(self) -> None:
+    def _integrate(self, sim: Simulation) -> None:
         """Rate hold: integrate every tick; else one frame-period step per frame, then hold."""
         hold_rate = self.params.hold_rate_between_frames
         if not (hold_rate or self._step_pending):
             return
         np.copyto(self._qdot, self._qdot_frame)
         if self.params.compensate_camera_motion and self._L_valid:
-            self._qdot += self._compensation()
+            self._qdot += self._compensation(sim)
         dt = self._dt if hold_rate else 1.0 / self.camera.params.rate_hz
         self.integrator.step(self._qdot, dt)
         self._step_pending = False
 
-    def _compensation(self) -> FloatArray:
-        """``q̇_c = −(L J_servo,c)⁺ L ξ_o``: cancel the feature motion of the other joints."""
-        pin.computeJointJacobians(self.robot.pin, self._data, self._q)
-        pin.updateFramePlacements(self.robot.pin, self._data)
-        J = self._camera_jacobian()
-        R_wc = self._data.oMf[self.robot.index.frame_camera].rotation @ R_MJCAM_OPT
-        twist_o = J[:, self._other_v] @ self._v[self._other_v]
-        xi_o = np.concatenate([R_wc.T @ twist_o[:3], R_wc.T @ twist_o[3:]])
-        e_dot = self._L @ xi_o
-        omega_base_c = R_wc.T @ (self._data.oMi[1].rotation @ self._v[3:6])
-        e_dot[2] -= self._L[2, 3:] @ omega_base_c  # roll feature: rotation relative to the base
-        J_c = np.vstack([R_wc.T @ J[:3, self._servo_v], R_wc.T @ J[3:, self._servo_v]])
-        out: FloatArray = -np.linalg.pinv(self._L @ J_c, rcond=1e-3) @ e_dot
+    def _compensation(self, sim: Simulation) -> FloatArray:
+        """``q̇_c = −(L J_s,c)⁺ ė_o``: cancel the feature motion ``ė_o`` of the other joints.
+
+        With ``M = L blockdiag(R_wcᵀ, R_wcᵀ)``: ``ė_o = M (J v − J_s v_s)`` and the servo joints'
+        feature Jacobian is ``M J_s``; the roll row counts rotation relative to the base.
+        """
+        if self.dynamics is not None:  # the controller's terms of this tick (sim.state)
+            dyn, v = self.dynamics, sim.state.v
+            J = dyn.jacobian(self.robot.index.frame_camera)
+            R_wc = dyn.frame_rotation(self.robot.index.frame_camera) @ R_MJCAM_OPT
+            R_wb = dyn.data.oMi[1].rotation
+        else:
+            v = self._v
+            pin.computeJointJacobians(self.robot.pin, self._data, self._q)
+            pin.updateFramePlacements(self.robot.pin, self._data)
+            J = self._camera_jacobian()
+            R_wc = self._data.oMf[self.robot.index.frame_camera].rotation @ R_MJCAM_OPT
+            R_wb = self._data.oMi[1].rotation
+        M = np.hstack([self._L[:, :3] @ R_wc.T, self._L[:, 3:] @ R_wc.T])
+        J_s = J[:, self._servo_v]
+        e_dot = M @ (J @ v - J_s @ v[self._servo_v])
+        e_dot[2] -= self._L[2, 3:] @ (R_wc.T @ (R_wb @ v[3:6]))
+        A = M @ J_s
+        out: FloatArray = -A.T @ np.linalg.solve(A @ A.T + 1e-8 * np.eye(3), e_dot)
         return out
 
     def _write(self, sim: Simulation) -> None:
