@@ -12,6 +12,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from sag_app.config import build
 from sag_app.control.arm import ArmController
 from sag_app.control.arm_params import ArmMode, ArmParams, ShelbowParams
 from sag_app.control.gripper import GripperController
@@ -20,6 +21,7 @@ from sag_app.control.references import ArmReference, GripperReference, Reference
 from sag_app.control.shelbow import ShelbowController
 from sag_app.control.whole_body import LegPostureHold, WholeBodyController
 from sag_app.control.wrist import solve_reach
+from sag_app.errors import ConfigError
 from sag_app.robot.dynamics import RobotDynamics
 from sag_app.robot.model import ROBOT_XML, RobotModel, load_robot
 from sag_app.robot.names import CMD_ARM, CMD_GRIPPER, N_COMMANDS
@@ -28,7 +30,7 @@ from sag_app.sim.loop import Handler, Simulation
 log = logging.getLogger(__name__)
 
 
-def welded_world() -> mujoco.MjModel:
+def welded_spec() -> mujoco.MjSpec:
     """robot.xml with the trunk welded to a mocap body at its home pose (no floor)."""
     spec = mujoco.MjSpec.from_file(str(ROBOT_XML))
     spec.worldbody.add_body(name="anchor", pos=[0.0, 0.0, 0.5], mocap=True)
@@ -36,7 +38,12 @@ def welded_world() -> mujoco.MjModel:
         type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY, name1="anchor", name2="trunk"
     )
     weld.solref = [0.002, 1.0]
-    return spec.compile()
+    return spec
+
+
+def welded_world() -> mujoco.MjModel:
+    """The compiled :func:`welded_spec`."""
+    return welded_spec().compile()
 
 
 @pytest.fixture(scope="module")
@@ -157,6 +164,17 @@ def test_wrist_joint_impedance_tracks_a_step_with_stiffness_kp(world) -> None:
     assert deflection == pytest.approx(np.full(3, tau / ArmParams().wrist.kp), rel=0.1)
 
 
+def test_arm_params_load_from_a_table_and_reject_bad_values() -> None:
+    params = build(ArmParams, {"mode": "coupled", "shelbow": {"kp": [80, 50, 50]}}, "test")
+    assert params.mode is ArmMode.COUPLED and params.shelbow.kp == (80.0, 50.0, 50.0)
+    with pytest.raises(ConfigError, match="arm.shelbow.kd"):
+        build(ArmParams, {"shelbow": {"kd": [5, -1, 5]}}, "test", "arm")
+    with pytest.raises(ConfigError, match="tau_max"):
+        build(ArmParams, {"wrist": {"tau_max": 20.0}}, "test", "arm")  # above the 9 N m actuator
+    with pytest.raises(ConfigError, match="not one of"):
+        build(ArmParams, {"ibvs": {"law": "magic"}}, "test", "arm")
+
+
 def test_torques_respect_the_limits(world) -> None:
     _, robot = world
     arm = ArmController(robot, ArmParams())
@@ -244,6 +262,37 @@ def test_gripper_targets_are_half_the_opening(world) -> None:
     assert gripper.compute(GripperReference(0.06), out) == pytest.approx([0.03, 0.03])
     assert gripper.compute(GripperReference(0.0), out) == pytest.approx([0.0, 0.0])
     assert gripper.compute(GripperReference(0.5), out) == pytest.approx([0.0425, 0.0425])
+
+
+def test_gripper_closes_on_a_box_with_the_force_limit() -> None:
+    """Closing (opening = 0) on a 6 cm box: it stays between the pads, squeezed at ≤ 40 N."""
+    spec = welded_spec()
+    probe = spec.compile()
+    probe_robot = load_robot(probe)
+    probe_data = mujoco.MjData(probe)
+    probe_robot.set_home(probe_data)
+    p_ee = probe_data.site_xpos[probe_robot.index.site_ee].copy()
+    box = spec.worldbody.add_body(name="box", pos=list(p_ee))  # gripper y = world -y at home
+    box.add_freejoint()
+    box.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.02, 0.03, 0.02], mass=0.3)
+    model = spec.compile()
+    robot = load_robot(model)
+    sim, _ = make_sim((model, robot))
+    ix = robot.index
+    fingers = [int(model.jnt_qposadr[model.actuator_trnid[a, 0]]) for a in ix.gripper_act]
+    sim.data.qpos[fingers] = 0.031  # start just outside the box
+    mujoco.mj_forward(model, sim.data)
+    sim.refs.gripper = GripperReference(0.0)
+    body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "box")
+    peak = 0.0
+    for _ in range(1000):
+        sim.step()
+        peak = max(peak, float(np.abs(sim.data.actuator_force[ix.gripper_act]).max()))
+    offset = sim.data.xpos[body] - sim.data.site_xpos[ix.site_ee]
+    opening = float(sim.state.q[ix.finger_q].sum())
+    assert np.linalg.norm(offset) < 0.02  # held (the soft arm sags with the unmodelled 0.3 kg)
+    assert opening == pytest.approx(0.06, abs=2e-3)  # stopped by the box, not closed
+    assert 35.0 < peak <= 40.0 + 1e-9
 
 
 def test_whole_body_command_layout_and_coupled_hold(world) -> None:
