@@ -192,3 +192,12 @@ def test_stand_follows_pitch_and_height_commands() -> None:
     final = tr.window(2.5)
     assert np.abs(tr.p[final, 2] - 0.45).max() <= 0.005
     assert np.abs(np.degrees(tr.rpy[final, 1] - 0.15)).max() <= 0.5
+
+
+def test_walk_while_turning() -> None:
+    tr = simulate(_trot_after(0.3, v_forward=0.3, yaw_rate=0.3), 7.0)
+    assert not tr.fell and tr.qp_failures == 0
+    w = tr.window(3.0)
+    yaw_rate = np.polyfit(tr.t[w], np.unwrap(tr.rpy[w, 2]), 1)[0]
+    assert abs(yaw_rate - 0.3) / 0.3 <= 0.1
+    assert _max_roll_pitch_deg(tr) <= 3.0

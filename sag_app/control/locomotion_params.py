@@ -80,8 +80,10 @@ class SwingParams:
     """Swing-foot trajectory and foothold (Raibert + capture point)."""
 
     step_height: float = param(0.10, lo=0.0, hi=0.4, doc="apex height above lift-off [m]")
-    k_raibert: float = param(0.08, lo=0.0, hi=1.0, doc="gain on (v - v_cmd) [s]")
-    k_capture: float = param(1.0, lo=0.0, hi=3.0, doc="scale of sqrt(h/g)(v - v_cmd) [-]")
+    # total feedback k_raibert + k_capture sqrt(h/g) ~ 0.08 s: above ~0.15 s a slowly growing
+    # roll oscillation appeared at 0.5 m/s and when turning while walking (measured)
+    k_raibert: float = param(0.03, lo=0.0, hi=1.0, doc="gain on (v - v_cmd) [s]")
+    k_capture: float = param(0.25, lo=0.0, hi=3.0, doc="scale of sqrt(h/g)(v - v_cmd) [-]")
     max_step: float = param(0.30, lo=0.0, hi=1.0, doc="max foothold offset from the hip [m]")
     touchdown_depth: float = param(0.01, lo=0.0, hi=0.1, doc="aim below lift-off height [m]")
     replan_until: float = param(0.8, lo=0.0, hi=1.0, doc="swing phase up to which to replan")
