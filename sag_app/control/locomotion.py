@@ -3,7 +3,7 @@
 One call per 1 kHz tick (paper Sec. II-B, II-C)::
 
     stance/swing  ← gait schedule (+ early touchdown from contacts)
-    W_b^d         ← trunk PD (eqs. 3-4) + h_b feed-forward (eq. 1)
+    W_b^d         ← trunk PD (eqs. 3-4) + h_b + M_bj q̈_j feed-forward (eq. 1)
     F_g           ← QP (eq. 2) over the stance feet
     tau_l         ← -J_lᵀ F_g + swing PD + h_l (eq. 5), clipped
 

@@ -3,9 +3,11 @@
 The wrench is expressed in the world-aligned frame about the base origin, the point the
 ground-force QP (eq. 2) takes moments about. PD gains act in the yaw-aligned frame (forward,
 left, up), the rotation error lives on SO(3) (log map, no Euler differences), and the feed-forward
-is the base rows of the whole-body model, ``h_b`` (gravity of the whole robot including the arm,
-and the Coriolis/centrifugal coupling), optionally plus ``M_bj q̈_j`` from an estimate of the
-joint accelerations of legs and arm.
+is the base rows of the whole-body model (eq. 1): ``h_b`` (gravity of the whole robot including
+the arm, and the Coriolis/centrifugal coupling) plus ``M_bj q̈_j`` with ``q̈_j`` a low-passed
+finite-difference estimate of the accelerations of the arm and swing-leg joints.
+
+The height reference is the base z in the world (flat ground at z = 0).
 """
 
 from __future__ import annotations
