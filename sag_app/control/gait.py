@@ -95,11 +95,13 @@ class GaitSchedule:
         """Per-leg stance flags and swing phases (scalar maths: four legs, two phases)."""
         duty = self.params.duty
         trot = self.mode is GaitMode.TROT
-        for leg, offset in enumerate(_OFFSETS):
-            phi = (self.phase + offset) % 1.0
-            in_stance = (not trot) or phi < duty
-            self.stance[leg] = in_stance
-            self.swing_phase[leg] = 0.0 if in_stance else (phi - duty) / (1.0 - duty)
+        if trot:
+            phis = [(self.phase + offset) % 1.0 for offset in _OFFSETS]
+            self.stance[:] = [phi < duty for phi in phis]
+            self.swing_phase[:] = [max(0.0, (phi - duty) / (1.0 - duty)) for phi in phis]
+        else:
+            self.stance[:] = True
+            self.swing_phase[:] = 0.0
         np.greater(self._prev_stance, self.stance, out=self.lift_off)
         np.greater(self.stance, self._prev_stance, out=self.touch_down)
 

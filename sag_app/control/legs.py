@@ -39,6 +39,7 @@ class LegController:
         self._kp = np.array(params.kp_swing)
         self._kd = np.array(params.kd_swing)
         self._tau_max = np.array(params.tau_max)
+        self._neg_tau_max = -self._tau_max
         self.f_foot = np.zeros((4, 3))
         self.saturated = np.zeros((4, 3), dtype=bool)
         self._f_swing = np.zeros((4, 3))
@@ -85,5 +86,6 @@ class LegController:
             np.subtract(out, self._tmp, out=out, where=st)
         np.abs(out, out=self._tmp)
         np.greater(self._tmp, self._tau_max, out=self.saturated)
-        np.clip(out, -self._tau_max, self._tau_max, out=out)
+        np.minimum(out, self._tau_max, out=out)
+        np.maximum(out, self._neg_tau_max, out=out)
         return out
