@@ -255,6 +255,26 @@ def test_reach_solution_meets_the_grasp_pose(world) -> None:
     assert abs(hf.rotation(ix.frame_ee)[2, 1]) < 1e-4  # finger axis horizontal
 
 
+def test_reach_mode_brings_the_end_effector_to_the_grasp_pose(world) -> None:
+    """REACH: WR and the arm joints along a smooth path to the once-solved pose (open loop)."""
+    sim, wbc = make_sim(world)
+    ix = sim.robot.index
+    p_wr = sim.refs.arm.p_wr_h + np.array([0.1, 0.05, -0.15])
+    pitch = np.radians(-25.0)
+    p_ee = p_wr + 0.2886 * np.array([np.cos(pitch), 0.0, np.sin(pitch)])  # |EE - WR| at home
+    sim.refs.arm = ArmReference(p_wr_h=p_wr, p_ee_h=p_ee, wrist_mode=WristMode.REACH)
+    run(sim, 0.5)
+    motion = wbc.arm.wrist.reach
+    assert motion is not None
+    run(sim, 2.5)
+    assert wbc.arm.wrist.reach is motion  # solved once
+    wbc.dyn.update(sim.state.q, sim.state.v)
+    wbc.hf.update(wbc.dyn)
+    err = np.linalg.norm(wbc.hf.position(ix.frame_ee) - p_ee)
+    log.info("reach: EE error %.4f m, 1.5 s after the end of the 1.5 s reach", err)
+    assert err < 0.02  # the soft, lightly damped Shelbow still rings a little
+
+
 def test_gripper_targets_are_half_the_opening(world) -> None:
     _, robot = world
     gripper = GripperController(robot)

@@ -12,6 +12,8 @@ Torques are clipped to 39 N m (J1-J4) and 9 N m (J5-J7) (``ArmParams``).
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -69,6 +71,7 @@ class ArmController:
         self.tau = np.zeros(7)
         self._q = np.asarray(ix.arm_q)
         self._v = np.asarray(ix.arm_v)
+        self._v_block = np.ix_(self._v, self._v)
         self._limit = np.array([params.shelbow.tau_max] * 4 + [params.wrist.tau_max] * 3)
         c = params.coupled
         self._kp_c = np.array([c.kp_shelbow] * 4 + [c.kp_wrist] * 3)
@@ -101,8 +104,14 @@ class ArmController:
             self._coupled(q, v, dyn, tau)
             self._measure_wr(v, hf)
         else:
-            self.shelbow.compute(q, v, dyn, hf, ref, tau[:4])
-            self.wrist.compute(q, v, dyn, hf, ref, tau[4:])
+            self.wrist.compute(q, v, dyn, hf, ref, tau[4:])  # first: REACH plans its motion
+            reach = self.wrist.reach
+            if reach is None:
+                self.shelbow.compute(q, v, dyn, hf, ref, tau[:4])
+            else:  # the Shelbow follows the reach too: WR point and null-space posture
+                wr_ref = replace(ref, p_wr_h=reach.p_wr_h, v_wr_h=reach.v_wr_h)
+                self.shelbow.compute(q, v, dyn, hf, wr_ref, tau[:4], reach.q_d[:4], reach.qd_d[:4])
+                tau += dyn.M[self._v_block] @ reach.qdd_d  # inertial feed-forward of the path
         np.clip(tau, -self._limit, self._limit, out=tau)
         if out is not None:
             np.copyto(self.tau, tau)

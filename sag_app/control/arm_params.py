@@ -41,13 +41,18 @@ class ShelbowParams:
     also absorbed softly, while the forward reach, which carries no vision task, drifts less.
     J_sh is 3x4, so one Shelbow DoF (the elbow swivel about the shoulder-wrist line) is not
     held by the impedance: a weak joint posture spring, projected into the null space of J_sh,
-    keeps it near ``q_posture`` without changing the Cartesian stiffness at WR.
+    keeps it near ``q_posture`` without changing the Cartesian stiffness at WR. During the
+    open-loop REACH (vision off) the elbow must follow the planned swivel, or the wrist joints
+    point the gripper elsewhere: the null-space gains are then ``*_null_reach`` (still
+    invisible at WR).
     """
 
     kp: Vec3 = param((100.0, 50.0, 50.0), lo=0.0, hi=5000.0, doc="stiffness x, y, z [N/m]")
     kd: Vec3 = param((7.0, 5.0, 5.0), lo=0.0, hi=500.0, doc="damping x, y, z [N s/m]")
     kp_null: float = param(5.0, lo=0.0, hi=200.0, doc="null-space posture stiffness [N m/rad]")
     kd_null: float = param(1.0, lo=0.0, hi=50.0, doc="null-space posture damping [N m s/rad]")
+    kp_null_reach: float = param(40.0, lo=0.0, hi=500.0, doc="null-space gain in REACH [N m/rad]")
+    kd_null_reach: float = param(6.0, lo=0.0, hi=50.0, doc="null-space damping in REACH")
     q_posture: tuple[float, float, float, float] | None = param(
         None, lo=-6.3, hi=6.3, doc="J1-J4 posture [rad]; none = the home pose"
     )
@@ -70,6 +75,7 @@ class WristParams:
     kd_cart: float = param(10.0, lo=0.0, hi=500.0, doc="EE damping (eq. 7) [N s/m]")
     kp_null: float = param(5.0, lo=0.0, hi=100.0, doc="null-space posture [N m/rad]")
     kd_null: float = param(0.5, lo=0.0, hi=20.0, doc="null-space damping [N m s/rad]")
+    reach_time_s: float = param(1.5, lo=0.0, hi=10.0, doc="REACH duration [s] (0: a step)")
     tau_max: float = param(9.0, lo=0.0, hi=9.0, doc="torque limit J5-J7 [N m] (Gen3 small)")
 
 

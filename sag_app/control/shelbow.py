@@ -63,6 +63,7 @@ class ShelbowController:
         self.force_h = np.zeros(3)
         self._eye = np.eye(4)
         self._reg = 1e-8 * np.eye(3)
+        self._zero = np.zeros(4)
 
     def compute(
         self,
@@ -72,6 +73,8 @@ class ShelbowController:
         hf: HorizontalFrame,
         ref: ArmReference,
         out: FloatArray,
+        q_posture: FloatArray | None = None,
+        qd_posture: FloatArray | None = None,
     ) -> FloatArray:
         """Write τ_sh (4,) [N m] into ``out``.
 
@@ -80,6 +83,9 @@ class ShelbowController:
             dyn: dynamics updated at ``(q, v)``; hf: Horizontal Frame updated from ``dyn``.
             ref: the arm reference (``p_wr_h``, ``v_wr_h``).
             out: (4,) output.
+            q_posture: a moving null-space posture [rad] (4,) (REACH), tracked with the
+                ``*_null_reach`` gains; None = the configured posture and gains.
+            qd_posture: its rate [rad/s] (4,) (with ``q_posture``).
         """
         J_h = hf.jacobian(self.frame)
         np.copyto(self.x_h, hf.position(self.frame))
@@ -89,16 +95,20 @@ class ShelbowController:
         self.force_h[:] = self._kp * (ref.p_wr_h - self.x_h) + self._kd * (ref.v_wr_h - self.xd_h)
         np.matmul(J_sh.T, self.force_h, out=out)
         out += dyn.h[self._v]
-        out += self._null_space_posture(J_sh, q[self._q], v[self._v])
+        p = self.params
+        if q_posture is None:
+            tau0 = p.kp_null * (self._q0 - q[self._q]) - p.kd_null * v[self._v]
+        else:
+            qd_p = self._zero if qd_posture is None else qd_posture
+            tau0 = p.kp_null_reach * (q_posture - q[self._q]) + p.kd_null_reach * (
+                qd_p - v[self._v]
+            )
+        out += self._null_space(J_sh, tau0)
         return out
 
-    def _null_space_posture(
-        self, J_sh: FloatArray, q_sh: FloatArray, qd_sh: FloatArray
-    ) -> FloatArray:
-        """``N τ_posture`` (4,): the weak elbow posture spring, invisible at WR statically."""
-        p = self.params
-        tau0 = p.kp_null * (self._q0 - q_sh) - p.kd_null * qd_sh
-        if p.kp_null == 0.0 and p.kd_null == 0.0:
+    def _null_space(self, J_sh: FloatArray, tau0: FloatArray) -> FloatArray:
+        """``N τ_0`` (4,): the posture torque, invisible at WR statically."""
+        if not np.any(tau0):
             return tau0
         # μ² = 1e-8 m² keeps the solve finite at a stretched-arm singularity (no effect elsewhere)
         projector = self._eye - J_sh.T @ np.linalg.solve(J_sh @ J_sh.T + self._reg, J_sh)

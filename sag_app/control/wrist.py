@@ -4,7 +4,7 @@
 
     HOLD, IBVS: τ_wr = K_pj (q_d − q_wr) + K_dj (q̇_d − q̇_wr) + h_wr                  (eq. 8)
     CARTESIAN:  τ_wr = J_wrᵀ [K_pc (x_e^d − x_e) + K_dc (ẋ_e^d − ẋ_e)] + h_wr + N τ_0  (eq. 7)
-    REACH:      eq. 8 on joint targets solved once, when REACH starts (:func:`solve_reach`)
+    REACH:      eq. 8 along a smooth path to joint targets solved once (:class:`ReachMotion`)
 
 ``J_wr`` (3, 3): translational rows of the H-frame EE Jacobian, wrist columns. The EE point lies
 on the J7 axis, so J_wr has rank 2; ``N τ_0`` (a weak spring to ``q_wr_d``, projected onto the
@@ -26,13 +26,51 @@ from sag_app.control.references import ArmReference, WristMode
 from sag_app.robot.dynamics import RobotDynamics
 from sag_app.robot.model import RobotModel
 
-__all__ = ["WristController", "solve_reach"]
+__all__ = ["ReachMotion", "WristController", "solve_reach"]
 
 log = logging.getLogger(__name__)
 
 FloatArray = NDArray[np.float64]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class ReachMotion:
+    """The open-loop REACH: solved once, then followed on a smooth joint path.
+
+    ``q_d = q_0 + s(τ) (q_goal − q_0)``, ``s(τ) = (1 − cos πτ) / 2``, ``τ = t / T``: zero
+    velocity at both ends, so neither a wrist step nor its reaction on the soft Shelbow excites
+    the arm. The wrist tracks ``q_d`` with eq. 8; the Shelbow tracks the WR point of the path,
+    ``p_wr_h = FK(q_d)`` and ``v_wr_h = J_wr q̇_d`` (filled in by the wrist controller), with
+    ``q_d[:4]`` as its null-space posture, so its Cartesian and posture targets agree; the arm
+    controller adds the inertial feed-forward ``M_a q̈_d``. Advanced once per control tick.
+
+    Args:
+        q_start: arm joints at entry (7,) [rad]; q_goal: the solution (7,) [rad].
+        duration: T [s] (0: jump to the goal); dt: control period [s].
+
+    Attributes:
+        q_d, qd_d, qdd_d: the joint path (7,) [rad, rad/s, rad/s²]; p_wr_h, v_wr_h: its WR (3,).
+    """
+
+    def __init__(self, q_start: FloatArray, q_goal: FloatArray, duration: float, dt: float) -> None:
+        self.q_goal = q_goal
+        self._q0, self._dq = q_start.copy(), q_goal - q_start
+        self._duration, self._dt, self._t = duration, dt, 0.0
+        self.q_d, self.qd_d, self.qdd_d = q_start.copy(), np.zeros(7), np.zeros(7)
+        self.p_wr_h, self.v_wr_h = np.zeros(3), np.zeros(3)
+
+    def advance(self) -> None:
+        """One tick along the profile."""
+        self._t += self._dt
+        tau = 1.0 if self._duration <= 0.0 else min(1.0, self._t / self._duration)
+        s = 0.5 - 0.5 * np.cos(np.pi * tau)
+        moving = 0.0 < tau < 1.0
+        w = np.pi / self._duration if moving else 0.0
+        sd, sdd = 0.5 * w * np.sin(np.pi * tau), 0.5 * w * w * np.cos(np.pi * tau)
+        self.q_d[:] = self._q0 + s * self._dq
+        self.qd_d[:] = sd * self._dq
+        self.qdd_d[:] = sdd * self._dq
 
 
 class WristController:
@@ -43,7 +81,8 @@ class WristController:
         params: gains.
 
     Attributes:
-        q_reach: joint targets of the current REACH (3,), or None outside REACH.
+        reach: the current :class:`ReachMotion`, or None outside REACH. The arm controller
+            also drives the Shelbow along it (WR point and null-space posture).
     """
 
     def __init__(self, robot: RobotModel, params: WristParams) -> None:
@@ -52,8 +91,12 @@ class WristController:
         self.params = params
         self._v = np.asarray(ix.wrist_v)
         self._q = np.asarray(ix.arm_q[4:])
-        self._frame_ee = ix.frame_ee
-        self.q_reach: FloatArray | None = None
+        self._arm_q = np.asarray(ix.arm_q)
+        self._arm_v = np.asarray(ix.arm_v)
+        self._q_path = robot.q_home.copy()
+        self._frame_ee, self._frame_wr = ix.frame_ee, ix.frame_wr
+        self._dt = float(robot.mj.opt.timestep)
+        self.reach: ReachMotion | None = None
         self._reach_data = robot.pin.createData()
 
     def compute(
@@ -68,17 +111,34 @@ class WristController:
         """Write τ_wr (3,) [N m] into ``out`` (same arguments as the Shelbow's ``compute``)."""
         mode = ref.wrist_mode
         if mode is not WristMode.REACH:
-            self.q_reach = None
+            self.reach = None
         if mode is WristMode.CARTESIAN:
             self._cartesian(q, v, hf, ref, out)
         elif mode is WristMode.REACH:
-            if self.q_reach is None:
-                self.q_reach = solve_reach(self.robot, q, hf, ref, self._reach_data)[4:]
-            self._joint(q, v, self.q_reach, np.zeros(3), out)
+            if self.reach is None:
+                self.reach = self._plan_reach(q, hf, ref)
+            self.reach.advance()
+            self._reach_wr_point(q, hf, self.reach)
+            self._joint(q, v, self.reach.q_d[4:], self.reach.qd_d[4:], out)
         else:  # HOLD, IBVS
             self._joint(q, v, ref.q_wr_d, ref.qd_wr_d, out)
         out += dyn.h[self._v]
         return out
+
+    def _plan_reach(self, q: FloatArray, hf: HorizontalFrame, ref: ArmReference) -> ReachMotion:
+        q_goal = solve_reach(self.robot, q, hf, ref, self._reach_data)
+        self._q_path = q.copy()
+        return ReachMotion(q[self._arm_q], q_goal, self.params.reach_time_s, self._dt)
+
+    def _reach_wr_point(self, q: FloatArray, hf: HorizontalFrame, reach: ReachMotion) -> None:
+        """WR of the joint path in H (current base pose): position and rate."""
+        model, data = self.robot.pin, self._reach_data
+        np.copyto(self._q_path, q)
+        self._q_path[self._arm_q] = reach.q_d
+        J = pin.computeFrameJacobian(model, data, self._q_path, self._frame_wr, _LWA)
+        p_w = pin.updateFramePlacement(model, data, self._frame_wr).translation
+        reach.p_wr_h[:] = hf.rotate_in(p_w - hf.p_wb)
+        reach.v_wr_h[:] = hf.rotate_in(J[:3, self._arm_v] @ reach.qd_d)
 
     def _joint(
         self, q: FloatArray, v: FloatArray, q_d: FloatArray, qd_d: FloatArray, out: FloatArray
