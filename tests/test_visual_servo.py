@@ -153,3 +153,15 @@ def test_compensation_with_shared_or_own_kinematics_agree(scene) -> None:
     own = servo._compensation(sim)
     assert np.linalg.norm(shared) > 1e-4  # the robot moves: something to compensate
     assert own == pytest.approx(shared, rel=1e-9, abs=1e-12)
+
+
+def test_inactive_servo_detects_but_leaves_the_references(scene) -> None:
+    sim, servo = make_sim(scene, ArmParams())
+    servo.deactivate()
+    before = sim.refs.arm
+    run(sim, 0.1)
+    assert servo.samples and servo.last_detection is not None and servo.last_detection.visible
+    assert sim.refs.arm is before  # untouched
+    servo.activate()
+    sim.step()
+    assert sim.refs.arm.wrist_mode is WristMode.IBVS

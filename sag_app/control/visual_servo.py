@@ -153,8 +153,7 @@ class VisualServo(Handler):
             self._active, self._needs_reset = True, True
 
     def deactivate(self) -> None:
-        """Stop writing references (the last ones stay in the References); frames are still
-        detected, so :attr:`last_detection` stays current."""
+        """Stop writing references; frames are still detected (``last_detection`` stays current)."""
         self._active = False
 
     def open(self, sim: Simulation) -> None:
@@ -166,13 +165,17 @@ class VisualServo(Handler):
 
     def after_step(self, sim: Simulation) -> None:
         """Process a new frame if there is one, then integrate and write the references."""
+        frame = self.camera.latest
+        new_frame = frame is not None and frame.t > self._last_frame_t
+        if not (self._active or new_frame):
+            return
         self.robot.mj_to_pin(sim.data.qpos, sim.data.qvel, self._q, self._v)
         if self._active and self._needs_reset:
             self.integrator.reset(self._q[self._servo_q])
             self._qdot_frame.fill(0.0)
-            self._needs_reset = False
-        frame = self.camera.latest
-        if frame is not None and frame.t > self._last_frame_t:
+            self._step_pending, self._needs_reset = False, False
+        if new_frame:
+            assert frame is not None
             self._on_frame(frame)  # detect on every frame: the mission watches while searching
         if not self._active:
             return
