@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from sag_app.config import build
-from sag_app.control.arm import ArmController
+from sag_app.control.arm import ArmController, home_arm_reference
 from sag_app.control.arm_params import ArmMode, ArmParams, ShelbowParams
 from sag_app.control.gripper import GripperController
 from sag_app.control.horizontal_frame import HorizontalFrame
@@ -73,14 +73,6 @@ class PointForce(Handler):
             sim.data.qfrc_applied[dof] += tau
 
 
-def home_reference(robot: RobotModel) -> ArmReference:
-    dyn = RobotDynamics(robot)
-    hf = HorizontalFrame(robot.pin.nv)
-    hf.update(dyn)
-    q_wr = robot.q_home[robot.index.arm_q[4:]].copy()
-    return ArmReference(p_wr_h=hf.position(robot.index.frame_wr).copy(), q_wr_d=q_wr)
-
-
 def make_sim(
     world: tuple[mujoco.MjModel, RobotModel],
     params: ArmParams | None = None,
@@ -92,7 +84,7 @@ def make_sim(
     wbc = WholeBodyController(
         robot, ArmController(robot, params or ArmParams()), LegPostureHold(robot)
     )
-    refs = References(arm=home_reference(robot))
+    refs = References(arm=home_arm_reference(robot))
     return Simulation(model, data, robot, wbc, refs, handlers or []), wbc
 
 
@@ -330,3 +322,14 @@ def test_whole_body_command_layout_and_coupled_hold(world) -> None:
     log.info("coupled: a 5 N push moves WR by %.4f m", dy)
     assert abs(dy) < 0.02  # stiff: far less than the 0.1 m of the decoupled spring
     log.info("whole-body controller cost: %.1f us/tick", 1e6 * wbc.cost_total_s / wbc.n_ticks)
+
+
+def test_home_reference_is_the_home_pose(world) -> None:
+    _, robot = world
+    ref = home_arm_reference(robot)
+    dyn = RobotDynamics(robot)
+    hf = HorizontalFrame(robot.pin.nv)
+    hf.update(dyn)
+    assert ref.p_wr_h == pytest.approx(hf.position(robot.index.frame_wr))
+    assert ref.p_ee_h == pytest.approx(hf.position(robot.index.frame_ee))
+    assert ref.wrist_mode is WristMode.HOLD

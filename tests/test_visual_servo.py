@@ -13,13 +13,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from sag_app.control.arm import ArmController
+from sag_app.control.arm import ArmController, home_arm_reference
 from sag_app.control.arm_params import ArmMode, ArmParams, IbvsLaw, IbvsParams
-from sag_app.control.horizontal_frame import HorizontalFrame
-from sag_app.control.references import ArmReference, References, WristMode
+from sag_app.control.references import References, WristMode
 from sag_app.control.visual_servo import VisualServo
 from sag_app.control.whole_body import LegPostureHold, WholeBodyController
-from sag_app.robot.dynamics import RobotDynamics
 from sag_app.robot.model import RobotModel, load_robot
 from sag_app.scenario import BottleParams, CameraParams, StoolParams, WorldParams
 from sag_app.sim.camera import CameraSensor
@@ -54,12 +52,7 @@ def make_sim(
     robot.set_home(data)
     arm = ArmController(robot, params)
     wbc = WholeBodyController(robot, arm, LegPostureHold(robot))
-    hf = HorizontalFrame(robot.pin.nv)
-    hf.update(RobotDynamics(robot))
-    q_wr = robot.q_home[robot.index.arm_q[4:]].copy()
-    refs = References(
-        arm=ArmReference(p_wr_h=hf.position(robot.index.frame_wr).copy(), q_wr_d=q_wr)
-    )
+    refs = References(arm=home_arm_reference(robot))
     camera = CameraSensor(CameraParams(width=320, height=240))
     servo = VisualServo(robot, params.ibvs, camera, params.mode, arm.joint_target, dynamics=wbc.dyn)
     return Simulation(model, data, robot, wbc, refs, [camera, servo]), servo

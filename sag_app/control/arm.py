@@ -25,9 +25,25 @@ from sag_app.control.wrist import WristController
 from sag_app.robot.dynamics import RobotDynamics
 from sag_app.robot.model import RobotModel
 
-__all__ = ["ArmController", "ArmJointTarget"]
+__all__ = ["ArmController", "ArmJointTarget", "home_arm_reference"]
 
 FloatArray = NDArray[np.float64]
+
+
+def home_arm_reference(robot: RobotModel) -> ArmReference:
+    """The arm reference that holds the home pose (``ArmReference()``'s defaults do not).
+
+    WR and EE where they are at home (in H), wrist joints at home, HOLD mode.
+    """
+    dyn = RobotDynamics(robot)  # at the home pose at rest
+    hf = HorizontalFrame(robot.pin.nv)
+    hf.update(dyn)
+    ix = robot.index
+    return ArmReference(
+        p_wr_h=hf.position(ix.frame_wr).copy(),
+        p_ee_h=hf.position(ix.frame_ee).copy(),
+        q_wr_d=np.array(robot.q_home[ix.arm_q[4:]]),
+    )
 
 
 class ArmJointTarget:
