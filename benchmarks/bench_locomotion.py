@@ -11,6 +11,7 @@ come from the same run on the same machine load.
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import mujoco
@@ -26,8 +27,13 @@ from sag_app.sim.snapshot import StateReader
 PARTS = ("state", "dynamics", "locomotion", "arm + ctrl", "mj_step")
 
 
-def closed_loop(seconds: float) -> tuple[dict[str, float], np.ndarray, float]:
-    """Trot in place; returns wall seconds per part, the applied controls (n, nu), sim time."""
+def closed_loop(seconds: float) -> tuple[dict[str, float], np.ndarray, float, float]:
+    """Trot in place.
+
+    Returns:
+        Wall seconds per part, the applied controls (n, nu), simulated time [s] and the CPU
+        time of the loop [s] (unaffected by other processes taking the cores).
+    """
     model = mujoco.MjModel.from_xml_path(str(SCENE_XML))
     robot = load_robot(model)
     data = mujoco.MjData(model)
@@ -40,6 +46,7 @@ def closed_loop(seconds: float) -> tuple[dict[str, float], np.ndarray, float]:
     n = round(seconds / model.opt.timestep)
     ctrls = np.zeros((n, model.nu))
     spent = dict.fromkeys(PARTS, 0.0)
+    cpu = time.process_time()
     for k in range(n):
         ref = BaseReference(gait=GaitMode.TROT if k >= 300 else GaitMode.STAND)
         t0 = time.perf_counter()
@@ -60,9 +67,10 @@ def closed_loop(seconds: float) -> tuple[dict[str, float], np.ndarray, float]:
         t5 = time.perf_counter()
         for part, dt in zip(PARTS, (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4), strict=True):
             spent[part] += dt
+    cpu = time.process_time() - cpu
     if ctrl.qp.failures:
         print(f"warning: {ctrl.qp.failures} QP failures")
-    return spent, ctrls, n * model.opt.timestep
+    return spent, ctrls, n * model.opt.timestep, cpu
 
 
 def bare_mj_step(ctrls: np.ndarray) -> float:
@@ -83,15 +91,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=10.0, help="simulated seconds")
     args = parser.parse_args()
-    spent, ctrls, sim_time = closed_loop(args.seconds)
+    load = os.getloadavg()[0]
+    spent, ctrls, sim_time, cpu = closed_loop(args.seconds)
     bare = bare_mj_step(ctrls)
     n = len(ctrls)
     total = sum(spent.values())
-    print(f"trot in place, {sim_time:.1f} s simulated, {n} ticks")
+    print(f"trot in place, {sim_time:.1f} s simulated, {n} ticks, load average {load:.2f}")
     for part in PARTS:
         print(f"  {part:<12s} {spent[part] / n * 1e6:8.1f} us/tick")
     print(f"  {'total':<12s} {total / n * 1e6:8.1f} us/tick")
     print(f"real-time factor, closed loop : {sim_time / total:6.2f}")
+    print(f"  by CPU time (load-free)     : {sim_time / cpu:6.2f}")
     print(f"real-time factor, bare mj_step: {sim_time / bare:6.2f}  ({bare / n * 1e6:.1f} us/tick)")
     print(f"closed loop / bare mj_step    : {total / bare:6.2f} x")
 
