@@ -176,7 +176,9 @@ class ForceQP:
     def _fail(self, wrench: FloatArray, stance: BoolArray) -> FloatArray:
         """Fallback: the desired vertical force split evenly among the stance feet."""
         self.failures += 1
-        _log.warning("force QP failed (%s); even split of f_z", self.last_status)
+        if self.failures == 1 or self.failures % 1000 == 0:  # no log storm at 1 kHz
+            _log.warning("force QP failed (%s, %d so far); even split of f_z",
+                         self.last_status, self.failures)  # fmt: skip
         self._qp = self._make_solver()  # drop the warm start that led here
         p = self.params
         fz_total = wrench[2] if np.isfinite(wrench[2]) else 0.0
