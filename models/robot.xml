@@ -248,6 +248,15 @@
     </body>
   </worldbody>
 
+  <!-- A parallel gripper's fingers move together (one motor and a linkage in the real 2F-85):
+       without this coupling two force-limited finger servos squeezing an object leave it free
+       to drift sideways between them. Pinocchio ignores equalities; the controllers do not
+       need it (the fingers are position servos in MuJoCo). -->
+  <equality>
+    <joint name="fingers_coupled" joint1="finger_left" joint2="finger_right" polycoef="0 1 0 0 0"
+           solref="0.005 1"/>
+  </equality>
+
   <actuator>
     <motor name="FL_HAA" joint="FL_HAA" ctrlrange="-150 150"/>
     <motor name="FL_HFE" joint="FL_HFE" ctrlrange="-208 208"/>

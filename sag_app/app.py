@@ -38,13 +38,17 @@ from sag_app.sim.people import People  # noqa: E402
 from sag_app.sim.recorder import RerunRecorder, StateHasher  # noqa: E402
 from sag_app.sim.runner import ProgressFn, RunTiming, SimRunner  # noqa: E402
 from sag_app.sim.world import build_world  # noqa: E402
-from sag_app.tasks import locomotion, settle  # noqa: E402
+from sag_app.tasks import locomotion, mission, settle  # noqa: E402
 from sag_app.tasks.base import TaskContext, TaskParts  # noqa: E402
 
 log = logging.getLogger(__name__)
 
 TaskBuilder = Callable[[TaskContext], TaskParts]
-TASKS: dict[Task, TaskBuilder] = {Task.SETTLE: settle.build, Task.LOCOMOTION: locomotion.build}
+TASKS: dict[Task, TaskBuilder] = {
+    Task.SETTLE: settle.build,
+    Task.LOCOMOTION: locomotion.build,
+    Task.MISSION: mission.build,
+}
 
 
 @dataclass(frozen=True)
@@ -96,17 +100,20 @@ def assemble(scenario: Scenario, options: RunOptions) -> Run:
     refs = References()
     camera = CameraSensor(scenario.camera) if scenario.camera.enabled else None
     rng = np.random.default_rng([scenario.seed, 1])
-    parts = TASKS[scenario.task](TaskContext(scenario, model, robot, refs, camera, rng))
-    hasher, falls = StateHasher(), FallMonitor()
     people = People(model, scenario.world, robot) if _has_people(scenario) else None
+    recorder = None
+    if options.record and scenario.record.enabled:
+        recorder = RerunRecorder(
+            options.out_dir / "run.rrd", scenario.record, camera, scenario.name
+        )
+    ctx = TaskContext(scenario, model, robot, refs, camera, rng, people, recorder)
+    parts = TASKS[scenario.task](ctx)
+    hasher, falls = StateHasher(), FallMonitor()
     handlers: list[Handler] = [ExternalForces(model, scenario.disturbances)]
     handlers += [h for h in (people,) if h is not None]
     handlers += [h for h in (camera,) if h is not None]
     handlers += [*parts.handlers, hasher, falls]
-    if options.record and scenario.record.enabled:
-        handlers.append(
-            RerunRecorder(options.out_dir / "run.rrd", scenario.record, camera, scenario.name)
-        )
+    handlers += [h for h in (recorder,) if h is not None]
     sim = Simulation(model, data, robot, parts.controller, refs, handlers, parts.consumers)
     return Run(scenario, sim, parts, hasher, falls, camera, people)
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -52,8 +53,23 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def entry() -> int:
+    """The ``sag`` console script: :func:`main` in a process with a fixed hash seed.
+
+    Python randomises string hashing per process, which changes the interpreter's heap layout,
+    hence the alignment of buffers inside the compiled solvers we call; proxsuite's dense QP
+    was measured to round differently depending on that alignment (solutions differing in the
+    last bits), and a 1 kHz closed loop amplifies the difference. A fixed ``PYTHONHASHSEED``
+    makes every run of the same command bit-identical, which replays and the state hash need.
+    """
+    if os.environ.get("PYTHONHASHSEED") != "0":
+        os.environ["PYTHONHASHSEED"] = "0"
+        os.execv(sys.executable, [sys.executable, "-m", "sag_app.cli", *sys.argv[1:]])
+    return main()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``sag`` console script."""
+    """Parse the command line and run the command (what ``sag`` runs)."""
     args = _parser().parse_args(argv)
     logging.basicConfig(
         level=logging.DEBUG if args.verbose else logging.INFO,
@@ -144,6 +160,13 @@ def _progress_printer() -> ProgressFn:
 def _print_summary(metrics: dict[str, object], out: Path) -> None:
     if sys.stderr.isatty():
         print(file=sys.stderr)
-    keys = ("scenario", "sim_time_s", "rtf", "fell", "success", "state_hash")
-    print(json.dumps({k: metrics.get(k) for k in keys}, indent=2))
+    snapshot = metrics.get("tree_snapshot")
+    if isinstance(snapshot, str):
+        print(snapshot)
+    keys = ("scenario", "sim_time_s", "rtf", "fell", "success", "time_to_grasp_s", "state_hash")
+    print(json.dumps({k: metrics.get(k) for k in keys if k in metrics}, indent=2))
     print(f"outputs in {out}/")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -14,8 +14,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from sag_app.config import apply_overrides, build, load_toml, param
+from sag_app.control.arm_params import ArmParams
 from sag_app.control.locomotion_params import LocomotionParams
 from sag_app.errors import ConfigError
+from sag_app.mission.params import MissionParams
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 
@@ -25,6 +27,7 @@ class Task(enum.Enum):
 
     SETTLE = "settle"  # joint posture springs only: the robot settles onto the floor
     LOCOMOTION = "locomotion"  # base follows a schedule of references, arm holds or swings
+    MISSION = "mission"  # the behaviour tree runs Search-Approach-Grasp
 
 
 @dataclass(frozen=True)
@@ -221,6 +224,8 @@ class Scenario:
     base_schedule: tuple[BaseSegment, ...] = param(())
     arm_motion: ArmMotionParams = param(ArmMotionParams())
     goals: LocomotionGoals = param(LocomotionGoals())
+    mission: MissionParams = param(MissionParams())
+    arm: ArmParams = param(ArmParams())
 
 
 def scenario_names(directory: Path = SCENARIO_DIR) -> list[str]:

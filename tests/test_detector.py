@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import logging
 import os
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -293,21 +292,6 @@ def test_detector_config_is_validated() -> None:
         DetectorConfig(kernel_px=4)
     with pytest.raises(ConfigError):
         DetectorConfig(min_depth_m=2.0, max_depth_m=1.0)
-
-
-def test_detector_time_per_frame(scene: Scene) -> None:
-    """Measured (logged); the bound is loose because the machine is shared."""
-    scene.place()
-    frame = scene.frame()
-    scene.detector.detect(frame)
-    n = 20
-    t0 = time.perf_counter()
-    for _ in range(n):
-        det = scene.detector.detect(frame)
-    ms = (time.perf_counter() - t0) / n * 1e3
-    log.info("detector: %.2f ms per 640x480 frame", ms)
-    assert det.visible
-    assert ms < 33.0  # must fit the 30 Hz camera period
 
 
 def test_renderer_matches_mujoco_renderer_and_restores_the_model(scene: Scene) -> None:

@@ -45,6 +45,28 @@ _P_FLAT = np.repeat(np.arange(4) * 3, 6) + np.tile(_SKEW_K, 4)  # matching flat 
 _SIGNS = np.tile(_SKEW_S, 4)
 
 
+def aligned_zeros(shape: tuple[int, ...], alignment: int = 64) -> FloatArray:
+    """A C-contiguous float64 array of zeros whose data starts on an ``alignment`` boundary.
+
+    proxsuite reads numpy inputs in place with vectorised Eigen code whose rounding depends on
+    where the data starts: the same H and g at another 8-byte offset gave solutions differing
+    by ~4e-16 (measured), which chaos turns into different trajectories between runs. Aligned
+    buffers make every solve, hence every replay, bit-identical.
+    """
+    n = int(np.prod(shape))
+    buf = np.zeros(n + alignment // 8)
+    start = (-buf.ctypes.data % alignment) // 8
+    out: FloatArray = buf[start : start + n].reshape(shape)
+    return out
+
+
+def aligned_copy(x: FloatArray) -> FloatArray:
+    """``x`` copied into an aligned buffer (see :func:`aligned_zeros`)."""
+    out = aligned_zeros(x.shape)
+    out[...] = x
+    return out
+
+
 def friction_pyramid(mu: float) -> FloatArray:
     """Inequality matrix C (16, 12) such that ``C F <= 0`` is the friction pyramid of each foot.
 
@@ -94,10 +116,10 @@ class ForceQP:
         self._QA = np.zeros((6 + _N, _N))
         self._w = np.zeros(6 + _N)
         self._vals = np.zeros(_SIGNS.size)
-        self._H = np.zeros((_N, _N))
-        self._g = np.zeros(_N)
-        self._lo = np.zeros(_N)
-        self._hi = np.zeros(_N)
+        self._H = aligned_zeros((_N, _N))
+        self._g = aligned_zeros((_N,))
+        self._lo = aligned_zeros((_N,))
+        self._hi = aligned_zeros((_N,))
         self._F = np.zeros((4, 3))
         self._bounds_key = b""  # stance.tobytes() of the set the box bounds encode
         self._qp = self._make_solver()
@@ -112,12 +134,16 @@ class ForceQP:
         # warm-started with the previous duals (measured); forces are O(1e3) N
         qp.settings.eps_primal_inf = 1e-12
         qp.settings.eps_dual_inf = 1e-12
-        c = friction_pyramid(self.params.mu)
-        lower = np.full(_N_IN, -np.inf)
-        upper = np.zeros(_N_IN)
+        c = aligned_copy(friction_pyramid(self.params.mu))
+        lower = aligned_copy(np.full(_N_IN, -np.inf))
+        upper = aligned_zeros((_N_IN,))
         self._set_bounds(np.ones(4, dtype=bool))
         np.fill_diagonal(self._H, 1.0)
         qp.init(self._H, self._g, None, None, c, lower, upper, self._lo, self._hi)
+        # one cold solve first, so that the first warm start starts from a defined result
+        # rather than from whatever the fresh results buffer holds
+        qp.settings.initial_guess = _PROXQP.InitialGuess.NO_INITIAL_GUESS
+        qp.solve()
         qp.settings.initial_guess = _PROXQP.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         return qp
 

@@ -71,6 +71,9 @@ class ArmReference:
         v_ee_h: desired end-effector velocity in the Horizontal Frame [m/s].
         q_wr_d: desired wrist joint angles [rad] (HOLD, IBVS), (3,).
         qd_wr_d: desired wrist joint rates [rad/s], (3,).
+        f_wr_h: feed-forward force at WR in the Horizontal Frame [N] (3,), added to the
+            Shelbow's spring (eq. 6): e.g. the weight of a carried object, which the soft
+            50 N/m spring alone would let sag by ~0.1 m.
     """
 
     p_wr_h: FloatArray = field(default_factory=lambda: _vec3(0.55, 0.0, 0.75))
@@ -80,6 +83,7 @@ class ArmReference:
     v_ee_h: FloatArray = field(default_factory=_vec3)
     q_wr_d: FloatArray = field(default_factory=_vec3)
     qd_wr_d: FloatArray = field(default_factory=_vec3)
+    f_wr_h: FloatArray = field(default_factory=_vec3)
 
 
 @dataclass(frozen=True)

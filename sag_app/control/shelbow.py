@@ -93,6 +93,7 @@ class ShelbowController:
         J_sh = J_h[:3, self._v]
         # eq. 6: spring-damper at WR in H, mapped through J_shᵀ, plus h_sh
         self.force_h[:] = self._kp * (ref.p_wr_h - self.x_h) + self._kd * (ref.v_wr_h - self.xd_h)
+        self.force_h += ref.f_wr_h  # feed-forward (a carried payload's weight), zero by default
         np.matmul(J_sh.T, self.force_h, out=out)
         out += dyn.h[self._v]
         p = self.params

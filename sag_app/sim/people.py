@@ -14,6 +14,7 @@ import numpy as np
 
 from sag_app.robot.model import RobotModel
 from sag_app.scenario import WorldParams
+from sag_app.sim.contacts import all_touch
 from sag_app.sim.loop import Handler, Simulation
 from sag_app.sim.world import BOTTLE_GRIP_HEIGHT, grip_name
 
@@ -106,7 +107,7 @@ class People(Handler):
         self._log(t, f"{catcher} catches")
 
     def _try_handover(self, data: mujoco.MjData, t: float) -> None:
-        if not self._both_pads_touch(data):
+        if not all_touch(data, self._pads, self._bottle_geoms):
             self._squeeze_since = None
             return
         if self._squeeze_since is None:
@@ -116,21 +117,6 @@ class People(Handler):
             data.eq_active[self._grip[self.holder]] = 0
             self._log(t, f"{self.holder} lets go (handover)")
             self.holder = None
-
-    def _both_pads_touch(self, data: mujoco.MjData) -> bool:
-        if data.ncon == 0:
-            return False
-        pairs = data.contact.geom[: data.ncon]
-        on_bottle = np.isin(pairs, self._bottle_geoms)
-        touching = [
-            bool(
-                np.any(
-                    (pairs[:, 0] == pad) & on_bottle[:, 1] | (pairs[:, 1] == pad) & on_bottle[:, 0]
-                )
-            )
-            for pad in self._pads
-        ]
-        return all(touching)
 
     def _log(self, t: float, what: str) -> None:
         self.events.append((t, what))

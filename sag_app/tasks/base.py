@@ -14,6 +14,8 @@ from sag_app.scenario import Scenario
 from sag_app.sim.camera import CameraSensor
 from sag_app.sim.consumer import ConsumerPort
 from sag_app.sim.loop import Controller, Handler
+from sag_app.sim.people import People
+from sag_app.sim.recorder import RerunRecorder
 
 
 @dataclass(frozen=True)
@@ -26,6 +28,12 @@ class TaskContext:
     refs: References
     camera: CameraSensor | None
     rng: np.random.Generator
+    people: People | None = None
+    recorder: RerunRecorder | None = None
+
+    def people_holding(self) -> bool:
+        """Whether a person holds the bottle right now (their weld is not a grasp)."""
+        return self.people is not None and self.people.holder is not None
 
 
 @dataclass

@@ -1,0 +1,1 @@
+"""The Search-Approach-Grasp mission (paper Sec. III): geometry, perception, tree leaves."""

@@ -1,0 +1,138 @@
+"""The handles mission leaves receive in ``setup(mission=...)``: state, object, geometry."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sag_app.mission.geometry import SearchCircle, world_to_h, yaw_of_quat_xyzw
+from sag_app.mission.params import MissionParams
+from sag_app.mission.perception import ObjectTracker
+from sag_app.robot.state import RobotState
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ArmGeometry:
+    """Fixed arm numbers in the base frame, read once from the model at home.
+
+    Attributes:
+        shoulder_b: shoulder (J2 origin) in the base frame [m] (3,).
+        q_wrist_home: wrist joint angles J5..J7 at home [rad] (3,).
+        wrist_q: indices of J5..J7 in the configuration vector (3,).
+    """
+
+    shoulder_b: FloatArray
+    q_wrist_home: FloatArray
+    wrist_q: NDArray[np.intp]
+
+
+@dataclass
+class MissionContext:
+    """What the leaves read. The tree consumer refreshes ``state`` and ``camera_yaw`` every tick.
+
+    Attributes:
+        params: mission parameters.
+        arm: arm geometry.
+        tracker: the object estimate (fed by the visual servo at the camera rate).
+        state: the latest robot snapshot.
+        p_wr_h, p_ee_h: measured wrist point and end-effector in H [m] (3,).
+        servo_switch: turns the visual servo on/off (set by the task).
+        look_switch: sets / clears the look-at target of the search (set by the task).
+        camera_yaw: heading of the camera's optical axis in the world [rad] (the "heading of the
+            end-effector" that the base follows while walking, paper Sec. III-B).
+        grasp_target_w: object position frozen when the open-loop reach starts [m] (3,).
+    """
+
+    params: MissionParams
+    arm: ArmGeometry
+    tracker: ObjectTracker = field(default_factory=ObjectTracker)
+    state: RobotState | None = None
+    camera_yaw: float = 0.0
+    grasp_target_w: FloatArray | None = None
+    p_wr_h: FloatArray = field(default_factory=lambda: np.zeros(3))
+    p_ee_h: FloatArray = field(default_factory=lambda: np.zeros(3))
+    servo_switch: Callable[[bool], None] = lambda on: None
+    look_switch: Callable[[FloatArray | None], None] = lambda target_w: None
+    _wr_cmd: FloatArray | None = None
+    _wr_t: float | None = None
+
+    def shape_wr(self, goal_h: FloatArray, speed: float | None = None) -> FloatArray:
+        """The wrist-point reference moved towards ``goal_h`` at most ``wr_speed`` [m/s].
+
+        Leaves ask for wrist points anywhere; the Shelbow's soft spring (eq. 6) would turn a
+        jump of the reference into a fast swing of the arm (and of the camera). Rate-limiting
+        the reference at the rate the tree ticks keeps every transition smooth. ``speed``
+        overrides ``wr_speed`` [m/s] (slower while the camera must keep a close object in view).
+        """
+        if self._wr_cmd is None or self._wr_t is None:
+            self._wr_cmd = self.p_wr_h.copy()
+            self._wr_t = self.now
+        dt = max(0.0, self.now - self._wr_t)
+        self._wr_t = self.now
+        step = np.asarray(goal_h, dtype=float) - self._wr_cmd
+        dist = float(np.linalg.norm(step))
+        limit = (self.params.wr_speed if speed is None else speed) * dt
+        self._wr_cmd = self._wr_cmd + (step if dist <= limit else step * (limit / dist))
+        return self._wr_cmd.copy()
+
+    def reset_wr_shaper(self) -> None:
+        """Restart the wrist-point shaping from the measured wrist point at the next call."""
+        self._wr_cmd = None
+
+    def set_servo(self, on: bool) -> None:
+        """Switch the visual servo (IBVS references for the wrist) on or off."""
+        self.servo_switch(on)
+
+    def look_at(self, target_w: FloatArray | None) -> None:
+        """Point the camera at a world point with the look-at servo (None: stop it)."""
+        self.look_switch(target_w)
+
+    def base_pitch(self) -> float:
+        """Measured base pitch, positive nose down [rad] (BaseReference convention)."""
+        assert self.state is not None
+        x, y, z, w = self.state.base_quat_xyzw
+        return math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+
+    @property
+    def circle(self) -> SearchCircle:
+        """The wrist's search circle in H."""
+        p = self.params
+        centre = np.array([self.arm.shoulder_b[0], self.arm.shoulder_b[1], p.search_height])
+        return SearchCircle(centre, p.search_radius, math.radians(p.search_limit_deg))
+
+    @property
+    def now(self) -> float:
+        """Time of the latest snapshot [s]."""
+        return 0.0 if self.state is None else self.state.t
+
+    def base_pose(self) -> tuple[FloatArray, float]:
+        """Base position in the world [m] and heading [rad]."""
+        assert self.state is not None, "the tree ticked before the first snapshot"
+        return self.state.base_pos, yaw_of_quat_xyzw(self.state.base_quat_xyzw)
+
+    def object_h(self) -> FloatArray | None:
+        """The object estimate in the Horizontal Frame [m], or None if never seen."""
+        if self.tracker.p_w is None:
+            return None
+        p_base, yaw = self.base_pose()
+        return world_to_h(self.tracker.p_w, p_base, yaw)
+
+    def object_from_shoulder(self) -> FloatArray | None:
+        """The object relative to the shoulder, H axes [m] (pitch is small and ignored)."""
+        p_h = self.object_h()
+        return None if p_h is None else p_h - self.arm.shoulder_b
+
+    def q_wrist(self) -> FloatArray:
+        """Measured wrist joint angles J5..J7 [rad] (3,)."""
+        assert self.state is not None
+        return self.state.q[self.arm.wrist_q].copy()
+
+    def visible(self) -> bool:
+        """Whether the object was seen recently enough to act on."""
+        return self.tracker.seen_within(self.now, self.params.seen_max_age_s)

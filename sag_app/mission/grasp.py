@@ -1,0 +1,166 @@
+"""Grasp (paper Sec. III-C): wrist at the object's height and closer, walk the object into the
+workspace, pitch the base (eq. 14); then, vision off, reach open loop and close the gripper."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from py_trees.common import Status
+
+from sag_app.control.references import GripperReference, WristMode
+from sag_app.mission.approach import _TargetLeaf
+from sag_app.mission.geometry import grasp_pitch, world_to_h
+from sag_app.mission.leaf import MissionLeaf
+from sag_app.tree.ports import BlackboardRef, read_port
+from sag_app.tree.reference_owner import ReferencePart
+
+#: lowest wrist point over the trunk while preparing [m in H] (trunk top at 0.21 m)
+MIN_PREPARE_Z = 0.30
+
+
+def approach_direction(ctx_arm_shoulder: np.ndarray, obj_h: np.ndarray, dip: float) -> np.ndarray:
+    """Unit approach direction (3,) in H: horizontally from the shoulder towards the object,
+    tilted ``dip`` below the horizontal [rad]."""
+    rel = obj_h[:2] - ctx_arm_shoulder[:2]
+    u = rel / max(float(np.linalg.norm(rel)), 1e-6)
+    return np.array([math.cos(dip) * u[0], math.cos(dip) * u[1], -math.sin(dip)])
+
+
+class Gripper(MissionLeaf):
+    """Command the pad opening; SUCCESS after ``close_time_s`` (the fingers are position
+    servos with a force limit, so a closed gripper squeezes whatever is between the pads)."""
+
+    def __init__(self, name: str, opening_m: float) -> None:
+        super().__init__(name)
+        self.opening = opening_m
+
+    def update(self) -> Status:
+        """Hold the opening."""
+        self.owner.write(ReferencePart.GRIPPER, GripperReference(opening=self.opening))
+        return Status.SUCCESS if self.elapsed >= self.ctx.params.close_time_s else Status.RUNNING
+
+    def terminate(self, new_status: Status) -> None:
+        """Keep the gripper where it is (never let go of an object on pre-emption)."""
+        self.owner.release(ReferencePart.GRIPPER)
+        super().terminate(new_status)
+
+
+class _PrepareLeaf(_TargetLeaf):
+    def prepare_wrist(self) -> np.ndarray:
+        """Wrist point on the grasp approach line, ``camera_standoff`` short of the grasp pose.
+
+        The paper lowers the wrist point to the object's height. Our arm sits on top of the
+        trunk and a bottle on a stool is below the trunk top, so the wrist point would have to
+        go into the trunk; instead it goes to where the final reach will put it, on the line
+        through the object tilted ``grasp_dip_deg`` down, backed off so the camera keeps the
+        object at a distance it can still see (IBVS stays on)."""
+        p = self.ctx.params
+        obj = self.object_h()
+        u = approach_direction(self.ctx.arm.shoulder_b, obj, math.radians(p.grasp_dip_deg))
+        wr = obj - (p.wr_to_ee + p.camera_standoff) * u
+        wr[2] = max(wr[2], MIN_PREPARE_Z)
+        self.write_arm(wr, WristMode.IBVS, speed=p.prepare_wr_speed)
+        return wr
+
+
+class WristToObjectHeight(_PrepareLeaf):
+    """Wrist point down to the object's height and closer in; the base stands."""
+
+    def update(self) -> Status:
+        """SUCCESS once there."""
+        wr = self.prepare_wrist()
+        self.stand()
+        close = np.linalg.norm(self.ctx.p_wr_h - wr) < 0.05
+        return Status.SUCCESS if self.held_for(bool(close)) else Status.RUNNING
+
+
+class WalkIntoWorkspace(_PrepareLeaf):
+    """Walk slowly towards the object until it is ``grasp_reach`` from the shoulder."""
+
+    def update(self) -> Status:
+        """SUCCESS once the object is in reach."""
+        self.prepare_wrist()
+        remaining = self.shoulder_distance() - self.ctx.params.grasp_reach
+        if remaining <= 0.0:
+            self.stand()
+            return Status.SUCCESS
+        yaw = self.ctx.base_pose()[1]
+        speed = float(np.clip(remaining, 0.05, 0.15))
+        self.trot(v_forward=speed, v_lateral=0.0, heading=yaw + self.bearing())
+        return Status.RUNNING
+
+
+class PitchToObject(_PrepareLeaf):
+    """Pitch the base towards the object, θ = atan(z_so / x_so) (eq. 14, scaled and capped)."""
+
+    def update(self) -> Status:
+        """SUCCESS once the pitch is reached."""
+        self.prepare_wrist()
+        p = self.ctx.params
+        rel = self.object_h() - self.ctx.arm.shoulder_b
+        x_so = float(np.hypot(rel[0], rel[1]))
+        pitch = grasp_pitch(np.array([x_so, 0.0, rel[2]]), p.pitch_gain, p.pitch_limit)
+        self.stand()
+        self.write_base(pitch=pitch)
+        reached = abs(self.ctx.base_pitch() - pitch) < 0.03
+        return Status.SUCCESS if self.held_for(reached) else Status.RUNNING
+
+
+class ComputeGraspPose(_TargetLeaf):
+    """Freeze the grasp target (object position in the world) into ``pose``; SUCCESS at once."""
+
+    def __init__(self, name: str, target: BlackboardRef, pose: BlackboardRef) -> None:
+        super().__init__(name, target)
+        self.pose = pose
+
+    def update(self) -> Status:
+        """Write the pose."""
+        self.pose.set(np.asarray(read_port(self.target), dtype=float).copy())
+        return Status.SUCCESS
+
+
+class ReachGraspPose(MissionLeaf):
+    """Open-loop reach (vision off) to the grasp pose: end-effector on the object, approaching
+    along the line from the shoulder side tilted ``grasp_dip_deg`` down. The pose is computed
+    once, from the object position frozen by ComputeGraspPose; the arm's REACH mode solves the
+    arm joints for it once and follows a smooth path (vision is off: too close to see)."""
+
+    def __init__(self, name: str, pose: BlackboardRef) -> None:
+        super().__init__(name)
+        self.pose = pose
+        self._goal: tuple[np.ndarray, np.ndarray] | None = None
+
+    def update(self) -> Status:
+        """Pre-grasp for the first half of the time budget, then the grasp pose."""
+        ctx, p = self.ctx, self.ctx.params
+        p_base, yaw = ctx.base_pose()
+        obj = world_to_h(np.asarray(read_port(self.pose)), p_base, yaw)
+        obj[2] -= p.grasp_below_centre
+        u = approach_direction(ctx.arm.shoulder_b, obj, math.radians(p.grasp_dip_deg))
+        if self._goal is None:  # the pose is planned once (the arm's REACH mode plans the path)
+            self._goal = (obj - p.wr_to_ee * u, obj)
+        wr, ee = self._goal
+        self.write_arm(wr, WristMode.REACH, ee)
+        self.stand()
+        on_target = np.linalg.norm(ctx.p_ee_h - ee) < p.reach_tol
+        return Status.SUCCESS if on_target and self.elapsed > 1.0 else Status.RUNNING
+
+    def initialise(self) -> None:
+        """Forget the previous goal."""
+        super().initialise()
+        self._goal = None
+
+
+class PitchBase(MissionLeaf):
+    """Command a base pitch; SUCCESS once reached."""
+
+    def __init__(self, name: str, pitch_deg: float) -> None:
+        super().__init__(name)
+        self.pitch = math.radians(pitch_deg)
+
+    def update(self) -> Status:
+        """Hold the pitch."""
+        self.write_base(pitch=self.pitch)
+        reached = abs(self.ctx.base_pitch() - self.pitch) < 0.03
+        return Status.SUCCESS if reached and self.elapsed > 0.5 else Status.RUNNING

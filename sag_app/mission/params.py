@@ -1,0 +1,41 @@
+"""Parameters of the Search-Approach-Grasp mission (paper Sec. III). Lengths in H [m]."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from sag_app.config import param
+
+
+@dataclass(frozen=True)
+class MissionParams:
+    """Search path, approach and grasp settings (the paper gives none of these numbers)."""
+
+    tree: str = param("trees/sag.xml", doc="BehaviorTree.CPP v4 XML of the mission")
+    search_radius: float = param(0.28, lo=0.05, hi=0.6, doc="wrist circle radius [m]")
+    search_height: float = param(0.82, lo=0.3, hi=1.2, doc="wrist point height in H [m]")
+    search_limit_deg: float = param(125.0, lo=30.0, hi=170.0, doc="|angle| of A and B [deg]")
+    arc_speed: float = param(0.6, lo=0.05, hi=3.0, doc="wrist angular speed on the arc [rad/s]")
+    look_depression_deg: float = param(30.0, lo=-30.0, hi=80.0, doc="camera below horizon [deg]")
+    scan_deg: float = param(55.0, lo=0.0, hi=120.0, doc="backward EE scan beyond A/B [deg]")
+    scan_depressions_deg: tuple[float, float] = param((20.0, 40.0), lo=-30.0, hi=80.0)
+    scan_speed: float = param(0.8, lo=0.05, hi=3.0, doc="EE scan angular speed [rad/s]")
+    wr_speed: float = param(0.25, lo=0.01, hi=2.0, doc="max speed of the wrist reference [m/s]")
+    prepare_wr_speed: float = param(0.06, lo=0.01, hi=1.0, doc="wrist speed, grasp prep [m/s]")
+    wr_to_ee: float = param(0.288, lo=0.05, hi=0.5, doc="wrist point to end-effector [m]")
+    seen_max_age_s: float = param(0.6, lo=0.05, hi=5.0, doc="object counts as visible [s]")
+    align_tol_deg: float = param(6.0, lo=0.5, hi=45.0, doc="heading alignment tolerance [deg]")
+    walk_speed: float = param(0.3, lo=0.05, hi=0.8, doc="approach walking speed [m/s]")
+    approach_stop: float = param(0.7, lo=0.3, hi=3.0, doc="stop at this shoulder-object [m]")
+    grasp_reach: float = param(0.62, lo=0.3, hi=0.9, doc="shoulder-object distance to grasp [m]")
+    pitch_gain: float = param(0.5, lo=0.0, hi=1.0, doc="fraction of eq. 14 applied")
+    pitch_limit: float = param(0.18, lo=0.0, hi=0.4, doc="|base pitch| cap [rad]")
+    grasp_dip_deg: float = param(35.0, lo=0.0, hi=80.0, doc="approach below horizontal [deg]")
+    camera_standoff: float = param(0.30, lo=0.15, hi=1.0, doc="EE-object while preparing [m]")
+    grasp_below_centre: float = param(0.02, lo=-0.1, hi=0.1, doc="grasp below the estimate [m]")
+    pregrasp_back: float = param(0.12, lo=0.0, hi=0.4, doc="pre-grasp stand-off [m]")
+    reach_tol: float = param(0.025, lo=0.002, hi=0.2, doc="reach position tolerance [m]")
+    reach_timeout_s: float = param(6.0, lo=0.5, hi=30.0, doc="give up a reach phase [s]")
+    payload_kg: float = param(0.52, lo=0.0, hi=4.0, doc="expected object mass to carry [kg]")
+    lift: float = param(0.18, lo=0.0, hi=0.5, doc="lift the object by this much [m]")
+    close_time_s: float = param(1.0, lo=0.1, hi=5.0, doc="gripper closing time [s]")

@@ -1,0 +1,53 @@
+"""What the mission knows about the object: the last good detection, in the world."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sag_app.vision.detector import Detection, DetectionStatus
+
+FloatArray = NDArray[np.float64]
+
+
+class ObjectTracker:
+    """Keeps the object's last seen world position and time, from the detections.
+
+    A detection that is not OK (out of view, occluded, too small, too close) leaves the last
+    estimate in place; :meth:`seen_within` tells the tree how fresh it is. Positions are
+    low-pass filtered (``smoothing`` = weight of the newest sample) against depth noise.
+
+    Attributes:
+        p_w: last estimated object position in the world [m] (3,), or None if never seen.
+        last_seen_t: sim time of the last OK detection [s].
+        n_seen: number of OK detections.
+    """
+
+    def __init__(self, smoothing: float = 0.5) -> None:
+        if not 0.0 < smoothing <= 1.0:
+            raise ValueError("smoothing must be in (0, 1]")
+        self.smoothing = smoothing
+        self.p_w: FloatArray | None = None
+        self.last_seen_t = -np.inf
+        self.last_detection: Detection | None = None
+        self.n_seen = 0
+
+    def update(self, detection: Detection) -> None:
+        """Fold in one detection."""
+        self.last_detection = detection
+        if detection.status is not DetectionStatus.OK or not np.isfinite(detection.p_w).all():
+            return
+        p = np.asarray(detection.p_w, dtype=np.float64)
+        a = self.smoothing
+        self.p_w = p.copy() if self.p_w is None else (1.0 - a) * self.p_w + a * p
+        self.last_seen_t = detection.t
+        self.n_seen += 1
+
+    def seen_within(self, t: float, max_age_s: float) -> bool:
+        """Whether an OK detection happened in the last ``max_age_s`` seconds."""
+        return self.p_w is not None and t - self.last_seen_t <= max_age_s
+
+    def forget(self) -> None:
+        """Drop the estimate (the object was moved while unseen)."""
+        self.p_w = None
+        self.last_seen_t = -np.inf

@@ -1,0 +1,45 @@
+"""The ordered log of mission phases (``phases`` in metrics.json), from the tree's active path."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+
+class PhaseLog:
+    """Turns the tree's running path into ``[{name, t_start, t_end}, ...]``.
+
+    A phase is the first name of ``names`` found on the active path (the SubTree nodes Search,
+    Approach, Grasp); between them (e.g. the final carry posture) the phase is "Finish".
+    """
+
+    def __init__(self, names: Sequence[str], other: str = "Finish") -> None:
+        self.names = tuple(names)
+        self.other = other
+        self.entries: list[dict[str, object]] = []
+
+    @property
+    def current(self) -> str | None:
+        """Name of the phase in progress, or None."""
+        return str(self.entries[-1]["name"]) if self.entries else None
+
+    def update(self, t: float, active_path: Sequence[str], done: bool) -> None:
+        """Fold in the active path of the tick at time ``t`` [s]."""
+        if done:
+            self._close(t)
+            return
+        name = next((n for n in active_path if n in self.names), self.other)
+        if name != self.current or (self.entries and self.entries[-1]["t_end"] is not None):
+            self._close(t)
+            self.entries.append({"name": name, "t_start": round(t, 3), "t_end": None})
+
+    def _close(self, t: float) -> None:
+        if self.entries and self.entries[-1]["t_end"] is None:
+            self.entries[-1]["t_end"] = round(t, 3)
+
+    def as_list(self) -> list[dict[str, object]]:
+        """A copy for metrics.json (the open phase, if any, has ``t_end`` None)."""
+        return [dict(e) for e in self.entries]
+
+    def sequence(self) -> list[str]:
+        """Just the phase names, in order."""
+        return [str(e["name"]) for e in self.entries]

@@ -1,0 +1,56 @@
+"""The leaf IDs and ports that ``trees/sag.xml`` may use (its contract)."""
+
+from __future__ import annotations
+
+from sag_app.mission.approach import AlignHeading, ObjectDetected, WalkToObject, WristToSearchCircle
+from sag_app.mission.grasp import (
+    ComputeGraspPose,
+    Gripper,
+    PitchBase,
+    PitchToObject,
+    ReachGraspPose,
+    WalkIntoWorkspace,
+    WristToObjectHeight,
+)
+from sag_app.mission.search import ArmPosture, EndEffectorScan, Posture, Side, TurnBase, WristArc
+from sag_app.tree.ports import Port, PortDirection
+from sag_app.tree.registry import LeafKind, Registry
+
+
+def _target(direction: PortDirection = PortDirection.IN) -> Port:
+    return Port("target", object, direction=direction, description="object position, world [m]")
+
+
+def build_registry() -> Registry:
+    """A registry with every mission leaf."""
+    r = Registry()
+    r.register(
+        "ObjectDetected",
+        ObjectDetected,
+        (_target(PortDirection.OUT), Port("grace_msec", int, 0, low=0, high=10000)),
+        kind=LeafKind.CONDITION,
+        description="the object was seen recently; publishes its position",
+    )
+    r.register("ArmPosture", ArmPosture, (Port("posture", Posture),))
+    r.register("WristArc", WristArc, (Port("to", Side),))
+    r.register("EndEffectorScan", EndEffectorScan, (Port("at", Side),))
+    r.register("TurnBase", TurnBase, (Port("angle_deg", float, low=-360.0, high=360.0),))
+    r.register("WristToSearchCircle", WristToSearchCircle, (_target(),))
+    r.register(
+        "AlignHeading", AlignHeading, (_target(), Port("tolerance_deg", float, low=0.1, high=45.0))
+    )
+    r.register(
+        "WalkToObject", WalkToObject, (_target(), Port("distance_m", float, low=0.3, high=5.0))
+    )
+    r.register("Gripper", Gripper, (Port("opening_m", float, low=0.0, high=0.085),))
+    r.register("WristToObjectHeight", WristToObjectHeight, (_target(),))
+    r.register("WalkIntoWorkspace", WalkIntoWorkspace, (_target(),))
+    r.register("PitchToObject", PitchToObject, (_target(),))
+    r.register(
+        "ComputeGraspPose",
+        ComputeGraspPose,
+        (_target(), Port("pose", object, direction=PortDirection.OUT)),
+    )
+    r.register("ReachGraspPose", ReachGraspPose, (Port("pose", object),))
+    r.register("PitchBase", PitchBase, (Port("pitch_deg", float, low=-30.0, high=30.0),))
+    return r

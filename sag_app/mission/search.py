@@ -1,0 +1,168 @@
+"""Search (paper Sec. III-A): home, wrist arc to A and B with backward end-effector scans, turn.
+
+Every leaf here is a timed trajectory: it writes the reference of the current time in each
+``update()`` and succeeds at the end of its path (the reactive parent stops it as soon as the
+object is seen).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+
+import numpy as np
+from py_trees.common import Status
+
+from sag_app.control.references import WristMode
+from sag_app.mission.geometry import pointing_target, wrap_angle
+from sag_app.mission.leaf import MissionLeaf
+from sag_app.tree.reference_owner import ReferencePart
+
+SETTLE_S = 0.6  # hold the end point this long before succeeding [s]
+
+
+class Side(enum.Enum):
+    """The two limit points of the wrist's search arc: A on the left, B on the right."""
+
+    A = "A"
+    B = "B"
+
+    @property
+    def sign(self) -> float:
+        """+1 for A (left), -1 for B (right)."""
+        return 1.0 if self is Side.A else -1.0
+
+
+class Posture(enum.Enum):
+    """Named arm postures."""
+
+    HOME = "home"  # wrist point at the front of the search circle, camera ahead and down
+    CARRY = "carry"  # object lifted, held close above the trunk front
+
+
+LOOK_DISTANCE_M = 2.5  # the virtual point the camera looks at while searching [m]
+
+
+class _ArmLeaf(MissionLeaf):
+    def look(self, wr: np.ndarray, azimuth: float, depression_deg: float) -> None:
+        """Wrist point ``wr``; camera towards azimuth / depression (H), see :mod:`look_at`."""
+        depression = math.radians(depression_deg)
+        self.write_look(wr, pointing_target(wr, azimuth, depression, LOOK_DISTANCE_M))
+
+
+class ArmPosture(_ArmLeaf):
+    """Arm to a named posture; the base stands still. SUCCESS once the wrist point is there.
+
+    HOME: the search-circle front, camera ahead and down.
+    CARRY: the wrist point raised straight up by ``lift`` from where it is, wrist joints held,
+    the expected payload's weight fed forward at WR (the gripper keeps its reference, so a
+    grasped object stays grasped).
+    """
+
+    def __init__(self, name: str, posture: Posture) -> None:
+        super().__init__(name)
+        self.posture = posture
+        self._target = np.zeros(3)
+        self._q_wrist = np.zeros(3)
+
+    def initialise(self) -> None:
+        """Fix the target of this posture."""
+        super().initialise()
+        if self.posture is Posture.CARRY:
+            self._target = self.ctx.p_wr_h + np.array([0.0, 0.0, self.ctx.params.lift])
+            self._q_wrist = self.ctx.q_wrist()
+        else:
+            self._target = self.ctx.circle.point(0.0)
+
+    def update(self) -> Status:
+        """Hold the posture; SUCCESS once reached and settled."""
+        wr = self._target
+        if self.posture is Posture.CARRY:
+            weight = np.array([0.0, 0.0, 9.81 * self.ctx.params.payload_kg])
+            speed = self.ctx.params.prepare_wr_speed
+            self.write_arm(wr, WristMode.HOLD, q_wr_d=self._q_wrist, speed=speed, f_wr_h=weight)
+        else:
+            self.look(wr, 0.0, self.ctx.params.look_depression_deg)
+        self.stand()
+        close = np.linalg.norm(self.ctx.p_wr_h - wr) < 0.05
+        return Status.SUCCESS if close and self.elapsed > SETTLE_S else Status.RUNNING
+
+
+class WristArc(_ArmLeaf):
+    """Wrist point along the circle from where it is to A or B, camera looking radially out."""
+
+    def __init__(self, name: str, to: Side) -> None:
+        super().__init__(name)
+        self.to = to
+        self._from = 0.0
+
+    def initialise(self) -> None:
+        """Start from the wrist point's current angle on the circle."""
+        super().initialise()
+        c = self.ctx.circle
+        rel = self.ctx.p_wr_h[:2] - c.centre_h[:2]
+        self._from = c.clamp(math.atan2(rel[1], rel[0]))
+
+    def update(self) -> Status:
+        """Follow the arc at ``arc_speed``; SUCCESS after the end point settled."""
+        p, c = self.ctx.params, self.ctx.circle
+        target = self.to.sign * c.limit
+        span = wrap_angle(target - self._from)
+        duration = abs(span) / p.arc_speed
+        s = min(1.0, self.elapsed / duration) if duration > 0 else 1.0
+        angle = self._from + s * span
+        wr = c.point(angle)
+        self.look(wr, angle, p.look_depression_deg)
+        self.stand()
+        return Status.SUCCESS if self.elapsed > duration + SETTLE_S else Status.RUNNING
+
+
+class EndEffectorScan(_ArmLeaf):
+    """At A or B, the end-effector sweeps backwards around the wrist point and back again, once
+    per depression angle (two circles), keeping the wrist point still."""
+
+    def __init__(self, name: str, at: Side) -> None:
+        super().__init__(name)
+        self.at = at
+
+    def update(self) -> Status:
+        """Sweep; SUCCESS after the last circle."""
+        p, c = self.ctx.params, self.ctx.circle
+        side = self.at.sign
+        base_angle = side * c.limit
+        sweep = math.radians(p.scan_deg)
+        leg = 2.0 * sweep / p.scan_speed  # out and back
+        depressions = p.scan_depressions_deg
+        k = min(int(self.elapsed // leg), len(depressions) - 1)
+        phase = min(1.0, (self.elapsed - k * leg) / leg)
+        azimuth = base_angle + side * sweep * math.sin(math.pi * phase)
+        wr = c.point(base_angle)
+        self.look(wr, azimuth, depressions[k])
+        self.stand()
+        return Status.SUCCESS if self.elapsed > leg * len(depressions) else Status.RUNNING
+
+
+class TurnBase(MissionLeaf):
+    """Trot in place to a heading ``angle_deg`` away from the heading at the start."""
+
+    def __init__(self, name: str, angle_deg: float = 180.0) -> None:
+        super().__init__(name)
+        self.angle = math.radians(angle_deg)
+        self._target = 0.0
+
+    def initialise(self) -> None:
+        """Fix the heading target."""
+        super().initialise()
+        self._target = wrap_angle(self.ctx.base_pose()[1] + self.angle)
+
+    def update(self) -> Status:
+        """SUCCESS within 5 degrees of the target."""
+        self.trot(v_forward=0.0, v_lateral=0.0, heading=self._target)
+        err = abs(wrap_angle(self.ctx.base_pose()[1] - self._target))
+        return Status.SUCCESS if err < math.radians(5.0) else Status.RUNNING
+
+    def terminate(self, new_status: Status) -> None:
+        """Drop the heading target, then the common release."""
+        if self.owner.owns(ReferencePart.BASE):
+            self.write_base(heading=None)
+        super().terminate(new_status)

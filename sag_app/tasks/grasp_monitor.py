@@ -1,0 +1,74 @@
+"""Success of a grasp: the bottle lifted >= 10 cm above its support and held by the gripper's
+friction (both pads touching it, nobody else holding it) for 2 s without interruption."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import mujoco
+import numpy as np
+
+from sag_app.robot.model import RobotModel
+from sag_app.sim.contacts import all_touch
+from sag_app.sim.loop import Handler, Simulation
+
+LIFT_M = 0.10
+HOLD_S = 2.0
+
+
+class GraspMonitor(Handler):
+    """Watches the bottle and the pads.
+
+    Args:
+        model: the world model (with a body named ``bottle``).
+        robot: the robot (pad geoms).
+        someone_holds: True while a person holds the bottle (their weld does not count).
+
+    Attributes:
+        support_z: height of the bottle's bottom when it was last at rest on something [m].
+        held_since: start of the current held-and-lifted interval [s], or None.
+        success_t: time the 2 s hold completed [s], or None.
+    """
+
+    def __init__(
+        self, model: mujoco.MjModel, robot: RobotModel, someone_holds: Callable[[], bool]
+    ) -> None:
+        self._bottle = int(model.body("bottle").id)
+        self._bottle_geoms = np.flatnonzero(model.geom_bodyid == self._bottle)
+        self._pads = np.asarray(robot.index.pad_geoms)
+        self._someone_holds = someone_holds
+        self.support_z: float | None = None
+        self.held_since: float | None = None
+        self.grasp_t: float | None = None
+        self.success_t: float | None = None
+        self.max_lift_m = 0.0
+
+    def after_step(self, sim: Simulation) -> None:
+        """Update the hold timer."""
+        z = float(sim.data.xpos[self._bottle][2])
+        gripped = all_touch(sim.data, self._pads, self._bottle_geoms)
+        if self.support_z is None or (not gripped and self._at_rest(sim.data)):
+            self.support_z = z
+        lift = z - self.support_z
+        if gripped:
+            self.max_lift_m = max(self.max_lift_m, lift)
+        held = gripped and lift >= LIFT_M and not self._someone_holds()
+        if not held:
+            self.held_since = None
+            return
+        if self.held_since is None:
+            self.held_since = sim.time
+        if self.success_t is None and sim.time - self.held_since >= HOLD_S:
+            self.success_t = sim.time
+            self.grasp_t = self.held_since
+
+    def metrics(self) -> dict[str, object]:
+        """``success``, ``time_to_grasp_s`` (start of the successful hold), ``max_lift_m``."""
+        return {
+            "success": self.success_t is not None,
+            "time_to_grasp_s": self.grasp_t,
+            "max_lift_m": round(self.max_lift_m, 4),
+        }
+
+    def _at_rest(self, data: mujoco.MjData) -> bool:
+        return bool(np.linalg.norm(data.cvel[self._bottle]) < 1e-3)

@@ -1,0 +1,62 @@
+"""The mission task: the behaviour tree runs Search-Approach-Grasp on the whole-body controller.
+
+Pieces: :class:`~sag_app.control.whole_body.WholeBodyController` (locomotion + arm + gripper),
+the :class:`~sag_app.control.visual_servo.VisualServo` at the camera rate (it detects on every
+frame and, when a leaf asks for IBVS, writes the wrist references), the tree as a consumer every
+``tree_period_s`` of sim time, and a :class:`GraspMonitor` that decides ``success``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from sag_app.control.arm import ArmController, home_arm_reference
+from sag_app.control.locomotion import LocomotionController
+from sag_app.control.visual_servo import VisualServo
+from sag_app.control.whole_body import WholeBodyController
+from sag_app.errors import ConfigError
+from sag_app.mission.context import MissionContext
+from sag_app.mission.look_at import LookAt
+from sag_app.sim.consumer import ConsumerPort
+from sag_app.sim.loop import Handler
+from sag_app.tasks.base import TaskContext, TaskParts
+from sag_app.tasks.grasp_monitor import GraspMonitor
+from sag_app.tasks.mission_log import MissionLog
+from sag_app.tasks.tree_driver import TreeDriver, arm_geometry
+
+
+def build(ctx: TaskContext) -> TaskParts:
+    """The mission task."""
+    scenario, robot = ctx.scenario, ctx.robot
+    if ctx.camera is None:
+        raise ConfigError(f"{scenario.name}: the mission needs the camera (camera.enabled)")
+    arm = ArmController(robot, scenario.arm)
+    legs = LocomotionController(robot, scenario.locomotion)
+    controller = WholeBodyController(robot, arm, legs)
+    servo = VisualServo(robot, scenario.arm.ibvs, ctx.camera, scenario.arm.mode,
+                        arm.joint_target, active=False, dynamics=controller.dyn)  # fmt: skip
+    ctx.refs.arm = home_arm_reference(robot)
+    mission = MissionContext(scenario.mission, arm_geometry(robot))
+    look = LookAt(robot, lam=scenario.arm.ibvs.lam)
+    mission.servo_switch = lambda on: servo.activate() if on else servo.deactivate()
+    mission.look_switch = lambda target_w: look.stop() if target_w is None else look.look(target_w)
+    driver = TreeDriver(robot, mission, servo)
+    driver.setup(ctx.refs)
+    period = round(scenario.sim.tree_period_s / scenario.sim.timestep_s)
+    tree = ConsumerPort("tree", driver, period, lockstep=not scenario.sim.realtime)
+    monitor = GraspMonitor(ctx.model, robot, ctx.people_holding)
+
+    def score(common: Mapping[str, object]) -> dict[str, object]:
+        out = monitor.metrics()
+        out["phases"] = driver.phases.as_list()
+        out["tree_status"] = driver.ticker.status.name
+        out["tree_snapshot"] = driver.ticker.snapshot()
+        out["in_fov_fraction"] = servo.in_fov_fraction()
+        out["ibvs_frames"] = len(servo.samples)
+        out["qp_failures"] = legs.metrics["qp_failures"]
+        return out
+
+    handlers: list[Handler] = [servo, look, monitor]
+    if ctx.recorder is not None:
+        handlers.append(MissionLog(ctx.recorder, servo, driver))
+    return TaskParts(controller, handlers=handlers, consumers=[tree], score=score)
