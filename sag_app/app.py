@@ -38,7 +38,7 @@ from sag_app.sim.people import People  # noqa: E402
 from sag_app.sim.recorder import RerunRecorder, StateHasher  # noqa: E402
 from sag_app.sim.runner import ProgressFn, RunTiming, SimRunner  # noqa: E402
 from sag_app.sim.world import build_world  # noqa: E402
-from sag_app.tasks import locomotion, mission, settle  # noqa: E402
+from sag_app.tasks import locomotion, mission, servo, settle  # noqa: E402
 from sag_app.tasks.base import TaskContext, TaskParts  # noqa: E402
 
 log = logging.getLogger(__name__)
@@ -48,6 +48,7 @@ TASKS: dict[Task, TaskBuilder] = {
     Task.SETTLE: settle.build,
     Task.LOCOMOTION: locomotion.build,
     Task.MISSION: mission.build,
+    Task.SERVO: servo.build,
 }
 
 
@@ -106,7 +107,7 @@ def assemble(scenario: Scenario, options: RunOptions) -> Run:
         recorder = RerunRecorder(
             options.out_dir / "run.rrd", scenario.record, camera, scenario.name
         )
-    ctx = TaskContext(scenario, model, robot, refs, camera, rng, people, recorder)
+    ctx = TaskContext(scenario, model, robot, refs, camera, rng, people, recorder, options.out_dir)
     parts = TASKS[scenario.task](ctx)
     hasher, falls = StateHasher(), FallMonitor()
     handlers: list[Handler] = [ExternalForces(model, scenario.disturbances)]

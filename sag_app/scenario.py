@@ -28,6 +28,7 @@ class Task(enum.Enum):
     SETTLE = "settle"  # joint posture springs only: the robot settles onto the floor
     LOCOMOTION = "locomotion"  # base follows a schedule of references, arm holds or swings
     MISSION = "mission"  # the behaviour tree runs Search-Approach-Grasp
+    SERVO = "servo"  # IBVS on a target while trotting and being pushed (paper IV-A)
 
 
 @dataclass(frozen=True)

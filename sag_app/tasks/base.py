@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -30,6 +31,7 @@ class TaskContext:
     rng: np.random.Generator
     people: People | None = None
     recorder: RerunRecorder | None = None
+    out_dir: Path | None = None
 
     def people_holding(self) -> bool:
         """Whether a person holds the bottle right now (their weld is not a grasp)."""
