@@ -10,11 +10,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from sag_app.control.arm import ArmController, home_arm_reference
-from sag_app.control.locomotion import LocomotionController
-from sag_app.control.visual_servo import VisualServo
-from sag_app.control.whole_body import WholeBodyController
-from sag_app.errors import ConfigError
 from sag_app.mission.context import MissionContext
 from sag_app.mission.look_at import LookAt
 from sag_app.sim.consumer import ConsumerPort
@@ -22,20 +17,15 @@ from sag_app.sim.loop import Handler
 from sag_app.tasks.base import TaskContext, TaskParts
 from sag_app.tasks.grasp_monitor import GraspMonitor
 from sag_app.tasks.mission_log import MissionLog
+from sag_app.tasks.stack import build_servo_stack
 from sag_app.tasks.tree_driver import TreeDriver, arm_geometry
 
 
 def build(ctx: TaskContext) -> TaskParts:
     """The mission task."""
     scenario, robot = ctx.scenario, ctx.robot
-    if ctx.camera is None:
-        raise ConfigError(f"{scenario.name}: the mission needs the camera (camera.enabled)")
-    arm = ArmController(robot, scenario.arm)
-    legs = LocomotionController(robot, scenario.locomotion)
-    controller = WholeBodyController(robot, arm, legs)
-    servo = VisualServo(robot, scenario.arm.ibvs, ctx.camera, scenario.arm.mode,
-                        arm.joint_target, active=False, dynamics=controller.dyn)  # fmt: skip
-    ctx.refs.arm = home_arm_reference(robot)
+    stack = build_servo_stack(ctx, servo_active=False)
+    servo, legs = stack.servo, stack.legs
     mission = MissionContext(scenario.mission, arm_geometry(robot))
     look = LookAt(robot, lam=scenario.arm.ibvs.lam)
     mission.servo_switch = lambda on: servo.activate() if on else servo.deactivate()
@@ -52,6 +42,10 @@ def build(ctx: TaskContext) -> TaskParts:
         out["tree_status"] = driver.ticker.status.name
         out["tree_snapshot"] = driver.ticker.snapshot()
         out["in_fov_fraction"] = servo.in_fov_fraction()
+        if ctx.people is not None and ctx.people.flight is not None:
+            t0, t1 = ctx.people.flight
+            during = [s.visible for s in servo.samples if t0 <= s.t <= (t1 if t1 else t0 + 1.0)]
+            out["in_fov_fraction_flight"] = sum(during) / len(during) if during else None
         out["ibvs_frames"] = len(servo.samples)
         out["qp_failures"] = legs.metrics["qp_failures"]
         return out
@@ -59,4 +53,4 @@ def build(ctx: TaskContext) -> TaskParts:
     handlers: list[Handler] = [servo, look, monitor]
     if ctx.recorder is not None:
         handlers.append(MissionLog(ctx.recorder, servo, driver))
-    return TaskParts(controller, handlers=handlers, consumers=[tree], score=score)
+    return TaskParts(stack.controller, handlers=handlers, consumers=[tree], score=score)

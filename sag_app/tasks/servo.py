@@ -13,15 +13,12 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from sag_app.control.arm import ArmController, home_arm_reference
-from sag_app.control.locomotion import LocomotionController
-from sag_app.control.visual_servo import VisualServo
-from sag_app.control.whole_body import WholeBodyController
-from sag_app.errors import ConfigError
+from sag_app.control.arm import ArmController
 from sag_app.sim.loop import Handler, Simulation
 from sag_app.tasks.base import TaskContext, TaskParts
 from sag_app.tasks.locomotion import BaseSchedule
 from sag_app.tasks.plots import write_plot
+from sag_app.tasks.stack import build_servo_stack
 
 CENTRED = 0.02  # ‖(x, y)‖ below this counts as centred
 
@@ -50,10 +47,11 @@ def push_metrics(
     t_wr: np.ndarray,
     p_wr: np.ndarray,
     t_end: float,
-) -> tuple[list[float | None], list[float]]:
-    """Recovery time and wrist displacement of each push (windows sorted by start)."""
+) -> tuple[list[float | None], list[float | None]]:
+    """Recovery time and wrist displacement of each push (windows sorted by start); None for a
+    push the run did not reach (or, for recovery, one never re-centred before the next)."""
     recovery: list[float | None] = []
-    displacement: list[float] = []
+    displacement: list[float | None] = []
     for k, (t0, t1) in enumerate(windows):
         t_next = windows[k + 1][0] if k + 1 < len(windows) else t_end
         after = (t_feat >= t1) & (t_feat < t_next)
@@ -69,21 +67,16 @@ def push_metrics(
         before = np.flatnonzero(t_wr < t0)
         ref = p_wr[before[-1]] if before.size else p_wr[0]
         during = (t_wr >= t0) & (t_wr < min(t_next, t1 + 1.5))
-        displacement.append(float(np.linalg.norm(p_wr[during] - ref, axis=1).max()))
+        moved = np.linalg.norm(p_wr[during] - ref, axis=1)
+        displacement.append(float(moved.max()) if moved.size else None)
     return recovery, displacement
 
 
 def build(ctx: TaskContext) -> TaskParts:
     """The servo-under-disturbance task."""
     scenario, robot = ctx.scenario, ctx.robot
-    if ctx.camera is None:
-        raise ConfigError(f"{scenario.name}: visual servoing needs the camera (camera.enabled)")
-    arm = ArmController(robot, scenario.arm)
-    legs = LocomotionController(robot, scenario.locomotion)
-    controller = WholeBodyController(robot, arm, legs)
-    ctx.refs.arm = home_arm_reference(robot)
-    servo = VisualServo(robot, scenario.arm.ibvs, ctx.camera, scenario.arm.mode,
-                        arm.joint_target, dynamics=controller.dyn)  # fmt: skip
+    stack = build_servo_stack(ctx, servo_active=True)
+    arm, legs, servo = stack.arm, stack.legs, stack.servo
     schedule = BaseSchedule(scenario, ctx.refs, float(robot.q_home[2]))
     trace = WristTrace(arm)
     windows = sorted((w.t_start_s, w.t_start_s + w.duration_s) for w in scenario.disturbances)
@@ -115,4 +108,4 @@ def build(ctx: TaskContext) -> TaskParts:
         return out
 
     handlers: list[Handler] = [schedule, servo, trace]
-    return TaskParts(controller, handlers=handlers, score=score)
+    return TaskParts(stack.controller, handlers=handlers, score=score)
