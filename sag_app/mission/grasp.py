@@ -115,8 +115,19 @@ class ComputeGraspPose(_TargetLeaf):
         self.pose = pose
 
     def update(self) -> Status:
-        """Write the pose."""
-        self.pose.set(np.asarray(read_port(self.target), dtype=float).copy())
+        """Write the pose: the detected point moved onto the object's axis.
+
+        The detector's 3D point lies on the visible surface (median depth under the mask), about
+        ``(sqrt(3)/2) r`` in front of a cylinder's axis; the grasp centres the pads on the axis,
+        so the point is pushed ``surface_to_axis`` further along the horizontal line of sight.
+        """
+        target = np.asarray(read_port(self.target), dtype=float).copy()
+        p_base, _ = self.ctx.base_pose()
+        sight = target[:2] - p_base[:2]
+        target[:2] += (
+            self.ctx.params.surface_to_axis * sight / max(float(np.linalg.norm(sight)), 1e-6)
+        )
+        self.pose.set(target)
         return Status.SUCCESS
 
 
