@@ -38,5 +38,5 @@ class MissionParams:
     reach_tol: float = param(0.025, lo=0.002, hi=0.2, doc="reach position tolerance [m]")
     reach_timeout_s: float = param(6.0, lo=0.5, hi=30.0, doc="give up a reach phase [s]")
     payload_kg: float = param(0.52, lo=0.0, hi=4.0, doc="expected object mass to carry [kg]")
-    lift: float = param(0.18, lo=0.0, hi=0.5, doc="lift the object by this much [m]")
+    lift: float = param(0.25, lo=0.0, hi=0.5, doc="lift the object by this much [m]")
     close_time_s: float = param(1.0, lo=0.1, hi=5.0, doc="gripper closing time [s]")
