@@ -3,12 +3,13 @@ workspace, pitch the base (eq. 14); then, vision off, reach open loop and close 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 from py_trees.common import Status
 
-from sag_app.control.references import GripperReference, WristMode
+from sag_app.control.references import ArmReference, GripperReference, WristMode
 from sag_app.mission.approach import _TargetLeaf
 from sag_app.mission.geometry import grasp_pitch, world_to_h
 from sag_app.mission.leaf import MissionLeaf
@@ -36,8 +37,17 @@ class Gripper(MissionLeaf):
         self.opening = opening_m
 
     def update(self) -> Status:
-        """Hold the opening."""
+        """Hold the opening; once closing, feed the expected payload's weight forward at WR.
+
+        A person may let go of the bottle as soon as the pads squeeze it (a handover); without
+        the feed-forward the soft Shelbow spring (50 N/m) would then sag ~0.1 m under its weight
+        and the bottle would slip out of the pads.
+        """
         self.owner.write(ReferencePart.GRIPPER, GripperReference(opening=self.opening))
+        if self.opening <= 0.0 and self.elapsed >= 0.5 * self.ctx.params.close_time_s:
+            arm: ArmReference = self.owner.read(ReferencePart.ARM)
+            weight = np.array([0.0, 0.0, 9.81 * self.ctx.params.payload_kg])
+            self.owner.write(ReferencePart.ARM, dataclasses.replace(arm, f_wr_h=weight))
         return Status.SUCCESS if self.elapsed >= self.ctx.params.close_time_s else Status.RUNNING
 
     def terminate(self, new_status: Status) -> None:
