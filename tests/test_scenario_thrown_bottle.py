@@ -1,0 +1,23 @@
+"""Paper IV-C: the bottle flies between two people; the camera keeps it in view, then the robot
+takes it from the catcher's hand (he lets go once the pads squeeze it)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from sag_app.app import RunOptions, run_scenario
+from sag_app.scenario import load_scenario
+
+
+def test_thrown_bottle_is_tracked_in_flight_and_taken_from_the_hand(tmp_path: Path) -> None:
+    scenario = load_scenario("thrown_bottle", ["sim.duration_s=45"])
+    m = run_scenario(scenario, RunOptions(tmp_path, record=False))
+    assert m["fell"] is False
+    flight = m["flight_s"]
+    assert flight is not None and 0.6 <= flight <= 0.9  # type: ignore[operator]
+    assert m["in_fov_fraction_flight"] >= 0.9  # type: ignore[operator]
+    events = [e for _, e in m["people_events"]]  # type: ignore[attr-defined]
+    assert events[0].startswith("alice throws") and "bob catches" in events
+    assert "bob lets go (handover)" in events
+    assert m["success"] is True, m["phases"]
+    assert [p["name"] for p in m["phases"]][:3] == ["Search", "Approach", "Grasp"]  # type: ignore[attr-defined]
