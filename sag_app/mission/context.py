@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from sag_app.mission.geometry import SearchCircle, world_to_h, yaw_of_quat_xyzw
+from sag_app.mission.geometry import SearchCircle, yaw_of_quat_xyzw
 from sag_app.mission.params import MissionParams
 from sag_app.mission.perception import ObjectTracker
 from sag_app.robot.state import RobotState
@@ -23,12 +23,10 @@ class ArmGeometry:
 
     Attributes:
         shoulder_b: shoulder (J2 origin) in the base frame [m] (3,).
-        q_wrist_home: wrist joint angles J5..J7 at home [rad] (3,).
         wrist_q: indices of J5..J7 in the configuration vector (3,).
     """
 
     shoulder_b: FloatArray
-    q_wrist_home: FloatArray
     wrist_q: NDArray[np.intp]
 
 
@@ -46,7 +44,6 @@ class MissionContext:
         look_switch: sets / clears the look-at target of the search (set by the task).
         camera_yaw: heading of the camera's optical axis in the world [rad] (the "heading of the
             end-effector" that the base follows while walking, paper Sec. III-B).
-        grasp_target_w: object position frozen when the open-loop reach starts [m] (3,).
     """
 
     params: MissionParams
@@ -54,7 +51,6 @@ class MissionContext:
     tracker: ObjectTracker = field(default_factory=ObjectTracker)
     state: RobotState | None = None
     camera_yaw: float = 0.0
-    grasp_target_w: FloatArray | None = None
     p_wr_h: FloatArray = field(default_factory=lambda: np.zeros(3))
     p_ee_h: FloatArray = field(default_factory=lambda: np.zeros(3))
     servo_switch: Callable[[bool], None] = lambda on: None
@@ -116,23 +112,7 @@ class MissionContext:
         assert self.state is not None, "the tree ticked before the first snapshot"
         return self.state.base_pos, yaw_of_quat_xyzw(self.state.base_quat_xyzw)
 
-    def object_h(self) -> FloatArray | None:
-        """The object estimate in the Horizontal Frame [m], or None if never seen."""
-        if self.tracker.p_w is None:
-            return None
-        p_base, yaw = self.base_pose()
-        return world_to_h(self.tracker.p_w, p_base, yaw)
-
-    def object_from_shoulder(self) -> FloatArray | None:
-        """The object relative to the shoulder, H axes [m] (pitch is small and ignored)."""
-        p_h = self.object_h()
-        return None if p_h is None else p_h - self.arm.shoulder_b
-
     def q_wrist(self) -> FloatArray:
         """Measured wrist joint angles J5..J7 [rad] (3,)."""
         assert self.state is not None
         return self.state.q[self.arm.wrist_q].copy()
-
-    def visible(self) -> bool:
-        """Whether the object was seen recently enough to act on."""
-        return self.tracker.seen_within(self.now, self.params.seen_max_age_s)

@@ -13,12 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from sag_app.control.trunk import wrap_angle as wrap_angle  # one definition, re-exported
+
 FloatArray = NDArray[np.float64]
-
-
-def wrap_angle(a: float) -> float:
-    """Angle wrapped to [-pi, pi) [rad]."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def yaw_of_quat_xyzw(q: FloatArray) -> float:

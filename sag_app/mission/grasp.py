@@ -20,10 +20,10 @@ from sag_app.tree.reference_owner import ReferencePart
 MIN_PREPARE_Z = 0.30
 
 
-def approach_direction(ctx_arm_shoulder: np.ndarray, obj_h: np.ndarray, dip: float) -> np.ndarray:
+def approach_direction(shoulder_h: np.ndarray, obj_h: np.ndarray, dip: float) -> np.ndarray:
     """Unit approach direction (3,) in H: horizontally from the shoulder towards the object,
     tilted ``dip`` below the horizontal [rad]."""
-    rel = obj_h[:2] - ctx_arm_shoulder[:2]
+    rel = obj_h[:2] - shoulder_h[:2]
     u = rel / max(float(np.linalg.norm(rel)), 1e-6)
     return np.array([math.cos(dip) * u[0], math.cos(dip) * u[1], -math.sin(dip)])
 

@@ -120,11 +120,3 @@ class MissionLeaf(py_trees.behaviour.Behaviour):
     def trot(self, **changes: typing.Any) -> None:
         """Trot with the given velocity / heading fields."""
         self.write_base(gait=GaitMode.TROT, **changes)
-
-
-class ObjectVisible(MissionLeaf):
-    """Condition: SUCCESS while the object was seen within ``seen_max_age_s``, else FAILURE."""
-
-    def update(self) -> Status:
-        """Check the tracker."""
-        return Status.SUCCESS if self.ctx.visible() else Status.FAILURE

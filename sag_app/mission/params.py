@@ -34,7 +34,6 @@ class MissionParams:
     camera_standoff: float = param(0.30, lo=0.15, hi=1.0, doc="EE-object while preparing [m]")
     surface_to_axis: float = param(0.0, lo=0.0, hi=0.2, doc="detected point to object axis [m]")
     grasp_below_centre: float = param(0.02, lo=-0.1, hi=0.1, doc="grasp below the estimate [m]")
-    pregrasp_back: float = param(0.12, lo=0.0, hi=0.4, doc="pre-grasp stand-off [m]")
     reach_tol: float = param(0.025, lo=0.002, hi=0.2, doc="reach position tolerance [m]")
     reach_timeout_s: float = param(6.0, lo=0.5, hi=30.0, doc="give up a reach phase [s]")
     payload_kg: float = param(0.52, lo=0.0, hi=4.0, doc="expected object mass to carry [kg]")

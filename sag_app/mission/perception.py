@@ -46,8 +46,3 @@ class ObjectTracker:
     def seen_within(self, t: float, max_age_s: float) -> bool:
         """Whether an OK detection happened in the last ``max_age_s`` seconds."""
         return self.p_w is not None and t - self.last_seen_t <= max_age_s
-
-    def forget(self) -> None:
-        """Drop the estimate (the object was moved while unseen)."""
-        self.p_w = None
-        self.last_seen_t = -np.inf

@@ -51,10 +51,6 @@ class People(Handler):
         self.flight: tuple[float, float | None] | None = None
         self._squeeze_since: float | None = None
 
-    def in_flight(self, t: float) -> bool:
-        """True between the release of a throw and its catch."""
-        return self.flight is not None and self.flight[0] <= t and self.flight[1] is None
-
     def before_step(self, sim: Simulation) -> None:
         """Fire the events that are due."""
         t = sim.time

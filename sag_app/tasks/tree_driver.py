@@ -25,7 +25,7 @@ def arm_geometry(robot: RobotModel) -> ArmGeometry:
     dyn.update(robot.q_home, np.zeros(robot.pin.nv))
     shoulder = dyn.frame_position(robot.index.frame_shoulder) - robot.q_home[0:3]
     wrist_q = np.asarray(robot.index.arm_q[4:], dtype=np.intp)
-    return ArmGeometry(shoulder.copy(), robot.q_home[wrist_q].copy(), wrist_q)
+    return ArmGeometry(shoulder.copy(), wrist_q)
 
 
 def tree_path(name: str) -> Path:
