@@ -12,3 +12,8 @@ _os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 _os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 __version__ = "0.1.0"
+
+from sag_app._proxsuite import select_portable_build as _select_portable_build  # noqa: E402
+
+# before anything else imports proxsuite: its AVX builds round depending on the heap layout
+_select_portable_build()

@@ -161,6 +161,8 @@ def replay_record(scenario: Scenario, overrides: Sequence[str]) -> dict[str, Any
     import pinocchio
     import proxsuite
 
+    from sag_app._proxsuite import loaded_build
+
     return {
         "scenario": to_dict(scenario),
         "seed": scenario.seed,
@@ -170,6 +172,7 @@ def replay_record(scenario: Scenario, overrides: Sequence[str]) -> dict[str, Any
             "mujoco": mujoco.__version__,
             "pinocchio": pinocchio.__version__,
             "proxsuite": proxsuite.__version__,
+            "proxsuite_build": loaded_build(),
             "numpy": np.__version__,
             "python": platform.python_version(),
         },

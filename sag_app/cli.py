@@ -9,7 +9,6 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -51,21 +50,6 @@ def _parser() -> argparse.ArgumentParser:
     )
     tree.add_argument("-o", "--output", type=Path, help="write to a file instead of stdout")
     return parser
-
-
-def entry() -> int:
-    """The ``sag`` console script: :func:`main` in a process with a fixed hash seed.
-
-    Python randomises string hashing per process, which changes the interpreter's heap layout,
-    hence the alignment of buffers inside the compiled solvers we call; proxsuite's dense QP
-    was measured to round differently depending on that alignment (solutions differing in the
-    last bits), and a 1 kHz closed loop amplifies the difference. A fixed ``PYTHONHASHSEED``
-    makes every run of the same command bit-identical, which replays and the state hash need.
-    """
-    if os.environ.get("PYTHONHASHSEED") != "0":
-        os.environ["PYTHONHASHSEED"] = "0"
-        os.execv(sys.executable, [sys.executable, "-m", "sag_app.cli", *sys.argv[1:]])
-    return main()
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -3,18 +3,21 @@
 from __future__ import annotations
 
 import json
+import logging
 import tempfile
 from pathlib import Path
 from typing import Any
 
-from sag_app.app import RunOptions, run_scenario
+from sag_app.app import RunOptions, replay_record, run_scenario
 from sag_app.config import build
 from sag_app.errors import ConfigError
 from sag_app.scenario import Scenario
 
+_log = logging.getLogger(__name__)
+
 
 def load_recorded(run_dir: Path) -> tuple[Scenario, dict[str, Any], list[str]]:
-    """The scenario, metrics and overrides a run recorded."""
+    """The scenario, metrics and overrides a run recorded (warns about changed versions)."""
     try:
         replay = json.loads((run_dir / "replay.json").read_text())
         metrics = json.loads((run_dir / "metrics.json").read_text())
@@ -23,6 +26,12 @@ def load_recorded(run_dir: Path) -> tuple[Scenario, dict[str, Any], list[str]]:
     except json.JSONDecodeError as exc:
         raise ConfigError(f"{run_dir}: corrupt run file: {exc}") from None
     scenario = build(Scenario, replay["scenario"], str(run_dir / "replay.json"), "scenario")
+    now = replay_record(scenario, [])["versions"]
+    for name, then in dict(replay.get("versions", {})).items():
+        if now.get(name) != then:
+            _log.warning(
+                "%s was %s when recorded, is %s now: the hash may differ", name, then, now.get(name)
+            )
     return scenario, metrics, list(replay.get("overrides", []))
 
 

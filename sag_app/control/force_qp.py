@@ -48,10 +48,10 @@ _SIGNS = np.tile(_SKEW_S, 4)
 def aligned_zeros(shape: tuple[int, ...], alignment: int = 64) -> FloatArray:
     """A C-contiguous float64 array of zeros whose data starts on an ``alignment`` boundary.
 
-    proxsuite reads numpy inputs in place with vectorised Eigen code whose rounding depends on
-    where the data starts: the same H and g at another 8-byte offset gave solutions differing
-    by ~4e-16 (measured), which chaos turns into different trajectories between runs. Aligned
-    buffers make every solve, hence every replay, bit-identical.
+    proxsuite reads numpy inputs in place with vectorised Eigen code whose loops split where the
+    data's alignment dictates: the same H and g at another 8-byte offset gave solutions differing
+    by ~4e-16 (measured), which chaos turns into different trajectories. With aligned inputs and
+    proxsuite's portable build (see :mod:`sag_app._proxsuite`) every solve is bit-identical.
     """
     n = int(np.prod(shape))
     buf = np.zeros(n + alignment // 8)
