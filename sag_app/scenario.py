@@ -193,6 +193,25 @@ class ArmMotionParams:
 
 
 @dataclass(frozen=True)
+class ServoWalkParams:
+    """Servo task: walk towards the object while servoing on it (paper IV-A, walking).
+
+    From ``start_s`` on the base trots forward with its heading following the camera's optical
+    axis (the wrist as a helm, Sec. III-B) until the object is ``stop_distance_m`` from the
+    shoulder, then trots in place. With ``look_ahead_m`` > 0 the camera first looks at the point
+    that far ahead of the initial base pose, ``look_height_m`` above the ground (the look-at law
+    of the search), until the object is first detected; the IBVS takes over from there.
+    """
+
+    enabled: bool = param(False, doc="walk towards the object")
+    look_ahead_m: float = param(0.0, lo=0.0, hi=10.0, doc="look this far ahead first; 0 = off [m]")
+    look_height_m: float = param(0.6, lo=0.0, hi=2.0, doc="height of the look-ahead point [m]")
+    start_s: float = param(2.0, lo=0.0, doc="start of the walk [s]")
+    speed_mps: float = param(0.25, lo=0.05, hi=0.8, doc="forward speed [m/s]")
+    stop_distance_m: float = param(0.9, lo=0.4, hi=3.0, doc="shoulder-object stop distance [m]")
+
+
+@dataclass(frozen=True)
 class LocomotionGoals:
     """Windows and thresholds of the locomotion metrics; ``success`` = all thresholds hold."""
 
@@ -225,6 +244,7 @@ class Scenario:
     base_schedule: tuple[BaseSegment, ...] = param(())
     arm_motion: ArmMotionParams = param(ArmMotionParams())
     goals: LocomotionGoals = param(LocomotionGoals())
+    servo_walk: ServoWalkParams = param(ServoWalkParams())
     mission: MissionParams = param(MissionParams())
     arm: ArmParams = param(ArmParams())
 

@@ -33,3 +33,18 @@ def test_servo_disturbance_keeps_the_bottle_in_view(tmp_path: Path, compensate: 
     assert (tmp_path / "features.png").stat().st_size > 1000
     if compensate:  # the camera-motion feed-forward: back on target within 2 s of every push
         assert all(r is not None and r <= 2.0 for r in m["recovery_s"])  # type: ignore[attr-defined]
+
+
+def test_walking_servo_keeps_the_bottle_in_view_while_walking_to_it(tmp_path: Path) -> None:
+    """IV-A while walking: the camera looks ahead, finds the bottle, and the base walks to
+    0.9 m of it behind the camera's heading while the forearm is pushed four times."""
+    scenario = load_scenario("walking_servo")
+    m = run_scenario(scenario, RunOptions(tmp_path, record=False))
+    assert m["success"] is True and m["fell"] is False and m["qp_failures"] == 0
+    assert m["time_to_acquire_s"] < 1.0  # type: ignore[operator]
+    assert m["in_fov_fraction"] >= 0.95  # type: ignore[operator]
+    assert m["walked_m"] > 2.0  # type: ignore[operator]
+    assert abs(m["final_distance_m"] - 0.9) < 0.05  # type: ignore[operator]
+    assert all(r is not None and r <= 2.0 for r in m["recovery_s"])  # type: ignore[attr-defined]
+    disp = np.array(m["wrist_displacement_m"])
+    assert np.all((disp > 0.05) & (disp < 0.35))

@@ -1,26 +1,44 @@
 """Visual servoing under disturbances (paper IV-A): trot in place facing the bottle, IBVS on the
 wrist (or, ``arm.mode = coupled``, on all seven joints), people push the forearm.
 
+With ``servo_walk.enabled`` the base walks towards the object meanwhile, its heading following
+the camera (the Approach of Sec. III-B under the IV-A disturbances).
+
 Metrics: ``in_fov_fraction``, ``feature_err_rms``, per push ``recovery_s`` (end of the push
 until ‖(x, y)‖ < 0.02 for good) and ``wrist_displacement_m`` (largest WR excursion from where it
-was before the push), ``fell``. Beside the run: ``features.png`` (paper Fig. 3) and
-``wrist_velocity.png`` (Fig. 4).
+was before the push), ``fell``; when walking ``walked_m``, ``final_distance_m`` and
+``time_to_reach_s``. ``success``: no fall, the object in view ≥ 90 % of the frames, every push
+recovered and, when walking, the stop distance reached. Beside the run: ``features.png`` (paper
+Fig. 3) and ``wrist_velocity.png`` (Fig. 4).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
+from dataclasses import replace
 
 import numpy as np
 
 from sag_app.control.arm import ArmController
+from sag_app.control.references import GaitMode, References
+from sag_app.control.visual_servo import VisualServo
+from sag_app.mission.geometry import h_to_world, world_to_h, yaw_of_quat_xyzw
+from sag_app.mission.look_at import LookAt
+from sag_app.mission.perception import ObjectTracker
+from sag_app.robot.dynamics import RobotDynamics
+from sag_app.robot.model import RobotModel
+from sag_app.scenario import ServoWalkParams
 from sag_app.sim.loop import Handler, Simulation
 from sag_app.tasks.base import TaskContext, TaskParts
 from sag_app.tasks.locomotion import BaseSchedule
 from sag_app.tasks.plots import write_plot
 from sag_app.tasks.stack import build_servo_stack
+from sag_app.tasks.tree_driver import arm_geometry
 
 CENTRED = 0.02  # ‖(x, y)‖ below this counts as centred
+MIN_IN_FOV = 0.9  # success: the object in view in at least this fraction of the frames
+WALK_PERIOD_S = 0.02  # the walk command is refreshed at the tree's rate
 
 
 class WristTrace(Handler):
@@ -38,6 +56,93 @@ class WristTrace(Handler):
             self.t.append(sim.time)
             self.p.append(self.arm.p_wr_h.copy())
             self.v.append(self.arm.v_wr_h.copy())
+
+
+class WalkTowardsObject(Handler):
+    """Trots towards the servoed object, heading along the camera's optical axis, and stops
+    (trots in place) once the object is ``stop_distance_m`` from the shoulder.
+
+    The object position is the depth camera's estimate (the last OK detections, filtered); the
+    distance is horizontal, in the Horizontal Frame. Slows down over the last 0.4 m. With a
+    ``look`` servo, the camera looks ahead (see :class:`ServoWalkParams`) and the visual servo
+    is switched on at the first OK detection.
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        params: ServoWalkParams,
+        refs: References,
+        servo: VisualServo,
+        dyn: RobotDynamics,
+        look: LookAt | None = None,
+    ) -> None:
+        self.robot, self.params, self.refs, self.servo, self.dyn = robot, params, refs, servo, dyn
+        self.look = look
+        self.shoulder_b = arm_geometry(robot).shoulder_b
+        self.tracker = ObjectTracker()
+        self._last_det_t = -math.inf
+        self._next_t = params.start_s
+        self.start_pos: np.ndarray | None = None
+        self.last_pos: np.ndarray | None = None
+        self.distance: float | None = None  # last shoulder-object distance [m]
+        self.reached_t: float | None = None
+        self.acquired_t: float | None = None  # first OK detection [s]
+
+    def open(self, sim: Simulation) -> None:
+        """Aim the camera at the look-ahead point, if any."""
+        if self.look is not None:
+            state = sim.state
+            ahead = np.array([self.params.look_ahead_m, 0.0, 0.0])
+            target = h_to_world(ahead, state.base_pos, yaw_of_quat_xyzw(state.base_quat_xyzw))
+            target[2] = self.params.look_height_m
+            self.look.look(target)
+
+    def after_step(self, sim: Simulation) -> None:
+        """Refresh the base command every WALK_PERIOD_S from the start time on."""
+        det = self.servo.last_detection
+        if det is not None and det.t > self._last_det_t:
+            self._last_det_t = det.t
+            self.tracker.update(det)
+            if self.acquired_t is None and self.tracker.p_w is not None:
+                self.acquired_t = det.t
+                if self.look is not None:
+                    self.look.stop()
+                    self.servo.activate()
+        if sim.time + 1e-9 < self._next_t:
+            return
+        self._next_t += WALK_PERIOD_S
+        state = sim.state
+        self.last_pos = state.base_pos.copy()
+        if self.start_pos is None:
+            self.start_pos = self.last_pos
+        if self.tracker.p_w is None or self.reached_t is not None:
+            return  # nothing seen yet: keep the current command
+        yaw = yaw_of_quat_xyzw(state.base_quat_xyzw)
+        rel = world_to_h(self.tracker.p_w, state.base_pos, yaw) - self.shoulder_b
+        self.distance = float(np.hypot(rel[0], rel[1]))
+        remaining = self.distance - self.params.stop_distance_m
+        base = self.refs.base
+        if remaining <= 0.0:
+            self.reached_t = sim.time
+            self.refs.base = replace(base, gait=GaitMode.TROT, v_forward=0.0, v_lateral=0.0)
+            return
+        optical_z = -self.dyn.frame_rotation(self.robot.index.frame_camera)[:, 2]
+        speed = self.params.speed_mps * float(np.clip(remaining / 0.4, 0.25, 1.0))
+        self.refs.base = replace(base, gait=GaitMode.TROT, v_forward=speed, v_lateral=0.0,
+                                 heading=math.atan2(optical_z[1], optical_z[0]))  # fmt: skip
+
+    def metrics(self) -> dict[str, object]:
+        """Distance walked, final distance to the object, time the stop distance was reached."""
+        walked = None
+        if self.start_pos is not None and self.last_pos is not None:
+            walked = float(np.linalg.norm(self.last_pos[:2] - self.start_pos[:2]))
+        return {
+            "walked_m": walked,
+            "final_distance_m": self.distance,
+            "time_to_acquire_s": self.acquired_t,
+            "time_to_reach_s": self.reached_t,
+        }
 
 
 def push_metrics(
@@ -75,10 +180,16 @@ def push_metrics(
 def build(ctx: TaskContext) -> TaskParts:
     """The servo-under-disturbance task."""
     scenario, robot = ctx.scenario, ctx.robot
-    stack = build_servo_stack(ctx, servo_active=True)
+    walk = scenario.servo_walk
+    looks_first = walk.enabled and walk.look_ahead_m > 0.0
+    stack = build_servo_stack(ctx, servo_active=not looks_first)
     arm, legs, servo = stack.arm, stack.legs, stack.servo
     schedule = BaseSchedule(scenario, ctx.refs, float(robot.q_home[2]))
     trace = WristTrace(arm)
+    walker, look = None, None
+    if walk.enabled:
+        look = LookAt(robot, lam=scenario.arm.ibvs.lam) if looks_first else None
+        walker = WalkTowardsObject(robot, walk, ctx.refs, servo, stack.controller.dyn, look)
     windows = sorted((w.t_start_s, w.t_start_s + w.duration_s) for w in scenario.disturbances)
 
     def score(common: Mapping[str, object]) -> dict[str, object]:
@@ -98,8 +209,15 @@ def build(ctx: TaskContext) -> TaskParts:
             "wrist_displacement_m": displacement,
             "push_force_n": [list(w.force_n) for w in scenario.disturbances],
             "qp_failures": legs.metrics["qp_failures"],
-            "success": None,
         }
+        if walker is not None:
+            out.update(walker.metrics())
+        out["success"] = bool(
+            not common.get("fell")
+            and out["in_fov_fraction"] >= MIN_IN_FOV  # type: ignore[operator]
+            and all(r is not None for r in recovery)
+            and (walker is None or walker.reached_t is not None)
+        )
         if ctx.out_dir is not None and len(t_feat):
             write_plot(ctx.out_dir / "features.png", t_feat, {"x": e[:, 0], "y": e[:, 1]},
                        "IBVS features (normalised image plane)", windows)  # fmt: skip
@@ -108,4 +226,5 @@ def build(ctx: TaskContext) -> TaskParts:
         return out
 
     handlers: list[Handler] = [schedule, servo, trace]
+    handlers += [h for h in (look, walker) if h is not None]
     return TaskParts(stack.controller, handlers=handlers, score=score)
