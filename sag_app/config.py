@@ -94,12 +94,18 @@ def _build(cls: type, data: Any, where: _Where) -> Any:
 
 def _check_range(field: dataclasses.Field[Any], value: Any, where: _Where) -> None:
     lo, hi = field.metadata.get("lo"), field.metadata.get("hi")
-    values = value if isinstance(value, tuple) else (value,)
-    for v in values:
+    for v in _flat(value):
         if not isinstance(v, int | float) or isinstance(v, bool):
             continue
         if (lo is not None and v < lo) or (hi is not None and v > hi):
             raise where.fail(f"value {v} out of range [{lo}, {hi}]")
+
+
+def _flat(value: Any) -> list[Any]:
+    """The leaves of nested tuples (a scalar is its own leaf)."""
+    if not isinstance(value, tuple):
+        return [value]
+    return [leaf for v in value for leaf in _flat(v)]
 
 
 def _convert(tp: Any, value: Any, where: _Where) -> Any:

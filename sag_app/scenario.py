@@ -130,6 +130,32 @@ class StoolParams:
 
 
 @dataclass(frozen=True)
+class RelocateParams:
+    """A person takes the bottle from its stool, hides it behind their back, then puts it on the
+    second stool (``world.second_stool``).
+
+    It starts when the robot's base comes within ``trigger_distance_m`` (horizontal) of the
+    bottle. The person's mocap hand moves in straight lines at ``hand_speed_mps``: to the
+    bottle, which it then holds by weld, 0.15 m up, along the hand waypoints ``path`` (the last
+    one is the hiding place), waits ``hide_s``, back along ``path`` reversed, over the second
+    stool and down until the bottle stands on it; it lets go and moves up.
+    """
+
+    enabled: bool = param(False)
+    by: str = param("carol", doc="name of the person")
+    trigger_distance_m: float = param(1.6, lo=0.3, hi=10.0, doc="robot-bottle distance [m]")
+    path: tuple[tuple[float, float, float], ...] = param(
+        ((3.0, 0.0, 1.0),), lo=-50.0, hi=50.0, doc="hand waypoints to the hiding place [m]"
+    )
+    hide_s: float = param(4.0, lo=0.0, hi=60.0, doc="time the bottle stays hidden [s]")
+    hand_speed_mps: float = param(0.6, lo=0.05, hi=3.0, doc="hand speed [m/s]")
+
+    def __post_init__(self) -> None:
+        if not self.path:
+            raise ConfigError("relocate.path needs at least one waypoint (the hiding place)")
+
+
+@dataclass(frozen=True)
 class WorldParams:
     """Props placed in the scene around the robot (robot starts at the origin facing +x)."""
 
@@ -138,9 +164,11 @@ class WorldParams:
     floor_friction: float = param(1.0, lo=0.05, hi=3.0)
     bottle: BottleParams = param(BottleParams())
     stool: StoolParams = param(StoolParams())
+    second_stool: StoolParams = param(StoolParams(enabled=False), doc="where a relocation puts it")
     people: tuple[PersonParams, ...] = param(())
     throw: ThrowParams = param(ThrowParams())
     handover: HandoverParams = param(HandoverParams())
+    relocate: RelocateParams = param(RelocateParams())
 
     def __post_init__(self) -> None:
         names = [p.name for p in self.people]
@@ -151,6 +179,15 @@ class WorldParams:
             raise ConfigError(f"bottle.held_by {held!r} is not one of the people {names}")
         if self.throw.enabled and (held is None or self.throw.to not in names):
             raise ConfigError("throw needs bottle.held_by and throw.to naming people")
+        if self.relocate.enabled:
+            if self.relocate.by not in names:
+                raise ConfigError(
+                    f"relocate.by {self.relocate.by!r} is not one of the people {names}"
+                )
+            if not (self.second_stool.enabled and self.stool.enabled and self.bottle.on_stool):
+                raise ConfigError("relocate needs the bottle on the stool and second_stool enabled")
+            if held is not None or self.throw.enabled:
+                raise ConfigError("relocate cannot be combined with bottle.held_by or throw")
 
 
 @dataclass(frozen=True)

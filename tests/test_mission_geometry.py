@@ -66,11 +66,16 @@ def test_pointing_target_distance_and_direction() -> None:
 def test_phase_log_orders_phases_and_closes_them() -> None:
     log = PhaseLog(("Search", "Approach", "Grasp"))
     path_s, path_a = ("sag", "x", "Search", "scan"), ("sag", "x", "Approach", "walk")
-    for t, path in [(0.0, path_s), (0.02, path_s), (1.0, path_a), (2.0, path_s), (3.0, path_a)]:
+    path_g, retry = ("sag", "x", "Grasp", "reach"), ("sag", "until_grasped")
+    for t, path in [(0.0, path_s), (0.02, path_s), (1.0, path_a), (1.5, retry), (2.0, path_s)]:
         log.update(t, path, done=False)
-    log.update(4.0, ("sag", "carry"), done=False)
+    log.update(3.0, path_a, done=False)
+    log.update(3.5, path_g, done=False)
+    log.update(4.0, ("sag", "carry"), done=False, finished=True)
     log.update(5.0, (), done=True)
-    assert log.sequence() == ["Search", "Approach", "Search", "Approach", "Finish"]
+    # a retry tick between phases continues the current one; Finish only after the last phase
+    assert log.sequence() == ["Search", "Approach", "Search", "Approach", "Grasp", "Finish"]
     entries = log.as_list()
     assert entries[0] == {"name": "Search", "t_start": 0.0, "t_end": 1.0}
-    assert entries[-1]["t_end"] == 5.0
+    assert entries[1] == {"name": "Approach", "t_start": 1.0, "t_end": 2.0}
+    assert entries[-1] == {"name": "Finish", "t_start": 4.0, "t_end": 5.0}

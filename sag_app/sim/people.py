@@ -1,5 +1,6 @@
 """People in a scenario: they hold the bottle by a weld to a mocap hand, throw it on a ballistic
-arc to each other, catch it near the hand, and let go when the robot's gripper squeezes it.
+arc to each other, catch it near the hand, let go when the robot's gripper squeezes it, and
+take it away from its stool to hide it and put it elsewhere (``world.relocate``).
 
 The weld is only ever between a *person's* hand and the bottle; the robot grasps by friction.
 All decisions depend on sim time and state only, so runs stay deterministic.
@@ -8,19 +9,113 @@ All decisions depend on sim time and state only, so runs stay deterministic.
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
 from sag_app.robot.model import RobotModel
-from sag_app.scenario import WorldParams
+from sag_app.scenario import RelocateParams, StoolParams, WorldParams
 from sag_app.sim.contacts import all_touch
 from sag_app.sim.loop import Handler, Simulation
 from sag_app.sim.world import BOTTLE_GRIP_HEIGHT, grip_name
 
-log = logging.getLogger(__name__)
+_logger = logging.getLogger(__name__)
 
 GRAVITY = np.array([0.0, 0.0, -9.81])
+LIFT_OFF_M = 0.15  # a relocating hand lifts the bottle this far off the stool first
+RETRACT_M = 0.25  # and moves up this far after putting it down
+
+
+@dataclass
+class _Leg:
+    """One straight hand motion, an action on arrival, then a wait."""
+
+    target: np.ndarray
+    on_arrival: Callable[[mujoco.MjModel, mujoco.MjData, float], None] | None = None
+    wait_s: float = 0.0
+
+
+class Relocation:
+    """The hand motions of ``world.relocate`` (see :class:`~sag_app.scenario.RelocateParams`).
+
+    Attributes:
+        started_t: when the robot came close enough [s], or None.
+        hidden: (t_start, t_end) of the time the bottle was at the hiding place, t_end None
+            while it still is.
+        placed_t: when the bottle was let go on the second stool [s], or None.
+    """
+
+    def __init__(self, people: People, params: RelocateParams, stool2: StoolParams) -> None:
+        self._people, self.params, self._stool2 = people, params, stool2
+        self._hand = people.hand_mocap(params.by)
+        self._legs: list[_Leg] = []
+        self._wait_until = -np.inf
+        self.started_t: float | None = None
+        self.hidden: tuple[float, float | None] | None = None
+        self.placed_t: float | None = None
+
+    def before_step(self, sim: Simulation, bottle_pos: np.ndarray) -> None:
+        """Start when due, then move the hand one step along the current leg."""
+        data, t = sim.data, sim.time
+        if self.started_t is None:
+            rel = bottle_pos[:2] - sim.state.base_pos[:2]
+            if float(np.hypot(rel[0], rel[1])) <= self.params.trigger_distance_m:
+                self._start(bottle_pos, t)
+            return
+        if not self._legs or t < self._wait_until:
+            return
+        leg = self._legs[0]
+        hand = data.mocap_pos[self._hand]
+        step = self.params.hand_speed_mps * sim.dt
+        gap = leg.target - hand
+        dist = float(np.linalg.norm(gap))
+        if dist > step:
+            hand += gap * (step / dist)
+            return
+        hand[:] = leg.target
+        if leg.on_arrival is not None:
+            leg.on_arrival(sim.model, data, t)
+        self._wait_until = t + leg.wait_s
+        self._legs.pop(0)
+
+    def _start(self, bottle_pos: np.ndarray, t: float) -> None:
+        self.started_t = t
+        grip = bottle_pos + np.array([0.0, 0.0, BOTTLE_GRIP_HEIGHT])
+        path = [np.array(p, dtype=float) for p in self.params.path]
+        s2 = self._stool2
+        above = np.array([*s2.pos, s2.height + BOTTLE_GRIP_HEIGHT + 0.08])
+        down = np.array([*s2.pos, s2.height + BOTTLE_GRIP_HEIGHT + 0.003])
+        self._legs = [
+            _Leg(grip, self._take),
+            _Leg(grip + np.array([0.0, 0.0, LIFT_OFF_M])),
+            *(_Leg(p) for p in path[:-1]),
+            _Leg(path[-1], self._hide, self.params.hide_s),
+            _Leg(path[-1], self._unhide),  # arrives at once, when the wait is over
+            *(_Leg(p) for p in reversed(path[:-1])),
+            _Leg(above),
+            _Leg(down, self._put_down),
+            _Leg(down + np.array([0.0, 0.0, RETRACT_M])),
+        ]
+        self._people.log(t, f"{self.params.by} reaches for the bottle")
+
+    def _take(self, model: mujoco.MjModel, data: mujoco.MjData, t: float) -> None:
+        self._people.close_grip(model, data, self.params.by)
+        self._people.log(t, f"{self.params.by} takes the bottle")
+
+    def _hide(self, model: mujoco.MjModel, data: mujoco.MjData, t: float) -> None:
+        self.hidden = (t, None)
+        self._people.log(t, f"{self.params.by} hides the bottle")
+
+    def _unhide(self, model: mujoco.MjModel, data: mujoco.MjData, t: float) -> None:
+        if self.hidden is not None and self.hidden[1] is None:
+            self.hidden = (self.hidden[0], t)
+
+    def _put_down(self, model: mujoco.MjModel, data: mujoco.MjData, t: float) -> None:
+        self._people.open_grip(data, self.params.by)
+        self.placed_t = t
+        self._people.log(t, f"{self.params.by} puts the bottle on the second stool")
 
 
 class People(Handler):
@@ -50,6 +145,9 @@ class People(Handler):
         self.events: list[tuple[float, str]] = []
         self.flight: tuple[float, float | None] | None = None
         self._squeeze_since: float | None = None
+        self.relocation: Relocation | None = None
+        if world.relocate.enabled:
+            self.relocation = Relocation(self, world.relocate, world.second_stool)
 
     def before_step(self, sim: Simulation) -> None:
         """Fire the events that are due."""
@@ -60,12 +158,44 @@ class People(Handler):
             self._try_catch(sim.model, sim.data, t)
         elif self.holder is not None and self._world.handover.enabled:
             self._try_handover(sim.data, t)
+        if self.relocation is not None:
+            self.relocation.before_step(sim, sim.data.xpos[self._bottle])
+
+    def hand_mocap(self, person: str) -> int:
+        """Mocap index of the person's hand."""
+        return self._hand[person]
+
+    def close_grip(self, model: mujoco.MjModel, data: mujoco.MjData, person: str) -> None:
+        """The person holds the bottle (weld) where it is relative to the hand now."""
+        hand = self._hand[person]
+        eq = self._grip[person]
+        rel_pos, rel_quat = _relative_pose(
+            data.mocap_pos[hand],
+            data.mocap_quat[hand],
+            data.xpos[self._bottle],
+            data.xquat[self._bottle],
+        )
+        model.eq_data[eq, 3:6] = rel_pos
+        model.eq_data[eq, 6:10] = rel_quat
+        data.eq_active[eq] = 1
+        self.holder = person
+
+    def open_grip(self, data: mujoco.MjData, person: str) -> None:
+        """The person lets go."""
+        data.eq_active[self._grip[person]] = 0
+        if self.holder == person:
+            self.holder = None
 
     def metrics(self) -> dict[str, object]:
         """Event log and flight times for ``metrics.json``."""
         out: dict[str, object] = {"people_events": [[round(t, 3), e] for t, e in self.events]}
         if self.flight is not None:
             out["flight_s"] = None if self.flight[1] is None else self.flight[1] - self.flight[0]
+        if self.relocation is not None:
+            r = self.relocation
+            out["relocate_start_s"] = r.started_t
+            out["hidden_s"] = list(r.hidden) if r.hidden is not None else None
+            out["placed_s"] = r.placed_t
         return out
 
     def _release_throw(self, data: mujoco.MjData, t: float) -> None:
@@ -79,28 +209,17 @@ class People(Handler):
         data.qvel[self._bottle_qvel + 3 : self._bottle_qvel + 6] = 0.0
         self.holder = None
         self.flight = (t, None)
-        self._log(t, f"{thrower} throws to {catcher} at {np.linalg.norm(v0):.2f} m/s")
+        self.log(t, f"{thrower} throws to {catcher} at {np.linalg.norm(v0):.2f} m/s")
 
     def _try_catch(self, model: mujoco.MjModel, data: mujoco.MjData, t: float) -> None:
         catcher = self._throw.to
-        hand = self._hand[catcher]
-        grip_point = data.mocap_pos[hand] - np.array([0, 0, BOTTLE_GRIP_HEIGHT])
+        grip_point = data.mocap_pos[self._hand[catcher]] - np.array([0, 0, BOTTLE_GRIP_HEIGHT])
         if np.linalg.norm(data.xpos[self._bottle] - grip_point) > self._throw.catch_radius_m:
             return
-        eq = self._grip[catcher]
-        rel_pos, rel_quat = _relative_pose(
-            data.mocap_pos[hand],
-            data.mocap_quat[hand],
-            data.xpos[self._bottle],
-            data.xquat[self._bottle],
-        )
-        model.eq_data[eq, 3:6] = rel_pos
-        model.eq_data[eq, 6:10] = rel_quat
-        data.eq_active[eq] = 1
-        self.holder = catcher
+        self.close_grip(model, data, catcher)
         assert self.flight is not None
         self.flight = (self.flight[0], t)
-        self._log(t, f"{catcher} catches")
+        self.log(t, f"{catcher} catches")
 
     def _try_handover(self, data: mujoco.MjData, t: float) -> None:
         if not all_touch(data, self._pads, self._bottle_geoms):
@@ -110,13 +229,13 @@ class People(Handler):
             self._squeeze_since = t
         if t - self._squeeze_since >= self._world.handover.squeeze_s:
             assert self.holder is not None
-            data.eq_active[self._grip[self.holder]] = 0
-            self._log(t, f"{self.holder} lets go (handover)")
-            self.holder = None
+            self.log(t, f"{self.holder} lets go (handover)")
+            self.open_grip(data, self.holder)
 
-    def _log(self, t: float, what: str) -> None:
+    def log(self, t: float, what: str) -> None:
+        """Record an event."""
         self.events.append((t, what))
-        log.info("t=%.3f s: %s", t, what)
+        _logger.info("t=%.3f s: %s", t, what)
 
 
 def _relative_pose(

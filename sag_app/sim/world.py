@@ -2,7 +2,7 @@
 
 Props are small MJCF files in ``models/props/`` attached with :class:`mujoco.MjSpec`, so the
 robot file itself stays self-contained for pinocchio. Their names are kept (``bottle``,
-``stool``), so code finds them by name.
+``stool``; the second stool's start with ``stool2``), so code finds them by name.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from sag_app.scenario import PersonParams, WorldParams
 PROPS_DIR = SCENE_XML.parent / "props"
 STOOL_SEAT_HALF = 0.015  # half thickness of the seat [m]
 BOTTLE_GRIP_HEIGHT = 0.17  # a held bottle hangs this far below the hand (body frame) [m]
+SECOND_STOOL = "stool2"  # body name of ``world.second_stool``
 
 
 def build_world(world: WorldParams, timestep_s: float) -> mujoco.MjModel:
@@ -32,6 +33,8 @@ def build_world(world: WorldParams, timestep_s: float) -> mujoco.MjModel:
     _set_floor_friction(spec, world.floor_friction)
     if world.stool.enabled:
         _add_stool(spec, world.stool.pos, world.stool.height)
+    if world.second_stool.enabled:
+        _add_stool(spec, world.second_stool.pos, world.second_stool.height, SECOND_STOOL)
     for person in world.people:
         _add_person(spec, person)
     if world.bottle.enabled:
@@ -108,10 +111,14 @@ def _attach_body(
             element.name = name
 
 
-def _add_stool(spec: mujoco.MjSpec, xy: tuple[float, float], height: float) -> None:
+def _add_stool(
+    spec: mujoco.MjSpec, xy: tuple[float, float], height: float, name: str = "stool"
+) -> None:
     child = mujoco.MjSpec.from_file(str(PROPS_DIR / "stool.xml"))
     post_half = (height - 2 * STOOL_SEAT_HALF) / 2
     child.geom("stool_seat").pos = [0, 0, height - STOOL_SEAT_HALF]
     child.geom("stool_post").size[1] = post_half
     child.geom("stool_post").pos = [0, 0, post_half]
-    _attach_body(spec, child, "stool", (xy[0], xy[1], 0.0))
+    _attach_body(
+        spec, child, "stool", (xy[0], xy[1], 0.0), rename=None if name == "stool" else name
+    )

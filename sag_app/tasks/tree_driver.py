@@ -6,6 +6,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+from py_trees.common import Status
 
 from sag_app.control.visual_servo import VisualServo
 from sag_app.mission.context import ArmGeometry, MissionContext
@@ -17,6 +18,8 @@ from sag_app.robot.model import RobotModel, models_dir
 from sag_app.robot.state import RobotState
 from sag_app.tree.loader import load_tree
 from sag_app.tree.ticker import TreeTicker
+
+PHASES = ("Search", "Approach", "Grasp")  # the SubTree node names of trees/sag.xml
 
 
 def arm_geometry(robot: RobotModel) -> ArmGeometry:
@@ -42,7 +45,9 @@ class TreeDriver:
         self.dyn = RobotDynamics(robot)
         registry = build_registry()
         self.ticker = TreeTicker(load_tree(tree_path(ctx.params.tree), registry))
-        self.phases = PhaseLog(("Search", "Approach", "Grasp"))
+        self.phases = PhaseLog(PHASES)
+        last = [n for n in self.ticker.root.iterate() if n.name == PHASES[-1]]
+        self._last_phase = last[0] if last else None
         self._last_detection_t = -math.inf
 
     def setup(self, refs: object) -> None:
@@ -53,7 +58,9 @@ class TreeDriver:
         """One tree tick at the snapshot's time."""
         self._refresh(state)
         self.ticker.tick(state.t)
-        self.phases.update(state.t, self.ticker.active_path(), self.ticker.done)
+        last = self._last_phase
+        finished = last is not None and last.status == Status.SUCCESS
+        self.phases.update(state.t, self.ticker.active_path(), self.ticker.done, finished)
 
     def _refresh(self, state: RobotState) -> None:
         ctx, ix = self.ctx, self.robot.index

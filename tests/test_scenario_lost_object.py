@@ -1,0 +1,27 @@
+"""Losing the object during the Approach: the tree goes back to Search and grasps it elsewhere."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from sag_app.app import RunOptions, run_scenario
+from sag_app.scenario import load_scenario
+
+
+def test_lost_object_is_searched_again_and_grasped_on_its_new_stool(tmp_path: Path) -> None:
+    scenario = load_scenario("lost_object", ["sim.duration_s=62"])
+    m = run_scenario(scenario, RunOptions(tmp_path, record=False))
+    assert m["fell"] is False and m["qp_failures"] == 0
+    assert m["success"] is True, m["phases"]
+    phases = m["phases"]
+    names = [p["name"] for p in phases]
+    assert names[:3] == ["Search", "Approach", "Search"] and names[-2:] == ["Grasp", "Finish"]
+    assert names.count("Grasp") == 1 and names[-3] == "Approach"
+    # the bottle disappeared during the first Approach, and that Approach ended because of it
+    first_approach = phases[1]
+    hidden_from, hidden_to = m["hidden_s"]
+    assert first_approach["t_start"] < hidden_from < first_approach["t_end"] < hidden_to
+    assert first_approach["t_end"] - hidden_from < 3.0  # short re-acquire, then Search
+    # found again only once it was back in the open; grasped from the second stool
+    assert phases[3]["t_start"] > hidden_to
+    assert m["placed_s"] < m["time_to_grasp_s"] < 60.0
