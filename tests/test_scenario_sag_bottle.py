@@ -1,21 +1,34 @@
-"""The main mission, paper IV-B: search, approach and grasp a bottle the camera cannot see."""
+"""The main mission, paper IV-B: search, approach and grasp a bottle the camera cannot see,
+checked against its golden metrics (``tests/data/golden/sag_bottle.json``)."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
+
+import numpy as np
 
 from sag_app.app import RunOptions, run_scenario
 from sag_app.scenario import load_scenario
 
-PHASES = ["Search", "Approach", "Grasp", "Finish"]
+GOLDEN = Path(__file__).parent / "data" / "golden" / "sag_bottle.json"
 
 
-def test_sag_bottle_grasps_the_bottle_by_friction(tmp_path: Path) -> None:
-    scenario = load_scenario("sag_bottle", ["sim.duration_s=45"])
-    m = run_scenario(scenario, RunOptions(tmp_path, record=False))
-    assert m["fell"] is False
-    assert m["success"] is True, m["phases"]  # lifted >= 10 cm, held 2 s by the pads
-    phases = [p["name"] for p in m["phases"]]  # type: ignore[attr-defined]
-    assert phases[-len(PHASES) :] == PHASES and phases[0] == "Search"
-    assert m["time_to_grasp_s"] is not None and m["time_to_grasp_s"] < 45.0  # type: ignore[operator]
-    assert m["max_lift_m"] >= 0.10  # type: ignore[operator]
+def test_sag_bottle_grasps_the_bottle_by_friction_as_recorded(tmp_path: Path) -> None:
+    golden = json.loads(GOLDEN.read_text())
+    m = run_scenario(
+        load_scenario("sag_bottle", golden["overrides"]), RunOptions(tmp_path, record=False)
+    )
+    phases = m["phases"]
+    measured = {
+        **m,
+        "phase_names": [p["name"] for p in phases],
+        "phase_starts_s": [p["t_start"] for p in phases],
+    }
+    for key, want in golden["exact"].items():
+        assert measured[key] == want, (key, measured[key], phases)
+    for key, (want, tol) in golden["close"].items():
+        got = np.asarray(measured[key], dtype=float)
+        assert got.shape == np.shape(want), (key, got)
+        assert np.all(np.abs(got - np.asarray(want)) <= tol), (key, got.tolist(), want, tol)
+    assert m["max_lift_m"] >= 0.10  # lifted >= 10 cm, held 2 s by the pads: success

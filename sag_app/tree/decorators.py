@@ -52,7 +52,61 @@ class RetryUntilSuccessful(py_trees.decorators.Decorator):
         return Status.FAILURE
 
 
-class Timeout(ClockUser, py_trees.decorators.Decorator):
+class _TimedDecorator(ClockUser, py_trees.decorators.Decorator):
+    """A decorator that measures sim time since it started and may decide before its child.
+
+    Subclasses implement :meth:`_gate`: given the elapsed time, return a status to end this
+    tick without ticking the child (None lets the child tick; this node then mirrors it).
+    """
+
+    status: Status
+
+    def __init__(
+        self,
+        name: str,
+        child: py_trees.behaviour.Behaviour,
+        seconds: float,
+        clock: Clock | None = None,
+    ) -> None:
+        super().__init__(name=name, child=child)
+        self.seconds = seconds
+        self.bind_clock(clock)
+        self.start_time = 0.0
+
+    def setup(self, **kwargs: typing.Any) -> None:
+        """Take ``clock`` from the setup handles when given."""
+        self.bind_clock(kwargs.get("clock"))
+
+    def update(self) -> Status:
+        """Mirror the child (``tick()`` is overridden and decides before ticking the child)."""
+        return typing.cast(Status, self.decorated.status)
+
+    def tick(self) -> typing.Iterator[py_trees.behaviour.Behaviour]:
+        """Start the clock when (re)entered, ask :meth:`_gate`, else tick and mirror the child."""
+        if self.status != Status.RUNNING:
+            self.start_time = self.now()
+            self.initialise()
+        elapsed = self.now() - self.start_time
+        gate = self._gate(elapsed)
+        if gate is not None:
+            if gate == Status.RUNNING:
+                self.status = gate
+            else:
+                self.stop(gate)
+            yield self
+            return
+        yield from self.decorated.tick()
+        self.feedback_message = self._running_message(elapsed)
+        yield from _mirror(self, self.decorated.status)
+
+    def _gate(self, elapsed: float) -> Status | None:
+        raise NotImplementedError
+
+    def _running_message(self, elapsed: float) -> str:
+        return ""
+
+
+class Timeout(_TimedDecorator):
     """Halt the child and fail once ``msec`` of simulation time has passed since it started.
 
     The deadline is checked before the child is ticked: on the first tick at or after
@@ -65,41 +119,27 @@ class Timeout(ClockUser, py_trees.decorators.Decorator):
         clock: simulation clock; may also come from ``setup(clock=...)``.
     """
 
-    status: Status
-
     def __init__(
         self, name: str, child: py_trees.behaviour.Behaviour, msec: int, clock: Clock | None = None
     ) -> None:
-        super().__init__(name=name, child=child)
-        self.duration = msec / 1000.0
-        self.bind_clock(clock)
-        self.start_time = 0.0
+        super().__init__(name, child, msec / 1000.0, clock)
 
-    def setup(self, **kwargs: typing.Any) -> None:
-        """Take ``clock`` from the setup handles when given."""
-        self.bind_clock(kwargs.get("clock"))
+    @property
+    def duration(self) -> float:
+        """The time limit [s]."""
+        return self.seconds
 
-    def update(self) -> Status:
-        """Mirror the child (``tick()`` is overridden and decides before ticking the child)."""
-        return typing.cast(Status, self.decorated.status)
-
-    def tick(self) -> typing.Iterator[py_trees.behaviour.Behaviour]:
-        """Check the deadline, then tick the child and mirror its status."""
-        if self.status != Status.RUNNING:
-            self.start_time = self.now()
-            self.initialise()
-        elapsed = self.now() - self.start_time
-        if elapsed >= self.duration - _TIME_EPS:
+    def _gate(self, elapsed: float) -> Status | None:
+        if elapsed >= self.seconds - _TIME_EPS:
             self.feedback_message = f"timed out after {elapsed:.3f} s"
-            self.stop(Status.FAILURE)
-            yield self
-            return
-        yield from self.decorated.tick()
-        self.feedback_message = f"{self.duration - elapsed:.3f} s left"
-        yield from _mirror(self, self.decorated.status)
+            return Status.FAILURE
+        return None
+
+    def _running_message(self, elapsed: float) -> str:
+        return f"{self.seconds - elapsed:.3f} s left"
 
 
-class Delay(ClockUser, py_trees.decorators.Decorator):
+class Delay(_TimedDecorator):
     """Wait ``delay_msec`` of simulation time (RUNNING), then tick the child and mirror it.
 
     Args:
@@ -109,8 +149,6 @@ class Delay(ClockUser, py_trees.decorators.Decorator):
         clock: simulation clock; may also come from ``setup(clock=...)``.
     """
 
-    status: Status
-
     def __init__(
         self,
         name: str,
@@ -118,32 +156,18 @@ class Delay(ClockUser, py_trees.decorators.Decorator):
         delay_msec: int,
         clock: Clock | None = None,
     ) -> None:
-        super().__init__(name=name, child=child)
-        self.delay = delay_msec / 1000.0
-        self.bind_clock(clock)
-        self.start_time = 0.0
+        super().__init__(name, child, delay_msec / 1000.0, clock)
 
-    def setup(self, **kwargs: typing.Any) -> None:
-        """Take ``clock`` from the setup handles when given."""
-        self.bind_clock(kwargs.get("clock"))
+    @property
+    def delay(self) -> float:
+        """The delay [s]."""
+        return self.seconds
 
-    def update(self) -> Status:
-        """Mirror the child (``tick()`` is overridden and decides before ticking the child)."""
-        return typing.cast(Status, self.decorated.status)
-
-    def tick(self) -> typing.Iterator[py_trees.behaviour.Behaviour]:
-        """Stay RUNNING until the delay has passed, then behave as the child."""
-        if self.status != Status.RUNNING:
-            self.start_time = self.now()
-            self.initialise()
-        if self.now() - self.start_time < self.delay - _TIME_EPS:
+    def _gate(self, elapsed: float) -> Status | None:
+        if elapsed < self.seconds - _TIME_EPS:
             self.feedback_message = "waiting"
-            self.status = Status.RUNNING
-            yield self
-            return
-        yield from self.decorated.tick()
-        self.feedback_message = ""
-        yield from _mirror(self, self.decorated.status)
+            return Status.RUNNING
+        return None
 
 
 class SubTree(py_trees.decorators.PassThrough):
