@@ -9,14 +9,32 @@ from numpy.typing import NDArray
 IntArray = NDArray[np.int64]
 
 
-def all_touch(data: mujoco.MjData, geoms: IntArray, body_geoms: IntArray) -> bool:
-    """Whether every geom of ``geoms`` touches at least one geom of ``body_geoms``."""
-    if data.ncon == 0:
-        return False
-    pairs = data.contact.geom[: data.ncon]
-    on_body = np.isin(pairs, body_geoms)
-    for geom in geoms:
-        hit = ((pairs[:, 0] == geom) & on_body[:, 1]) | ((pairs[:, 1] == geom) & on_body[:, 0])
-        if not hit.any():
-            return False
-    return True
+class TouchProbe:
+    """Whether every geom of ``geoms`` touches at least one geom of ``body_geoms``.
+
+    Built once per model: membership is a lookup in a geom-pair table, so a query costs a few
+    microseconds per tick (``np.isin`` on the contact list cost ~16 us, measured).
+
+    Args:
+        model: the world model.
+        geoms: the geoms that must all touch (e.g. both gripper pads).
+        body_geoms: the geoms they may touch (e.g. the bottle's).
+    """
+
+    def __init__(self, model: mujoco.MjModel, geoms: IntArray, body_geoms: IntArray) -> None:
+        n = model.ngeom
+        self._n = len(geoms)
+        # pair table: 1 + index in ``geoms`` when one geom is geoms[i] and the other a target
+        self._pair = np.zeros((n, n), dtype=np.int64)
+        targets = np.asarray(body_geoms)
+        for i, g in enumerate(np.asarray(geoms)):
+            self._pair[g, targets] = i + 1
+            self._pair[targets, g] = i + 1
+
+    def __call__(self, data: mujoco.MjData) -> bool:
+        """Query the current contact list."""
+        if data.ncon == 0 or self._n == 0:
+            return self._n == 0
+        pairs = data.contact.geom[: data.ncon]
+        codes = self._pair[pairs[:, 0], pairs[:, 1]]
+        return bool(np.count_nonzero(np.bincount(codes, minlength=self._n + 1)[1:]) == self._n)

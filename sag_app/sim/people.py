@@ -17,7 +17,7 @@ import numpy as np
 
 from sag_app.robot.model import RobotModel
 from sag_app.scenario import RelocateParams, StoolParams, WorldParams
-from sag_app.sim.contacts import all_touch
+from sag_app.sim.contacts import TouchProbe
 from sag_app.sim.loop import Handler, Simulation
 from sag_app.sim.world import BOTTLE_GRIP_HEIGHT, grip_name
 
@@ -139,8 +139,8 @@ class People(Handler):
         bottle = _id(model, mujoco.mjtObj.mjOBJ_BODY, "bottle")
         self._bottle = bottle
         self._bottle_qvel = int(model.jnt_dofadr[model.body_jntadr[bottle]])
-        self._bottle_geoms = np.flatnonzero(model.geom_bodyid == bottle)
-        self._pads = np.asarray(robot.index.pad_geoms)
+        bottle_geoms = np.flatnonzero(model.geom_bodyid == bottle)
+        self._squeezed = TouchProbe(model, np.asarray(robot.index.pad_geoms), bottle_geoms)
         self.holder: str | None = world.bottle.held_by
         self.events: list[tuple[float, str]] = []
         self.flight: tuple[float, float | None] | None = None
@@ -222,7 +222,7 @@ class People(Handler):
         self.log(t, f"{catcher} catches")
 
     def _try_handover(self, data: mujoco.MjData, t: float) -> None:
-        if not all_touch(data, self._pads, self._bottle_geoms):
+        if not self._squeezed(data):
             self._squeeze_since = None
             return
         if self._squeeze_since is None:

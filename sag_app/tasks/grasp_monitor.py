@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 
 from sag_app.robot.model import RobotModel
-from sag_app.sim.contacts import all_touch
+from sag_app.sim.contacts import TouchProbe
 from sag_app.sim.loop import Handler, Simulation
 
 LIFT_M = 0.10
@@ -34,8 +34,8 @@ class GraspMonitor(Handler):
         self, model: mujoco.MjModel, robot: RobotModel, someone_holds: Callable[[], bool]
     ) -> None:
         self._bottle = int(model.body("bottle").id)
-        self._bottle_geoms = np.flatnonzero(model.geom_bodyid == self._bottle)
-        self._pads = np.asarray(robot.index.pad_geoms)
+        bottle_geoms = np.flatnonzero(model.geom_bodyid == self._bottle)
+        self._gripped = TouchProbe(model, np.asarray(robot.index.pad_geoms), bottle_geoms)
         self._someone_holds = someone_holds
         self.support_z: float | None = None
         self.held_since: float | None = None
@@ -46,7 +46,7 @@ class GraspMonitor(Handler):
     def after_step(self, sim: Simulation) -> None:
         """Update the hold timer."""
         z = float(sim.data.xpos[self._bottle][2])
-        gripped = all_touch(sim.data, self._pads, self._bottle_geoms)
+        gripped = self._gripped(sim.data)
         if self.support_z is None or (not gripped and self._at_rest(sim.data)):
             self.support_z = z
         lift = z - self.support_z
