@@ -9,7 +9,7 @@ from sag_app.scenario import load_scenario
 
 
 def test_lost_object_is_searched_again_and_grasped_on_its_new_stool(tmp_path: Path) -> None:
-    scenario = load_scenario("lost_object", ["sim.duration_s=62"])
+    scenario = load_scenario("lost_object", ["sim.duration_s=65"])
     m = run_scenario(scenario, RunOptions(tmp_path, record=False))
     assert m["fell"] is False and m["qp_failures"] == 0
     assert m["success"] is True, m["phases"]

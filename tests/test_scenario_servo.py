@@ -32,6 +32,7 @@ def test_servo_disturbance_keeps_the_bottle_in_view(tmp_path: Path, compensate: 
     assert np.all((disp > 0.05) & (disp < 0.35))  # the soft Shelbow yields to 10 N
     assert (tmp_path / "features.png").stat().st_size > 1000
     if compensate:  # the camera-motion feed-forward: back on target within 2 s of every push
+        assert m["success"] is True
         assert all(r is not None and r <= 2.0 for r in m["recovery_s"])  # type: ignore[attr-defined]
 
 

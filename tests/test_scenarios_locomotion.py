@@ -35,13 +35,13 @@ def test_trot_in_place_30s_drift_and_attitude(tmp_path: Path) -> None:
 
 def test_walk_tracks_velocity_within_10_percent(tmp_path: Path) -> None:
     m = _run("walk", tmp_path)
-    assert m["fell"] is False
+    assert m["fell"] is False and m["success"] is True
     assert m["vel_tracking_err_ratio"] <= 0.10  # type: ignore[operator]
 
 
 def test_turn_180_degrees_within_5(tmp_path: Path) -> None:
     m = _run("turn", tmp_path)
-    assert m["fell"] is False
+    assert m["fell"] is False and m["success"] is True
     assert m["yaw_err_deg"] <= 5.0  # type: ignore[operator]
 
 

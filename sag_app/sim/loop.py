@@ -74,6 +74,7 @@ class Simulation:
         self.consumers = list(consumers)
         self.reader = StateReader(robot)
         self.tick = 0
+        self.finished = False  # a handler sets it when the task is over: the runner then stops
         self._act = np.asarray(robot.index.actuators, dtype=np.intp)
         self.command: FloatArray = np.zeros(len(self._act))
         self.state: RobotState = self.reader.read(data, self.command)

@@ -103,6 +103,8 @@ class SimRunner:
             if self._stop.is_set():
                 return
             sim.step()
+            if sim.finished:
+                return
             if self.realtime:
                 ahead = (sim.time - t0) - (time.perf_counter() - start)
                 if ahead > dt:

@@ -23,6 +23,8 @@ class GraspMonitor(Handler):
         model: the world model (with a body named ``bottle``).
         robot: the robot (pad geoms).
         someone_holds: True while a person holds the bottle (their weld does not count).
+        end_after_s: once successful, mark the simulation finished this much later (None:
+            never), so that a run ends a little after its outcome is known.
 
     Attributes:
         support_z: height of the bottle's bottom when it was last at rest on something [m].
@@ -31,8 +33,13 @@ class GraspMonitor(Handler):
     """
 
     def __init__(
-        self, model: mujoco.MjModel, robot: RobotModel, someone_holds: Callable[[], bool]
+        self,
+        model: mujoco.MjModel,
+        robot: RobotModel,
+        someone_holds: Callable[[], bool],
+        end_after_s: float | None = None,
     ) -> None:
+        self._end_after = end_after_s
         self._bottle = int(model.body("bottle").id)
         bottle_geoms = np.flatnonzero(model.geom_bodyid == self._bottle)
         self._gripped = TouchProbe(model, np.asarray(robot.index.pad_geoms), bottle_geoms)
@@ -45,6 +52,8 @@ class GraspMonitor(Handler):
 
     def after_step(self, sim: Simulation) -> None:
         """Update the hold timer."""
+        if self.success_t is not None and self._end_after is not None:
+            sim.finished = sim.time >= self.success_t + self._end_after
         z = float(sim.data.xpos[self._bottle][2])
         gripped = self._gripped(sim.data)
         if self.support_z is None or (not gripped and self._at_rest(sim.data)):

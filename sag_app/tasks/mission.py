@@ -34,7 +34,8 @@ def build(ctx: TaskContext) -> TaskParts:
     driver.setup(ctx.refs)
     period = round(scenario.sim.tree_period_s / scenario.sim.timestep_s)
     tree = ConsumerPort("tree", driver, period, lockstep=not scenario.sim.realtime)
-    monitor = GraspMonitor(ctx.model, robot, ctx.people_holding)
+    end_after = scenario.mission.end_after_success_s
+    monitor = GraspMonitor(ctx.model, robot, ctx.people_holding, end_after)
 
     def score(common: Mapping[str, object]) -> dict[str, object]:
         out = monitor.metrics()
