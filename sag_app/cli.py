@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -38,6 +39,30 @@ def _parser() -> argparse.ArgumentParser:
         default=[],
         metavar="KEY=VALUE",
         help="override a scenario key, e.g. --set sim.duration_s=3 (repeatable)",
+    )
+    bench = sub.add_parser("bench", help="Monte-Carlo runs of a scenario over seeds and values")
+    bench.add_argument("scenario", help="a name from scenarios/ or a path to a TOML file")
+    bench.add_argument("--runs", type=int, default=8, help="number of runs (default 8)")
+    bench.add_argument("--seed0", type=int, default=0, help="seed of run 0 and of the sampling")
+    bench.add_argument(
+        "--vary",
+        action="append",
+        default=[],
+        metavar="KEY=LO:HI",
+        help="draw a key uniformly per run, e.g. world.robot_yaw=-0.5:0.5 (repeatable)",
+    )
+    bench.add_argument(
+        "--duration", type=float, help="simulated seconds (overrides sim.duration_s)"
+    )
+    bench.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes")
+    bench.add_argument("--out", type=Path, help="output directory (default runs/bench_<scenario>)")
+    bench.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario key in every run (repeatable)",
     )
     replay = sub.add_parser("replay", help="re-run a recorded run and verify its state hash")
     replay.add_argument("run_dir", type=Path, help="directory written by 'sag run'")
@@ -79,6 +104,8 @@ def _dispatch(args: argparse.Namespace) -> int:
         return _cmd_run(args)
     if args.command == "replay":
         return _cmd_replay(args)
+    if args.command == "bench":
+        return _cmd_bench(args)
     return _cmd_tree(args)
 
 
@@ -108,6 +135,29 @@ def _cmd_run(args: argparse.Namespace) -> int:
     )
     metrics = run_scenario(scenario, options)
     _print_summary(metrics, out)
+    return 0
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from sag_app.bench import parse_variation, plan_runs, run_bench
+    from sag_app.scenario import load_scenario
+
+    fixed = list(args.overrides)
+    if args.duration is not None:
+        fixed.append(f"sim.duration_s={args.duration}")
+    variations = [parse_variation(v) for v in args.vary]
+    plan = plan_runs(args.runs, args.seed0, variations, fixed)
+    name = load_scenario(args.scenario, plan[0]).name
+    out = args.out or Path("runs") / f"bench_{name}"
+
+    def report(i: int, result: dict[str, object]) -> None:
+        varied = " ".join(plan[i][len(fixed) :])
+        print(f"run {i:3d}  success={result.get('success')!s:5}  "
+              f"time_to_grasp_s={result.get('time_to_grasp_s')}  {varied}", flush=True)  # fmt: skip
+
+    summary = run_bench(args.scenario, plan, out, args.jobs, report)
+    print(json.dumps(summary["stats"], indent=2))
+    print(f"outputs in {out}/ (bench.json, run_NNN/)")
     return 0
 
 

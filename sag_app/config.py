@@ -178,7 +178,7 @@ def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str,
         key, sep, raw = item.partition("=")
         if not sep or not key:
             raise ConfigError(f"--set {item!r}: expected dotted.key=value")
-        value = _parse_value(item, raw)
+        value = parse_value(item, raw)
         node = out
         *parents, leaf = key.strip().split(".")
         for part in parents:
@@ -190,14 +190,15 @@ def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str,
     return out
 
 
-def _parse_value(item: str, raw: str) -> Any:
+def parse_value(item: str, raw: str, flag: str = "--set") -> Any:
+    """A command-line value as TOML (a bare word is a string); ``item`` names it in errors."""
     try:
         return tomllib.loads(f"v = {raw.strip()}")["v"]
     except tomllib.TOMLDecodeError:
         # a bare word is a string: --set arm.mode=coupled
         if raw.strip().replace("_", "").replace("-", "").isalnum():
             return raw.strip()
-        raise ConfigError(f"--set {item!r}: cannot parse value {raw!r}") from None
+        raise ConfigError(f"{flag} {item!r}: cannot parse value {raw!r}") from None
 
 
 def _deep_copy(data: Mapping[str, Any]) -> dict[str, Any]:
