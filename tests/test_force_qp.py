@@ -96,7 +96,7 @@ def test_failure_is_counted_and_falls_back() -> None:
     qp = ForceQP(ForceQPParams(max_iter=1, eps_abs=1e-10))
     w = np.array([100.0, 50.0, WEIGHT, 20.0, -30.0, 5.0])
     f = qp.solve(w, P_HOME, TROT_A)
-    assert qp.failures == 1
+    assert qp.cold_retries == 1 and qp.failures == 1  # retried cold first, failed again
     np.testing.assert_allclose(f[TROT_A, 2], WEIGHT / 2)
     assert np.all(f[~TROT_A] == 0.0) and np.all(f[:, :2] == 0.0)
 
@@ -104,7 +104,7 @@ def test_failure_is_counted_and_falls_back() -> None:
 def test_nan_wrench_falls_back_to_bounded_split() -> None:
     qp = ForceQP(ForceQPParams())
     f = qp.solve(np.full(6, np.nan), P_HOME, ALL)
-    assert qp.failures == 1
+    assert qp.failures == 1 and qp.cold_retries == 0  # nothing to retry with a NaN cost
     assert np.all(np.isfinite(f))
 
 

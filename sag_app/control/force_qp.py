@@ -95,7 +95,8 @@ class ForceQP:
 
     Attributes:
         failures: number of solves that did not converge (status not solved, or non-finite
-            result) and used the fallback instead.
+            result), also not when retried cold, and used the fallback instead.
+        cold_retries: number of warm-started solves that failed and were solved again cold.
         last_status: proxsuite status of the last solve.
     """
 
@@ -107,6 +108,7 @@ class ForceQP:
         """
         self.params = params
         self.failures = 0
+        self.cold_retries = 0
         self.last_status = _PROXQP.PROXQP_NOT_RUN
         # the regularisation ||F||²_R is folded into the least squares as extra rows sqrt(r) I
         self._q = np.array(params.q_force + params.q_torque + (1.0,) * _N)[:, None]
@@ -180,10 +182,10 @@ class ForceQP:
             self._set_bounds(stance)
             qp.update(H=self._H, g=self._g, l_box=self._lo, u_box=self._hi)  # type: ignore[attr-defined]
         qp.solve()  # type: ignore[attr-defined]
-        res = qp.results  # type: ignore[attr-defined]
-        self.last_status = res.info.status
-        x = res.x
-        if self.last_status != _PROXQP.PROXQP_SOLVED or not math.isfinite(x.sum()):
+        x = self._result()
+        if x is None and math.isfinite(float(self._g.sum())):
+            x = self._cold_retry(wrench, p_feet, stance)
+        if x is None:
             return self._fail(wrench, stance)
         self._F.ravel()[:] = x
         self._F[~stance] = 0.0
@@ -198,6 +200,35 @@ class ForceQP:
         self._w[:6] = wrench
         np.matmul(self._QA.T, self._w, out=self._g)
         np.negative(self._g, out=self._g)
+
+    def _result(self) -> FloatArray | None:
+        """The last solution, or None when it did not converge or is not finite."""
+        res = self._qp.results  # type: ignore[attr-defined]
+        self.last_status = res.info.status
+        x: FloatArray = res.x
+        if self.last_status != _PROXQP.PROXQP_SOLVED or not math.isfinite(x.sum()):
+            return None
+        return x
+
+    def _cold_retry(
+        self, wrench: FloatArray, p_feet: FloatArray, stance: BoolArray
+    ) -> FloatArray | None:
+        """Solve the same problem again from a fresh solver without warm start.
+
+        Warm-started from the previous tick's duals, proxsuite occasionally declares a feasible
+        problem primal infeasible. Measured: ``servo_disturbance`` with the paper's IBVS law had
+        one such tick in 25 s, a ``sag_bottle`` variant of ``sag bench`` had two; with this
+        retry both ran with no fallback (one cold retry each).
+        """
+        self.cold_retries += 1
+        self._qp = qp = self._make_solver()
+        self._fill_cost(wrench, p_feet)
+        self._set_bounds(stance)
+        qp.settings.initial_guess = _PROXQP.InitialGuess.NO_INITIAL_GUESS  # type: ignore[attr-defined]
+        qp.update(H=self._H, g=self._g, l_box=self._lo, u_box=self._hi)  # type: ignore[attr-defined]
+        qp.solve()  # type: ignore[attr-defined]
+        qp.settings.initial_guess = _PROXQP.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT  # type: ignore[attr-defined]
+        return self._result()
 
     def _fail(self, wrench: FloatArray, stance: BoolArray) -> FloatArray:
         """Fallback: the desired vertical force split evenly among the stance feet."""

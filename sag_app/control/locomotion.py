@@ -101,7 +101,7 @@ class LocomotionController:
     @property
     def metrics(self) -> dict[str, int]:
         """Counters for ``metrics.json``."""
-        return {"qp_failures": self.qp.failures}
+        return {"qp_failures": self.qp.failures, "qp_cold_retries": self.qp.cold_retries}
 
     def compute(
         self,

@@ -181,7 +181,8 @@ def build(ctx: TaskContext) -> TaskParts:
     tracker = LocomotionMetrics(ctx.scenario, ctx.refs, ctx.robot.index.trunk_body)
 
     def score(common: Mapping[str, object]) -> dict[str, object]:
-        qp_failures = controller.loco.metrics["qp_failures"]
-        return tracker.metrics(qp_failures, fell=bool(common.get("fell")))
+        qp = controller.loco.metrics
+        out = tracker.metrics(qp["qp_failures"], fell=bool(common.get("fell")))
+        return {**out, "qp_cold_retries": qp["qp_cold_retries"]}
 
     return TaskParts(controller=controller, handlers=[schedule, tracker], score=score)

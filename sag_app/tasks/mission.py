@@ -48,7 +48,7 @@ def build(ctx: TaskContext) -> TaskParts:
             during = [s.visible for s in servo.samples if t0 <= s.t <= (t1 if t1 else t0 + 1.0)]
             out["in_fov_fraction_flight"] = sum(during) / len(during) if during else None
         out["ibvs_frames"] = len(servo.samples)
-        out["qp_failures"] = legs.metrics["qp_failures"]
+        out.update(legs.metrics)
         return out
 
     handlers: list[Handler] = [servo, look, monitor]

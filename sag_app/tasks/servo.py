@@ -208,7 +208,7 @@ def build(ctx: TaskContext) -> TaskParts:
             "recovery_s": recovery,
             "wrist_displacement_m": displacement,
             "push_force_n": [list(w.force_n) for w in scenario.disturbances],
-            "qp_failures": legs.metrics["qp_failures"],
+            **legs.metrics,
         }
         if walker is not None:
             out.update(walker.metrics())
