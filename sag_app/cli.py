@@ -14,7 +14,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from sag_app.errors import ConfigError, SagError, SimulationError
+from sag_app.errors import SagError, SimulationError
 from sag_app.sim.runner import ProgressFn
 
 log = logging.getLogger("sag")
@@ -25,14 +25,12 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("-v", "--verbose", action="store_true", help="debug logging")
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="list the scenarios with a one-line description")
-    run = sub.add_parser("run", help="run a scenario headless (lockstep) or in real time")
-    run.add_argument("scenario", help="a name from scenarios/ or a path to a TOML file")
-    run.add_argument("--duration", type=float, help="simulated seconds (overrides sim.duration_s)")
-    run.add_argument("--seed", type=int, help="random seed (overrides seed)")
-    run.add_argument("--realtime", action="store_true", help="pace to the wall clock")
-    run.add_argument("--out", type=Path, help="output directory (default runs/<scenario>)")
-    run.add_argument("--no-record", action="store_true", help="do not write run.rrd")
-    run.add_argument(
+    common = argparse.ArgumentParser(add_help=False)  # what run and bench share
+    common.add_argument("scenario", help="a name from scenarios/ or a path to a TOML file")
+    common.add_argument(
+        "--duration", type=float, help="simulated seconds (overrides sim.duration_s)"
+    )
+    common.add_argument(
         "--set",
         dest="overrides",
         action="append",
@@ -40,8 +38,16 @@ def _parser() -> argparse.ArgumentParser:
         metavar="KEY=VALUE",
         help="override a scenario key, e.g. --set sim.duration_s=3 (repeatable)",
     )
-    bench = sub.add_parser("bench", help="Monte-Carlo runs of a scenario over seeds and values")
-    bench.add_argument("scenario", help="a name from scenarios/ or a path to a TOML file")
+    run = sub.add_parser(
+        "run", parents=[common], help="run a scenario headless (lockstep) or in real time"
+    )
+    run.add_argument("--seed", type=int, help="random seed (overrides seed)")
+    run.add_argument("--realtime", action="store_true", help="pace to the wall clock")
+    run.add_argument("--out", type=Path, help="output directory (default runs/<scenario>)")
+    run.add_argument("--no-record", action="store_true", help="do not write run.rrd")
+    bench = sub.add_parser(
+        "bench", parents=[common], help="Monte-Carlo runs of a scenario over seeds and values"
+    )
     bench.add_argument("--runs", type=int, default=8, help="number of runs (default 8)")
     bench.add_argument("--seed0", type=int, default=0, help="seed of run 0 and of the sampling")
     bench.add_argument(
@@ -51,19 +57,8 @@ def _parser() -> argparse.ArgumentParser:
         metavar="KEY=LO:HI",
         help="draw a key uniformly per run, e.g. world.robot_yaw=-0.5:0.5 (repeatable)",
     )
-    bench.add_argument(
-        "--duration", type=float, help="simulated seconds (overrides sim.duration_s)"
-    )
     bench.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes")
     bench.add_argument("--out", type=Path, help="output directory (default runs/bench_<scenario>)")
-    bench.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario key in every run (repeatable)",
-    )
     replay = sub.add_parser("replay", help="re-run a recorded run and verify its state hash")
     replay.add_argument("run_dir", type=Path, help="directory written by 'sag run'")
     replay.add_argument("--out", type=Path, help="where to write the replay's outputs")
@@ -86,15 +81,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     try:
         return int(_dispatch(args))
-    except ConfigError as exc:
-        print(f"sag: error: {exc}", file=sys.stderr)
-        return 2
-    except SimulationError as exc:
+    except SimulationError as exc:  # with the traceback of its cause
         log.error("%s", exc, exc_info=exc.__cause__ or exc)
-        return 3
-    except SagError as exc:
+        return exc.exit_code
+    except SagError as exc:  # bad input (ConfigError, ModelError, ...)
         print(f"sag: error: {exc}", file=sys.stderr)
-        return 2
+        return exc.exit_code
 
 
 def _dispatch(args: argparse.Namespace) -> int:
@@ -109,6 +101,14 @@ def _dispatch(args: argparse.Namespace) -> int:
     return _cmd_tree(args)
 
 
+def _overrides(args: argparse.Namespace) -> list[str]:
+    """The ``--set`` overrides, then ``--duration`` as one."""
+    overrides = list(args.overrides)
+    if args.duration is not None:
+        overrides.append(f"sim.duration_s={args.duration}")
+    return overrides
+
+
 def _cmd_list() -> int:
     from sag_app.scenario import load_scenario, scenario_names
 
@@ -121,9 +121,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from sag_app.app import RunOptions, run_scenario
     from sag_app.scenario import load_scenario
 
-    overrides = list(args.overrides)
-    if args.duration is not None:
-        overrides.append(f"sim.duration_s={args.duration}")
+    overrides = _overrides(args)
     if args.seed is not None:
         overrides.append(f"seed={args.seed}")
     if args.realtime:
@@ -142,9 +140,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from sag_app.bench import parse_variation, plan_runs, run_bench
     from sag_app.scenario import load_scenario
 
-    fixed = list(args.overrides)
-    if args.duration is not None:
-        fixed.append(f"sim.duration_s={args.duration}")
+    fixed = _overrides(args)
     variations = [parse_variation(v) for v in args.vary]
     plan = plan_runs(args.runs, args.seed0, variations, fixed)
     name = load_scenario(args.scenario, plan[0]).name

@@ -2,13 +2,13 @@
 
 
 class SagError(Exception):
-    """Root of all sag errors."""
+    """Root of all sag errors; ``exit_code`` is what the ``sag`` command exits with."""
+
+    exit_code = 2
 
 
 class ConfigError(SagError):
     """Bad user input: a scenario file, a CLI override, a tree XML. The message says where."""
-
-    exit_code = 2
 
 
 class ModelError(SagError):
@@ -17,3 +17,5 @@ class ModelError(SagError):
 
 class SimulationError(SagError):
     """The simulation thread failed; the original exception is chained."""
+
+    exit_code = 3
