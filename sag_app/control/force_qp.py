@@ -76,17 +76,21 @@ def friction_pyramid(mu: float) -> FloatArray:
     return np.kron(np.eye(4), face)
 
 
-def wrench_map(p_feet: FloatArray, out: FloatArray | None = None) -> FloatArray:
+def wrench_map(
+    p_feet: FloatArray, out: FloatArray | None = None, scratch: FloatArray | None = None
+) -> FloatArray:
     """The map A (6, 12) from foot forces to the wrench about the reference point (eq. 2).
 
     Args:
         p_feet: (4, 3) foot positions relative to the reference point, world-aligned [m].
-        out: optional (6, 12) array to fill (its top rows must already hold [I I I I]).
+        out: optional (6, 12) C-contiguous array to fill (its top rows must already hold
+            [I I I I]); only the skew entries are written.
+        scratch: optional (24,) buffer for the skew values (no allocation when given).
     """
     if out is None:
         out = np.zeros((6, _N))
         out[0:3] = np.tile(np.eye(3), 4)
-    out.put(_A_FLAT, p_feet.take(_P_FLAT) * _SIGNS)
+    out.put(_A_FLAT, np.multiply(p_feet.take(_P_FLAT), _SIGNS, out=scratch))
     return out
 
 
@@ -140,8 +144,10 @@ class ForceQP:
         lower = aligned_copy(np.full(_N_IN, -np.inf))
         upper = aligned_zeros((_N_IN,))
         self._set_bounds(np.ones(4, dtype=bool))
-        np.fill_diagonal(self._H, 1.0)
-        qp.init(self._H, self._g, None, None, c, lower, upper, self._lo, self._hi)
+        # a fixed start-up problem (identity cost, zero gradient), whatever the buffers hold:
+        # on a rebuild after a failure self._H/_g still hold the last, failed cost
+        h0, g0 = aligned_copy(np.eye(_N)), aligned_zeros((_N,))
+        qp.init(h0, g0, None, None, c, lower, upper, self._lo, self._hi)
         # one cold solve first, so that the first warm start starts from a defined result
         # rather than from whatever the fresh results buffer holds
         qp.settings.initial_guess = _PROXQP.InitialGuess.NO_INITIAL_GUESS
@@ -193,8 +199,7 @@ class ForceQP:
 
     def _fill_cost(self, wrench: FloatArray, p_feet: FloatArray) -> None:
         """H = Aᵀ Q A + R,  g = -Aᵀ Q W."""
-        np.multiply(p_feet.take(_P_FLAT), _SIGNS, out=self._vals)
-        self._A.put(_A_FLAT, self._vals)
+        wrench_map(p_feet, out=self._A[:6], scratch=self._vals)
         np.multiply(self._A, self._q, out=self._QA)
         np.matmul(self._A.T, self._QA, out=self._H)
         self._w[:6] = wrench
