@@ -18,6 +18,7 @@ from sag_app.control.arm_params import ArmMode, ArmParams, IbvsLaw, IbvsParams
 from sag_app.control.references import References, WristMode
 from sag_app.control.visual_servo import VisualServo
 from sag_app.control.whole_body import LegPostureHold, WholeBodyController
+from sag_app.robot.dynamics import RobotDynamics
 from sag_app.robot.model import RobotModel, load_robot
 from sag_app.scenario import BottleParams, CameraParams, StoolParams, WorldParams
 from sag_app.sim.camera import CameraSensor
@@ -138,11 +139,11 @@ def test_compensation_with_shared_or_own_kinematics_agree(scene) -> None:
     sim, servo = make_sim(scene, ArmParams(ibvs=IbvsParams(compensate_camera_motion=True)))
     run(sim, 0.2)
     sim.state = sim.reader.read(sim.data, sim.command)  # both paths at the same state
-    sim.robot.mj_to_pin(sim.data.qpos, sim.data.qvel, servo._q, servo._v)
     assert isinstance(sim.controller, WholeBodyController)
     sim.controller.dyn.update(sim.state.q, sim.state.v)
     shared = servo._compensation(sim).copy()
-    servo.dynamics = None
+    servo.dynamics = RobotDynamics(sim.robot)  # kinematics of its own, at the same state
+    servo.dynamics.update(sim.state.q, sim.state.v)
     own = servo._compensation(sim)
     assert np.linalg.norm(shared) > 1e-4  # the robot moves: something to compensate
     assert own == pytest.approx(shared, rel=1e-9, abs=1e-12)

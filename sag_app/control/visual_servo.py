@@ -89,8 +89,8 @@ class VisualServo(Handler):
         detector: detector thresholds (default: the blue target).
         active: servo from the start; see :meth:`activate` / :meth:`deactivate`.
         dynamics: the whole-body controller's :class:`RobotDynamics` (updated at ``sim.state``
-            every tick); if given, the 1 kHz compensation reads its camera Jacobian instead of
-            running its own kinematics (≈ 100 µs less per tick). Frames always use their own.
+            every tick): the 1 kHz compensation reads its camera Jacobian rather than running
+            kinematics of its own. Frames use their own, at the render-time joints.
 
     Attributes:
         last_detection: the last detection (None before the first frame).
@@ -107,7 +107,8 @@ class VisualServo(Handler):
         joint_target: ArmJointTarget | None = None,
         detector: DetectorConfig | None = None,
         active: bool = True,
-        dynamics: RobotDynamics | None = None,
+        *,
+        dynamics: RobotDynamics,
     ) -> None:
         if mode is ArmMode.COUPLED and joint_target is None:
             raise ConfigError("coupled IBVS needs the arm controller's joint_target")
@@ -121,7 +122,7 @@ class VisualServo(Handler):
         self._q, self._v = np.zeros(robot.pin.nq), np.zeros(robot.pin.nv)
         coupled = mode is ArmMode.COUPLED
         self._servo_v = np.asarray(ix.arm_v if coupled else ix.wrist_v)
-        self._servo_q = np.asarray(ix.arm_q if coupled else ix.arm_q[4:])
+        self._servo_q = np.asarray(ix.arm_q if coupled else ix.wrist_q)
         self.integrator = WristReferenceIntegrator(self._limits(), self._q[self._servo_q])
         self._qdot_frame = np.zeros(len(self._servo_v))
         self._qdot = np.zeros(len(self._servo_v))
@@ -169,8 +170,10 @@ class VisualServo(Handler):
         new_frame = frame is not None and frame.t > self._last_frame_t
         if not (self._active or new_frame):
             return
-        self.robot.mj_to_pin(sim.data.qpos, sim.data.qvel, self._q, self._v)
-        if self._active and self._needs_reset:
+        reset = self._active and self._needs_reset
+        if reset or new_frame:  # the measured joints (the state the frame was rendered at)
+            self.robot.mj_to_pin(sim.data.qpos, sim.data.qvel, self._q, self._v)
+        if reset:
             self.integrator.reset(self._q[self._servo_q])
             self._qdot_frame.fill(0.0)
             self._step_pending, self._needs_reset = False, False
@@ -236,18 +239,10 @@ class VisualServo(Handler):
         With ``M = L blockdiag(R_wcᵀ, R_wcᵀ)``: ``ė_o = M (J v − J_s v_s)`` and the servo joints'
         feature Jacobian is ``M J_s``; the roll row counts rotation relative to the base.
         """
-        if self.dynamics is not None:  # the controller's terms of this tick (sim.state)
-            dyn, v = self.dynamics, sim.state.v
-            J = dyn.jacobian(self.robot.index.frame_camera)
-            R_wc = dyn.frame_rotation(self.robot.index.frame_camera) @ R_MJCAM_OPT
-            R_wb = dyn.data.oMi[1].rotation
-        else:
-            v = self._v
-            pin.computeJointJacobians(self.robot.pin, self._data, self._q)
-            pin.updateFramePlacements(self.robot.pin, self._data)
-            J = self._camera_jacobian()
-            R_wc = self._data.oMf[self.robot.index.frame_camera].rotation @ R_MJCAM_OPT
-            R_wb = self._data.oMi[1].rotation
+        dyn, v = self.dynamics, sim.state.v  # the controller's terms of this tick (sim.state)
+        J = dyn.jacobian(self.robot.index.frame_camera)
+        R_wc = dyn.frame_rotation(self.robot.index.frame_camera) @ R_MJCAM_OPT
+        R_wb = dyn.data.oMi[1].rotation
         M = np.hstack([self._L[:, :3] @ R_wc.T, self._L[:, 3:] @ R_wc.T])
         J_s = J[:, self._servo_v]
         e_dot = M @ (J @ v - J_s @ v[self._servo_v])
