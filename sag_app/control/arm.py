@@ -42,7 +42,7 @@ def home_arm_reference(robot: RobotModel) -> ArmReference:
     return ArmReference(
         p_wr_h=hf.position(ix.frame_wr).copy(),
         p_ee_h=hf.position(ix.frame_ee).copy(),
-        q_wr_d=np.array(robot.q_home[ix.arm_q[4:]]),
+        q_wr_d=np.array(robot.q_home[ix.wrist_q]),
     )
 
 

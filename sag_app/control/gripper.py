@@ -31,11 +31,6 @@ class GripperController:
         self._lo = np.array(ctrlrange[:, 0])
         self._hi = np.array(ctrlrange[:, 1])
 
-    @property
-    def max_opening(self) -> float:
-        """Widest pad distance the fingers reach [m]."""
-        return float(2.0 * self._hi.min())
-
     def compute(self, ref: GripperReference, out: FloatArray) -> FloatArray:
         """Write both finger targets into ``out`` (2,) [m]."""
         out.fill(0.5 * ref.opening)

@@ -113,11 +113,6 @@ class HorizontalFrame:
         self._jac_stamp[frame] = self._stamp
         return J_h
 
-    def velocity(self, frame: int, v: FloatArray) -> FloatArray:
-        """``[ṗ_h; ω_h]`` (6,) of ``frame`` at velocity ``v`` (nv,) [m/s, rad/s]."""
-        out: FloatArray = self.jacobian(frame) @ v
-        return out
-
     def _require(self) -> RobotDynamics:
         if self._dyn is None:
             raise SagError("HorizontalFrame.update() must be called first")

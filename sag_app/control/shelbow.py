@@ -53,7 +53,7 @@ class ShelbowController:
         self.params = params
         self.frame = ix.frame_wr  # pinocchio frame of WR
         self._v = np.asarray(ix.shelbow_v)
-        self._q = np.asarray(ix.arm_q[:4])
+        self._q = np.asarray(ix.shelbow_q)
         posture = params.q_posture
         self._q0 = np.array(robot.q_home[self._q] if posture is None else posture, dtype=float)
         self._kp = np.array(params.kp)

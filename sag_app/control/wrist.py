@@ -90,7 +90,7 @@ class WristController:
         self.robot = robot
         self.params = params
         self._v = np.asarray(ix.wrist_v)
-        self._q = np.asarray(ix.arm_q[4:])
+        self._q = np.asarray(ix.wrist_q)
         self._arm_q = np.asarray(ix.arm_q)
         self._arm_v = np.asarray(ix.arm_v)
         self._q_path = robot.q_home.copy()

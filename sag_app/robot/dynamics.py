@@ -81,11 +81,6 @@ class RobotDynamics:
         """Generalised gravity ``g(q)`` (nv,) [N, N m]."""
         return self.data.g
 
-    @property
-    def com(self) -> FloatArray:
-        """Whole-body centre of mass in the world (3,) [m]."""
-        return self.data.com[0]
-
     def frame_position(self, frame: int) -> FloatArray:
         """Origin of ``frame`` in the world (3,) [m]."""
         return self.data.oMf[frame].translation

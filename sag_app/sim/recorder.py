@@ -83,10 +83,6 @@ class RerunRecorder(Handler):
         del sim
         self.rec.flush()
 
-    def log_scalar(self, path: str, value: float) -> None:
-        """Log one scalar at the current time (for tasks and controllers)."""
-        self.rec.log(path, rr.Scalars(value))
-
     def _log_state(self, sim: Simulation) -> None:
         state = sim.state
         self.rec.log(
