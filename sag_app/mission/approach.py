@@ -9,7 +9,7 @@ import numpy as np
 from py_trees.common import Status
 
 from sag_app.control.references import WristMode
-from sag_app.mission.geometry import world_to_h, wrap_angle
+from sag_app.mission.geometry import approach_speed, shoulder_distance, world_to_h, wrap_angle
 from sag_app.mission.leaf import MissionLeaf
 from sag_app.tree.ports import BlackboardRef, read_port
 
@@ -23,6 +23,7 @@ class ObjectDetected(MissionLeaf):
     def __init__(self, name: str, target: BlackboardRef, grace_msec: int = 0) -> None:
         super().__init__(name)
         self.target = target
+        self._since: float | None = None  # start of the current settle interval (held_for)
         self.grace_s = grace_msec / 1000.0
 
     def update(self) -> Status:
@@ -54,24 +55,22 @@ class _TargetLeaf(MissionLeaf):
 
     def shoulder_distance(self) -> float:
         """Horizontal distance shoulder → object [m]."""
-        rel = self.object_h() - self.ctx.arm.shoulder_b
-        return float(np.hypot(rel[0], rel[1]))
+        return shoulder_distance(self.object_h(), self.ctx.arm.shoulder_b)
 
     def wrist_on_circle(self) -> np.ndarray:
         """Wrist point on its circle towards the object (A or B on the forbidden arc)."""
         circle = self.ctx.circle
         return circle.point(circle.angle_towards(self.object_h()))
 
-    def held_for(self, ok: bool, key: str = "_since") -> bool:
+    def held_for(self, ok: bool) -> bool:
         """True once ``ok`` has held for SETTLE_S without interruption."""
-        since = getattr(self, key, None)
         if not ok:
-            setattr(self, key, None)
+            self._since = None
             return False
-        if since is None:
-            setattr(self, key, self.ctx.now)
+        if self._since is None:
+            self._since = self.ctx.now
             return False
-        return self.ctx.now - since >= SETTLE_S
+        return self.ctx.now - self._since >= SETTLE_S
 
     def initialise(self) -> None:
         """Reset the settle timer."""
@@ -123,6 +122,6 @@ class WalkToObject(_TargetLeaf):
         if remaining <= 0.0:
             self.stand()
             return Status.SUCCESS
-        speed = p.walk_speed * float(np.clip(remaining / 0.4, 0.25, 1.0))
+        speed = approach_speed(remaining, p.walk_speed)
         self.trot(v_forward=speed, v_lateral=0.0, heading=self.ctx.camera_yaw)
         return Status.RUNNING

@@ -12,6 +12,8 @@ from numpy.typing import NDArray
 from sag_app.mission.geometry import SearchCircle, yaw_of_quat_xyzw
 from sag_app.mission.params import MissionParams
 from sag_app.mission.perception import ObjectTracker
+from sag_app.robot.dynamics import RobotDynamics
+from sag_app.robot.model import RobotModel
 from sag_app.robot.state import RobotState
 
 FloatArray = NDArray[np.float64]
@@ -28,6 +30,12 @@ class ArmGeometry:
 
     shoulder_b: FloatArray
     wrist_q: NDArray[np.intp]
+
+    @classmethod
+    def of(cls, robot: RobotModel) -> ArmGeometry:
+        """From the model at home (where a fresh :class:`RobotDynamics` is evaluated)."""
+        shoulder = RobotDynamics(robot).frame_position(robot.index.frame_shoulder)
+        return cls(shoulder - robot.q_home[0:3], np.asarray(robot.index.wrist_q, dtype=np.intp))
 
 
 @dataclass

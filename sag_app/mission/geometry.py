@@ -31,6 +31,27 @@ def world_to_h(p_w: FloatArray, p_base: FloatArray, yaw: float) -> FloatArray:
     return np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1], d[2]])
 
 
+def camera_yaw(R_w_mjcam: FloatArray) -> float:
+    """Heading in the world of the optical axis of a MuJoCo camera frame (it looks along -z)
+    [rad]: the "heading of the end-effector" that the walking base follows (Sec. III-B)."""
+    return math.atan2(-R_w_mjcam[1, 2], -R_w_mjcam[0, 2])
+
+
+def shoulder_distance(p_obj_h: FloatArray, shoulder_h: FloatArray) -> float:
+    """Horizontal distance shoulder → object, both in the Horizontal Frame [m]."""
+    rel = p_obj_h - shoulder_h
+    return float(np.hypot(rel[0], rel[1]))
+
+
+SLOW_DOWN_M = 0.4  # walking towards the object slows down over this last distance [m]
+
+
+def approach_speed(remaining_m: float, v_max: float) -> float:
+    """Forward speed with ``remaining_m`` to go: ``v_max``, down to a quarter over the last
+    :data:`SLOW_DOWN_M` [m/s]."""
+    return v_max * float(np.clip(remaining_m / SLOW_DOWN_M, 0.25, 1.0))
+
+
 def h_to_world(p_h: FloatArray, p_base: FloatArray, yaw: float) -> FloatArray:
     """A Horizontal-Frame point in the world."""
     c, s = math.cos(yaw), math.sin(yaw)

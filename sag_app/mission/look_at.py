@@ -49,7 +49,7 @@ class LookAt(Handler):
         ix = robot.index
         self.robot, self.lam, self.rate_hz = robot, lam, rate_hz
         self.target_w: FloatArray | None = None
-        self._wrist_q = np.asarray(ix.arm_q[4:])
+        self._wrist_q = np.asarray(ix.wrist_q)
         self._wrist_dof = np.asarray(ix.joint_qvel)[np.asarray(ix.wrist_v) - 6]
         self._site = int(ix.site_camera)
         self._trunk = int(mujoco.mj_name2id(robot.mj, mujoco.mjtObj.mjOBJ_BODY, TRUNK_BODY))

@@ -15,12 +15,12 @@ class ObjectTracker:
 
     A detection that is not OK (out of view, occluded, too small, too close) leaves the last
     estimate in place; :meth:`seen_within` tells the tree how fresh it is. Positions are
-    low-pass filtered (``smoothing`` = weight of the newest sample) against depth noise.
+    low-pass filtered (``smoothing`` = weight of the newest sample) against depth noise. Feeding
+    the same detection twice (or an older one) has no effect: callers pass the latest each tick.
 
     Attributes:
         p_w: last estimated object position in the world [m] (3,), or None if never seen.
         last_seen_t: sim time of the last OK detection [s].
-        n_seen: number of OK detections.
     """
 
     def __init__(self, smoothing: float = 0.5) -> None:
@@ -29,19 +29,19 @@ class ObjectTracker:
         self.smoothing = smoothing
         self.p_w: FloatArray | None = None
         self.last_seen_t = -np.inf
-        self.last_detection: Detection | None = None
-        self.n_seen = 0
+        self._last_t = -np.inf  # time of the newest detection folded in, OK or not
 
     def update(self, detection: Detection) -> None:
-        """Fold in one detection."""
-        self.last_detection = detection
+        """Fold in one detection (ignored unless newer than the last one)."""
+        if detection.t <= self._last_t:
+            return
+        self._last_t = detection.t
         if detection.status is not DetectionStatus.OK or not np.isfinite(detection.p_w).all():
             return
         p = np.asarray(detection.p_w, dtype=np.float64)
         a = self.smoothing
         self.p_w = p.copy() if self.p_w is None else (1.0 - a) * self.p_w + a * p
         self.last_seen_t = detection.t
-        self.n_seen += 1
 
     def seen_within(self, t: float, max_age_s: float) -> bool:
         """Whether an OK detection happened in the last ``max_age_s`` seconds."""

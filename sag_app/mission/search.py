@@ -99,9 +99,7 @@ class WristArc(_ArmLeaf):
     def initialise(self) -> None:
         """Start from the wrist point's current angle on the circle."""
         super().initialise()
-        c = self.ctx.circle
-        rel = self.ctx.p_wr_h[:2] - c.centre_h[:2]
-        self._from = c.clamp(math.atan2(rel[1], rel[0]))
+        self._from = self.ctx.circle.angle_towards(self.ctx.p_wr_h)
 
     def update(self) -> Status:
         """Follow the arc at ``arc_speed``; SUCCESS after the end point settled."""

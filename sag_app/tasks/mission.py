@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-from sag_app.mission.context import MissionContext
+from sag_app.mission.context import ArmGeometry, MissionContext
 from sag_app.mission.look_at import LookAt
 from sag_app.sim.consumer import ConsumerPort
 from sag_app.sim.loop import Handler
@@ -18,7 +18,7 @@ from sag_app.tasks.base import TaskContext, TaskParts
 from sag_app.tasks.grasp_monitor import GraspMonitor
 from sag_app.tasks.mission_log import MissionLog
 from sag_app.tasks.stack import build_servo_stack
-from sag_app.tasks.tree_driver import TreeDriver, arm_geometry
+from sag_app.tasks.tree_driver import TreeDriver
 
 
 def build(ctx: TaskContext) -> TaskParts:
@@ -26,7 +26,7 @@ def build(ctx: TaskContext) -> TaskParts:
     scenario, robot = ctx.scenario, ctx.robot
     stack = build_servo_stack(ctx, servo_active=False)
     servo, legs = stack.servo, stack.legs
-    mission = MissionContext(scenario.mission, arm_geometry(robot))
+    mission = MissionContext(scenario.mission, ArmGeometry.of(robot))
     look = LookAt(robot, lam=scenario.arm.ibvs.lam)
     mission.servo_switch = lambda on: servo.activate() if on else servo.deactivate()
     mission.look_switch = lambda target_w: look.stop() if target_w is None else look.look(target_w)

@@ -14,7 +14,6 @@ Fig. 3) and ``wrist_velocity.png`` (Fig. 4).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import replace
 
@@ -23,7 +22,15 @@ import numpy as np
 from sag_app.control.arm import ArmController
 from sag_app.control.references import GaitMode, References
 from sag_app.control.visual_servo import VisualServo
-from sag_app.mission.geometry import h_to_world, world_to_h, yaw_of_quat_xyzw
+from sag_app.mission.context import ArmGeometry
+from sag_app.mission.geometry import (
+    approach_speed,
+    camera_yaw,
+    h_to_world,
+    shoulder_distance,
+    world_to_h,
+    yaw_of_quat_xyzw,
+)
 from sag_app.mission.look_at import LookAt
 from sag_app.mission.perception import ObjectTracker
 from sag_app.robot.dynamics import RobotDynamics
@@ -34,7 +41,6 @@ from sag_app.tasks.base import TaskContext, TaskParts
 from sag_app.tasks.locomotion import BaseSchedule
 from sag_app.tasks.plots import write_plot
 from sag_app.tasks.stack import build_servo_stack
-from sag_app.tasks.tree_driver import arm_geometry
 
 CENTRED = 0.02  # ‖(x, y)‖ below this counts as centred
 MIN_IN_FOV = 0.9  # success: the object in view in at least this fraction of the frames
@@ -63,7 +69,7 @@ class WalkTowardsObject(Handler):
     (trots in place) once the object is ``stop_distance_m`` from the shoulder.
 
     The object position is the depth camera's estimate (the last OK detections, filtered); the
-    distance is horizontal, in the Horizontal Frame. Slows down over the last 0.4 m. With a
+    distance is horizontal, in the Horizontal Frame; the speed law is the Approach's. With a
     ``look`` servo, the camera looks ahead (see :class:`ServoWalkParams`) and the visual servo
     is switched on at the first OK detection.
     """
@@ -79,9 +85,8 @@ class WalkTowardsObject(Handler):
     ) -> None:
         self.robot, self.params, self.refs, self.servo, self.dyn = robot, params, refs, servo, dyn
         self.look = look
-        self.shoulder_b = arm_geometry(robot).shoulder_b
+        self.shoulder_b = ArmGeometry.of(robot).shoulder_b
         self.tracker = ObjectTracker()
-        self._last_det_t = -math.inf
         self._next_t = params.start_s
         self.start_pos: np.ndarray | None = None
         self.last_pos: np.ndarray | None = None
@@ -101,8 +106,7 @@ class WalkTowardsObject(Handler):
     def after_step(self, sim: Simulation) -> None:
         """Refresh the base command every WALK_PERIOD_S from the start time on."""
         det = self.servo.last_detection
-        if det is not None and det.t > self._last_det_t:
-            self._last_det_t = det.t
+        if det is not None:
             self.tracker.update(det)
             if self.acquired_t is None and self.tracker.p_w is not None:
                 self.acquired_t = det.t
@@ -119,18 +123,18 @@ class WalkTowardsObject(Handler):
         if self.tracker.p_w is None or self.reached_t is not None:
             return  # nothing seen yet: keep the current command
         yaw = yaw_of_quat_xyzw(state.base_quat_xyzw)
-        rel = world_to_h(self.tracker.p_w, state.base_pos, yaw) - self.shoulder_b
-        self.distance = float(np.hypot(rel[0], rel[1]))
+        p_obj = world_to_h(self.tracker.p_w, state.base_pos, yaw)
+        self.distance = shoulder_distance(p_obj, self.shoulder_b)
         remaining = self.distance - self.params.stop_distance_m
         base = self.refs.base
         if remaining <= 0.0:
             self.reached_t = sim.time
             self.refs.base = replace(base, gait=GaitMode.TROT, v_forward=0.0, v_lateral=0.0)
             return
-        optical_z = -self.dyn.frame_rotation(self.robot.index.frame_camera)[:, 2]
-        speed = self.params.speed_mps * float(np.clip(remaining / 0.4, 0.25, 1.0))
+        speed = approach_speed(remaining, self.params.speed_mps)
+        heading = camera_yaw(self.dyn.frame_rotation(self.robot.index.frame_camera))
         self.refs.base = replace(base, gait=GaitMode.TROT, v_forward=speed, v_lateral=0.0,
-                                 heading=math.atan2(optical_z[1], optical_z[0]))  # fmt: skip
+                                 heading=heading)  # fmt: skip
 
     def metrics(self) -> dict[str, object]:
         """Distance walked, final distance to the object, time the stop distance was reached."""
