@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from sag_app.config import parse_value
-from sag_app.errors import ConfigError
+from sag_app.errors import ConfigError, SagError
 
 # metrics summarised over the runs when a scenario reports them
 SUMMARISED = (
@@ -105,7 +105,11 @@ def run_bench(
     with ProcessPoolExecutor(max_workers=max(1, jobs), mp_context=context) as pool:
         futures = [pool.submit(_run_one, *t) for t in tasks]
         for i, future in enumerate(futures):
-            results[i] = {"run": i, "overrides": list(plan[i]), **future.result()}
+            try:
+                outcome = future.result()
+            except SagError as exc:  # a failed simulation is an outcome, not the bench's end
+                outcome = {"error": f"{type(exc).__name__}: {exc}"}
+            results[i] = {"run": i, "overrides": list(plan[i]), **outcome}
             if report is not None:
                 report(i, results[i])
     summary = {"scenario": scenario, "runs": results, "stats": summarise(results)}
@@ -116,7 +120,7 @@ def run_bench(
 
 
 def summarise(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
-    """Success and fall counts, and mean/std/min/max of every summarised metric."""
+    """Success, fall and error counts, and mean/std/min/max of every summarised metric."""
     n = len(results)
     successes = sum(1 for r in results if r.get("success") is True)
     scored = any(r.get("success") is not None for r in results)  # None: the task has no goal
@@ -125,6 +129,7 @@ def summarise(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "success": successes if scored else None,
         "success_rate": successes / n if n and scored else None,
         "fell": sum(1 for r in results if r.get("fell") is True),
+        "errors": sum(1 for r in results if "error" in r),
     }
     for key in SUMMARISED:
         values = [float(r[key]) for r in results if isinstance(r.get(key), int | float)]

@@ -25,7 +25,16 @@ def load_recorded(run_dir: Path) -> tuple[Scenario, dict[str, Any], list[str]]:
         raise ConfigError(f"{run_dir}: not a run directory ({exc.filename} missing)") from None
     except json.JSONDecodeError as exc:
         raise ConfigError(f"{run_dir}: corrupt run file: {exc}") from None
+    if not isinstance(replay, dict) or not isinstance(replay.get("scenario"), dict):
+        raise ConfigError(f"{run_dir / 'replay.json'}: no 'scenario' table")
+    if not isinstance(metrics, dict) or "state_hash" not in metrics:
+        raise ConfigError(f"{run_dir / 'metrics.json'}: no 'state_hash'")
+    if metrics.get("interrupted"):
+        raise ConfigError(f"{run_dir}: the run was interrupted; only complete runs can replay")
     scenario = build(Scenario, replay["scenario"], str(run_dir / "replay.json"), "scenario")
+    if scenario.sim.realtime:
+        _log.warning("%s ran in realtime mode: its tree was not lockstep, the hash may differ",
+                     run_dir)  # fmt: skip
     now = replay_record(scenario, [])["versions"]
     for name, then in dict(replay.get("versions", {})).items():
         if now.get(name) != then:

@@ -70,3 +70,19 @@ def test_replay_of_a_non_run_directory_exits_2(tmp_path: Path) -> None:
 def test_console_script_is_installed(tmp_path: Path) -> None:
     done = subprocess.run(["sag", "run", "nope"], capture_output=True, text=True, check=False)
     assert done.returncode == 2 and "valid names" in done.stderr
+
+
+@pytest.mark.parametrize("replay", ["{}", "[]", '{"scenario": 3}'])
+def test_replay_of_a_malformed_replay_file_exits_2(tmp_path: Path, replay: str) -> None:
+    out = tmp_path / "run"
+    assert main(["run", "settle", *FAST, "--out", str(out), "--no-record"]) == 0
+    (out / "replay.json").write_text(replay)
+    assert main(["replay", str(out)]) == 2
+
+
+def test_replay_of_an_interrupted_run_exits_2(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    assert main(["run", "settle", *FAST, "--out", str(out), "--no-record"]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    (out / "metrics.json").write_text(json.dumps({**metrics, "interrupted": True}))
+    assert main(["replay", str(out)]) == 2

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
+from sag_app.control.trunk import rot_z, yaw_of
 from sag_app.errors import ConfigError
 from sag_app.robot.names import TRUNK_BODY
 from sag_app.scenario import ForceWindow
@@ -29,6 +30,7 @@ class ExternalForces(Handler):
         self._base = np.array([w.frame == "base" for w in self.windows], dtype=bool)
         self._trunk = _body_id(model, TRUNK_BODY)
         self.active = np.zeros(len(self.windows), dtype=bool)
+        self._applied = False  # a wrench is in xfrc_applied from the last tick
 
     def before_step(self, sim: Simulation) -> None:
         """Apply the wrenches whose window contains the current time."""
@@ -36,22 +38,20 @@ class ExternalForces(Handler):
             return
         t = sim.time
         self.active = (self._t0 <= t) & (t < self._t1)
+        any_active = bool(self.active.any())
+        if not (any_active or self._applied):
+            return  # nothing applied, nothing to clear
         xfrc = sim.data.xfrc_applied
         xfrc[self._bodies] = 0.0
-        if not self.active.any():
+        self._applied = any_active
+        if not any_active:
             return
         wrench = self._wrench.copy()
         if self._base.any():
-            rot = _yaw_rotation(sim.data.xmat[self._trunk])
+            rot = rot_z(yaw_of(sim.data.xmat[self._trunk].reshape(3, 3)))
             wrench[self._base, :3] = wrench[self._base, :3] @ rot.T
             wrench[self._base, 3:] = wrench[self._base, 3:] @ rot.T
         np.add.at(xfrc, self._bodies[self.active], wrench[self.active])
-
-
-def _yaw_rotation(xmat: np.ndarray) -> np.ndarray:
-    yaw = np.arctan2(xmat[3], xmat[0])
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def _body_id(model: mujoco.MjModel, name: str) -> int:

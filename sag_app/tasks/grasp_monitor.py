@@ -52,8 +52,10 @@ class GraspMonitor(Handler):
 
     def after_step(self, sim: Simulation) -> None:
         """Update the hold timer."""
-        if self.success_t is not None and self._end_after is not None:
-            sim.finished = sim.time >= self.success_t + self._end_after
+        end_after = self._end_after
+        if self.success_t is not None and end_after is not None:
+            if sim.time >= self.success_t + end_after:
+                sim.finished = True  # never cleared: another handler may have set it too
         z = float(sim.data.xpos[self._bottle][2])
         gripped = self._gripped(sim.data)
         if self.support_z is None or (not gripped and self._at_rest(sim.data)):
