@@ -102,7 +102,7 @@ def test_failure_is_counted_and_falls_back() -> None:
 
 
 def test_nan_wrench_falls_back_to_bounded_split() -> None:
-    qp = ForceQP(ForceQPParams())
+    qp = ForceQP(ForceQPParams(max_iter=1))  # the NaN cost fails however long it iterates
     f = qp.solve(np.full(6, np.nan), P_HOME, ALL)
     assert qp.failures == 1 and qp.cold_retries == 0  # nothing to retry with a NaN cost
     assert np.all(np.isfinite(f))

@@ -26,6 +26,7 @@ from sag_app.vision.ibvs import (  # noqa: E402
     WristLimits,
     WristReferenceIntegrator,
     camera_twist,
+    features,
     stacked_interaction_matrix,
     wrist_joint_rates,
 )
@@ -76,7 +77,7 @@ def run(scene_xml: Path, width: int, height: int, n: int) -> dict[str, float]:
     results["depth_m"] = det.depth
     results["err_axis_m"] = float(np.linalg.norm(det.p_w - data.mocap_pos[0]))
     R_cb, J = frame.R_wc, np.random.default_rng(0).normal(size=(6, 3))
-    e = np.array([det.x, det.y, R_cb[2, 0]])
+    e = features(det, R_cb)
     L = stacked_interaction_matrix(det.x, det.y, det.depth, R_cb)
     xi = camera_twist(e, L, 3.0)
     integ = WristReferenceIntegrator(WristLimits((-np.inf,) * 3, (np.inf,) * 3), np.zeros(3))

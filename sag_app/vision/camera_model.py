@@ -94,11 +94,6 @@ class Intrinsics:
             )
         return cls.from_fovy(float(model.cam_fovy[cam_id]), width, height)
 
-    @property
-    def K(self) -> FloatArray:
-        """Camera matrix (3, 3)."""
-        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
-
     def pixel_to_normalised(self, u: float, v: float) -> tuple[float, float]:
         """Pixel ``(u, v)`` [px] → normalised image coordinates ``(x, y)`` [-]."""
         return (u - self.cx) / self.fx, (v - self.cy) / self.fy

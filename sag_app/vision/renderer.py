@@ -69,6 +69,13 @@ class EyeInHandRenderer:
             )
         self._model = model
         self._cam_id = camera_id(model, camera_name)
+        extent = model.stat.extent
+        near = np.float32(model.vis.map.znear * extent)
+        far = np.float32(model.vis.map.zfar * extent)
+        # glFrustum's coefficients in float32 (as GL computes them), mapped to reversed Z
+        c = np.float32(-0.5) * (-(far + near) / (far - near)) - np.float32(0.5)
+        d = np.float32(-0.5) * (-(np.float32(2) * far * near) / (far - near))
+        self._depth_c, self._depth_d = np.float64(c), np.float64(d)
         self.intrinsics = Intrinsics.from_mujoco(model, camera_name, width, height)
         self._rect = mujoco.MjrRect(0, 0, width, height)
         self._camera = mujoco.MjvCamera()
@@ -135,14 +142,8 @@ class EyeInHandRenderer:
 
     def _metric_depth(self) -> NDArray[np.float32]:
         """Reversed-Z window depth in [0, 1] → z-distance [m], flipped to row 0 at the top."""
-        extent = self._model.stat.extent
-        near = np.float32(self._model.vis.map.znear * extent)
-        far = np.float32(self._model.vis.map.zfar * extent)
-        # glFrustum's coefficients in float32 (as GL computes them), mapped to reversed Z
-        c = np.float32(-0.5) * (-(far + near) / (far - near)) - np.float32(0.5)
-        d = np.float32(-0.5) * (-(np.float32(2) * far * near) / (far - near))
-        np.add(self._depth_raw, np.float64(c), out=self._depth_64)
-        np.divide(np.float64(d), self._depth_64, out=self._depth_64)
+        np.add(self._depth_raw, self._depth_c, out=self._depth_64)
+        np.divide(self._depth_d, self._depth_64, out=self._depth_64)
         return self._depth_64[::-1].astype(np.float32)
 
     def close(self) -> None:
