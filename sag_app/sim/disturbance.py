@@ -7,7 +7,6 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from sag_app.control.trunk import rot_z, yaw_of
 from sag_app.errors import ConfigError
 from sag_app.robot.names import TRUNK_BODY
 from sag_app.scenario import ForceWindow
@@ -48,10 +47,22 @@ class ExternalForces(Handler):
             return
         wrench = self._wrench.copy()
         if self._base.any():
-            rot = rot_z(yaw_of(sim.data.xmat[self._trunk].reshape(3, 3)))
+            rot = _yaw_rotation(sim.data.xmat[self._trunk])
             wrench[self._base, :3] = wrench[self._base, :3] @ rot.T
             wrench[self._base, 3:] = wrench[self._base, 3:] @ rot.T
         np.add.at(xfrc, self._bodies[self.active], wrench[self.active])
+
+
+def _yaw_rotation(xmat: np.ndarray) -> np.ndarray:
+    """The trunk's heading as a rotation about z, from its flat ``xmat`` (9,).
+
+    Not ``control.trunk.rot_z(yaw_of(...))``: that uses ``math.atan2``, which differs from
+    ``np.arctan2`` in the last bit for ~7 % of arguments (measured), and the shipped scenarios'
+    trajectories (state hashes) were recorded with this one.
+    """
+    yaw = np.arctan2(xmat[3], xmat[0])
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def _body_id(model: mujoco.MjModel, name: str) -> int:
