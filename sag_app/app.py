@@ -124,15 +124,22 @@ def _has_people(scenario: Scenario) -> bool:
 
 
 def run_scenario(scenario: Scenario, options: RunOptions) -> dict[str, Any]:
-    """Run a scenario to the end (or Ctrl-C) and write ``metrics.json`` and ``replay.json``."""
+    """Run a scenario to the end (or Ctrl-C) and write ``metrics.json`` and ``replay.json``.
+
+    Outputs of an earlier run in the same directory are removed first, so a run that fails
+    leaves no stale pair behind for ``sag replay`` to trust; ``metrics.json`` (with the hash)
+    is written last.
+    """
+    for stale in ("metrics.json", "replay.json"):
+        (options.out_dir / stale).unlink(missing_ok=True)
     run = assemble(scenario, options)
     timing = SimRunner(run.sim, scenario.sim.duration_s, realtime=scenario.sim.realtime).run(
         options.progress
     )
     metrics = collect_metrics(run, timing)
     options.out_dir.mkdir(parents=True, exist_ok=True)
-    write_json(options.out_dir / "metrics.json", metrics)
     write_json(options.out_dir / "replay.json", replay_record(scenario, options.overrides))
+    write_json(options.out_dir / "metrics.json", metrics)
     return metrics
 
 

@@ -86,3 +86,11 @@ def test_replay_of_an_interrupted_run_exits_2(tmp_path: Path) -> None:
     metrics = json.loads((out / "metrics.json").read_text())
     (out / "metrics.json").write_text(json.dumps({**metrics, "interrupted": True}))
     assert main(["replay", str(out)]) == 2
+
+
+def test_a_failed_run_leaves_no_stale_outputs(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    assert main(["run", "settle", *FAST, "--out", str(out), "--no-record"]) == 0
+    bad = ["--set", "disturbances=[{body='no_such_body'}]"]
+    assert main(["run", "settle", *FAST, *bad, "--out", str(out), "--no-record"]) == 2
+    assert not (out / "metrics.json").exists() and not (out / "replay.json").exists()
