@@ -4,8 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 from sag_app.app import RunOptions, run_scenario
 from sag_app.scenario import load_scenario
+
+pytestmark = pytest.mark.slow  # full closed-loop scenarios: deselect with -m 'not slow'
 
 
 def test_lost_object_is_searched_again_and_grasped_on_its_new_stool(tmp_path: Path) -> None:

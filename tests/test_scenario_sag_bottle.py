@@ -12,6 +12,8 @@ import pytest
 from sag_app.app import RunOptions, run_scenario
 from sag_app.scenario import load_scenario
 
+pytestmark = pytest.mark.slow  # full closed-loop scenarios: deselect with -m 'not slow'
+
 GOLDEN = Path(__file__).parent / "data" / "golden" / "sag_bottle.json"
 
 

@@ -11,6 +11,8 @@ from sag_app.app import RunOptions, run_scenario
 from sag_app.scenario import load_scenario
 from sag_app.tasks.servo import push_metrics
 
+pytestmark = pytest.mark.slow  # full closed-loop scenarios: deselect with -m 'not slow'
+
 
 def test_push_metrics_recovery_and_displacement() -> None:
     t = np.arange(0.0, 10.0, 0.1)

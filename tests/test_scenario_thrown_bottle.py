@@ -5,8 +5,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 from sag_app.app import RunOptions, run_scenario
 from sag_app.scenario import load_scenario
+
+pytestmark = pytest.mark.slow  # full closed-loop scenarios: deselect with -m 'not slow'
 
 
 def test_thrown_bottle_is_tracked_in_flight_and_taken_from_the_hand(tmp_path: Path) -> None:

@@ -13,6 +13,8 @@ import pytest
 from sag_app.app import RunOptions, run_scenario
 from sag_app.scenario import load_scenario
 
+pytestmark = pytest.mark.slow  # full closed-loop scenarios: deselect with -m 'not slow'
+
 
 def _run(name: str, tmp_path: Path) -> dict[str, object]:
     return run_scenario(load_scenario(name), RunOptions(tmp_path, record=False))
