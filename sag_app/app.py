@@ -99,11 +99,15 @@ def assemble(scenario: Scenario, options: RunOptions) -> Run:
     robot = load_robot(model)
     data = initial_data(model, robot, scenario)
     refs = References()
-    camera = CameraSensor(scenario.camera) if scenario.camera.enabled else None
+    recording = options.record and scenario.record.enabled
+    camera = None
+    if scenario.camera.enabled:  # images come back only for the frames the recorder logs
+        every = max(1, round(scenario.camera.rate_hz / scenario.record.camera_rate_hz))
+        camera = CameraSensor(scenario.camera, images_every=every if recording else 0)
     rng = np.random.default_rng([scenario.seed, 1])
     people = People(model, scenario.world, robot) if _has_people(scenario) else None
     recorder = None
-    if options.record and scenario.record.enabled:
+    if recording:
         recorder = RerunRecorder(
             options.out_dir / "run.rrd", scenario.record, camera, scenario.name
         )

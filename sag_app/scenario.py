@@ -46,14 +46,31 @@ class SimParams:
             raise ConfigError("tree_period_s must be an integer multiple of timestep_s")
 
 
+class VisionWorkerKind(enum.Enum):
+    """Where camera frames are rendered and detected."""
+
+    PROCESS = "process"  # a worker process: another core (the default)
+    INLINE = "inline"  # the sim thread itself (same results, no second core)
+
+
 @dataclass(frozen=True)
 class CameraParams:
-    """Eye-in-hand RGB-D rendering."""
+    """Eye-in-hand RGB-D rendering and detection.
+
+    Frame k is rendered from the state at ``t_k`` and its detection reaches the controller and
+    the tree at ``t_k + latency_frames / rate_hz`` (a D435i colour pipeline delivers about one
+    frame period late); the sim waits for it if the worker is slower, so results never depend
+    on the machine's speed.
+    """
 
     enabled: bool = param(True)
     rate_hz: float = param(30.0, lo=1.0, hi=120.0, doc="render rate [Hz]")
     width: int = param(640, lo=32, hi=1920, doc="[px]")
     height: int = param(480, lo=24, hi=1080, doc="[px]")
+    latency_frames: float = param(
+        1.0, lo=0.0, hi=10.0, doc="detection delivery latency [frame periods]"
+    )
+    worker: VisionWorkerKind = param(VisionWorkerKind.PROCESS)
 
 
 @dataclass(frozen=True)

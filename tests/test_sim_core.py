@@ -52,7 +52,10 @@ def test_posture_springs_hold_and_damping_alone_falls(tmp_path: Path) -> None:
 
 
 def test_camera_frame_is_rgbd_with_intrinsics(tmp_path: Path) -> None:
-    run = assemble(load_scenario("settle", ["camera.rate_hz=30"]), RunOptions(tmp_path, False))
+    overrides = ["camera.rate_hz=30", "camera.latency_frames=0"]  # published when rendered
+    run = assemble(load_scenario("settle", overrides), RunOptions(tmp_path, False))
+    assert run.camera is not None
+    run.camera.images_every = 1  # what a recording asks for
     run.sim.open()
     try:
         for _ in range(34):

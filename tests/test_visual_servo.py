@@ -2,12 +2,15 @@
 
 The blue bottle stands on a stool ≈ 1 m ahead of the camera and 0.15 m to the left, so it
 starts off-centre (‖(x, y)‖ ≈ 0.21). The feature error must decay roughly exponentially at a
-rate near λ = 3 and converge to ‖(x, y)‖ < 0.02.
+rate near λ = 3 and converge to ‖(x, y)‖ < 0.02, with the detections delivered one frame late
+(the camera's default latency). The servo is a layer of the whole-body controller: it reads the
+camera handler's published detections, never ``MjData``.
 """
 
 from __future__ import annotations
 
 import logging
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -18,9 +21,14 @@ from sag_app.control.arm_params import ArmMode, ArmParams, IbvsLaw, IbvsParams
 from sag_app.control.references import References, WristMode
 from sag_app.control.visual_servo import VisualServo
 from sag_app.control.whole_body import LegPostureHold, WholeBodyController
-from sag_app.robot.dynamics import RobotDynamics
 from sag_app.robot.model import RobotModel, load_robot
-from sag_app.scenario import BottleParams, CameraParams, StoolParams, WorldParams
+from sag_app.scenario import (
+    BottleParams,
+    CameraParams,
+    StoolParams,
+    VisionWorkerKind,
+    WorldParams,
+)
 from sag_app.sim.camera import CameraSensor
 from sag_app.sim.loop import Simulation
 from sag_app.sim.world import build_world
@@ -46,17 +54,21 @@ def scene() -> tuple[mujoco.MjModel, RobotModel]:
 
 
 def make_sim(
-    scene: tuple[mujoco.MjModel, RobotModel], params: ArmParams
-) -> tuple[Simulation, VisualServo]:
+    scene: tuple[mujoco.MjModel, RobotModel],
+    params: ArmParams,
+    mode: WristMode = WristMode.IBVS,
+    camera_params: CameraParams | None = None,
+) -> tuple[Simulation, VisualServo, CameraSensor]:
     model, robot = scene
     data = mujoco.MjData(model)
     robot.set_home(data)
     arm = ArmController(robot, params)
-    wbc = WholeBodyController(robot, arm, LegPostureHold(robot))
-    refs = References(arm=home_arm_reference(robot))
-    camera = CameraSensor(CameraParams(width=320, height=240))
-    servo = VisualServo(robot, params.ibvs, camera, params.mode, arm.joint_target, dynamics=wbc.dyn)
-    return Simulation(model, data, robot, wbc, refs, [camera, servo]), servo
+    cam = camera_params or CameraParams(width=320, height=240, worker=VisionWorkerKind.INLINE)
+    camera = CameraSensor(cam)
+    servo = VisualServo(robot, params.ibvs, params.mode, frame_period_s=camera.period_s, dt=0.001)
+    wbc = WholeBodyController(robot, arm, LegPostureHold(robot), servo=servo, detections=camera)
+    refs = References(arm=replace(home_arm_reference(robot), wrist_mode=mode))
+    return Simulation(model, data, robot, wbc, refs, [camera]), servo, camera
 
 
 def run(sim: Simulation, seconds: float) -> None:
@@ -89,7 +101,7 @@ CASES = {
 
 @pytest.mark.parametrize("case", list(CASES))
 def test_features_decay_near_lambda_and_converge(scene, case: str) -> None:
-    sim, servo = make_sim(scene, CASES[case])
+    sim, servo, _ = make_sim(scene, CASES[case])
     run(sim, 2.5)
     assert all(s.visible for s in servo.samples)
     rate, e0 = decay_rate(servo)
@@ -107,55 +119,77 @@ def test_features_decay_near_lambda_and_converge(scene, case: str) -> None:
     assert e0 > 0.15  # really started off-centre
     assert 0.6 * LAM < rate < 1.4 * LAM
     assert tail.max() < 0.02
-    if CASES[case].mode is ArmMode.DECOUPLED:
-        assert sim.refs.arm.wrist_mode is WristMode.IBVS
 
 
 def test_lost_target_holds_the_reference() -> None:
-    """No blob: not visible, zero rate, q_wr_d stays where the servo started."""
-    sim, servo = make_sim(world(bottle=False), ArmParams())
+    """No blob: not visible, zero rate, the wrist target stays where the servo started."""
+    sim, servo, _ = make_sim(world(bottle=False), ArmParams())
     ix = sim.robot.index
-    q0 = sim.state.q[ix.arm_q[4:]].copy()
+    q0 = sim.state.q[ix.wrist_q].copy()
     run(sim, 0.2)
     assert servo.samples and not any(s.visible for s in servo.samples)
     assert servo.in_fov_fraction() == 0.0
     assert np.all(np.isnan(servo.last_features))
-    assert sim.refs.arm.q_wr_d == pytest.approx(q0, abs=1e-3)
-    assert sim.refs.arm.qd_wr_d == pytest.approx(np.zeros(3))
+    assert servo.integrator.q_d == pytest.approx(q0, abs=1e-3)
+    assert servo.integrator.qdot_d == pytest.approx(np.zeros(3))
 
 
-def test_servo_is_deterministic_in_lockstep(scene) -> None:
+def test_servo_is_deterministic_and_the_process_worker_gives_the_inline_results(scene) -> None:
     results = []
-    for _ in range(2):
-        sim, servo = make_sim(scene, ArmParams())
+    for worker in (VisionWorkerKind.INLINE, VisionWorkerKind.INLINE, VisionWorkerKind.PROCESS):
+        cam = CameraParams(width=320, height=240, worker=worker)
+        sim, servo, _ = make_sim(scene, ArmParams(), camera_params=cam)
         run(sim, 0.3)
         results.append((np.array([s.e for s in servo.samples]), sim.data.qpos.copy()))
-    assert np.array_equal(results[0][0], results[1][0])
-    assert np.array_equal(results[0][1], results[1][1])
+    for e, qpos in results[1:]:
+        assert np.array_equal(results[0][0], e)
+        assert np.array_equal(results[0][1], qpos)
 
 
-def test_compensation_with_shared_or_own_kinematics_agree(scene) -> None:
-    """The 1 kHz compensation gives the same rates from the controller's terms or its own."""
-    sim, servo = make_sim(scene, ArmParams(ibvs=IbvsParams(compensate_camera_motion=True)))
+def test_detections_arrive_one_frame_late(scene) -> None:
+    """Frame k (rendered at t_k) reaches the controller at t_k + one frame period."""
+    sim, servo, camera = make_sim(scene, ArmParams())
+    sim.open()
+    try:
+        published = []
+        for _ in range(120):
+            sim.step()
+            det = camera.latest_detection
+            if det is not None and (not published or published[-1][1] != det.t):
+                published.append((sim.time, det.t))
+    finally:
+        sim.close()
+    assert [round(t, 3) for t, _ in published] == [0.066, 0.099]
+    assert [round(t, 3) for _, t in published] == [0.033, 0.066]
+
+
+def test_hold_mode_detects_but_does_not_servo(scene) -> None:
+    """Outside IBVS and LOOK the layer returns no target (eq. 8 holds q_wr_d) yet still
+    processes every detection; entering IBVS restarts from the measured joints."""
+    sim, servo, _ = make_sim(scene, ArmParams(), mode=WristMode.HOLD)
     run(sim, 0.2)
-    sim.state = sim.reader.read(sim.data, sim.command)  # both paths at the same state
-    assert isinstance(sim.controller, WholeBodyController)
-    sim.controller.dyn.update(sim.state.q, sim.state.v)
-    shared = servo._compensation(sim).copy()
-    servo.dynamics = RobotDynamics(sim.robot)  # kinematics of its own, at the same state
-    servo.dynamics.update(sim.state.q, sim.state.v)
-    own = servo._compensation(sim)
-    assert np.linalg.norm(shared) > 1e-4  # the robot moves: something to compensate
-    assert own == pytest.approx(shared, rel=1e-9, abs=1e-12)
+    assert servo.samples and all(s.visible for s in servo.samples)
+    assert all(not s.qdot.any() for s in servo.samples)  # nothing commanded
+    q_home = sim.robot.q_home[sim.robot.index.wrist_q]
+    assert sim.state.q[sim.robot.index.wrist_q] == pytest.approx(q_home, abs=0.02)
 
 
-def test_inactive_servo_detects_but_leaves_the_references(scene) -> None:
-    sim, servo = make_sim(scene, ArmParams())
-    servo.deactivate()
-    before = sim.refs.arm
-    run(sim, 0.1)
-    assert servo.samples and servo.last_detection is not None and servo.last_detection.visible
-    assert sim.refs.arm is before  # untouched
-    servo.activate()
-    sim.step()
-    assert sim.refs.arm.wrist_mode is WristMode.IBVS
+def test_look_mode_points_the_camera_at_a_world_point(scene) -> None:
+    """LOOK: the look-at law turns the camera to a point 40° to the left, upright (the error
+    starts at the 0.8 bound; afterwards the soft Shelbow's sway stays in it, a few 0.01)."""
+    sim, servo, _ = make_sim(world(bottle=False), ArmParams(), mode=WristMode.LOOK)
+    sim.refs.arm = replace(sim.refs.arm, look_w=np.array([1.5, 1.3, 0.5]))
+    errors = []
+    sim.open()
+    try:
+        for k in range(3000):
+            sim.step()
+            errors.append(servo.look_error.copy())
+    finally:
+        sim.close()
+    e = np.array(errors)
+    assert np.linalg.norm(e[20, :2]) > 0.7  # far off at the start
+    late = e[1500:]
+    assert np.linalg.norm(late[:, :2], axis=1).max() < 0.08
+    assert np.abs(late[:, 2]).max() < 0.05  # the roll feature (camera upright)
+    assert np.linalg.norm(late[:, :2], axis=1).mean() < 0.05

@@ -3,9 +3,10 @@
 * ``DECOUPLED`` (paper Sec. II-D): J1-J4 from :class:`ShelbowController` (eq. 6), J5-J7 from
   :class:`WristController` (eqs. 7, 8).
 * ``COUPLED`` (the conventional approach, issue 4 item 6): stiff joint impedance
-  ``τ = K_p (q_d − q) + K_d (q̇_d − q̇) + h`` on all seven joints, tracking a 7-joint
-  :class:`ArmJointTarget` that the visual servo integrates from IBVS on all 7 joints. Before
-  the servo writes one, the target holds the configuration measured at the first tick.
+  ``τ = K_p (q_d − q) + K_d (q̇_d − q̇) + h`` on all seven joints, tracking the 7-joint target
+  that the visual-servo layer integrates from IBVS on all 7 joints. Without one (before the
+  servo runs, or outside the servoed modes) it holds the last target, at first the
+  configuration measured at the first tick.
 
 Torques are clipped to 39 N m (J1-J4) and 9 N m (J5-J7) (``ArmParams``).
 """
@@ -19,13 +20,15 @@ from numpy.typing import NDArray
 
 from sag_app.control.arm_params import ArmMode, ArmParams
 from sag_app.control.horizontal_frame import HorizontalFrame
+from sag_app.control.inputs import ControlInput
 from sag_app.control.references import ArmReference
 from sag_app.control.shelbow import ShelbowController
+from sag_app.control.visual_servo import JointTarget
 from sag_app.control.wrist import WristController
 from sag_app.robot.dynamics import RobotDynamics
 from sag_app.robot.model import RobotModel
 
-__all__ = ["ArmController", "ArmJointTarget", "home_arm_reference"]
+__all__ = ["ArmController", "home_arm_reference"]
 
 FloatArray = NDArray[np.float64]
 
@@ -46,25 +49,6 @@ def home_arm_reference(robot: RobotModel) -> ArmReference:
     )
 
 
-class ArmJointTarget:
-    """Joint position/rate targets of all 7 arm joints (coupled mode), written by the servo.
-
-    Attributes:
-        q_d: (7,) [rad]; qd_d: (7,) [rad/s]; valid: False until the first write.
-    """
-
-    def __init__(self) -> None:
-        self.q_d = np.zeros(7)
-        self.qd_d = np.zeros(7)
-        self.valid = False
-
-    def set(self, q_d: FloatArray, qd_d: FloatArray) -> None:
-        """Copy new targets in."""
-        np.copyto(self.q_d, q_d)
-        np.copyto(self.qd_d, qd_d)
-        self.valid = True
-
-
 class ArmController:
     """J1-J7 torques [N m] (7,) for the arm reference, clipped to the torque limits.
 
@@ -74,7 +58,6 @@ class ArmController:
 
     Attributes:
         shelbow, wrist: the two layers (their last-call attributes feed logging).
-        joint_target: the coupled-mode target (hand it to the visual servo).
         tau: the last torques (7,), after clipping.
     """
 
@@ -83,7 +66,9 @@ class ArmController:
         self.params = params
         self.shelbow = ShelbowController(robot, params.shelbow)
         self.wrist = WristController(robot, params.wrist)
-        self.joint_target = ArmJointTarget()
+        self._q_hold = np.zeros(7)  # coupled: the last 7-joint target
+        self._qd_hold = np.zeros(7)
+        self._hold_valid = False
         self.tau = np.zeros(7)
         self._q = np.asarray(ix.arm_q)
         self._v = np.asarray(ix.arm_v)
@@ -100,27 +85,27 @@ class ArmController:
 
     def compute(
         self,
-        q: FloatArray,
-        v: FloatArray,
-        dyn: RobotDynamics,
-        hf: HorizontalFrame,
+        inp: ControlInput,
         ref: ArmReference,
+        servo: JointTarget | None = None,
         out: FloatArray | None = None,
     ) -> FloatArray:
         """Arm torques (7,) [N m].
 
         Args:
-            q: configuration (nq,); v: velocity (nv,) (pinocchio conventions).
-            dyn: dynamics updated at ``(q, v)``; hf: Horizontal Frame updated from ``dyn``.
+            inp: this tick's state, dynamics and Horizontal Frame.
             ref: the arm reference.
+            servo: the visual-servo layer's joint target (wrist joints, or all 7 when coupled)
+                in the servoed wrist modes (IBVS, LOOK), else None.
             out: optional (7,) output (defaults to :attr:`tau`).
         """
         tau = self.tau if out is None else out
+        q, v, dyn, hf = inp.q, inp.v, inp.dyn, inp.hf
         if self.params.mode is ArmMode.COUPLED:
-            self._coupled(q, v, dyn, tau)
+            self._coupled(q, v, dyn, servo, tau)
             self._measure_wr(v, hf)
         else:
-            self.wrist.compute(q, v, dyn, hf, ref, tau[4:])  # first: REACH plans its motion
+            self.wrist.compute(inp, ref, servo, tau[4:])  # first: REACH plans its motion
             reach = self.wrist.reach
             if reach is None:
                 self.shelbow.compute(q, v, dyn, hf, ref, tau[:4])
@@ -148,10 +133,23 @@ class ArmController:
         np.copyto(self.shelbow.x_h, hf.position(frame))
         np.matmul(hf.jacobian(frame)[:3], v, out=self.shelbow.xd_h)
 
-    def _coupled(self, q: FloatArray, v: FloatArray, dyn: RobotDynamics, out: FloatArray) -> None:
+    def _coupled(
+        self,
+        q: FloatArray,
+        v: FloatArray,
+        dyn: RobotDynamics,
+        servo: JointTarget | None,
+        out: FloatArray,
+    ) -> None:
         """Stiff joint impedance on all 7 joints + h (the conventional baseline)."""
-        target = self.joint_target
-        if not target.valid:
-            target.set(q[self._q], np.zeros(7))
-        out[:] = self._kp_c * (target.q_d - q[self._q]) + self._kd_c * (target.qd_d - v[self._v])
+        if servo is not None:
+            np.copyto(self._q_hold, servo.q_d)
+            np.copyto(self._qd_hold, servo.qd_d)
+        elif not self._hold_valid:
+            np.copyto(self._q_hold, q[self._q])
+        else:
+            self._qd_hold.fill(0.0)
+        self._hold_valid = True
+        q_err, qd_err = self._q_hold - q[self._q], self._qd_hold - v[self._v]
+        out[:] = self._kp_c * q_err + self._kd_c * qd_err
         out += dyn.h[self._v]

@@ -33,6 +33,7 @@ class WristMode(enum.Enum):
     HOLD = "hold"  # joint impedance (eq. 8) on a fixed q_wr_d
     CARTESIAN = "cartesian"  # end-effector Cartesian impedance (eq. 7), used while searching
     IBVS = "ibvs"  # joint impedance (eq. 8) on the IBVS-integrated references (eq. 13)
+    LOOK = "look"  # joint impedance (eq. 8) on a look-at servo's references (searching)
     REACH = "reach"  # open-loop reach to a grasp pose (vision off)
 
 
@@ -74,6 +75,10 @@ class ArmReference:
         f_wr_h: feed-forward force at WR in the Horizontal Frame [N] (3,), added to the
             Shelbow's spring (eq. 6): e.g. the weight of a carried object, which the soft
             50 N/m spring alone would let sag by ~0.1 m.
+        look_w: the world point the camera looks at in LOOK mode [m] (3,).
+
+    In IBVS and LOOK mode the wrist joint references are the visual-servo layer's (integrated
+    from the camera's detections, or from the look-at law); ``q_wr_d`` is then not read.
     """
 
     p_wr_h: FloatArray = field(default_factory=lambda: _vec3(0.55, 0.0, 0.75))
@@ -84,6 +89,7 @@ class ArmReference:
     q_wr_d: FloatArray = field(default_factory=_vec3)
     qd_wr_d: FloatArray = field(default_factory=_vec3)
     f_wr_h: FloatArray = field(default_factory=_vec3)
+    look_w: FloatArray = field(default_factory=_vec3)
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,9 @@
 Per tick: update the rigid-body terms once (:class:`RobotDynamics`) and the Horizontal Frame,
 then ask each layer for its part of the command vector (layout of ``names.CMD_*``): leg torques
 from the injected leg layer (the locomotion controller, or :class:`LegPostureHold` in tests),
-arm torques from :class:`ArmController`, finger targets from :class:`GripperController`.
+wrist joint targets from the :class:`VisualServo` layer (in the servoed wrist modes, from the
+latest camera detection), arm torques from :class:`ArmController`, finger targets from
+:class:`GripperController`. Layers return their commands; none writes another's attributes.
 """
 
 from __future__ import annotations
@@ -17,7 +19,9 @@ from numpy.typing import NDArray
 from sag_app.control.arm import ArmController
 from sag_app.control.gripper import GripperController
 from sag_app.control.horizontal_frame import HorizontalFrame
+from sag_app.control.inputs import ControlInput
 from sag_app.control.references import BaseReference, References
+from sag_app.control.visual_servo import DetectionSource, VisualServo
 from sag_app.robot.dynamics import RobotDynamics
 from sag_app.robot.model import RobotModel
 from sag_app.robot.names import CMD_ARM, CMD_GRIPPER, CMD_LEGS, N_COMMANDS
@@ -95,6 +99,8 @@ class WholeBodyController:
         arm: the arm controller.
         legs: the leg layer (e.g. ``LocomotionController(robot, params)``).
         gripper: the gripper controller (default: built from ``robot``).
+        servo: the visual-servo layer (None: the servoed wrist modes hold ``q_wr_d``).
+        detections: where the servo reads the camera's latest detection.
 
     Attributes:
         dyn: the rigid-body terms of the last tick (shared with every layer).
@@ -108,11 +114,15 @@ class WholeBodyController:
         arm: ArmController,
         legs: LegLayer,
         gripper: GripperController | None = None,
+        servo: VisualServo | None = None,
+        detections: DetectionSource | None = None,
     ) -> None:
         self.robot = robot
         self.arm = arm
         self.legs = legs
         self.gripper = gripper or GripperController(robot)
+        self.servo = servo
+        self.detections = detections
         self.dyn = RobotDynamics(robot)
         self.hf = HorizontalFrame(robot.pin.nv)
         self._cmd = np.zeros(N_COMMANDS)
@@ -129,9 +139,15 @@ class WholeBodyController:
         start = time.perf_counter()
         self.dyn.update(state.q, state.v)
         self.hf.update(self.dyn)
+        inp = ControlInput(state, self.dyn, self.hf)
         legs = self.legs.compute(state, self.dyn, refs.base, self._leg_tau)
         self._cmd[self._legs] = legs
-        self.arm.compute(state.q, state.v, self.dyn, self.hf, refs.arm, self._cmd[self._arm])
+        arm_ref = refs.arm  # one read: a consistent reference for the whole tick
+        target = None
+        if self.servo is not None:
+            det = None if self.detections is None else self.detections.latest_detection
+            target = self.servo.compute(inp, arm_ref, det)
+        self.arm.compute(inp, arm_ref, target, self._cmd[self._arm])
         self.gripper.compute(refs.gripper, self._cmd[self._grip])
         self.cost_s = time.perf_counter() - start
         self.cost_total_s += self.cost_s

@@ -2,7 +2,8 @@
 
 ::
 
-    HOLD, IBVS: τ_wr = K_pj (q_d − q_wr) + K_dj (q̇_d − q̇_wr) + h_wr                  (eq. 8)
+    HOLD:       τ_wr = K_pj (q_d − q_wr) + K_dj (q̇_d − q̇_wr) + h_wr                  (eq. 8)
+    IBVS, LOOK: eq. 8 on the visual-servo layer's targets (eq. 13, or the look-at law)
     CARTESIAN:  τ_wr = J_wrᵀ [K_pc (x_e^d − x_e) + K_dc (ẋ_e^d − ẋ_e)] + h_wr + N τ_0  (eq. 7)
     REACH:      eq. 8 along a smooth path to joint targets solved once (:class:`ReachMotion`)
 
@@ -22,8 +23,9 @@ from numpy.typing import NDArray
 
 from sag_app.control.arm_params import WristParams
 from sag_app.control.horizontal_frame import HorizontalFrame
+from sag_app.control.inputs import ControlInput
 from sag_app.control.references import ArmReference, WristMode
-from sag_app.robot.dynamics import RobotDynamics
+from sag_app.control.visual_servo import JointTarget
 from sag_app.robot.model import RobotModel
 
 __all__ = ["ReachMotion", "WristController", "solve_reach"]
@@ -101,14 +103,21 @@ class WristController:
 
     def compute(
         self,
-        q: FloatArray,
-        v: FloatArray,
-        dyn: RobotDynamics,
-        hf: HorizontalFrame,
+        inp: ControlInput,
         ref: ArmReference,
+        servo: JointTarget | None,
         out: FloatArray,
     ) -> FloatArray:
-        """Write τ_wr (3,) [N m] into ``out`` (same arguments as the Shelbow's ``compute``)."""
+        """Write τ_wr (3,) [N m] into ``out``.
+
+        Args:
+            inp: this tick's state, dynamics and Horizontal Frame.
+            ref: the arm reference (its wrist mode selects the law).
+            servo: the visual-servo layer's wrist target in IBVS / LOOK mode (without one,
+                those modes hold ``ref.q_wr_d``).
+            out: (3,) output.
+        """
+        q, v, dyn, hf = inp.q, inp.v, inp.dyn, inp.hf
         mode = ref.wrist_mode
         if mode is not WristMode.REACH:
             self.reach = None
@@ -120,7 +129,9 @@ class WristController:
             self.reach.advance()
             self._reach_wr_point(q, hf, self.reach)
             self._joint(q, v, self.reach.q_d[4:], self.reach.qd_d[4:], out)
-        else:  # HOLD, IBVS
+        elif servo is not None:  # IBVS, LOOK
+            self._joint(q, v, servo.q_d, servo.qd_d, out)
+        else:  # HOLD
             self._joint(q, v, ref.q_wr_d, ref.qd_wr_d, out)
         out += dyn.h[self._v]
         return out

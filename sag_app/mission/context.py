@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -45,11 +44,9 @@ class MissionContext:
     Attributes:
         params: mission parameters.
         arm: arm geometry.
-        tracker: the object estimate (fed by the visual servo at the camera rate).
+        tracker: the object estimate (fed with the camera's detections at every tree tick).
         state: the latest robot snapshot.
         p_wr_h, p_ee_h: measured wrist point and end-effector in H [m] (3,).
-        servo_switch: turns the visual servo on/off (set by the task).
-        look_switch: sets / clears the look-at target of the search (set by the task).
         camera_yaw: heading of the camera's optical axis in the world [rad] (the "heading of the
             end-effector" that the base follows while walking, paper Sec. III-B).
     """
@@ -61,8 +58,6 @@ class MissionContext:
     camera_yaw: float = 0.0
     p_wr_h: FloatArray = field(default_factory=lambda: np.zeros(3))
     p_ee_h: FloatArray = field(default_factory=lambda: np.zeros(3))
-    servo_switch: Callable[[bool], None] = lambda on: None
-    look_switch: Callable[[FloatArray | None], None] = lambda target_w: None
     _wr_cmd: FloatArray | None = None
     _wr_t: float | None = None
 
@@ -88,14 +83,6 @@ class MissionContext:
     def reset_wr_shaper(self) -> None:
         """Restart the wrist-point shaping from the measured wrist point at the next call."""
         self._wr_cmd = None
-
-    def set_servo(self, on: bool) -> None:
-        """Switch the visual servo (IBVS references for the wrist) on or off."""
-        self.servo_switch(on)
-
-    def look_at(self, target_w: FloatArray | None) -> None:
-        """Point the camera at a world point with the look-at servo (None: stop it)."""
-        self.look_switch(target_w)
 
     def base_pitch(self) -> float:
         """Measured base pitch, positive nose down [rad] (BaseReference convention)."""

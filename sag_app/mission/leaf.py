@@ -79,12 +79,11 @@ class MissionLeaf(py_trees.behaviour.Behaviour):
         q_wr_d: FloatArray | None = None,
         speed: float | None = None,
         f_wr_h: FloatArray | None = None,
+        look_w: FloatArray | None = None,
     ) -> None:
-        """Wrist point and wrist law; in IBVS mode the wrist joint references are the visual
-        servo's (switched on here), in every other mode the servo is switched off and
+        """Wrist point and wrist law; in IBVS and LOOK mode the wrist joint references are the
+        visual-servo layer's (LOOK at ``look_w``, a world point), in every other mode
         ``q_wr_d`` (HOLD target, CARTESIAN null-space posture) may be given."""
-        self.ctx.set_servo(mode is WristMode.IBVS)
-        self.ctx.look_at(None)
         arm: ArmReference = self.owner.read(ReferencePart.ARM)
         changes: dict[str, typing.Any] = {"p_wr_h": self._wr_reference(p_wr_h, mode, speed)}
         changes["v_wr_h"] = np.zeros(3)
@@ -96,6 +95,8 @@ class MissionLeaf(py_trees.behaviour.Behaviour):
             changes["q_wr_d"] = np.array(q_wr_d, dtype=float)
             changes["qd_wr_d"] = np.zeros(3)
         changes["f_wr_h"] = np.zeros(3) if f_wr_h is None else np.array(f_wr_h, dtype=float)
+        if look_w is not None:
+            changes["look_w"] = np.array(look_w, dtype=float)
         self.owner.write(ReferencePart.ARM, dataclasses.replace(arm, **changes))
 
     def _wr_reference(self, p_wr_h: FloatArray, mode: WristMode, speed: float | None) -> FloatArray:
@@ -109,9 +110,9 @@ class MissionLeaf(py_trees.behaviour.Behaviour):
     def write_look(self, p_wr_h: FloatArray, look_h: FloatArray) -> None:
         """Wrist point ``p_wr_h`` and the camera pointed at ``look_h`` (both in H) by the
         look-at servo (wrist joint impedance, eq. 8)."""
-        self.write_arm(p_wr_h, WristMode.HOLD)
         p_base, yaw = self.ctx.base_pose()
-        self.ctx.look_at(h_to_world(np.asarray(look_h, dtype=float), p_base, yaw))
+        look_w = h_to_world(np.asarray(look_h, dtype=float), p_base, yaw)
+        self.write_arm(p_wr_h, WristMode.LOOK, look_w=look_w)
 
     def stand(self) -> None:
         """Stop walking, keep the gait (the gait scheduler stands at the end of a cycle)."""

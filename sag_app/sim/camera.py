@@ -1,51 +1,117 @@
-"""The eye-in-hand RGB-D camera as a sim handler: renders at its rate, keeps the latest frame."""
+"""The eye-in-hand RGB-D camera as a sim handler: it only publishes frames and detections.
+
+Every ``1 / rate_hz`` of sim time the handler copies the world's positions (a
+:class:`~sag_app.vision.worker.WorldSnapshot` at ``t_k``) and hands them to its vision worker,
+which renders and detects from a private ``MjData`` (the simulation's data is never touched, so
+no handler sees kinematics the camera computed). The detection is published at
+``t_k + latency``: from that tick on, :attr:`CameraSensor.latest_detection` is what the
+controller's visual-servo layer and the behaviour tree read. If the worker has not finished by
+then, the sim waits for it: the same scenario and seed give the same trajectory whatever the
+machine's speed, with the worker on its own core or inline.
+"""
 
 from __future__ import annotations
 
 import logging
+from collections import deque
 
-import mujoco
-
-from sag_app.robot.names import CAMERA
-from sag_app.scenario import CameraParams
+from sag_app.scenario import CameraParams, VisionWorkerKind
 from sag_app.sim.loop import Handler, Simulation
 from sag_app.vision.camera_model import RgbdFrame
-from sag_app.vision.renderer import EyeInHandRenderer
+from sag_app.vision.detector import Detection, DetectorConfig
+from sag_app.vision.worker import (
+    FrameResult,
+    InlineWorker,
+    ProcessWorker,
+    VisionWorker,
+    WorldSnapshot,
+)
 
 log = logging.getLogger(__name__)
 
 
 class CameraSensor(Handler):
-    """Renders the eye-in-hand camera every ``1 / rate_hz`` of sim time (shadows off).
+    """Renders and detects every ``1 / rate_hz``; publishes each result ``latency`` later.
 
-    The GL context is created in :meth:`open`, i.e. on the sim thread that renders. Kinematics
-    are brought up to date before rendering, so a frame's image and pose belong to ``frame.t``.
+    Args:
+        params: camera rate, size, latency and worker kind.
+        images_every: also bring back the images of every n-th frame (0: none), for the
+            recorder; detections come with every frame.
+        detector: detector thresholds (default: the blue target).
+
+    Attributes:
+        latest_detection: the last detection published (None before the first).
+        latest: the last frame published with its images (None before the first such frame).
+        n_frames: frames rendered so far.
+        render_s, detect_s: the worker's wall time rendering and detecting so far [s].
     """
 
-    def __init__(self, params: CameraParams) -> None:
+    def __init__(
+        self,
+        params: CameraParams,
+        images_every: int = 0,
+        detector: DetectorConfig | None = None,
+    ) -> None:
         self.params = params
+        self.images_every = images_every
+        self.latest_detection: Detection | None = None
         self.latest: RgbdFrame | None = None
         self.n_frames = 0
-        self._renderer: EyeInHandRenderer | None = None
+        self.render_s = 0.0
+        self.detect_s = 0.0
+        self._detector = detector
+        self._worker: VisionWorker | None = None
         self._period_ticks = 1
+        self._latency_ticks = 0
+        self._due: deque[int] = deque()  # publication ticks of the frames in flight
+
+    @property
+    def period_s(self) -> float:
+        """Frame period [s]."""
+        return 1.0 / self.params.rate_hz
 
     def open(self, sim: Simulation) -> None:
-        """Create the renderer on the sim thread."""
-        self._renderer = EyeInHandRenderer(sim.model, CAMERA, self.params.width, self.params.height)
-        self._period_ticks = max(1, round(1.0 / (self.params.rate_hz * sim.dt)))
+        """Start the worker (its GL context lives where it renders)."""
+        p = self.params
+        self._period_ticks = max(1, round(1.0 / (p.rate_hz * sim.dt)))
+        self._latency_ticks = round(p.latency_frames * self._period_ticks)
+        kind = ProcessWorker if p.worker is VisionWorkerKind.PROCESS else InlineWorker
+        self._worker = kind(sim.model, p.width, p.height, self._detector)
 
     def after_step(self, sim: Simulation) -> None:
-        """Render when due."""
-        if self._renderer is None or sim.tick % self._period_ticks != 0:
+        """Publish the results that are due, then take a snapshot when a frame is due."""
+        if self._worker is None:
             return
-        mujoco.mj_kinematics(sim.model, sim.data)
-        mujoco.mj_camlight(sim.model, sim.data)
-        self.latest = self._renderer.render(sim.data)
+        while self._due and self._due[0] <= sim.tick:
+            self._due.popleft()
+            self._publish(self._worker.result())
+        if sim.tick % self._period_ticks != 0:
+            return
+        self._worker.submit(self._snapshot(sim))
         self.n_frames += 1
+        self._due.append(sim.tick + self._latency_ticks)
+        if self._latency_ticks == 0:
+            self._due.popleft()
+            self._publish(self._worker.result())
 
     def close(self, sim: Simulation) -> None:
-        """Release the GL context."""
+        """Stop the worker and release its GL context."""
         del sim
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        if self._worker is not None:
+            worker, self._worker = self._worker, None
+            worker.close()
+
+    def _snapshot(self, sim: Simulation) -> WorldSnapshot:
+        d = sim.data
+        images = self.images_every > 0 and self.n_frames % self.images_every == 0
+        return WorldSnapshot(
+            self.n_frames, float(d.time), d.qpos.copy(), d.mocap_pos.copy(), d.mocap_quat.copy(),
+            images,
+        )  # fmt: skip
+
+    def _publish(self, result: FrameResult) -> None:
+        self.render_s += result.render_s
+        self.detect_s += result.detect_s
+        self.latest_detection = result.detection
+        if result.frame is not None:
+            self.latest = result.frame

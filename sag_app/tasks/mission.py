@@ -1,9 +1,10 @@
 """The mission task: the behaviour tree runs Search-Approach-Grasp on the whole-body controller.
 
-Pieces: :class:`~sag_app.control.whole_body.WholeBodyController` (locomotion + arm + gripper),
-the :class:`~sag_app.control.visual_servo.VisualServo` at the camera rate (it detects on every
-frame and, when a leaf asks for IBVS, writes the wrist references), the tree as a consumer every
-``tree_period_s`` of sim time, and a :class:`GraspMonitor` that decides ``success``.
+Pieces: :class:`~sag_app.control.whole_body.WholeBodyController` (locomotion + arm + visual
+servo + gripper; the servo layer drives the wrist when a leaf asks for IBVS or LOOK), the camera
+handler (it publishes the detections the servo and the tree read), the tree as a consumer every
+``tree_period_s`` of sim time (its leaves are the only writers of the references), and a
+:class:`GraspMonitor` that decides ``success``.
 """
 
 from __future__ import annotations
@@ -11,7 +12,6 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from sag_app.mission.context import ArmGeometry, MissionContext
-from sag_app.mission.look_at import LookAt
 from sag_app.sim.consumer import ConsumerPort
 from sag_app.sim.loop import Handler
 from sag_app.tasks.base import TaskContext, TaskParts
@@ -24,13 +24,10 @@ from sag_app.tasks.tree_driver import TreeDriver
 def build(ctx: TaskContext) -> TaskParts:
     """The mission task."""
     scenario, robot = ctx.scenario, ctx.robot
-    stack = build_servo_stack(ctx, servo_active=False)
+    stack = build_servo_stack(ctx)
     servo, legs = stack.servo, stack.legs
     mission = MissionContext(scenario.mission, ArmGeometry.of(robot))
-    look = LookAt(robot, lam=scenario.arm.ibvs.lam)
-    mission.servo_switch = lambda on: servo.activate() if on else servo.deactivate()
-    mission.look_switch = lambda target_w: look.stop() if target_w is None else look.look(target_w)
-    driver = TreeDriver(robot, mission, servo)
+    driver = TreeDriver(robot, mission, stack.camera)
     driver.setup(ctx.refs)
     period = round(scenario.sim.tree_period_s / scenario.sim.timestep_s)
     tree = ConsumerPort("tree", driver, period, lockstep=not scenario.sim.realtime)
@@ -51,7 +48,7 @@ def build(ctx: TaskContext) -> TaskParts:
         out.update(legs.metrics)
         return out
 
-    handlers: list[Handler] = [servo, look, monitor]
+    handlers: list[Handler] = [monitor]
     if ctx.recorder is not None:
-        handlers.append(MissionLog(ctx.recorder, servo, driver))
+        handlers.append(MissionLog(ctx.recorder, stack.camera, servo, driver))
     return TaskParts(stack.controller, handlers=handlers, consumers=[tree], score=score)

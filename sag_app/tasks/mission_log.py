@@ -7,6 +7,7 @@ import numpy as np
 import rerun as rr
 
 from sag_app.control.visual_servo import VisualServo
+from sag_app.sim.camera import CameraSensor
 from sag_app.sim.loop import Handler, Simulation
 from sag_app.sim.recorder import RerunRecorder
 from sag_app.tasks.tree_driver import TreeDriver
@@ -17,9 +18,11 @@ TREE_LOG_PERIOD_S = 0.5  # the tree's unicode snapshot, at most this often [s]
 class MissionLog(Handler):
     """Logs mission data to the run's recording (nothing when recording is off)."""
 
-    def __init__(self, recorder: RerunRecorder, servo: VisualServo, driver: TreeDriver) -> None:
+    def __init__(
+        self, recorder: RerunRecorder, camera: CameraSensor, servo: VisualServo, driver: TreeDriver
+    ) -> None:
         self.rec = recorder.rec
-        self.servo, self.driver = servo, driver
+        self.camera, self.servo, self.driver = camera, servo, driver
         self._last_detection_t = -1.0
         self._last_phase: str | None = None
         self._next_tree_t = 0.0
@@ -27,7 +30,7 @@ class MissionLog(Handler):
 
     def after_step(self, sim: Simulation) -> None:
         """Log what changed."""
-        det = self.servo.last_detection
+        det = self.camera.latest_detection
         if det is not None and det.t != self._last_detection_t:
             self._last_detection_t = det.t
             self.rec.set_time("sim_time", duration=det.t)

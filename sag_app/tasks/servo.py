@@ -18,10 +18,10 @@ from collections.abc import Mapping
 from dataclasses import replace
 
 import numpy as np
+import pinocchio as pin
 
 from sag_app.control.arm import ArmController
-from sag_app.control.references import GaitMode, References
-from sag_app.control.visual_servo import VisualServo
+from sag_app.control.references import GaitMode, References, WristMode
 from sag_app.mission.context import ArmGeometry
 from sag_app.mission.geometry import (
     approach_speed,
@@ -31,11 +31,11 @@ from sag_app.mission.geometry import (
     world_to_h,
     yaw_of_quat_xyzw,
 )
-from sag_app.mission.look_at import LookAt
 from sag_app.mission.perception import ObjectTracker
-from sag_app.robot.dynamics import RobotDynamics
 from sag_app.robot.model import RobotModel
-from sag_app.scenario import ServoWalkParams
+from sag_app.robot.state import RobotState
+from sag_app.scenario import Scenario
+from sag_app.sim.camera import CameraSensor
 from sag_app.sim.loop import Handler, Simulation
 from sag_app.tasks.base import TaskContext, TaskParts
 from sag_app.tasks.locomotion import BaseSchedule
@@ -64,30 +64,30 @@ class WristTrace(Handler):
             self.v.append(self.arm.v_wr_h.copy())
 
 
-class WalkTowardsObject(Handler):
-    """Trots towards the servoed object, heading along the camera's optical axis, and stops
-    (trots in place) once the object is ``stop_distance_m`` from the shoulder.
+class ServoSchedule(Handler):
+    """The servo task's one writer of references: base schedule, walk and wrist mode.
 
-    The object position is the depth camera's estimate (the last OK detections, filtered); the
-    distance is horizontal, in the Horizontal Frame; the speed law is the Approach's. With a
-    ``look`` servo, the camera looks ahead (see :class:`ServoWalkParams`) and the visual servo
-    is switched on at the first OK detection.
+    The base follows the scenario's ``base_schedule``. The wrist servos on the object from the
+    start (IBVS), or, with a ``look_ahead_m``, first looks at that point ahead (LOOK) and
+    switches to IBVS at the first OK detection. With ``servo_walk.enabled``, from ``start_s``
+    on and once the object has been seen, the base trots towards it, its heading along the
+    camera's optical axis, and stops (trots in place) once the object is ``stop_distance_m``
+    from the shoulder. The object position is the depth camera's estimate (the last OK
+    detections, filtered); the distance is horizontal, in the Horizontal Frame; the speed law is
+    the Approach's.
     """
 
     def __init__(
-        self,
-        robot: RobotModel,
-        params: ServoWalkParams,
-        refs: References,
-        servo: VisualServo,
-        dyn: RobotDynamics,
-        look: LookAt | None = None,
+        self, robot: RobotModel, scenario: Scenario, refs: References, camera: CameraSensor
     ) -> None:
-        self.robot, self.params, self.refs, self.servo, self.dyn = robot, params, refs, servo, dyn
-        self.look = look
+        self.robot, self.params, self.refs, self.camera = robot, scenario.servo_walk, refs, camera
+        self.base = BaseSchedule(scenario, refs, float(robot.q_home[2]))
+        self.walking = self.params.enabled
+        self.looks_first = self.walking and self.params.look_ahead_m > 0.0
         self.shoulder_b = ArmGeometry.of(robot).shoulder_b
         self.tracker = ObjectTracker()
-        self._next_t = params.start_s
+        self._data = robot.pin.createData()  # frame poses for the camera heading
+        self._next_t = self.params.start_s
         self.start_pos: np.ndarray | None = None
         self.last_pos: np.ndarray | None = None
         self.distance: float | None = None  # last shoulder-object distance [m]
@@ -95,28 +95,34 @@ class WalkTowardsObject(Handler):
         self.acquired_t: float | None = None  # first OK detection [s]
 
     def open(self, sim: Simulation) -> None:
-        """Aim the camera at the look-ahead point, if any."""
-        if self.look is not None:
-            state = sim.state
-            ahead = np.array([self.params.look_ahead_m, 0.0, 0.0])
-            target = h_to_world(ahead, state.base_pos, yaw_of_quat_xyzw(state.base_quat_xyzw))
-            target[2] = self.params.look_height_m
-            self.look.look(target)
+        """The base schedule's first entries; the wrist servos, or looks ahead first."""
+        self.base.open(sim)
+        arm = self.refs.arm
+        if not self.looks_first:
+            self.refs.arm = replace(arm, wrist_mode=WristMode.IBVS)
+            return
+        state = sim.state
+        ahead = np.array([self.params.look_ahead_m, 0.0, 0.0])
+        target = h_to_world(ahead, state.base_pos, yaw_of_quat_xyzw(state.base_quat_xyzw))
+        target[2] = self.params.look_height_m
+        self.refs.arm = replace(arm, wrist_mode=WristMode.LOOK, look_w=target)
 
     def after_step(self, sim: Simulation) -> None:
-        """Refresh the base command every WALK_PERIOD_S from the start time on."""
-        det = self.servo.last_detection
+        """Base schedule; the first detection; the walk command every WALK_PERIOD_S."""
+        self.base.after_step(sim)
+        det = self.camera.latest_detection
         if det is not None:
             self.tracker.update(det)
             if self.acquired_t is None and self.tracker.p_w is not None:
                 self.acquired_t = det.t
-                if self.look is not None:
-                    self.look.stop()
-                    self.servo.activate()
-        if sim.time + 1e-9 < self._next_t:
+                if self.looks_first:
+                    self.refs.arm = replace(self.refs.arm, wrist_mode=WristMode.IBVS)
+        if not self.walking or sim.time + 1e-9 < self._next_t:
             return
         self._next_t += WALK_PERIOD_S
-        state = sim.state
+        self._walk(sim.state, sim.time)
+
+    def _walk(self, state: RobotState, t: float) -> None:
         self.last_pos = state.base_pos.copy()
         if self.start_pos is None:
             self.start_pos = self.last_pos
@@ -128,16 +134,19 @@ class WalkTowardsObject(Handler):
         remaining = self.distance - self.params.stop_distance_m
         base = self.refs.base
         if remaining <= 0.0:
-            self.reached_t = sim.time
+            self.reached_t = t
             self.refs.base = replace(base, gait=GaitMode.TROT, v_forward=0.0, v_lateral=0.0)
             return
         speed = approach_speed(remaining, self.params.speed_mps)
-        heading = camera_yaw(self.dyn.frame_rotation(self.robot.index.frame_camera))
+        pin.framesForwardKinematics(self.robot.pin, self._data, state.q)
+        heading = camera_yaw(self._data.oMf[self.robot.index.frame_camera].rotation)
         self.refs.base = replace(base, gait=GaitMode.TROT, v_forward=speed, v_lateral=0.0,
                                  heading=heading)  # fmt: skip
 
     def metrics(self) -> dict[str, object]:
         """Distance walked, final distance to the object, time the stop distance was reached."""
+        if not self.walking:
+            return {}
         walked = None
         if self.start_pos is not None and self.last_pos is not None:
             walked = float(np.linalg.norm(self.last_pos[:2] - self.start_pos[:2]))
@@ -184,16 +193,10 @@ def push_metrics(
 def build(ctx: TaskContext) -> TaskParts:
     """The servo-under-disturbance task."""
     scenario, robot = ctx.scenario, ctx.robot
-    walk = scenario.servo_walk
-    looks_first = walk.enabled and walk.look_ahead_m > 0.0
-    stack = build_servo_stack(ctx, servo_active=not looks_first)
+    stack = build_servo_stack(ctx)
     arm, legs, servo = stack.arm, stack.legs, stack.servo
-    schedule = BaseSchedule(scenario, ctx.refs, float(robot.q_home[2]))
+    schedule = ServoSchedule(robot, scenario, ctx.refs, stack.camera)
     trace = WristTrace(arm)
-    walker, look = None, None
-    if walk.enabled:
-        look = LookAt(robot, lam=scenario.arm.ibvs.lam) if looks_first else None
-        walker = WalkTowardsObject(robot, walk, ctx.refs, servo, stack.controller.dyn, look)
     windows = sorted((w.t_start_s, w.t_start_s + w.duration_s) for w in scenario.disturbances)
 
     def score(common: Mapping[str, object]) -> dict[str, object]:
@@ -214,13 +217,12 @@ def build(ctx: TaskContext) -> TaskParts:
             "push_force_n": [list(w.force_n) for w in scenario.disturbances],
             **legs.metrics,
         }
-        if walker is not None:
-            out.update(walker.metrics())
+        out.update(schedule.metrics())
         out["success"] = bool(
             not common.get("fell")
             and out["in_fov_fraction"] >= MIN_IN_FOV  # type: ignore[operator]
             and all(r is not None for r in recovery)
-            and (walker is None or walker.reached_t is not None)
+            and (not schedule.walking or schedule.reached_t is not None)
         )
         if ctx.out_dir is not None and len(t_feat):
             write_plot(ctx.out_dir / "features.png", t_feat, {"x": e[:, 0], "y": e[:, 1]},
@@ -229,6 +231,5 @@ def build(ctx: TaskContext) -> TaskParts:
                        "vz": v_wr[:, 2]}, "wrist point velocity in H [m/s]", windows)  # fmt: skip
         return out
 
-    handlers: list[Handler] = [schedule, servo, trace]
-    handlers += [h for h in (look, walker) if h is not None]
+    handlers: list[Handler] = [schedule, trace]
     return TaskParts(stack.controller, handlers=handlers, score=score)

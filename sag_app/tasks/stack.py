@@ -9,28 +9,30 @@ from sag_app.control.locomotion import LocomotionController
 from sag_app.control.visual_servo import VisualServo
 from sag_app.control.whole_body import WholeBodyController
 from sag_app.errors import ConfigError
+from sag_app.sim.camera import CameraSensor
 from sag_app.tasks.base import TaskContext
 
 
 @dataclass(frozen=True)
 class ServoStack:
-    """Whole-body controller (locomotion + arm + gripper) and the visual servo on its camera."""
+    """Whole-body controller (locomotion + arm + visual servo + gripper) and its camera."""
 
     arm: ArmController
     legs: LocomotionController
     controller: WholeBodyController
     servo: VisualServo
+    camera: CameraSensor
 
 
-def build_servo_stack(ctx: TaskContext, *, servo_active: bool) -> ServoStack:
-    """Build the stack from the scenario; the arm reference starts at the home pose."""
+def build_servo_stack(ctx: TaskContext) -> ServoStack:
+    """Build the stack from the scenario; the arm reference starts at the home pose (HOLD)."""
     scenario, robot = ctx.scenario, ctx.robot
     if ctx.camera is None:
         raise ConfigError(f"{scenario.name}: this task needs the camera (camera.enabled = true)")
     arm = ArmController(robot, scenario.arm)
     legs = LocomotionController(robot, scenario.locomotion)
-    controller = WholeBodyController(robot, arm, legs)
+    servo = VisualServo(robot, scenario.arm.ibvs, scenario.arm.mode,
+                        frame_period_s=ctx.camera.period_s, dt=scenario.sim.timestep_s)  # fmt: skip
+    controller = WholeBodyController(robot, arm, legs, servo=servo, detections=ctx.camera)
     ctx.refs.arm = home_arm_reference(robot)
-    servo = VisualServo(robot, scenario.arm.ibvs, ctx.camera, scenario.arm.mode,
-                        arm.joint_target, active=servo_active, dynamics=controller.dyn)  # fmt: skip
-    return ServoStack(arm, legs, controller, servo)
+    return ServoStack(arm, legs, controller, servo, ctx.camera)

@@ -7,13 +7,13 @@ from pathlib import Path
 import pinocchio as pin
 from py_trees.common import Status
 
-from sag_app.control.visual_servo import VisualServo
 from sag_app.mission.context import MissionContext
 from sag_app.mission.geometry import camera_yaw, world_to_h, yaw_of_quat_xyzw
 from sag_app.mission.phases import PhaseLog
 from sag_app.mission.registry import build_registry
 from sag_app.robot.model import RobotModel, models_dir
 from sag_app.robot.state import RobotState
+from sag_app.sim.camera import CameraSensor
 from sag_app.tree.loader import load_tree
 from sag_app.tree.ticker import TreeTicker
 
@@ -29,8 +29,8 @@ def tree_path(name: str) -> Path:
 class TreeDriver:
     """The tree consumer: refresh the mission context from the snapshot, tick the tree."""
 
-    def __init__(self, robot: RobotModel, ctx: MissionContext, servo: VisualServo) -> None:
-        self.robot, self.ctx, self.servo = robot, ctx, servo
+    def __init__(self, robot: RobotModel, ctx: MissionContext, camera: CameraSensor) -> None:
+        self.robot, self.ctx, self.camera = robot, ctx, camera
         # frame poses only, at the tree's snapshot (the controller's terms are a tick older
         # when the tree is served, and belong to the sim thread in realtime mode)
         self._data = robot.pin.createData()
@@ -55,8 +55,9 @@ class TreeDriver:
     def _refresh(self, state: RobotState) -> None:
         ctx, ix = self.ctx, self.robot.index
         ctx.state = state
-        if self.servo.last_detection is not None:
-            ctx.tracker.update(self.servo.last_detection)
+        detection = self.camera.latest_detection  # read once: the camera publishes on the sim
+        if detection is not None:  # thread (realtime: concurrently)
+            ctx.tracker.update(detection)
         pin.framesForwardKinematics(self.robot.pin, self._data, state.q)
         oMf = self._data.oMf
         p_base, yaw = state.base_pos, yaw_of_quat_xyzw(state.base_quat_xyzw)

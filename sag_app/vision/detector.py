@@ -1,6 +1,7 @@
 """Colour detection of the blue target in an RGB-D frame (paper Sec. IV: colour segmentation).
 
-Pipeline: RGB → HSV → ``inRange`` → opening + closing → largest connected component → bounding
+Pipeline (on a region of interest first when one is given, see :meth:`ColourDetector.detect`):
+RGB → HSV → ``inRange`` → opening + closing → largest connected component → bounding
 box → centre pixel → normalised ``(x, y)`` via the intrinsics (the IBVS point feature, eq. 11);
 depth ``Z`` = median of the valid depths under the mask; 3D point ``Z [x, y, 1]`` in the optical
 frame, then in the world (and the base, if its pose is given).
@@ -28,6 +29,17 @@ from sag_app.errors import ConfigError
 from sag_app.vision.camera_model import Intrinsics, RgbdFrame
 
 FloatArray = NDArray[np.float64]
+
+ROI_GROW = 0.5  # a region of interest is the last box grown by this fraction of its size...
+ROI_MIN_PX = 24  # ...and by at least this many pixels, on every side
+
+
+def _grown(box: tuple[int, int, int, int], width: int, height: int) -> tuple[int, int, int, int]:
+    """``box`` grown by ``ROI_GROW`` of its size (at least ``ROI_MIN_PX``), inside the image."""
+    u0, v0, u1, v1 = box
+    du = max(ROI_MIN_PX, int(ROI_GROW * (u1 - u0 + 1)))
+    dv = max(ROI_MIN_PX, int(ROI_GROW * (v1 - v0 + 1)))
+    return max(0, u0 - du), max(0, v0 - dv), min(width - 1, u1 + du), min(height - 1, v1 + dv)
 
 
 class DetectionStatus(enum.Enum):
@@ -152,17 +164,29 @@ class ColourDetector:
         frame: RgbdFrame,
         R_wb: FloatArray | None = None,
         p_wb: FloatArray | None = None,
+        roi: tuple[int, int, int, int] | None = None,
     ) -> Detection:
         """Detect the target in ``frame``.
+
+        With ``roi`` (the previous frame's bounding box), the blob is first searched in that box
+        grown by ``ROI_GROW`` of its size (at least ``ROI_MIN_PX``) on every side. The result is
+        kept only if the blob found there stays ``2 kernel_px`` clear of every cut edge: then
+        its pixels, mask and box are those the full frame gives (the morphology only reaches
+        ``kernel_px``). Otherwise the full frame is searched. The one difference: a larger
+        blue blob elsewhere in the image is not considered while the tracked one stays in its
+        box (tracking, not re-detection).
 
         Args:
             frame: RGB-D frame with the same intrinsics as the detector.
             R_wb: base orientation in the world (3, 3), optional.
             p_wb: base position in the world [m] (3,), optional (with ``R_wb``).
+            roi: ``(u_min, v_min, u_max, v_max)`` inclusive pixel bounds, or None.
         """
         if frame.intrinsics != self.intrinsics:
             raise ConfigError(f"frame intrinsics {frame.intrinsics} != {self.intrinsics}")
-        blob = self._largest_blob(frame.rgb)
+        blob = self._blob_in_roi(frame.rgb, roi) if roi is not None else None
+        if blob is None:
+            blob = self._largest_blob(frame.rgb)
         if blob is None:
             return Detection(frame.t, DetectionStatus.NO_BLOB)
         mask, bbox, area = blob
@@ -187,17 +211,60 @@ class ColourDetector:
         self, rgb: NDArray[np.uint8]
     ) -> tuple[NDArray[np.uint8], tuple[int, int, int, int], int] | None:
         """Threshold, clean up and keep the largest 8-connected component."""
-        cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV, dst=self._hsv)
-        cv2.inRange(self._hsv, self._low, self._high, dst=self._raw)
-        cv2.morphologyEx(self._raw, cv2.MORPH_OPEN, self._kernel, dst=self._tmp)
-        cv2.morphologyEx(self._tmp, cv2.MORPH_CLOSE, self._kernel, dst=self._raw)
-        n, labels, stats, _ = cv2.connectedComponentsWithStats(self._raw, connectivity=8)
+        found = self._segment(rgb, self._hsv, self._raw, self._tmp)
+        if found is None:
+            return None
+        labels, best, (left, top, bw, bh, area) = found
+        mask = np.where(labels == best, np.uint8(255), np.uint8(0))
+        return mask, (left, top, left + bw - 1, top + bh - 1), area
+
+    def _blob_in_roi(
+        self, rgb: NDArray[np.uint8], roi: tuple[int, int, int, int]
+    ) -> tuple[NDArray[np.uint8], tuple[int, int, int, int], int] | None:
+        """The largest blob inside the grown ``roi``, or None if it may differ from the full
+        frame's (it comes within ``2 kernel_px`` of a cut edge) or there is none."""
+        h, w = rgb.shape[:2]
+        u0, v0, u1, v1 = _grown(roi, w, h)
+        sub = np.ascontiguousarray(rgb[v0 : v1 + 1, u0 : u1 + 1])
+        shape = sub.shape[:2]
+        hsv = np.empty((*shape, 3), np.uint8)
+        raw, tmp = np.empty(shape, np.uint8), np.empty(shape, np.uint8)
+        found = self._segment(sub, hsv, raw, tmp)
+        if found is None:
+            return None
+        labels, best, (left, top, bw, bh, area) = found
+        clear = 2 * self.config.kernel_px
+        sh, sw = shape
+        if (
+            (u0 > 0 and left < clear)
+            or (v0 > 0 and top < clear)
+            or (u1 < w - 1 and left + bw - 1 > sw - 1 - clear)
+            or (v1 < h - 1 and top + bh - 1 > sh - 1 - clear)
+        ):
+            return None
+        mask = np.zeros((h, w), np.uint8)
+        mask[v0 : v1 + 1, u0 : u1 + 1][labels == best] = 255
+        return mask, (u0 + left, v0 + top, u0 + left + bw - 1, v0 + top + bh - 1), area
+
+    def _segment(
+        self,
+        rgb: NDArray[np.uint8],
+        hsv: NDArray[np.uint8],
+        raw: NDArray[np.uint8],
+        tmp: NDArray[np.uint8],
+    ) -> tuple[NDArray[np.int32], int, tuple[int, int, int, int, int]] | None:
+        """Colour threshold, opening + closing, the largest 8-connected component: labels,
+        its label and its (left, top, width, height, area); None if there is no blob."""
+        cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV, dst=hsv)
+        cv2.inRange(hsv, self._low, self._high, dst=raw)
+        cv2.morphologyEx(raw, cv2.MORPH_OPEN, self._kernel, dst=tmp)
+        cv2.morphologyEx(tmp, cv2.MORPH_CLOSE, self._kernel, dst=raw)
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(raw, connectivity=8)
         if n <= 1:
             return None
         best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
         left, top, bw, bh, area = (int(s) for s in stats[best])
-        mask = np.where(labels == best, np.uint8(255), np.uint8(0))
-        return mask, (left, top, left + bw - 1, top + bh - 1), area
+        return labels, best, (left, top, bw, bh, area)
 
     def _median_depth(self, depth: NDArray[np.float32], mask: NDArray[np.uint8]) -> float:
         """Median of the valid depths (0 < d < max_depth_m) under the mask; NaN if none."""

@@ -1,0 +1,252 @@
+"""Render and detect camera frames from world snapshots, inline or on a worker process.
+
+The sim thread hands a :class:`WorldSnapshot` (the state at the frame's time) to a worker; the
+worker renders the eye-in-hand RGB-D frame from its *own* ``MjData`` (so rendering never touches
+the simulation's data) and runs the colour detector on it. Two workers share that code
+(:class:`VisionCore`):
+
+* :class:`InlineWorker`: in the calling thread, at submission;
+* :class:`ProcessWorker`: in a spawned process, so rendering and detection run on another core
+  while the simulation goes on. Python threads would not do: the GL calls and the detector's
+  Python glue hold the GIL.
+
+Both give bit-identical results for the same snapshots (the same code, the same inputs), and
+the sim waits for a result it needs, so a run never depends on the machine's speed.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing as mp
+import time
+import traceback
+from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from typing import Protocol
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from sag_app.errors import SimulationError
+from sag_app.robot.names import CAMERA, TRUNK_BODY
+from sag_app.vision.camera_model import RgbdFrame
+from sag_app.vision.detector import ColourDetector, Detection, DetectorConfig
+from sag_app.vision.renderer import EyeInHandRenderer
+
+__all__ = ["FrameResult", "InlineWorker", "ProcessWorker", "VisionCore", "WorldSnapshot"]
+
+log = logging.getLogger(__name__)
+
+FloatArray = NDArray[np.float64]
+
+START_TIMEOUT_S = 60.0  # a worker process that does not answer by then is broken
+
+
+@dataclass(frozen=True, slots=True)
+class WorldSnapshot:
+    """What rendering frame ``index`` needs: the world's positions at time ``t``.
+
+    Attributes:
+        index: frame number; t: sim time [s]; qpos: (nq,); mocap_pos: (nmocap, 3);
+        mocap_quat: (nmocap, 4); images: return the frame's images with the detection.
+    """
+
+    index: int
+    t: float
+    qpos: FloatArray
+    mocap_pos: FloatArray
+    mocap_quat: FloatArray
+    images: bool
+
+
+@dataclass(frozen=True, slots=True)
+class FrameResult:
+    """One processed frame: its detection and, when asked for, the frame itself.
+
+    Attributes:
+        index: frame number; detection: the detection; frame: the frame with its images, or
+        None; render_s, detect_s: wall time the worker spent rendering and detecting [s].
+    """
+
+    index: int
+    detection: Detection
+    frame: RgbdFrame | None
+    render_s: float = 0.0
+    detect_s: float = 0.0
+
+
+class VisionCore:
+    """Renders a snapshot in a private ``MjData`` and detects the target in it.
+
+    Detection runs on a region of interest around the previous frame's bounding box when that
+    frame saw the target (:meth:`ColourDetector.detect`'s ``roi``), else on the full frame.
+
+    Args:
+        model: the world model (the same as the simulation's).
+        width, height: image size [px].
+        detector: detector thresholds (default: the blue target).
+    """
+
+    def __init__(
+        self, model: mujoco.MjModel, width: int, height: int, detector: DetectorConfig | None
+    ) -> None:
+        self._model = model
+        self._data = mujoco.MjData(model)
+        self._renderer = EyeInHandRenderer(model, CAMERA, width, height)
+        self._detector = ColourDetector(self._renderer.intrinsics, detector)
+        self._trunk = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, TRUNK_BODY))
+        self._last_bbox: tuple[int, int, int, int] | None = None
+        self._last_index = -2
+
+    def process(self, snap: WorldSnapshot) -> FrameResult:
+        """Render and detect frame ``snap.index``."""
+        d = self._data
+        d.time = snap.t
+        d.qpos[:] = snap.qpos
+        d.mocap_pos[:] = snap.mocap_pos
+        d.mocap_quat[:] = snap.mocap_quat
+        start = time.perf_counter()
+        mujoco.mj_kinematics(self._model, d)
+        mujoco.mj_camlight(self._model, d)
+        frame = self._renderer.render(d)
+        rendered = time.perf_counter()
+        fresh = self._last_index == snap.index - 1
+        roi = self._last_bbox if fresh else None
+        R_wb = d.xmat[self._trunk].reshape(3, 3).copy()
+        det = self._detector.detect(frame, R_wb, d.xpos[self._trunk].copy(), roi=roi)
+        self._last_bbox = det.bbox if det.visible else None
+        self._last_index = snap.index
+        done = time.perf_counter()
+        image = frame if snap.images else None
+        return FrameResult(snap.index, det, image, rendered - start, done - rendered)
+
+    def close(self) -> None:
+        """Release the GL context."""
+        self._renderer.close()
+
+
+class VisionWorker(Protocol):
+    """Takes snapshots in order and returns their results in the same order."""
+
+    def submit(self, snap: WorldSnapshot) -> None:
+        """Start processing a snapshot."""
+        ...
+
+    def result(self) -> FrameResult:
+        """The oldest unreturned result (waits for it)."""
+        ...
+
+    def close(self) -> None:
+        """Stop and release everything (idempotent)."""
+        ...
+
+
+class InlineWorker:
+    """Processes each snapshot at once, in the calling thread (GL context made here)."""
+
+    def __init__(
+        self, model: mujoco.MjModel, width: int, height: int, detector: DetectorConfig | None
+    ) -> None:
+        self._core: VisionCore | None = VisionCore(model, width, height, detector)
+        self._done: list[FrameResult] = []
+
+    def submit(self, snap: WorldSnapshot) -> None:
+        """Render and detect now."""
+        assert self._core is not None, "submit() after close()"
+        self._done.append(self._core.process(snap))
+
+    def result(self) -> FrameResult:
+        """The oldest result."""
+        return self._done.pop(0)
+
+    def close(self) -> None:
+        """Release the GL context."""
+        if self._core is not None:
+            self._core.close()
+            self._core = None
+
+
+def _serve(conn: Connection, model: mujoco.MjModel, size: tuple[int, int], det: object) -> None:
+    """The worker process: build the core, then answer snapshots until told to stop."""
+    core = None
+    try:
+        core = VisionCore(model, size[0], size[1], det)  # type: ignore[arg-type]
+        conn.send(("ready", None))
+        while True:
+            snap = conn.recv()
+            if snap is None:
+                return
+            conn.send(("ok", core.process(snap)))
+    except (EOFError, KeyboardInterrupt):
+        return
+    except BaseException:  # noqa: BLE001 - reported to the sim, which raises it
+        conn.send(("error", traceback.format_exc()))
+    finally:
+        if core is not None:
+            core.close()
+
+
+class ProcessWorker:
+    """Processes snapshots in a spawned process (its own GL context, its own core).
+
+    Raises:
+        SimulationError: the process failed to start or failed on a frame (its traceback in
+            the message).
+    """
+
+    def __init__(
+        self, model: mujoco.MjModel, width: int, height: int, detector: DetectorConfig | None
+    ) -> None:
+        ctx = mp.get_context("spawn")  # never fork a process that holds threads and GL
+        self._conn, child = ctx.Pipe()
+        self._proc: mp.process.BaseProcess | None = ctx.Process(
+            target=_serve, args=(child, model, (width, height), detector),
+            name="sag-vision", daemon=True,
+        )  # fmt: skip
+        self._proc.start()
+        child.close()
+        self._in_flight = 0
+        self._receive("ready", START_TIMEOUT_S)
+
+    def submit(self, snap: WorldSnapshot) -> None:
+        """Send a snapshot to the worker."""
+        self._conn.send(snap)
+        self._in_flight += 1
+
+    def result(self) -> FrameResult:
+        """Wait for the oldest result."""
+        self._in_flight -= 1
+        out = self._receive("ok", None)
+        assert isinstance(out, FrameResult)
+        return out
+
+    def _receive(self, expected: str, timeout: float | None) -> object:
+        if timeout is not None and not self._conn.poll(timeout):
+            raise SimulationError(f"vision worker did not start within {timeout:.0f} s")
+        try:
+            kind, payload = self._conn.recv()
+        except EOFError as exc:
+            raise SimulationError("vision worker process died") from exc
+        if kind != expected:
+            raise SimulationError(f"vision worker failed:\n{payload}")
+        return payload
+
+    def close(self) -> None:
+        """Ask the process to stop; terminate it if it does not."""
+        if self._proc is None:
+            return
+        proc, self._proc = self._proc, None
+        while self._in_flight > 0 and proc.is_alive() and self._conn.poll(5.0):
+            self._conn.recv()  # drain: a worker blocked on a full pipe would never stop
+            self._in_flight -= 1
+        try:
+            self._conn.send(None)
+        except (BrokenPipeError, OSError):
+            pass
+        proc.join(timeout=5.0)
+        if proc.is_alive():
+            log.warning("vision worker did not stop; terminating it")
+            proc.terminate()
+            proc.join(timeout=5.0)
+        self._conn.close()
