@@ -182,7 +182,7 @@ def test_look_mode_points_the_camera_at_a_world_point(scene) -> None:
     errors = []
     sim.open()
     try:
-        for k in range(3000):
+        for _ in range(3000):
             sim.step()
             errors.append(servo.look_error.copy())
     finally:
