@@ -19,7 +19,7 @@ import pytest
 from sag_app.control.arm import ArmController, home_arm_reference
 from sag_app.control.arm_params import ArmMode, ArmParams, IbvsLaw, IbvsParams
 from sag_app.control.references import References, WristMode
-from sag_app.control.visual_servo import VisualServo
+from sag_app.control.visual_servo import VisualServo, solve3
 from sag_app.control.whole_body import LegPostureHold, WholeBodyController
 from sag_app.robot.model import RobotModel, load_robot
 from sag_app.scenario import (
@@ -193,3 +193,12 @@ def test_look_mode_points_the_camera_at_a_world_point(scene) -> None:
     assert np.linalg.norm(late[:, :2], axis=1).max() < 0.08
     assert np.abs(late[:, 2]).max() < 0.05  # the roll feature (camera upright)
     assert np.linalg.norm(late[:, :2], axis=1).mean() < 0.05
+
+
+def test_solve3_matches_lapack() -> None:
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        X = rng.normal(size=(3, 3))
+        A, b = X @ X.T + 0.1 * np.eye(3), rng.normal(size=3)
+        expected = np.linalg.solve(A + 1e-8 * np.eye(3), b)
+        assert solve3(A, b, 1e-8) == pytest.approx(expected, rel=1e-9, abs=1e-9)

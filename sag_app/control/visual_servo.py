@@ -54,6 +54,23 @@ LOOK_RATE_HZ = 100.0  # the look-at law is evaluated this often (its rate is hel
 _SERVOED = (WristMode.IBVS, WristMode.LOOK)
 
 
+def solve3(A: FloatArray, b: FloatArray, reg: float) -> FloatArray:
+    """``(A + reg I)⁻¹ b`` for a symmetric 3 × 3 ``A`` by its adjugate (no LAPACK call: this
+    runs every tick, where ``np.linalg.solve``'s overhead is most of its cost)."""
+    (a, d, e), (_, b_, f), (_, _, c) = A.tolist()
+    a, b_, c = a + reg, b_ + reg, c + reg
+    adj = np.array(
+        [
+            [b_ * c - f * f, e * f - d * c, d * f - e * b_],
+            [e * f - d * c, a * c - e * e, d * e - a * f],
+            [d * f - e * b_, d * e - a * f, a * b_ - d * d],
+        ]
+    )
+    det = a * adj[0, 0] + d * adj[0, 1] + e * adj[0, 2]
+    out: FloatArray = adj @ b / det
+    return out
+
+
 class DetectionSource(Protocol):
     """Where the controller reads the camera's detections (the camera pipeline)."""
 
@@ -129,6 +146,7 @@ class VisualServo:
         n = len(self._servo_v)
         self._qdot_frame, self._qdot, self._zero = np.zeros(n), np.zeros(n), np.zeros(n)
         self._L = np.zeros((3, 6))
+        self._M = np.zeros((3, 6))  # L blockdiag(R_cw, R_cw), the compensation's scratch
         self._L_valid = False
         self._step_pending = False
         self._active: WristMode | None = None
@@ -245,16 +263,17 @@ class VisualServo:
         With ``M = L blockdiag(R_wcᵀ, R_wcᵀ)``: ``ė_o = M (J v − J_s v_s)`` and the servo joints'
         feature Jacobian is ``M J_s``; the roll row counts rotation relative to the base.
         """
-        dyn, v = inp.dyn, inp.v
+        dyn, v, M, L = inp.dyn, inp.v, self._M, self._L
         J = dyn.jacobian(self._camera)
-        R_wc = dyn.frame_rotation(self._camera) @ R_MJCAM_OPT
+        R_cw = (dyn.frame_rotation(self._camera) @ R_MJCAM_OPT).T
         R_wb = dyn.data.oMi[1].rotation
-        M = np.hstack([self._L[:, :3] @ R_wc.T, self._L[:, 3:] @ R_wc.T])
+        np.matmul(L[:, :3], R_cw, out=M[:, :3])
+        np.matmul(L[:, 3:], R_cw, out=M[:, 3:])
         J_s = J[:, self._servo_v]
         e_dot = M @ (J @ v - J_s @ v[self._servo_v])
-        e_dot[2] -= self._L[2, 3:] @ (R_wc.T @ (R_wb @ v[3:6]))
+        e_dot[2] -= L[2, 3:] @ (R_cw @ (R_wb @ v[3:6]))
         A = M @ J_s
-        out: FloatArray = -A.T @ np.linalg.solve(A @ A.T + 1e-8 * np.eye(3), e_dot)
+        out: FloatArray = -A.T @ solve3(A @ A.T, e_dot, 1e-8)
         return out
 
     def _record(self, det: Detection, qdot: FloatArray) -> None:
