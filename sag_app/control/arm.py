@@ -69,6 +69,7 @@ class ArmController:
         self._q_hold = np.zeros(7)  # coupled: the last 7-joint target
         self._qd_hold = np.zeros(7)
         self._hold_valid = False
+        self._x_h, self._xd_h = np.zeros(3), np.zeros(3)  # coupled: WR in H and its rate
         self.tau = np.zeros(7)
         self._q = np.asarray(ix.arm_q)
         self._v = np.asarray(ix.arm_v)
@@ -121,17 +122,18 @@ class ArmController:
     @property
     def p_wr_h(self) -> FloatArray:
         """WR in the Horizontal Frame at the last tick [m] (3,), in both modes."""
-        return self.shelbow.x_h
+        return self._x_h if self.params.mode is ArmMode.COUPLED else self.shelbow.x_h
 
     @property
     def v_wr_h(self) -> FloatArray:
         """WR rate in the Horizontal Frame at the last tick [m/s] (3,), in both modes."""
-        return self.shelbow.xd_h
+        return self._xd_h if self.params.mode is ArmMode.COUPLED else self.shelbow.xd_h
 
     def _measure_wr(self, v: FloatArray, hf: HorizontalFrame) -> None:
+        """Coupled mode: WR in H and its rate (the Shelbow law, which measures them, is off)."""
         frame = self.shelbow.frame
-        np.copyto(self.shelbow.x_h, hf.position(frame))
-        np.matmul(hf.jacobian(frame)[:3], v, out=self.shelbow.xd_h)
+        np.copyto(self._x_h, hf.position(frame))
+        np.matmul(hf.jacobian(frame)[:3], v, out=self._xd_h)
 
     def _coupled(
         self,
