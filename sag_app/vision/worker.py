@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import logging
 import multiprocessing as mp
+import signal
 import time
 import traceback
 from dataclasses import dataclass
@@ -168,7 +169,11 @@ class InlineWorker:
 
 
 def _serve(conn: Connection, model: mujoco.MjModel, size: tuple[int, int], det: object) -> None:
-    """The worker process: build the core, then answer snapshots until told to stop."""
+    """The worker process: build the core, then answer snapshots until told to stop.
+
+    Ctrl-C reaches the whole process group; the worker ignores it: the sim stops it in order
+    (a worker that died first would turn a clean interruption into a failed run)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     core = None
     try:
         core = VisionCore(model, size[0], size[1], det)  # type: ignore[arg-type]
