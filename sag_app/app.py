@@ -30,12 +30,13 @@ from sag_app.config import to_dict  # noqa: E402
 from sag_app.control.references import References  # noqa: E402
 from sag_app.robot.model import RobotModel, load_robot  # noqa: E402
 from sag_app.scenario import Scenario, Task  # noqa: E402
+from sag_app.sim.blueprint import default_blueprint  # noqa: E402
 from sag_app.sim.camera import CameraSensor  # noqa: E402
 from sag_app.sim.disturbance import ExternalForces  # noqa: E402
 from sag_app.sim.loop import Handler, Simulation  # noqa: E402
 from sag_app.sim.monitor import FallMonitor  # noqa: E402
 from sag_app.sim.people import People  # noqa: E402
-from sag_app.sim.recorder import RerunRecorder, StateHasher  # noqa: E402
+from sag_app.sim.recorder import RerunRecorder, StateHasher, recording_id  # noqa: E402
 from sag_app.sim.runner import ProgressFn, RunTiming, SimRunner  # noqa: E402
 from sag_app.sim.world import build_world  # noqa: E402
 from sag_app.tasks import locomotion, mission, servo, settle  # noqa: E402
@@ -44,6 +45,8 @@ from sag_app.tasks.base import TaskContext, TaskParts  # noqa: E402
 log = logging.getLogger(__name__)
 
 TaskBuilder = Callable[[TaskContext], TaskParts]
+#: an extra output of a run (video, live viewer): built once the task exists, run last
+ExtraHandler = Callable[[TaskContext, TaskParts], Handler]
 TASKS: dict[Task, TaskBuilder] = {
     Task.SETTLE: settle.build,
     Task.LOCOMOTION: locomotion.build,
@@ -60,6 +63,8 @@ class RunOptions:
     record: bool = True
     overrides: tuple[str, ...] = ()
     progress: ProgressFn | None = None
+    rerun_viewer: bool = False  # also stream the recording to a spawned rerun viewer
+    extra_handlers: tuple[ExtraHandler, ...] = ()
 
 
 @dataclass
@@ -104,9 +109,9 @@ def assemble(scenario: Scenario, options: RunOptions) -> Run:
     people = People(model, scenario.world, robot) if _has_people(scenario) else None
     recorder = None
     if options.record and scenario.record.enabled:
-        recorder = RerunRecorder(
-            options.out_dir / "run.rrd", scenario.record, camera, scenario.name
-        )
+        rec_id = recording_id(scenario.name, scenario.seed, json.dumps(to_dict(scenario)))
+        recorder = RerunRecorder(options.out_dir / "run.rrd", scenario.record, camera, rec_id,
+                                 default_blueprint(), spawn=options.rerun_viewer)  # fmt: skip
     ctx = TaskContext(scenario, model, robot, refs, camera, rng, people, recorder, options.out_dir)
     parts = TASKS[scenario.task](ctx)
     hasher, falls = StateHasher(), FallMonitor()
@@ -115,6 +120,7 @@ def assemble(scenario: Scenario, options: RunOptions) -> Run:
     handlers += [h for h in (camera,) if h is not None]
     handlers += [*parts.handlers, hasher, falls]
     handlers += [h for h in (recorder,) if h is not None]
+    handlers += [extra(ctx, parts) for extra in options.extra_handlers]
     sim = Simulation(model, data, robot, parts.controller, refs, handlers, parts.consumers)
     return Run(scenario, sim, parts, hasher, falls, camera, people)
 

@@ -11,11 +11,15 @@ import json
 import logging
 import os
 import sys
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from sag_app.errors import SagError, SimulationError
-from sag_app.sim.runner import ProgressFn
+
+if TYPE_CHECKING:
+    from sag_app.app import ExtraHandler
 
 log = logging.getLogger("sag")
 
@@ -45,6 +49,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--realtime", action="store_true", help="pace to the wall clock")
     run.add_argument("--out", type=Path, help="output directory (default runs/<scenario>)")
     run.add_argument("--no-record", action="store_true", help="do not write run.rrd")
+    run.add_argument("--video", action="store_true", help="write video.mp4 and snapshots.png")
+    run.add_argument("--viewer", action="store_true", help="watch in MuJoCo's viewer (realtime)")
+    run.add_argument("--rerun", action="store_true", help="stream to a spawned rerun viewer")
     bench = sub.add_parser(
         "bench", parents=[common], help="Monte-Carlo runs of a scenario over seeds and values"
     )
@@ -63,10 +70,13 @@ def _parser() -> argparse.ArgumentParser:
     replay.add_argument("run_dir", type=Path, help="directory written by 'sag run'")
     replay.add_argument("--out", type=Path, help="where to write the replay's outputs")
     replay.add_argument("--record", action="store_true", help="re-emit the rerun recording")
+    replay.add_argument("--video", action="store_true", help="write video.mp4 of the run")
     tree = sub.add_parser("tree", help="draw a behaviour tree")
     tree.add_argument("tree", nargs="?", type=Path, help="XML file (default trees/sag.xml)")
     tree.add_argument(
-        "--format", default="unicode", choices=["ascii", "unicode", "dot", "svg", "png"]
+        "--format",
+        default="unicode",
+        choices=["ascii", "unicode", "dot", "svg", "png", "btcpp-model"],
     )
     tree.add_argument("-o", "--output", type=Path, help="write to a file instead of stdout")
     return parser
@@ -119,19 +129,29 @@ def _cmd_list() -> int:
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from sag_app.app import RunOptions, run_scenario
+    from sag_app.progress import make_progress
     from sag_app.scenario import load_scenario
 
     overrides = _overrides(args)
     if args.seed is not None:
         overrides.append(f"seed={args.seed}")
-    if args.realtime:
+    if args.realtime or args.viewer:
         overrides.append("sim.realtime=true")
     scenario = load_scenario(args.scenario, overrides)
     out = args.out or Path("runs") / scenario.name
+    progress = make_progress(scenario.sim.duration_s, sys.stderr)
     options = RunOptions(
-        out, record=not args.no_record, overrides=tuple(overrides), progress=_progress_printer()
+        out,
+        record=not args.no_record,
+        overrides=tuple(overrides),
+        progress=progress,
+        rerun_viewer=args.rerun,
+        extra_handlers=(progress.attach, *extra_outputs(video=args.video, viewer=args.viewer)),
     )
-    metrics = run_scenario(scenario, options)
+    try:
+        metrics = run_scenario(scenario, options)
+    finally:
+        progress.close()
     _print_summary(metrics, out)
     return 0
 
@@ -160,7 +180,11 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def _cmd_replay(args: argparse.Namespace) -> int:
     from sag_app.replay import replay_run
 
-    ok, metrics, expected = replay_run(args.run_dir, args.out, record=args.record)
+    extras = extra_outputs(video=args.video, viewer=False)
+    out = args.out or Path(tempfile.mkdtemp(prefix="sag-replay-"))
+    ok, metrics, expected = replay_run(args.run_dir, out, record=args.record, extras=extras)
+    if args.video and args.out is None:  # the run's own files stay untouched; the video joins
+        keep_video(out, args.run_dir)
     status = "identical" if ok else "MISMATCH"
     print(f"replay {status}: state_hash {metrics['state_hash']} (recorded {expected})")
     return 0 if ok else 1
@@ -172,24 +196,28 @@ def _cmd_tree(args: argparse.Namespace) -> int:
     return int(tree_command(args.tree, args.format, args.output))
 
 
-def _progress_printer() -> ProgressFn:
-    tty = sys.stderr.isatty()
-    last = [-1e9]
+def keep_video(src: Path, run_dir: Path) -> None:
+    """Move the replay's ``video.mp4`` and ``snapshots.png`` into the run directory."""
+    from sag_app.outputs import SNAPSHOTS, VIDEO
 
-    def progress(sim_t: float, wall_t: float) -> None:
-        if not tty and wall_t - last[0] < 10.0:
-            return
-        last[0] = wall_t
-        rtf = sim_t / wall_t if wall_t > 0 else 0.0
-        line = f"sim {sim_t:7.2f} s  wall {wall_t:7.1f} s  RTF {rtf:5.2f}"
-        print("\r" + line if tty else line, end="" if tty else "\n", file=sys.stderr, flush=True)
+    for name in (VIDEO, SNAPSHOTS):
+        if (src / name).exists():
+            (src / name).replace(run_dir / name)
+            print(f"wrote {run_dir / name}")
 
-    return progress
+
+def extra_outputs(*, video: bool, viewer: bool) -> tuple[ExtraHandler, ...]:
+    """The handlers of ``--video`` and ``--viewer`` (the viewer checks for a display first)."""
+    from sag_app import outputs
+    from sag_app.sim.live_viewer import require_display
+
+    if viewer:
+        require_display()
+    chosen = [(video, outputs.video_writer), (viewer, outputs.live_viewer)]
+    return tuple(factory for wanted, factory in chosen if wanted)
 
 
 def _print_summary(metrics: dict[str, object], out: Path) -> None:
-    if sys.stderr.isatty():
-        print(file=sys.stderr)
     snapshot = metrics.get("tree_snapshot")
     if isinstance(snapshot, str):
         print(snapshot)

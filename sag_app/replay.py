@@ -8,7 +8,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from sag_app.app import RunOptions, replay_record, run_scenario
+from sag_app.app import ExtraHandler, RunOptions, replay_record, run_scenario
 from sag_app.config import build
 from sag_app.errors import ConfigError
 from sag_app.scenario import Scenario
@@ -45,12 +45,19 @@ def load_recorded(run_dir: Path) -> tuple[Scenario, dict[str, Any], list[str]]:
 
 
 def replay_run(
-    run_dir: Path, out_dir: Path | None = None, *, record: bool = False
+    run_dir: Path,
+    out_dir: Path | None = None,
+    *,
+    record: bool = False,
+    extras: tuple[ExtraHandler, ...] = (),
 ) -> tuple[bool, dict[str, Any], str]:
-    """Re-run ``run_dir``; return (hash identical, new metrics, recorded hash)."""
+    """Re-run ``run_dir``; return (hash identical, new metrics, recorded hash).
+
+    ``extras`` adds outputs (e.g. the video) to the re-run; they do not change the trajectory.
+    """
     scenario, recorded, overrides = load_recorded(run_dir)
     out = out_dir or Path(tempfile.mkdtemp(prefix="sag-replay-"))
-    options = RunOptions(out, record=record, overrides=tuple(overrides))
+    options = RunOptions(out, record=record, overrides=tuple(overrides), extra_handlers=extras)
     metrics = run_scenario(scenario, options)
     expected = str(recorded.get("state_hash"))
     return metrics["state_hash"] == expected, metrics, expected

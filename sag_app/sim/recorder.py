@@ -1,18 +1,57 @@
-"""What a run leaves behind: the state hash (every tick) and the rerun recording (decimated)."""
+"""What a run leaves behind: the state hash (every tick) and the rerun recording (decimated).
+
+The recording holds the 3D scene (:mod:`sag_app.sim.scene3d`), per-body poses, foot contacts
+with their ground-reaction forces, the eye-in-hand camera as a pinhole with its images, the
+wrist point and its reference, the base path, joint torques with per-joint names, and a default
+layout (:mod:`sag_app.sim.blueprint`). Entity paths are the constants below.
+"""
 
 from __future__ import annotations
 
 import hashlib
+import logging
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 import cv2
+import mujoco
 import numpy as np
 import rerun as rr
+import rerun.blueprint as rrb
 
+from sag_app.mission.geometry import h_to_world, yaw_of_quat_xyzw
 from sag_app.robot.names import CMD_ARM, CMD_LEGS, LEGS
 from sag_app.scenario import RecordParams
 from sag_app.sim.camera import CameraSensor
 from sag_app.sim.loop import Handler, Simulation
+from sag_app.sim.scene3d import BodyPoses, contact_force_w, log_static_scene
+from sag_app.vision.camera_model import RgbdFrame
+
+log = logging.getLogger(__name__)
+
+IMAGE = "world/camera/image"  # the pinhole; its children are the images and overlays
+RGB, MASK, BBOX = f"{IMAGE}/rgb", f"{IMAGE}/mask_outline", f"{IMAGE}/bbox"
+DEPTH = "camera/depth"  # quarter resolution: not under the full-resolution pinhole
+CONTACTS, GRF = "world/contacts/points", "world/contacts/grf"
+WRIST, BASE_PATH = "world/wrist", "world/base_path"
+TORQUE_LEGS, TORQUE_ARM = "torques/legs", "torques/arm"
+PATH_PERIOD_S = 0.1  # a base path point every [s]
+PATH_SEGMENT_PTS = 20  # points per base-path segment entity (the path grows segment by segment)
+GRF_M_PER_N = 0.002  # ground-reaction-force arrow length per newton [m/N]
+
+FILE_BATCHING = rr.ChunkBatcherConfig(flush_tick=5.0, flush_num_bytes=4 * 1024 * 1024)
+ImageHook = Callable[[float], None]  # called with the image's time right after it is logged
+
+
+def recording_id(name: str, seed: int, config: str) -> str:
+    """A recording id unique per run: ``<scenario>-s<seed>-<8 hex>``.
+
+    The hex digits hash the scenario's configuration and the wall clock, so two runs never
+    merge in one viewer (and the id says which scenario and seed it is).
+    """
+    digest = hashlib.sha256(f"{config}{time.time_ns()}".encode()).hexdigest()[:8]
+    return f"{name}-s{seed}-{digest}"
 
 
 class StateHasher(Handler):
@@ -36,11 +75,21 @@ class StateHasher(Handler):
 
 
 class RerunRecorder(Handler):
-    """Logs base pose, joint torques and the eye-in-hand camera to ``run.rrd``.
+    """Logs the 3D world, torques and the eye-in-hand camera to ``run.rrd``.
 
-    Scalars and poses are logged at ``state_rate_hz``, the camera at ``camera_rate_hz`` as JPEG
-    colour plus a quarter-resolution depth image in millimetres, which keeps a two-minute run to
-    tens of MB.
+    Scalars are logged at ``state_rate_hz``; body poses, contacts and the wrist point at
+    ``pose_rate_hz`` (30 Hz keeps the 37 s ``sag_bottle`` run near 7 MB); the camera at
+    ``camera_rate_hz`` as JPEG colour plus a quarter-resolution depth image in millimetres
+    (16-bit PNG). Everything is read from ``MjData`` without computing anything on it (the
+    trajectory does not depend on recording).
+
+    Args:
+        path: the ``.rrd`` file.
+        params: rates and JPEG quality.
+        camera: the eye-in-hand sensor, if any.
+        recording_id: see :func:`recording_id`.
+        blueprint: the default layout sent with the recording.
+        spawn: also stream to a spawned rerun viewer.
     """
 
     def __init__(
@@ -49,61 +98,167 @@ class RerunRecorder(Handler):
         params: RecordParams,
         camera: CameraSensor | None,
         recording_id: str,
+        blueprint: rrb.Blueprint | None = None,
+        spawn: bool = False,
     ) -> None:
         self.path = path
         self.params = params
         self.camera = camera
-        self.rec = rr.RecordingStream("sag", recording_id=recording_id)
+        self.blueprint = blueprint
+        self.spawn = spawn
+        # a file wants few large chunks (each chunk carries ~1 KiB of metadata); a live viewer
+        # wants them often
+        batching = rr.ChunkBatcherConfig.LOW_LATENCY() if spawn else FILE_BATCHING
+        self.rec = rr.RecordingStream("sag", recording_id=recording_id, batcher_config=batching)
+        self.on_image: list[ImageHook] = []
+        self.last_image_t: float | None = None
         self._state_every = 1
+        self._pose_every = 1
         self._next_camera_t = 0.0
-        self._last_frame_t = -1.0
+        self._poses: BodyPoses | None = None
+        self._path_pts: list[np.ndarray] = []
+        self._next_path_t = 0.0
+        self._pinhole_logged = False
 
     def open(self, sim: Simulation) -> None:
-        """Open the file and log the static scene description."""
+        """Open the file (and the viewer) and log the static scene."""
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.rec.save(str(self.path))
+        if self.spawn:
+            rr.spawn(connect=False)
+            self.rec.set_sinks(
+                rr.FileSink(str(self.path)), rr.GrpcSink(), default_blueprint=self.blueprint
+            )
+        else:
+            self.rec.save(str(self.path), default_blueprint=self.blueprint)
         self._state_every = max(1, round(1.0 / (self.params.state_rate_hz * sim.dt)))
-        self.rec.log("world/origin", rr.Transform3D(translation=[0.0, 0.0, 0.0]), static=True)
+        self._pose_every = max(1, round(1.0 / (self.params.pose_rate_hz * sim.dt)))
+        n = log_static_scene(self.rec, sim.model, sim.data)
+        log.debug("recorded %d geoms", n)
+        self._poses = BodyPoses(self.rec, sim.model)
+        self._log_series_names(sim.model, sim.robot.index.actuators)
 
     def after_step(self, sim: Simulation) -> None:
         """Log the decimated state and, when due, the latest camera frame."""
         if sim.tick % self._state_every == 0:
             self.rec.set_time("sim_time", duration=sim.time)
             self._log_state(sim)
+        if sim.tick % self._pose_every == 0:
+            self.rec.set_time("sim_time", duration=sim.time)
+            self._log_world(sim)
         if self.camera is not None and sim.time >= self._next_camera_t:
             frame = self.camera.latest
-            if frame is not None and frame.t != self._last_frame_t:
+            if frame is not None and frame.t != self.last_image_t:
                 self.rec.set_time("sim_time", duration=frame.t)
-                self._log_camera(frame.rgb, frame.depth)
-                self._last_frame_t = frame.t
+                self._log_camera(frame)
+                self.last_image_t = frame.t
                 self._next_camera_t = sim.time + 1.0 / self.params.camera_rate_hz
+                for hook in self.on_image:
+                    hook(frame.t)
 
     def close(self, sim: Simulation) -> None:
-        """Flush the file."""
+        """Send the buffered poses and flush the file."""
         del sim
+        if self._poses is not None:
+            self._poses.flush()
         self.rec.flush()
 
+    def _log_series_names(self, model: mujoco.MjModel, actuators: object) -> None:
+        ids = list(np.asarray(actuators))
+        names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, int(a)) or "" for a in ids]
+        legs = [names[i] for leg_i in range(len(LEGS)) for i in CMD_LEGS[leg_i]]
+        arm = [names[i] for i in CMD_ARM]
+        self.rec.log(TORQUE_LEGS, rr.SeriesLines(names=legs), static=True)
+        self.rec.log(TORQUE_ARM, rr.SeriesLines(names=arm), static=True)
+
+    def _log_world(self, sim: Simulation) -> None:
+        assert self._poses is not None
+        self._poses.sample(sim.time, sim.data)
+        self._log_contacts(sim)
+        self._log_wrist(sim)
+
     def _log_state(self, sim: Simulation) -> None:
-        state = sim.state
+        cmd = sim.command
+        self.rec.log(TORQUE_LEGS, rr.Scalars(cmd[[i for leg in CMD_LEGS for i in leg]]))
+        self.rec.log(TORQUE_ARM, rr.Scalars(cmd[list(CMD_ARM)]))
+        self.rec.log("base/height_m", rr.Scalars(sim.state.base_pos[2]))
+        if sim.time >= self._next_path_t:
+            self._next_path_t = sim.time + PATH_PERIOD_S
+            self._log_path(sim.state.base_pos)
+
+    def _log_contacts(self, sim: Simulation) -> None:
+        feet = set(int(g) for g in sim.robot.index.foot_geoms)
+        pts, forces = [], []
+        for i in range(sim.data.ncon):
+            g1, g2 = (int(g) for g in sim.data.contact.geom[i])
+            if g1 in feet or g2 in feet:
+                f = contact_force_w(sim.model, sim.data, i)  # on g2
+                pts.append(sim.data.contact.pos[i].copy())
+                forces.append(f if g2 in feet else -f)
         self.rec.log(
-            "world/robot/base",
-            rr.Transform3D(
-                translation=state.base_pos, quaternion=rr.Quaternion(xyzw=state.base_quat_xyzw)
+            CONTACTS, rr.Points3D(np.reshape(pts, (-1, 3)), radii=0.02, colors=[255, 140, 0])
+        )
+        vectors = np.reshape(forces, (-1, 3)) * GRF_M_PER_N
+        self.rec.log(
+            GRF, rr.Arrows3D(origins=np.reshape(pts, (-1, 3)), vectors=vectors, colors=[255, 60, 0])
+        )
+
+    def _log_wrist(self, sim: Simulation) -> None:
+        state = sim.state
+        p_wr = sim.data.site_xpos[sim.robot.index.site_wr]
+        yaw = yaw_of_quat_xyzw(state.base_quat_xyzw)
+        p_ref = h_to_world(sim.refs.arm.p_wr_h, state.base_pos, yaw)
+        self.rec.log(
+            WRIST,
+            rr.Points3D(
+                [p_wr, p_ref],
+                radii=[0.025, 0.02],
+                colors=[[0, 200, 255], [255, 0, 200]],
+                labels=["WR", "WR ref"],
             ),
         )
-        cmd = sim.command
-        for leg_i, leg in enumerate(LEGS):
-            self.rec.log(f"torques/legs/{leg}", rr.Scalars(cmd[list(CMD_LEGS[leg_i])]))
-        self.rec.log("torques/arm", rr.Scalars(cmd[list(CMD_ARM)]))
-        self.rec.log("base/height_m", rr.Scalars(state.base_pos[2]))
 
-    def _log_camera(self, rgb: np.ndarray, depth: np.ndarray) -> None:
+    def _log_path(self, p_base: np.ndarray) -> None:
+        """Grow the base path: only the current segment entity is re-logged (bounded size)."""
+        self._path_pts.append(np.array(p_base, dtype=np.float32))
+        k = (len(self._path_pts) - 1) // PATH_SEGMENT_PTS
+        seg = self._path_pts[max(0, k * PATH_SEGMENT_PTS - 1) :]
+        self.rec.log(
+            f"{BASE_PATH}/{k:04d}",
+            rr.LineStrips3D([np.array(seg)], radii=0.01, colors=[40, 120, 255]),
+        )
+
+    def _log_camera(self, frame: RgbdFrame) -> None:
+        if not self._pinhole_logged:
+            k = frame.intrinsics
+            self.rec.log(
+                IMAGE,
+                rr.Pinhole(
+                    focal_length=[k.fx, k.fy],
+                    principal_point=[k.cx, k.cy],
+                    width=k.width,
+                    height=k.height,
+                    camera_xyz=rr.ViewCoordinates.RDF,
+                    image_plane_distance=0.3,
+                ),
+                static=True,
+            )
+            self._pinhole_logged = True
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, np.ascontiguousarray(frame.R_wc).reshape(9))
+        self.rec.log(
+            "world/camera",
+            rr.Transform3D(
+                translation=frame.p_wc, quaternion=rr.Quaternion(xyzw=[*quat[1:], quat[0]])
+            ),
+        )
         ok, jpeg = cv2.imencode(
-            ".jpg", rgb[:, :, ::-1], [cv2.IMWRITE_JPEG_QUALITY, self.params.jpeg_quality]
+            ".jpg", frame.rgb[:, :, ::-1], [cv2.IMWRITE_JPEG_QUALITY, self.params.jpeg_quality]
         )
         if ok:
+            self.rec.log(RGB, rr.EncodedImage(contents=jpeg.tobytes(), media_type="image/jpeg"))
+        depth_mm = np.clip(frame.depth[::4, ::4] * 1000.0, 0, 65535).astype(np.uint16)
+        ok, png = cv2.imencode(".png", depth_mm)  # lossless, a few times smaller than raw
+        if ok:
             self.rec.log(
-                "camera/rgb", rr.EncodedImage(contents=jpeg.tobytes(), media_type="image/jpeg")
+                DEPTH, rr.EncodedDepthImage(png.tobytes(), media_type="image/png", meter=1000.0)
             )
-        depth_mm = np.clip(depth[::4, ::4] * 1000.0, 0, 65535).astype(np.uint16)
-        self.rec.log("camera/depth", rr.DepthImage(depth_mm, meter=1000.0))

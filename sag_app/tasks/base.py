@@ -46,6 +46,7 @@ class TaskParts:
     handlers: list[Handler] = field(default_factory=list)
     consumers: list[ConsumerPort] = field(default_factory=list)
     score: Callable[[Mapping[str, object]], dict[str, object]] | None = None
+    phase: Callable[[], str | None] = lambda: None  # the current phase (videos, progress)
 
     def metrics(self, common: Mapping[str, object]) -> dict[str, object]:
         """Task metrics given the common ones (``fell``, ...); ``success`` None without a goal."""

@@ -54,4 +54,6 @@ def build(ctx: TaskContext) -> TaskParts:
     handlers: list[Handler] = [servo, look, monitor]
     if ctx.recorder is not None:
         handlers.append(MissionLog(ctx.recorder, servo, driver))
-    return TaskParts(stack.controller, handlers=handlers, consumers=[tree], score=score)
+    parts = TaskParts(stack.controller, handlers=handlers, consumers=[tree], score=score)
+    parts.phase = lambda: driver.phases.current
+    return parts

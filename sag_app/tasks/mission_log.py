@@ -1,65 +1,98 @@
-"""What a mission run shows in rerun beside the camera: detection box and mask, IBVS features,
-the base path, the current phase and the tree's status."""
+"""What a mission run shows in rerun beside the camera and the world: the servo signals and the
+detection overlay (:class:`ServoSignals`), the search circle with its limit points A and B, the
+object estimate, the phases and every tree node's status over time."""
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import rerun as rr
+from py_trees.behaviour import Behaviour
 
 from sag_app.control.visual_servo import VisualServo
-from sag_app.sim.loop import Handler, Simulation
+from sag_app.mission.geometry import SearchCircle, h_to_world, yaw_of_quat_xyzw
+from sag_app.sim.blueprint import PHASE, TREE_STATUS, TREE_TEXT
+from sag_app.sim.loop import Simulation
 from sag_app.sim.recorder import RerunRecorder
+from sag_app.tasks.servo_signals import ServoSignals
 from sag_app.tasks.tree_driver import TreeDriver
 
 TREE_LOG_PERIOD_S = 0.5  # the tree's unicode snapshot, at most this often [s]
+STATUS_PERIOD_S = 0.02  # node statuses are compared this often (the tree's rate) [s]
+GEOMETRY_PERIOD_S = 0.1  # search circle and object estimate [s]
+CIRCLE_POINTS = 48
 
 
-class MissionLog(Handler):
+def node_entities(root: Behaviour) -> list[tuple[str, Behaviour]]:
+    """One entity path per node (depth-first, numbered: names need not be unique)."""
+    out = []
+    for i, node in enumerate(root.iterate()):
+        name = re.sub(r"[^A-Za-z0-9_]+", "_", node.name).strip("_") or "node"
+        out.append((f"{TREE_STATUS}/{i:02d}_{name}", node))
+    return out
+
+
+def circle_world(circle: SearchCircle, p_base: np.ndarray, yaw: float) -> np.ndarray:
+    """The allowed arc B → A of the search circle in the world [m] (N, 3)."""
+    angles = np.linspace(-circle.limit, circle.limit, CIRCLE_POINTS)
+    return np.array([h_to_world(circle.point(a), p_base, yaw) for a in angles])
+
+
+class MissionLog(ServoSignals):
     """Logs mission data to the run's recording (nothing when recording is off)."""
 
     def __init__(self, recorder: RerunRecorder, servo: VisualServo, driver: TreeDriver) -> None:
-        self.rec = recorder.rec
-        self.servo, self.driver = servo, driver
-        self._last_detection_t = -1.0
+        super().__init__(recorder, servo)
+        self.driver = driver
         self._last_phase: str | None = None
         self._next_tree_t = 0.0
-        self._path: list[np.ndarray] = []
+        self._next_status_t = 0.0
+        self._next_geometry_t = 0.0
+        self._nodes = node_entities(driver.ticker.root)
+        self._status: dict[str, str] = {}
 
     def after_step(self, sim: Simulation) -> None:
         """Log what changed."""
-        det = self.servo.last_detection
-        if det is not None and det.t != self._last_detection_t:
-            self._last_detection_t = det.t
-            self.rec.set_time("sim_time", duration=det.t)
-            self._log_detection(det)
-        if sim.tick % 100 == 0:
-            self.rec.set_time("sim_time", duration=sim.time)
-            self._log_base(sim)
+        super().after_step(sim)
+        self.rec.set_time("sim_time", duration=sim.time)
         phase = self.driver.phases.current
         if phase != self._last_phase and phase is not None:
             self._last_phase = phase
-            self.rec.set_time("sim_time", duration=sim.time)
-            self.rec.log("mission/phase", rr.TextLog(phase))
+            self.rec.log(PHASE, rr.StateChange(state=phase))
+            self.rec.log("mission/phase_log", rr.TextLog(phase))
+        if sim.time >= self._next_status_t:
+            self._next_status_t = sim.time + STATUS_PERIOD_S
+            self._log_statuses()
+        if sim.time >= self._next_geometry_t:
+            self._next_geometry_t = sim.time + GEOMETRY_PERIOD_S
+            self._log_geometry(sim)
         if sim.time >= self._next_tree_t:
             self._next_tree_t = sim.time + TREE_LOG_PERIOD_S
-            self.rec.set_time("sim_time", duration=sim.time)
-            snapshot = self.driver.ticker.snapshot()
-            self.rec.log("mission/tree", rr.TextDocument(snapshot))
+            self.rec.log(TREE_TEXT, rr.TextDocument(self.driver.ticker.snapshot()))
 
-    def _log_detection(self, det: object) -> None:
-        visible = bool(getattr(det, "visible", False))
-        self.rec.log("mission/visible", rr.Scalars(float(visible)))
-        bbox = getattr(det, "bbox", None)
-        if visible and bbox is not None:
-            u0, v0, u1, v1 = bbox
-            self.rec.log("camera/rgb/bbox", rr.Boxes2D(mins=[u0, v0], sizes=[u1 - u0, v1 - v0]))
-            self.rec.log("mission/features", rr.Scalars(self.servo.last_features))
-        else:
-            self.rec.log("camera/rgb/bbox", rr.Clear(recursive=False))
-        mask = getattr(det, "mask", None)
-        if mask is not None:
-            self.rec.log("camera/mask", rr.SegmentationImage((mask[::4, ::4] > 0).astype(np.uint8)))
+    def _log_statuses(self) -> None:
+        for path, node in self._nodes:
+            status = node.status.name
+            if self._status.get(path) != status:
+                self._status[path] = status
+                self.rec.log(path, rr.StateChange(state=status))
 
-    def _log_base(self, sim: Simulation) -> None:
-        self._path.append(sim.state.base_pos.copy())
-        self.rec.log("world/base_path", rr.LineStrips3D([np.array(self._path)]))
+    def _log_geometry(self, sim: Simulation) -> None:
+        state = sim.state
+        yaw = yaw_of_quat_xyzw(state.base_quat_xyzw)
+        circle = self.driver.ctx.circle
+        arc = circle_world(circle, state.base_pos, yaw)
+        self.rec.log(
+            "world/search/circle", rr.LineStrips3D([arc], radii=0.005, colors=[255, 220, 0])
+        )
+        self.rec.log(
+            "world/search/limits",
+            rr.Points3D([arc[-1], arc[0]], radii=0.02, labels=["A", "B"], colors=[255, 220, 0]),
+        )
+        p_obj = self.driver.ctx.tracker.p_w
+        if p_obj is not None:
+            self.rec.log(
+                "world/object_estimate",
+                rr.Points3D([p_obj], radii=0.03, colors=[255, 0, 0], labels=["object"]),
+            )

@@ -17,6 +17,7 @@ import py_trees
 from py_trees.behaviour import Behaviour
 
 from sag_app.errors import ConfigError, SagError
+from sag_app.tree.btcpp_model import nodes_model
 from sag_app.tree.loader import load_tree
 from sag_app.tree.registry import Registry
 
@@ -35,6 +36,7 @@ class TreeFormat(enum.Enum):
     DOT = "dot"
     SVG = "svg"
     PNG = "png"
+    BTCPP_MODEL = "btcpp-model"  # the <TreeNodesModel> of the registry's leaves (Groot2)
 
 
 class GraphvizMissingError(SagError):
@@ -83,6 +85,8 @@ def render_tree(root: Behaviour, fmt: TreeFormat | str) -> str | bytes:
         GraphvizMissingError: svg / png without Graphviz.
     """
     fmt = fmt if isinstance(fmt, TreeFormat) else parse_format(fmt)
+    if fmt is TreeFormat.BTCPP_MODEL:
+        raise ConfigError("btcpp-model describes the registry's leaves, not a tree")
     if fmt is TreeFormat.ASCII:
         return py_trees.display.ascii_tree(root)
     if fmt is TreeFormat.UNICODE:
@@ -120,7 +124,7 @@ def tree_command(
 
     Args:
         tree_path: tree file, default ``trees/sag.xml``.
-        fmt: ascii | unicode | dot | svg | png.
+        fmt: ascii | unicode | dot | svg | png | btcpp-model (the leaves, not the tree).
         out: output file; default standard output (not for png).
         registry: leaf registry; default :func:`default_registry`.
 
@@ -135,8 +139,11 @@ def tree_command(
     tree_format = parse_format(fmt)
     if tree_format is TreeFormat.PNG and out is None:
         raise ConfigError("--format png writes binary data: give an output file with -o FILE")
-    root = load_tree(tree_path or DEFAULT_TREE, registry or default_registry())
-    picture = render_tree(root, tree_format)
+    registry = registry or default_registry()
+    if tree_format is TreeFormat.BTCPP_MODEL:
+        picture: str | bytes = nodes_model(registry)
+    else:
+        picture = render_tree(load_tree(tree_path or DEFAULT_TREE, registry), tree_format)
     if out is None:
         assert isinstance(picture, str)
         sys.stdout.write(picture if picture.endswith("\n") else picture + "\n")

@@ -1,0 +1,113 @@
+"""The visual servo's signals in the recording: features, wrist velocity, push windows, overlays.
+
+The servo is read only through :func:`servo_samples` and :func:`last_detection`, so the servo's
+internals can change without touching the logging.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import cv2
+import mujoco
+import numpy as np
+import rerun as rr
+
+from sag_app.control.visual_servo import ServoSample, VisualServo
+from sag_app.mission.geometry import yaw_of_quat_xyzw
+from sag_app.sim.blueprint import SERVO_FEATURES, SERVO_PUSH, SERVO_WRIST_V
+from sag_app.sim.loop import Handler, Simulation
+from sag_app.sim.recorder import BBOX, MASK, RerunRecorder
+from sag_app.vision.detector import Detection
+
+WRIST_V_PERIOD_S = 0.01  # wrist velocity logging period [s]
+
+
+def servo_samples(servo: VisualServo) -> Sequence[ServoSample]:
+    """The processed frames of the servo, in time order."""
+    return servo.samples
+
+
+def last_detection(servo: VisualServo) -> Detection | None:
+    """The servo's latest detection (None before the first frame)."""
+    return servo.last_detection
+
+
+def wrist_velocity_h(sim: Simulation) -> np.ndarray:
+    """Measured WR velocity in the Horizontal Frame [m/s] (3,) (reads ``cvel``, writes nothing)."""
+    v6 = np.zeros(6)
+    site = sim.robot.index.site_wr
+    mujoco.mj_objectVelocity(sim.model, sim.data, mujoco.mjtObj.mjOBJ_SITE, site, v6, 0)
+    yaw = yaw_of_quat_xyzw(sim.state.base_quat_xyzw)
+    c, s = np.cos(yaw), np.sin(yaw)
+    vx, vy, vz = v6[3:]
+    return np.array([c * vx + s * vy, -s * vx + c * vy, vz])
+
+
+def mask_outline(mask: np.ndarray) -> list[np.ndarray]:
+    """The outer contours of a binary mask as closed pixel polylines (a few hundred bytes per
+    image where the mask itself would cost ~300 kB) [px]."""
+    contours, _ = cv2.findContours(
+        (mask > 0).astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE
+    )
+    return [np.vstack([c[:, 0, :], c[:1, 0, :]]).astype(np.float32) for c in contours]
+
+
+class ServoSignals(Handler):
+    """Logs features, WR velocity, push windows, and the detection overlay of each logged image.
+
+    Args:
+        recorder: the run's recorder.
+        servo: the visual servo.
+        windows: push windows ``(t_start, t_end)`` [s].
+    """
+
+    def __init__(
+        self,
+        recorder: RerunRecorder,
+        servo: VisualServo,
+        windows: Sequence[tuple[float, float]] = (),
+    ) -> None:
+        self.rec, self.servo, self.windows = recorder.rec, servo, list(windows)
+        self._n_samples = 0
+        self._every = 1
+        self._pushing: bool | None = None
+        recorder.on_image.append(self._log_overlay)
+
+    def open(self, sim: Simulation) -> None:
+        """Name the series."""
+        self._every = max(1, round(WRIST_V_PERIOD_S / sim.dt))
+        self.rec.log(SERVO_FEATURES, rr.SeriesLines(names=["x", "y"]), static=True)
+        self.rec.log(SERVO_WRIST_V, rr.SeriesLines(names=["vx", "vy", "vz"]), static=True)
+
+    def after_step(self, sim: Simulation) -> None:
+        """Log new samples (at their frame time) and the wrist velocity."""
+        samples = servo_samples(self.servo)
+        for sample in samples[self._n_samples :]:
+            self.rec.set_time("sim_time", duration=sample.t)
+            self.rec.log(SERVO_FEATURES, rr.Scalars(np.asarray(sample.e[:2], dtype=float)))
+        self._n_samples = len(samples)
+        if sim.tick % self._every:
+            return
+        self.rec.set_time("sim_time", duration=sim.time)
+        self.rec.log(SERVO_WRIST_V, rr.Scalars(wrist_velocity_h(sim)))
+        pushing = any(a <= sim.time < b for a, b in self.windows)
+        if pushing != self._pushing and self.windows:
+            self._pushing = pushing
+            self.rec.log(SERVO_PUSH, rr.Scalars(float(pushing)))
+
+    def _log_overlay(self, t: float) -> None:
+        """The bbox and mask of the detection of the image at ``t`` (time already set)."""
+        det = last_detection(self.servo)
+        if det is None or det.t != t:
+            return
+        if det.visible and det.bbox is not None:
+            u0, v0, u1, v1 = det.bbox
+            self.rec.log(
+                BBOX,
+                rr.Boxes2D(mins=[u0, v0], sizes=[u1 - u0 + 1, v1 - v0 + 1], colors=[0, 255, 0]),
+            )
+        else:
+            self.rec.log(BBOX, rr.Clear(recursive=False))
+        if det.mask is not None:
+            self.rec.log(MASK, rr.LineStrips2D(mask_outline(det.mask), colors=[255, 0, 255]))
