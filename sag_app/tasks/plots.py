@@ -1,15 +1,53 @@
-"""Small time-series plots as PNG, drawn with OpenCV (no plotting library needed)."""
+"""The paper's figures as PNG with matplotlib (optional extra ``plots``).
+
+* :func:`write_plot`: a time series (Fig. 3 features, Fig. 4 wrist velocities), push windows
+  shaded;
+* :func:`write_mission_figure`: a mission's top view (base path, search circle with A and B,
+  object, grasp point) above its phase timeline.
+
+Without matplotlib the figures are skipped with a warning that says how to install it; a run
+never fails for a missing plot.
+"""
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
-import cv2
 import numpy as np
+from numpy.typing import NDArray
 
-COLOURS = [(200, 60, 30), (30, 140, 40), (40, 40, 200), (150, 0, 150)]  # BGR
-W, H, MARGIN = 900, 360, 50
+log = logging.getLogger(__name__)
+
+FloatArray = NDArray[np.float64]
+DPI = 100
+SERIES_SIZE_IN = (9.0, 3.6)  # → 900 x 360 px
+MISSION_SIZE_IN = (8.0, 9.0)  # → 800 x 900 px
+PHASE_COLOURS = {"Search": "#f0c419", "Approach": "#3b82c4", "Grasp": "#2e9e4f", "Finish": "#999"}
+MISSING = "plots skipped: matplotlib is not installed (pip install 'sag-app[plots]')"
+
+
+def pyplot() -> Any | None:
+    """matplotlib's pyplot on the Agg backend (no display), or None (warned) when missing."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        log.warning(MISSING)
+        return None
+    return plt
+
+
+def _split_title(title: str) -> tuple[str, str]:
+    """``"wrist point velocity in H [m/s]"`` → (title, y label with the unit)."""
+    if "[" in title and title.endswith("]"):
+        return title, title[title.rindex("[") :]
+    return title, "[-]"
 
 
 def write_plot(
@@ -18,42 +56,97 @@ def write_plot(
     series: Mapping[str, np.ndarray],
     title: str,
     shade: Sequence[tuple[float, float]] = (),
-) -> None:
-    """Plot ``series`` against ``t`` [s] into ``path``; ``shade`` marks time windows (pushes)."""
-    img = np.full((H, W, 3), 255, np.uint8)
-    values = np.concatenate([np.asarray(v, float) for v in series.values()])
-    finite = values[np.isfinite(values)]
-    lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (-1.0, 1.0)
-    if hi - lo < 1e-9:
-        lo, hi = lo - 1.0, hi + 1.0
-    t0, t1 = float(t[0]), float(max(t[-1], t[0] + 1e-6))
+) -> bool:
+    """Plot ``series`` against ``t`` [s] into ``path``; ``shade`` marks time windows (pushes).
 
-    def px(tt: np.ndarray, vv: np.ndarray) -> np.ndarray:
-        x = MARGIN + (tt - t0) / (t1 - t0) * (W - 2 * MARGIN)
-        y = H - MARGIN - (vv - lo) / (hi - lo) * (H - 2 * MARGIN)
-        return np.stack([x, y], axis=1).astype(np.int32)
+    Returns:
+        Whether the figure was written (False without matplotlib).
+    """
+    plt = pyplot()
+    if plt is None:
+        return False
+    fig, ax = plt.subplots(figsize=SERIES_SIZE_IN, dpi=DPI)
+    for k, (a, b) in enumerate(shade):
+        ax.axvspan(a, b, color="0.85", label="push" if k == 0 else None)
+    for name, values in series.items():
+        ax.plot(t, np.asarray(values, dtype=float), lw=1.2, label=name)
+    ax.axhline(0.0, color="0.5", lw=0.6)
+    heading, unit = _split_title(title)
+    ax.set(title=heading, xlabel="time [s]", ylabel=unit, xlim=(float(t[0]), float(t[-1])))
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right", fontsize="small")
+    _save(fig, path)
+    return True
 
-    for a, b in shade:
-        (xa, _), (xb, _) = px(np.array([a, b]), np.array([lo, lo]))
-        cv2.rectangle(img, (int(xa), MARGIN), (int(xb), H - MARGIN), (225, 225, 225), -1)
-    cv2.rectangle(img, (MARGIN, MARGIN), (W - MARGIN, H - MARGIN), (0, 0, 0), 1)
-    if lo < 0.0 < hi:
-        zero = px(np.array([t0, t1]), np.zeros(2))
-        cv2.line(img, tuple(zero[0]), tuple(zero[1]), (160, 160, 160), 1)
-    for k, (name, v) in enumerate(series.items()):
-        ok = np.isfinite(np.asarray(v, float))
-        colour = COLOURS[k % len(COLOURS)]
-        for run in np.split(np.arange(len(t)), np.flatnonzero(np.diff(ok.astype(int)) != 0) + 1):
-            run = run[ok[run]]
-            if run.size > 1:
-                cv2.polylines(img, [px(t[run], np.asarray(v)[run])], False, colour, 1, cv2.LINE_AA)
-        cv2.putText(img, name, (W - MARGIN - 60, MARGIN + 20 + 18 * k), cv2.FONT_HERSHEY_SIMPLEX,
-                    0.5, colour, 1, cv2.LINE_AA)  # fmt: skip
-    font = cv2.FONT_HERSHEY_SIMPLEX
-    cv2.putText(img, title, (MARGIN, 30), font, 0.6, (0, 0, 0), 1, cv2.LINE_AA)
-    cv2.putText(img, f"{hi:.3g}", (2, MARGIN + 5), font, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
-    cv2.putText(img, f"{lo:.3g}", (2, H - MARGIN), font, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
-    cv2.putText(img, f"{t0:.0f} s", (MARGIN, H - 20), font, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
-    cv2.putText(img, f"{t1:.0f} s", (W - MARGIN - 30, H - 20), font, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
+
+@dataclass(frozen=True)
+class MissionFigure:
+    """What the mission top view shows (world frame, metres).
+
+    Attributes:
+        base_xy: base path (N, 2) [m].
+        circle_xy: the search circle's allowed arc from B to A at the search's start (M, 2) [m].
+        object_xy: the final object estimate (2,) [m], or None if never seen.
+        grasp_xy: the end-effector where the grasp closed (2,) [m], or None.
+        phases: ``[{name, t_start, t_end}, ...]`` as in metrics.json.
+        t_end: the run's end [s] (closes an open phase).
+    """
+
+    base_xy: FloatArray
+    circle_xy: FloatArray | None
+    object_xy: FloatArray | None
+    grasp_xy: FloatArray | None
+    phases: list[dict[str, object]]
+    t_end: float
+
+
+def write_mission_figure(path: Path, fig_data: MissionFigure) -> bool:
+    """The top view above the phase timeline into ``path`` (False without matplotlib)."""
+    plt = pyplot()
+    if plt is None:
+        return False
+    fig, (top, timeline) = plt.subplots(
+        2, 1, figsize=MISSION_SIZE_IN, dpi=DPI, gridspec_kw={"height_ratios": [5, 1]}
+    )
+    _top_view(top, fig_data)
+    _timeline(timeline, fig_data.phases, fig_data.t_end)
+    _save(fig, path)
+    return True
+
+
+def _top_view(ax: Any, d: MissionFigure) -> None:
+    if len(d.base_xy):
+        ax.plot(d.base_xy[:, 0], d.base_xy[:, 1], color="#3b82c4", lw=1.5, label="base path")
+        ax.plot(*d.base_xy[0], "o", color="#3b82c4", label="start")
+    if d.circle_xy is not None and len(d.circle_xy):
+        ax.plot(d.circle_xy[:, 0], d.circle_xy[:, 1], color="#f0a000", lw=1.5,
+                label="search circle (wrist)")  # fmt: skip
+        ax.annotate("A", d.circle_xy[-1], textcoords="offset points", xytext=(4, 4))
+        ax.annotate("B", d.circle_xy[0], textcoords="offset points", xytext=(4, -12))
+    if d.object_xy is not None:
+        ax.plot(*d.object_xy, "s", color="#d62728", ms=9, label="object estimate")
+    if d.grasp_xy is not None:
+        ax.plot(*d.grasp_xy, "x", color="#2e9e4f", ms=11, mew=2.5, label="grasp point")
+    ax.set(title="top view", xlabel="x [m]", ylabel="y [m]", aspect="equal")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+
+
+def _timeline(ax: Any, phases: list[dict[str, object]], t_end: float) -> None:
+    for entry in phases:
+        name = str(entry["name"])
+        t0 = float(entry["t_start"])  # type: ignore[arg-type]
+        t1 = float(entry["t_end"]) if entry["t_end"] is not None else t_end  # type: ignore[arg-type]
+        ax.broken_barh([(t0, t1 - t0)], (0, 1), color=PHASE_COLOURS.get(name, "#bbb"))
+        ax.text((t0 + t1) / 2, 0.5, name, ha="center", va="center", fontsize="small")
+    ax.set(title="phases", xlabel="time [s]", yticks=[], xlim=(0.0, max(t_end, 1e-3)))
+
+
+def _save(fig: Any, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    cv2.imwrite(str(path), img)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    fig.clf()
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
