@@ -137,6 +137,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
         overrides.append(f"seed={args.seed}")
     if args.realtime or args.viewer:
         overrides.append("sim.realtime=true")
+    if args.rerun:
+        from sag_app.sim.live_viewer import require_display
+
+        require_display("--rerun")
     scenario = load_scenario(args.scenario, overrides)
     out = args.out or Path("runs") / scenario.name
     progress = make_progress(scenario.sim.duration_s, sys.stderr)

@@ -17,6 +17,7 @@ from sag_app.cli import main
 from sag_app.mission.registry import build_registry
 from sag_app.progress import Progress
 from sag_app.scenario import load_scenario
+from sag_app.sim.video import VideoParams
 from sag_app.tasks.plots import MissionFigure, write_mission_figure, write_plot
 from sag_app.tree.btcpp_model import nodes_model
 
@@ -55,7 +56,8 @@ def test_the_video_decodes_at_25_fps_or_more_for_the_whole_run(
             break
         frames.append(frame)
     assert fps >= 25 and len(frames) >= int(25 * metrics["sim_time_s"])
-    assert frames[0].shape == (540, 960, 3) and not_blank(frames[-1])
+    size = VideoParams()
+    assert frames[0].shape == (size.height, size.width, 3) and not_blank(frames[-1])
 
 
 def test_snapshots_are_a_strip_with_one_tile_per_phase_and_the_end(

@@ -28,12 +28,12 @@ class NoDisplayError(SagError):
     exit_code = 2
 
 
-def require_display() -> None:
-    """Raise :class:`NoDisplayError` when there is no X11/Wayland display."""
+def require_display(flag: str = "--viewer") -> None:
+    """Raise :class:`NoDisplayError` when there is no X11/Wayland display for ``flag``."""
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise NoDisplayError(
-            "--viewer needs a display (DISPLAY or WAYLAND_DISPLAY is not set); "
-            "use --video for a headless recording or --rerun for the rerun viewer"
+            f"{flag} needs a display (DISPLAY or WAYLAND_DISPLAY is not set); headless, use "
+            "--video for a video and open run.rrd with rerun elsewhere"
         )
 
 

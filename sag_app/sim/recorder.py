@@ -38,9 +38,10 @@ WRIST, BASE_PATH = "world/wrist", "world/base_path"
 TORQUE_LEGS, TORQUE_ARM = "torques/legs", "torques/arm"
 PATH_PERIOD_S = 0.1  # a base path point every [s]
 PATH_SEGMENT_PTS = 20  # points per base-path segment entity (the path grows segment by segment)
+VIEWER_FLUSH_TIMEOUT_S = 5.0  # how long the end of a run waits for a live viewer [s]
 GRF_M_PER_N = 0.002  # ground-reaction-force arrow length per newton [m/N]
 
-FILE_BATCHING = rr.ChunkBatcherConfig(flush_tick=5.0, flush_num_bytes=4 * 1024 * 1024)
+FILE_BATCHING = rr.ChunkBatcherConfig(flush_tick=30.0, flush_num_bytes=4 * 1024 * 1024)
 ImageHook = Callable[[float], None]  # called with the image's time right after it is logged
 
 
@@ -160,7 +161,8 @@ class RerunRecorder(Handler):
         del sim
         if self._poses is not None:
             self._poses.flush()
-        self.rec.flush()
+        # a closed or crashed live viewer must not hold the run (the file gets everything)
+        self.rec.flush(timeout_sec=VIEWER_FLUSH_TIMEOUT_S if self.spawn else 1e38)
 
     def _log_series_names(self, model: mujoco.MjModel, actuators: object) -> None:
         ids = list(np.asarray(actuators))

@@ -60,8 +60,8 @@ class ChaseCamera:
 class VideoParams:
     """Frame size [px] and rate [Hz] of the video; the chase camera."""
 
-    width: int = 960
-    height: int = 540
+    width: int = 800
+    height: int = 450
     fps: int = 30
     camera: ChaseCamera = field(default_factory=ChaseCamera)
 
@@ -186,6 +186,9 @@ class VideoRecorder(Handler):
         mujoco.mj_camlight(sim.model, self._data)
         self._aim(sim)
         self._renderer.update_scene(self._data, camera=self._cam)
+        self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = (
+            False  # costly in software GL
+        )
         return np.asarray(self._renderer.render(), dtype=np.uint8)
 
     def _aim(self, sim: Simulation) -> None:
