@@ -62,7 +62,7 @@ class Progress:
 
             self._bar = tqdm(total=round(self.total_s, 2), unit="sim s", file=self.stream,
                              bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} s "
-                             "[{elapsed}<{remaining}, {postfix}]")  # fmt: skip
+                             "[{elapsed}<{remaining}, {rate_fmt}{postfix}]")  # fmt: skip
         self._bar.n = round(min(sim_t, self.total_s), 2)
         self._bar.set_postfix_str(self.phase() or "", refresh=False)
         self._bar.refresh()

@@ -125,7 +125,7 @@ class RerunRecorder(Handler):
         """Open the file (and the viewer) and log the static scene."""
         self.path.parent.mkdir(parents=True, exist_ok=True)
         if self.spawn:
-            rr.spawn(connect=False)
+            self.rec.spawn(connect=False)  # launches the viewer process only
             self.rec.set_sinks(
                 rr.FileSink(str(self.path)), rr.GrpcSink(), default_blueprint=self.blueprint
             )
@@ -161,8 +161,14 @@ class RerunRecorder(Handler):
         del sim
         if self._poses is not None:
             self._poses.flush()
-        # a closed or crashed live viewer must not hold the run (the file gets everything)
-        self.rec.flush(timeout_sec=VIEWER_FLUSH_TIMEOUT_S if self.spawn else 1e38)
+        if not self.spawn:
+            self.rec.flush()
+            return
+        try:  # a closed or crashed live viewer must not hold or fail the run
+            self.rec.flush(timeout_sec=VIEWER_FLUSH_TIMEOUT_S)
+        except RuntimeError as exc:
+            log.warning("the rerun viewer did not take the whole stream (%s); see %s", exc,
+                        self.path)  # fmt: skip
 
     def _log_series_names(self, model: mujoco.MjModel, actuators: object) -> None:
         ids = list(np.asarray(actuators))

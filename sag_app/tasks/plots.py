@@ -46,7 +46,8 @@ def pyplot() -> Any | None:
 def _split_title(title: str) -> tuple[str, str]:
     """``"wrist point velocity in H [m/s]"`` → (title, y label with the unit)."""
     if "[" in title and title.endswith("]"):
-        return title, title[title.rindex("[") :]
+        cut = title.rindex("[")
+        return title[:cut].strip(), title[cut:]
     return title, "[-]"
 
 
