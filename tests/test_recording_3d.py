@@ -98,3 +98,55 @@ def test_the_recording_embeds_a_blueprint_and_the_tree_over_time(bottle_rrd: str
     assert "StateChange" in bottle_rrd and "/tree/status/" in bottle_rrd
     assert "/mission/phase " in bottle_rrd and "/torques/legs " in bottle_rrd
     assert '"sag_bottle-s1-' in bottle_rrd  # the recording id: scenario, seed, hash
+
+
+class FakeStream:
+    """Collects ``log`` calls (entity, archetype) instead of writing a recording."""
+
+    def __init__(self) -> None:
+        self.logged: list[tuple[str, object]] = []
+
+    def log(self, entity: str, archetype: object, static: bool = False) -> None:
+        self.logged.append((entity, archetype))
+
+
+def test_the_base_path_grows_by_bounded_segments() -> None:
+    from sag_app.scenario import RecordParams
+    from sag_app.sim.recorder import BASE_PATH, PATH_SEGMENT_PTS, RerunRecorder
+
+    recorder = RerunRecorder(Path("unused.rrd"), RecordParams(), None, "test")
+    fake = FakeStream()
+    recorder.rec = fake  # type: ignore[assignment]
+    for k in range(3 * PATH_SEGMENT_PTS):
+        recorder._log_path(np.array([0.1 * k, 0.0, 0.5]))
+    sizes = [len(a.strips.as_arrow_array().to_pylist()[0]) for _, a in fake.logged]  # type: ignore[attr-defined]
+    assert max(sizes) <= PATH_SEGMENT_PTS + 1  # never the whole path again
+    entities = [e for e, _ in fake.logged]
+    assert entities[0] == f"{BASE_PATH}/0000" and entities[-1] == f"{BASE_PATH}/0002"
+    last_of_first = fake.logged[PATH_SEGMENT_PTS - 1][1].strips.as_arrow_array().to_pylist()[0][-1]  # type: ignore[attr-defined]
+    first_of_second = fake.logged[PATH_SEGMENT_PTS][1].strips.as_arrow_array().to_pylist()[0][0]  # type: ignore[attr-defined]
+    assert last_of_first == first_of_second  # the segments join
+
+
+def test_an_overlay_is_logged_only_with_the_image_of_its_detection() -> None:
+    from types import SimpleNamespace
+
+    from sag_app.sim.recorder import BBOX, MASK
+    from sag_app.tasks.servo_signals import ServoSignals
+
+    fake = FakeStream()
+    recorder = SimpleNamespace(rec=fake, on_image=[])
+    mask = np.zeros((48, 64), np.uint8)
+    mask[10:20, 30:40] = 255
+    det = SimpleNamespace(t=0.2, visible=True, bbox=(30, 10, 39, 19), mask=mask)
+    servo = SimpleNamespace(last_detection=det, samples=[])
+    signals = ServoSignals(recorder, servo)  # type: ignore[arg-type]
+    assert recorder.on_image == [signals._log_overlay]
+    signals._log_overlay(0.1)  # an image of another time: its detection is not this one
+    assert fake.logged == []
+    signals._log_overlay(0.2)
+    assert [e for e, _ in fake.logged] == [BBOX, MASK]
+    box = fake.logged[0][1]
+    # inclusive pixels 30..39 x 10..19 cover [30, 40) x [10, 20) of the image plane
+    assert box.half_sizes.as_arrow_array().to_pylist() == [[5.0, 5.0]]  # type: ignore[attr-defined]
+    assert box.centers.as_arrow_array().to_pylist() == [[35.0, 15.0]]  # type: ignore[attr-defined]

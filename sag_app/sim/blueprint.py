@@ -14,6 +14,7 @@ from sag_app.sim import recorder as paths
 SERVO_FEATURES = "servo/features"  # IBVS features x, y [-]
 SERVO_WRIST_V = "servo/wrist_velocity"  # WR velocity in H [m/s]
 SERVO_PUSH = "servo/push"  # 1 while a push acts, else 0
+SERVO_VISIBLE = "servo/visible"  # 1 when the frame's detection is usable, else 0
 TREE_STATUS = "tree/status"  # one StateChange entity per node
 TREE_TEXT = "tree/snapshot"
 PHASE = "mission/phase"
@@ -21,15 +22,13 @@ PHASE = "mission/phase"
 
 def default_blueprint() -> rrb.Blueprint:
     """The layout (entities that a run does not log simply leave their view empty)."""
-    world = rrb.Spatial3DView(
-        name="world", origin="world", contents=["world/**", f"- {paths.DEPTH}"]
-    )
+    world = rrb.Spatial3DView(name="world", origin="world")
     camera = rrb.Spatial2DView(name="eye-in-hand camera", origin=paths.IMAGE)
     series = rrb.Tabs(
         rrb.TimeSeriesView(
             name="features",
             origin=SERVO_FEATURES,
-            contents=[f"{SERVO_FEATURES}/**", f"{SERVO_PUSH}/**"],
+            contents=[f"{SERVO_FEATURES}/**", f"{SERVO_PUSH}/**", f"{SERVO_VISIBLE}/**"],
         ),
         rrb.TimeSeriesView(
             name="wrist velocity",

@@ -21,7 +21,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from sag_app.mission.geometry import h_to_world, yaw_of_quat_xyzw
-from sag_app.robot.names import CMD_ARM, CMD_LEGS, LEGS
+from sag_app.robot.names import CMD_ARM, CMD_LEGS
 from sag_app.scenario import RecordParams
 from sag_app.sim.camera import CameraSensor
 from sag_app.sim.loop import Handler, Simulation
@@ -170,10 +170,11 @@ class RerunRecorder(Handler):
             log.warning("the rerun viewer did not take the whole stream (%s); see %s", exc,
                         self.path)  # fmt: skip
 
-    def _log_series_names(self, model: mujoco.MjModel, actuators: object) -> None:
-        ids = list(np.asarray(actuators))
-        names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, int(a)) or "" for a in ids]
-        legs = [names[i] for leg_i in range(len(LEGS)) for i in CMD_LEGS[leg_i]]
+    def _log_series_names(self, model: mujoco.MjModel, actuators: np.ndarray) -> None:
+        """Per-joint legends of the torque plots (actuator names in command order)."""
+        act = mujoco.mjtObj.mjOBJ_ACTUATOR
+        names = [mujoco.mj_id2name(model, act, int(a)) or f"act{a}" for a in actuators]
+        legs = [names[i] for leg in CMD_LEGS for i in leg]
         arm = [names[i] for i in CMD_ARM]
         self.rec.log(TORQUE_LEGS, rr.SeriesLines(names=legs), static=True)
         self.rec.log(TORQUE_ARM, rr.SeriesLines(names=arm), static=True)

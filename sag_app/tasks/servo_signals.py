@@ -15,7 +15,7 @@ import rerun as rr
 
 from sag_app.control.visual_servo import ServoSample, VisualServo
 from sag_app.mission.geometry import yaw_of_quat_xyzw
-from sag_app.sim.blueprint import SERVO_FEATURES, SERVO_PUSH, SERVO_WRIST_V
+from sag_app.sim.blueprint import SERVO_FEATURES, SERVO_PUSH, SERVO_VISIBLE, SERVO_WRIST_V
 from sag_app.sim.loop import Handler, Simulation
 from sag_app.sim.recorder import BBOX, MASK, RerunRecorder
 from sag_app.vision.detector import Detection
@@ -86,6 +86,7 @@ class ServoSignals(Handler):
         for sample in samples[self._n_samples :]:
             self.rec.set_time("sim_time", duration=sample.t)
             self.rec.log(SERVO_FEATURES, rr.Scalars(np.asarray(sample.e[:2], dtype=float)))
+            self.rec.log(SERVO_VISIBLE, rr.Scalars(float(sample.visible)))
         self._n_samples = len(samples)
         if sim.tick % self._every:
             return
