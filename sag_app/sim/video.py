@@ -159,6 +159,8 @@ class VideoRecorder(Handler):
         if phase is not None and phase != self._last_phase:
             self.snapshots.append((sim.time, phase, img))
             self._last_phase = phase
+        elif self.n_frames == 1 and phase is None:  # a task without phases: its first frame
+            self.snapshots.append((sim.time, "start", img))
         self._last_frame = img
 
     def close(self, sim: Simulation) -> None:
