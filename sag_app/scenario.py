@@ -61,9 +61,11 @@ class RecordParams:
     """What a run writes besides metrics.json."""
 
     enabled: bool = param(True, doc="write run.rrd")
-    state_rate_hz: float = param(100.0, lo=1.0, hi=1000.0, doc="scalar logging rate [Hz]")
-    pose_rate_hz: float = param(
-        30.0, lo=1.0, hi=1000.0, doc="body poses, contacts, wrist logging rate [Hz]"
+    state_rate_hz: float = param(
+        100.0, lo=1.0, hi=1000.0, doc="body poses and scalars logging rate [Hz]"
+    )
+    marker_rate_hz: float = param(
+        30.0, lo=1.0, hi=1000.0, doc="foot contacts, GRF arrows, wrist points logging rate [Hz]"
     )
     camera_rate_hz: float = param(5.0, lo=0.1, hi=30.0, doc="camera logging rate [Hz]")
     jpeg_quality: int = param(70, lo=10, hi=100)

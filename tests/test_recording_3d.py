@@ -77,12 +77,27 @@ def test_recording_ids_are_unique_and_say_scenario_and_seed() -> None:
     assert a != b and a.startswith("sag_bottle-s4-") and len(a.split("-")[-1]) == 8
 
 
+BOTTLE_SHORT = ["sim.duration_s=0.6"]
+
+
 @pytest.fixture(scope="module")
-def bottle_rrd(tmp_path_factory: pytest.TempPathFactory) -> str:
+def bottle_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[str, str]:
+    """``rrd print -v`` of a short recorded sag_bottle run, and its state hash."""
     out = tmp_path_factory.mktemp("bottle")
-    scenario = load_scenario("sag_bottle", ["sim.duration_s=0.6"])
-    run_scenario(scenario, RunOptions(out))
-    return rrd_print(out / "run.rrd")
+    metrics = run_scenario(load_scenario("sag_bottle", BOTTLE_SHORT), RunOptions(out))
+    return rrd_print(out / "run.rrd"), metrics["state_hash"]
+
+
+@pytest.fixture(scope="module")
+def bottle_rrd(bottle_run: tuple[str, str]) -> str:
+    return bottle_run[0]
+
+
+def test_recording_does_not_change_the_trajectory(
+    bottle_run: tuple[str, str], tmp_path: Path
+) -> None:
+    plain = run_scenario(load_scenario("sag_bottle", BOTTLE_SHORT), RunOptions(tmp_path, False))
+    assert plain["state_hash"] == bottle_run[1]
 
 
 def test_the_mission_recording_has_the_world_in_3d(bottle_rrd: str) -> None:
@@ -132,15 +147,14 @@ def test_an_overlay_is_logged_only_with_the_image_of_its_detection() -> None:
     from types import SimpleNamespace
 
     from sag_app.sim.recorder import BBOX, MASK
-    from sag_app.tasks.servo_signals import ServoSignals
+    from sag_app.tasks.servo_signals import ServoFeed, ServoSignals
 
     fake = FakeStream()
     recorder = SimpleNamespace(rec=fake, on_image=[])
     mask = np.zeros((48, 64), np.uint8)
     mask[10:20, 30:40] = 255
     det = SimpleNamespace(t=0.2, visible=True, bbox=(30, 10, 39, 19), mask=mask)
-    servo = SimpleNamespace(last_detection=det, samples=[])
-    signals = ServoSignals(recorder, servo)  # type: ignore[arg-type]
+    signals = ServoSignals(recorder, ServoFeed(list, lambda: det))  # type: ignore[arg-type]
     assert recorder.on_image == [signals._log_overlay]
     signals._log_overlay(0.1)  # an image of another time: its detection is not this one
     assert fake.logged == []

@@ -78,8 +78,8 @@ class StateHasher(Handler):
 class RerunRecorder(Handler):
     """Logs the 3D world, torques and the eye-in-hand camera to ``run.rrd``.
 
-    Scalars are logged at ``state_rate_hz``; body poses, contacts and the wrist point at
-    ``pose_rate_hz`` (30 Hz keeps the 37 s ``sag_bottle`` run near 7 MB); the camera at
+    Body poses and scalars are logged at ``state_rate_hz``; foot contacts, their force arrows
+    and the wrist points at ``marker_rate_hz``; the camera at
     ``camera_rate_hz`` as JPEG colour plus a quarter-resolution depth image in millimetres
     (16-bit PNG). Everything is read from ``MjData`` without computing anything on it (the
     trajectory does not depend on recording).
@@ -114,7 +114,7 @@ class RerunRecorder(Handler):
         self.on_image: list[ImageHook] = []
         self.last_image_t: float | None = None
         self._state_every = 1
-        self._pose_every = 1
+        self._marker_every = 1
         self._next_camera_t = 0.0
         self._poses: BodyPoses | None = None
         self._path_pts: list[np.ndarray] = []
@@ -132,7 +132,7 @@ class RerunRecorder(Handler):
         else:
             self.rec.save(str(self.path), default_blueprint=self.blueprint)
         self._state_every = max(1, round(1.0 / (self.params.state_rate_hz * sim.dt)))
-        self._pose_every = max(1, round(1.0 / (self.params.pose_rate_hz * sim.dt)))
+        self._marker_every = max(1, round(1.0 / (self.params.marker_rate_hz * sim.dt)))
         n = log_static_scene(self.rec, sim.model, sim.data)
         log.debug("recorded %d geoms", n)
         self._poses = BodyPoses(self.rec, sim.model)
@@ -143,9 +143,9 @@ class RerunRecorder(Handler):
         if sim.tick % self._state_every == 0:
             self.rec.set_time("sim_time", duration=sim.time)
             self._log_state(sim)
-        if sim.tick % self._pose_every == 0:
+        if sim.tick % self._marker_every == 0:
             self.rec.set_time("sim_time", duration=sim.time)
-            self._log_world(sim)
+            self._log_markers(sim)
         if self.camera is not None and sim.time >= self._next_camera_t:
             frame = self.camera.latest
             if frame is not None and frame.t != self.last_image_t:
@@ -179,13 +179,13 @@ class RerunRecorder(Handler):
         self.rec.log(TORQUE_LEGS, rr.SeriesLines(names=legs), static=True)
         self.rec.log(TORQUE_ARM, rr.SeriesLines(names=arm), static=True)
 
-    def _log_world(self, sim: Simulation) -> None:
-        assert self._poses is not None
-        self._poses.sample(sim.time, sim.data)
+    def _log_markers(self, sim: Simulation) -> None:
         self._log_contacts(sim)
         self._log_wrist(sim)
 
     def _log_state(self, sim: Simulation) -> None:
+        assert self._poses is not None
+        self._poses.sample(sim.time, sim.data)
         cmd = sim.command
         self.rec.log(TORQUE_LEGS, rr.Scalars(cmd[[i for leg in CMD_LEGS for i in leg]]))
         self.rec.log(TORQUE_ARM, rr.Scalars(cmd[list(CMD_ARM)]))

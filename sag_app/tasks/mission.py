@@ -18,6 +18,7 @@ from sag_app.tasks.base import TaskContext, TaskParts
 from sag_app.tasks.grasp_monitor import GraspMonitor
 from sag_app.tasks.mission_figures import MissionFigures
 from sag_app.tasks.mission_log import MissionLog
+from sag_app.tasks.servo_signals import ServoFeed
 from sag_app.tasks.stack import build_servo_stack
 from sag_app.tasks.tree_driver import TreeDriver
 
@@ -54,7 +55,7 @@ def build(ctx: TaskContext) -> TaskParts:
 
     handlers: list[Handler] = [servo, look, monitor]
     if ctx.recorder is not None:
-        handlers.append(MissionLog(ctx.recorder, servo, driver))
+        handlers.append(MissionLog(ctx.recorder, ServoFeed.of(servo), driver))
     if ctx.out_dir is not None:
         handlers.append(MissionFigures(ctx.out_dir / "mission.png", driver))
     parts = TaskParts(stack.controller, handlers=handlers, consumers=[tree], score=score)

@@ -10,12 +10,11 @@ import numpy as np
 import rerun as rr
 from py_trees.behaviour import Behaviour
 
-from sag_app.control.visual_servo import VisualServo
 from sag_app.mission.geometry import SearchCircle, h_to_world, yaw_of_quat_xyzw
 from sag_app.sim.blueprint import PHASE, TREE_STATUS, TREE_TEXT
 from sag_app.sim.loop import Simulation
 from sag_app.sim.recorder import RerunRecorder
-from sag_app.tasks.servo_signals import ServoSignals
+from sag_app.tasks.servo_signals import ServoFeed, ServoSignals
 from sag_app.tasks.tree_driver import TreeDriver
 
 TREE_LOG_PERIOD_S = 0.5  # the tree's unicode snapshot, at most this often [s]
@@ -42,8 +41,8 @@ def circle_world(circle: SearchCircle, p_base: np.ndarray, yaw: float) -> np.nda
 class MissionLog(ServoSignals):
     """Logs mission data to the run's recording (nothing when recording is off)."""
 
-    def __init__(self, recorder: RerunRecorder, servo: VisualServo, driver: TreeDriver) -> None:
-        super().__init__(recorder, servo)
+    def __init__(self, recorder: RerunRecorder, feed: ServoFeed, driver: TreeDriver) -> None:
+        super().__init__(recorder, feed)
         self.driver = driver
         self._last_phase: str | None = None
         self._next_tree_t = 0.0

@@ -40,7 +40,7 @@ from sag_app.sim.loop import Handler, Simulation
 from sag_app.tasks.base import TaskContext, TaskParts
 from sag_app.tasks.locomotion import BaseSchedule
 from sag_app.tasks.plots import write_plot
-from sag_app.tasks.servo_signals import ServoSignals
+from sag_app.tasks.servo_signals import ServoFeed, ServoSignals
 from sag_app.tasks.stack import build_servo_stack
 
 CENTRED = 0.02  # ‖(x, y)‖ below this counts as centred
@@ -233,5 +233,5 @@ def build(ctx: TaskContext) -> TaskParts:
     handlers: list[Handler] = [schedule, servo, trace]
     handlers += [h for h in (look, walker) if h is not None]
     if ctx.recorder is not None:
-        handlers.append(ServoSignals(ctx.recorder, servo, windows))
+        handlers.append(ServoSignals(ctx.recorder, ServoFeed.of(servo), windows))
     return TaskParts(stack.controller, handlers=handlers, score=score)

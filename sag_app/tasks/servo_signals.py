@@ -1,12 +1,13 @@
 """The visual servo's signals in the recording: features, wrist velocity, push windows, overlays.
 
-The servo is read only through :func:`servo_samples` and :func:`last_detection`, so the servo's
-internals can change without touching the logging.
+The servo and the detections are read only through a :class:`ServoFeed` (two callables), so
+where they live can change without touching the logging.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import cv2
 import mujoco
@@ -23,14 +24,22 @@ from sag_app.vision.detector import Detection
 WRIST_V_PERIOD_S = 0.01  # wrist velocity logging period [s]
 
 
-def servo_samples(servo: VisualServo) -> Sequence[ServoSample]:
-    """The processed frames of the servo, in time order."""
-    return servo.samples
+@dataclass(frozen=True)
+class ServoFeed:
+    """Where the logging reads the servo.
 
+    Attributes:
+        samples: the servo's processed frames, in time order.
+        detection: the latest detection (None before the first frame).
+    """
 
-def last_detection(servo: VisualServo) -> Detection | None:
-    """The servo's latest detection (None before the first frame)."""
-    return servo.last_detection
+    samples: Callable[[], Sequence[ServoSample]]
+    detection: Callable[[], Detection | None]
+
+    @classmethod
+    def of(cls, servo: VisualServo) -> ServoFeed:
+        """The feed of a visual servo that keeps its samples and its last detection."""
+        return cls(lambda: servo.samples, lambda: servo.last_detection)
 
 
 def wrist_velocity_h(sim: Simulation) -> np.ndarray:
@@ -58,17 +67,17 @@ class ServoSignals(Handler):
 
     Args:
         recorder: the run's recorder.
-        servo: the visual servo.
+        feed: the servo's samples and detections.
         windows: push windows ``(t_start, t_end)`` [s].
     """
 
     def __init__(
         self,
         recorder: RerunRecorder,
-        servo: VisualServo,
+        feed: ServoFeed,
         windows: Sequence[tuple[float, float]] = (),
     ) -> None:
-        self.rec, self.servo, self.windows = recorder.rec, servo, list(windows)
+        self.rec, self.feed, self.windows = recorder.rec, feed, list(windows)
         self._n_samples = 0
         self._every = 1
         self._pushing: bool | None = None
@@ -82,7 +91,7 @@ class ServoSignals(Handler):
 
     def after_step(self, sim: Simulation) -> None:
         """Log new samples (at their frame time) and the wrist velocity."""
-        samples = servo_samples(self.servo)
+        samples = self.feed.samples()
         for sample in samples[self._n_samples :]:
             self.rec.set_time("sim_time", duration=sample.t)
             self.rec.log(SERVO_FEATURES, rr.Scalars(np.asarray(sample.e[:2], dtype=float)))
@@ -99,7 +108,7 @@ class ServoSignals(Handler):
 
     def _log_overlay(self, t: float) -> None:
         """The bbox and mask of the detection of the image at ``t`` (time already set)."""
-        det = last_detection(self.servo)
+        det = self.feed.detection()
         if det is None or det.t != t:
             return
         if det.visible and det.bbox is not None:
