@@ -81,21 +81,13 @@ def open_encoder(path: Path, params: VideoParams) -> tuple[Any, Any]:
 
 
 def burn_in(img: Image, lines: list[str]) -> Image:
-    """Write text lines in the top-left corner (white on a dark band)."""
+    """Write text lines in the top-left corner (white on a dark band sized to the text)."""
     out = img.copy()
-    h = 28 * len(lines) + 12
-    cv2.rectangle(out, (0, 0), (360, h), (0, 0, 0), -1)
+    font, scale, thick = cv2.FONT_HERSHEY_SIMPLEX, 0.8, 2
+    width = max(cv2.getTextSize(text, font, scale, thick)[0][0] for text in lines)
+    cv2.rectangle(out, (0, 0), (width + 20, 28 * len(lines) + 12), (0, 0, 0), -1)
     for k, text in enumerate(lines):
-        cv2.putText(
-            out,
-            text,
-            (10, 30 + 28 * k),
-            cv2.FONT_HERSHEY_SIMPLEX,
-            0.8,
-            (255, 255, 255),
-            2,
-            cv2.LINE_AA,
-        )
+        cv2.putText(out, text, (10, 30 + 28 * k), font, scale, (255, 255, 255), thick, cv2.LINE_AA)
     return out
 
 
