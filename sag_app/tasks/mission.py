@@ -16,7 +16,9 @@ from sag_app.sim.consumer import ConsumerPort
 from sag_app.sim.loop import Handler
 from sag_app.tasks.base import TaskContext, TaskParts
 from sag_app.tasks.grasp_monitor import GraspMonitor
+from sag_app.tasks.mission_figures import MissionFigures
 from sag_app.tasks.mission_log import MissionLog
+from sag_app.tasks.servo_signals import ServoFeed
 from sag_app.tasks.stack import build_servo_stack
 from sag_app.tasks.tree_driver import TreeDriver
 
@@ -50,5 +52,9 @@ def build(ctx: TaskContext) -> TaskParts:
 
     handlers: list[Handler] = [monitor]
     if ctx.recorder is not None:
-        handlers.append(MissionLog(ctx.recorder, stack.camera, servo, driver))
-    return TaskParts(stack.controller, handlers=handlers, consumers=[tree], score=score)
+        handlers.append(MissionLog(ctx.recorder, ServoFeed.of(servo, stack.camera), driver))
+    if ctx.out_dir is not None:
+        handlers.append(MissionFigures(ctx.out_dir / "mission.png", driver))
+    parts = TaskParts(stack.controller, handlers=handlers, consumers=[tree], score=score)
+    parts.phase = lambda: driver.phases.current
+    return parts
