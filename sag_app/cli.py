@@ -69,6 +69,13 @@ def _parser() -> argparse.ArgumentParser:
         "--format", default="unicode", choices=["ascii", "unicode", "dot", "svg", "png"]
     )
     tree.add_argument("-o", "--output", type=Path, help="write to a file instead of stdout")
+    tree.add_argument(
+        "--check",
+        nargs="*",
+        type=Path,
+        metavar="TREE",
+        help="load each file in sag and in BehaviorTree.CPP 4; exit 2 if one rejects it",
+    )
     return parser
 
 
@@ -167,7 +174,12 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
 
 def _cmd_tree(args: argparse.Namespace) -> int:
-    from sag_app.tree.render import tree_command
+    from sag_app.tree.render import DEFAULT_TREE, default_registry, tree_command
+
+    if args.check is not None:
+        from sag_app.tree.check import check_command
+
+        return check_command(args.check or [args.tree or DEFAULT_TREE], default_registry())
 
     return int(tree_command(args.tree, args.format, args.output))
 

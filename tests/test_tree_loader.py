@@ -376,6 +376,47 @@ def test_generic_bt_cpp_spelling_is_accepted() -> None:
     assert type(root) is py_trees.decorators.Inverter and root.children[0].name == "leaf"
 
 
+@pytest.mark.parametrize(
+    "child",
+    [
+        '<Action ID="Scripted" script="S"/>',
+        '<Condition ID="Flag" flag="{ok}"/>',
+        '<Control ID="Sequence"><AlwaysSuccess/></Control>',
+        '<Decorator ID="Inverter"><AlwaysSuccess/></Decorator>',
+    ],
+)
+def test_generic_spelling_directly_under_a_reactive_sequence_is_rejected(child: str) -> None:
+    """BehaviorTree.CPP 4.8 refuses it ("Unknown node type"); so do we, at the child's line."""
+    body = f"<ReactiveSequence>\n<AlwaysSuccess/>\n{child}\n</ReactiveSequence>"
+    error = _error(_tree(body))
+    tag, node_id = re.match(r'<(\w+) ID="(\w+)"', child).groups()  # type: ignore[union-attr]
+    assert error.line == 5 and f"Unknown node type: {tag}" in error.detail
+    assert error.detail.endswith(f"write <{node_id} .../> instead")
+
+
+@pytest.mark.parametrize(
+    "body",
+    [
+        '<ReactiveFallback><Action ID="Scripted" script="S"/></ReactiveFallback>',
+        '<ReactiveSequence><Sequence><Action ID="Scripted" script="S"/></Sequence>'
+        "</ReactiveSequence>",
+        '<ReactiveSequence><Inverter><Action ID="Scripted" script="S"/></Inverter>'
+        "</ReactiveSequence>",
+        '<ReactiveSequence><Scripted script="S"/></ReactiveSequence>',
+    ],
+)
+def test_generic_spelling_elsewhere_is_accepted(body: str) -> None:
+    assert load_tree_string(_tree(body), _registry()) is not None
+
+
+def test_generic_spelling_under_a_reactive_sequence_is_rejected_in_every_tree() -> None:
+    other = (
+        '<BehaviorTree ID="Unused">\n<ReactiveSequence><Action ID="Scripted" script="S"/>'
+        "</ReactiveSequence>\n</BehaviorTree>\n"
+    )
+    assert _error(_tree("<AlwaysSuccess/>", other, main="Main")).line == 6
+
+
 def test_tree_nodes_model_is_ignored() -> None:
     model = '<TreeNodesModel><Action ID="Probe"/></TreeNodesModel>'
     assert load_tree_string(_tree("<AlwaysSuccess/>", model), _registry()).name == "AlwaysSuccess"

@@ -276,7 +276,7 @@ def test_status_decorators(tag: str, script: str, expected: list[Status]) -> Non
     [
         (3, "F,F,S", [R, R, S]),
         (3, "F,F,F", [R, R, F]),
-        (3, "R,F,R,S", [R, R, R, S]),
+        (3, "R,S", [R, S]),
         (-1, "F,F,F,F,S", [R, R, R, R, S]),
     ],
 )
@@ -289,6 +289,32 @@ def test_retry_until_successful(attempts: int, script: str, expected: list[Statu
         assert h.tick() == {"retry": status, "leaf": LETTER[letter]}
         if letter == "F" and status == R:
             assert h.nodes["retry"].feedback_message.endswith("retrying")
+
+
+def test_retry_restarts_a_child_that_fails_after_running_in_the_same_tick() -> None:
+    """BT.CPP RetryNode: the issue's case succeeds at tick 5, not 8."""
+    h = Harness(
+        '<RetryUntilSuccessful name="retry" num_attempts="4">'
+        '<Scripted name="leaf" script="R,F,R,F,R,R,F,S"/></RetryUntilSuccessful>'
+    )
+    assert h.tick() == {"retry": R, "leaf": R}
+    assert h.tick() == {"retry": R, "leaf": R}  # F, then restarted at once: R
+    assert h.events() == [
+        ("leaf", "update"),
+        ("leaf", "terminate"),
+        ("leaf", "initialise"),
+        ("leaf", "update"),
+    ]
+    assert [h.tick()["retry"] for _ in range(3)] == [R, R, S]
+    assert h.nodes["retry"].failures == 3
+
+
+def test_retry_fails_at_once_when_the_last_attempt_fails_after_running() -> None:
+    h = Harness(
+        '<RetryUntilSuccessful name="retry" num_attempts="2">'
+        '<Scripted name="leaf" script="R,F,R,F"/></RetryUntilSuccessful>'
+    )
+    assert [h.tick()["retry"] for _ in range(3)] == [R, R, F]
 
 
 def test_retry_restarts_the_child_after_each_failure() -> None:
@@ -614,11 +640,15 @@ def test_sag_tree_returns_to_search_when_the_object_is_lost_and_then_grasps() ->
     assert nodes["scan_at_B"].status == INV
     _run_until(ticker, "align_heading")
     _set_flag("/visible", False)  # lost during Approach
+    journal.clear()
     ticker.tick(ticker.clock() + TICK_S)
-    assert [nodes[n].status for n in ("object_in_view", "approach", "align_heading")] == [F, F, INV]
-    assert (nodes["search_approach_grasp"].status, nodes["until_grasped"].status) == (F, R)
-    ticker.tick(ticker.clock() + TICK_S)  # back to Search, from the arm's home posture
+    # the running attempt failed, so until_grasped restarts it in the same tick (BT.CPP
+    # RetryNode): back to Search, from the arm's home posture
     assert ticker.active_path()[-2:] == ("scan", "arm_home")
+    assert (nodes["search_approach_grasp"].status, nodes["until_grasped"].status) == (R, R)
+    assert [nodes[n].status for n in ("object_in_view", "approach", "align_heading")] == [INV] * 3
+    calls = [(event.leaf, event.what) for event in journal]
+    assert calls.index(("align_heading", "terminate")) < calls.index(("arm_home", "initialise"))
     _set_flag("/visible", True)
     _run_until(ticker, "reach_open_loop")
     journal.clear()
@@ -637,6 +667,5 @@ def test_sag_tree_grasp_phase_is_reactive_until_the_reach() -> None:
     ticker.tick(0.0)
     _run_until(ticker, "pitch_to_object")
     _set_flag("/visible", False)
-    ticker.tick(ticker.clock() + TICK_S)
-    ticker.tick(ticker.clock() + TICK_S)
+    ticker.tick(ticker.clock() + TICK_S)  # Grasp fails; Search restarts in the same tick
     assert ticker.active_path()[-2:] == ("scan", "arm_home")

@@ -21,14 +21,22 @@ _TIME_EPS = 1e-9
 class RetryUntilSuccessful(py_trees.decorators.Decorator):
     """Re-run the child after a FAILURE, up to ``num_attempts`` attempts in total.
 
-    A failed attempt makes this node RUNNING; the child starts again (``initialise()``) on the
-    next tick. The last failure is FAILURE; any SUCCESS is SUCCESS.
+    BehaviorTree.CPP 4 semantics (``RetryNode``): when the child fails and attempts are left,
+
+    * a child that *started in this tick* (it was not RUNNING before) makes this node RUNNING;
+      the next attempt starts on the next tick;
+    * a child that was already RUNNING before it failed is restarted (``initialise()``) at
+      once, in the same tick.
+
+    The last failure is FAILURE; any SUCCESS is SUCCESS.
 
     Args:
         name: node name.
         child: decorated behaviour.
         num_attempts: attempts allowed, -1 for unlimited.
     """
+
+    status: Status
 
     def __init__(self, name: str, child: py_trees.behaviour.Behaviour, num_attempts: int) -> None:
         super().__init__(name=name, child=child)
@@ -40,16 +48,32 @@ class RetryUntilSuccessful(py_trees.decorators.Decorator):
         self.failures = 0
 
     def update(self) -> Status:
-        """Reflect the child, turning a non-final failure into RUNNING."""
-        status = self.decorated.status
+        """Reflect the child, counting a failure and turning a non-final one into RUNNING."""
+        status = typing.cast(Status, self.decorated.status)
         if status != Status.FAILURE:
             return status
         self.failures += 1
-        if self.num_attempts < 0 or self.failures < self.num_attempts:
+        if not self._exhausted():
             self.feedback_message = f"attempt {self.failures} failed, retrying"
             return Status.RUNNING
         self.feedback_message = f"failed {self.failures} attempts"
         return Status.FAILURE
+
+    def _exhausted(self) -> bool:
+        return 0 <= self.num_attempts <= self.failures
+
+    def tick(self) -> typing.Iterator[py_trees.behaviour.Behaviour]:
+        """Tick the child; after a failure of a child that was RUNNING, restart it this tick."""
+        if self.status != Status.RUNNING:
+            self.initialise()
+        while True:
+            was_running = self.decorated.status == Status.RUNNING
+            yield from self.decorated.tick()
+            status = self.update()
+            failed_now = self.decorated.status == Status.FAILURE
+            if status != Status.RUNNING or not (failed_now and was_running):
+                break
+        yield from _mirror(self, status)
 
 
 class _TimedDecorator(ClockUser, py_trees.decorators.Decorator):

@@ -79,6 +79,8 @@ def build_tree(
 ) -> Behaviour:
     """Build the main tree of a parsed document (see :func:`load_tree`)."""
     trees = _collect_trees(root)
+    for tree in trees.values():
+        _check_reactive_sequences(tree)
     main_id = _select_main(root, trees, main)
     builder = _TreeBuilder(trees, registry, clock)
     return builder.tree(trees[main_id], Scope(), (main_id,))
@@ -107,6 +109,24 @@ def _collect_trees(root: XmlElement) -> dict[str, XmlElement]:
     if not trees:
         raise root.error("no <BehaviorTree> in the file")
     return trees
+
+
+def _check_reactive_sequences(element: XmlElement) -> None:
+    """Refuse the explicit forms (``<Action ID="X"/>`` ...) as direct children of a
+    ReactiveSequence, in every tree of the file, as BehaviorTree.CPP 4.8 does.
+
+    BT.CPP's check of a ReactiveSequence's children looks each child's tag up as a node type, so
+    it fails on the generic tags with "Unknown node type" although they are valid elsewhere.
+    """
+    for child in element.children:
+        if element.tag == "ReactiveSequence" and child.tag in GENERIC_TAGS:
+            node_id = child.attrs.get("ID", "...")
+            raise child.error(
+                f'<{child.tag} ID="{node_id}"> directly under a ReactiveSequence: '
+                f"BehaviorTree.CPP 4 rejects it (Unknown node type: {child.tag}); "
+                f"write <{node_id} .../> instead"
+            )
+        _check_reactive_sequences(child)
 
 
 def _select_main(root: XmlElement, trees: Mapping[str, XmlElement], main: str | None) -> str:

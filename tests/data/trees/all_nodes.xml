@@ -8,7 +8,7 @@
         <AlwaysSuccess name="always"/>
       </Fallback>
       <ReactiveSequence name="rseq">
-        <Condition ID="Flag" name="guard" flag="{ok}"/>
+        <Flag name="guard" flag="{ok}"/>
         <ReactiveFallback name="rfb">
           <Inverter name="inv">
             <Scripted name="inv_child" script="S"/>
@@ -36,6 +36,6 @@
   </BehaviorTree>
 
   <BehaviorTree ID="Child">
-    <Flag name="child_flag" flag="{level}"/>
+    <Condition ID="Flag" name="child_flag" flag="{level}"/>
   </BehaviorTree>
 </root>
