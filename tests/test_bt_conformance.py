@@ -137,6 +137,14 @@ CASES = [
         ),
         {"a": "RS"},
     ),
+    ("repeat_sync", _seq("Repeat", _step("a"), attrs=' num_cycles="3"'), {"a": "S"}),
+    ("repeat_fails", _seq("Repeat", _step("a"), attrs=' num_cycles="3"'), {"a": "SF"}),
+    ("repeat_running_child", _seq("Repeat", _step("a"), attrs=' num_cycles="3"'), {"a": "RSRSRS"}),
+    (
+        "repeat_unlimited_fallback",
+        _seq("Repeat", _seq("Fallback", _step("a"), _step("b")), attrs=' num_cycles="-1"'),
+        {"a": "RFSRF", "b": "RSRRF"},
+    ),
     (
         "always",
         _seq("Sequence", "<AlwaysSuccess/>", _step("a"), _seq("Inverter", "<AlwaysFailure/>")),

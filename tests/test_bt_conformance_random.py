@@ -28,7 +28,7 @@ N_TICKS = 15
 EXAMPLES = int(os.environ.get("SAG_BT_EXAMPLES", "150"))
 
 COMPOSITES = ("Sequence", "Fallback", "ReactiveSequence", "ReactiveFallback", "Parallel")
-DECORATORS = ("Inverter", "ForceSuccess", "ForceFailure", "RetryUntilSuccessful")
+DECORATORS = ("Inverter", "ForceSuccess", "ForceFailure", "RetryUntilSuccessful", "Repeat")
 
 Draw = typing.Callable[[st.SearchStrategy[typing.Any]], typing.Any]
 
@@ -51,8 +51,9 @@ def _node(draw: Draw, depth: int, scripts: dict[str, str]) -> str:
     tag = draw(st.sampled_from(COMPOSITES + DECORATORS))
     if tag in DECORATORS:
         attrs = ""
-        if tag == "RetryUntilSuccessful":
-            attrs = f' num_attempts="{draw(st.sampled_from([-1, 1, 2, 3]))}"'
+        if tag in ("RetryUntilSuccessful", "Repeat"):
+            port = "num_attempts" if tag == "RetryUntilSuccessful" else "num_cycles"
+            attrs = f' {port}="{draw(st.sampled_from([-1, 1, 2, 3]))}"'
         return f"<{tag}{attrs}>{_node(draw, depth + 1, scripts)}</{tag}>"
     n_children = draw(st.integers(2 if tag == "Parallel" else 1, 3))
     children = "".join(_node(draw, depth + 1, scripts) for _ in range(n_children))

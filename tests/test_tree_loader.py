@@ -327,6 +327,8 @@ def test_unknown_node_lists_known_ids() -> None:
         ('<Timeout msec="{t}"><AlwaysSuccess/></Timeout>', r"must be a literal"),
         ("<RetryUntilSuccessful><AlwaysSuccess/></RetryUntilSuccessful>", "needs attribute"),
         ('<RetryUntilSuccessful num_attempts="0"><AlwaysSuccess/></RetryUntilSuccessful>', "=0"),
+        ("<Repeat><AlwaysSuccess/></Repeat>", r"Repeat needs attribute num_cycles: int"),
+        ('<Repeat num_cycles="0"><AlwaysSuccess/></Repeat>', "num_cycles=0 never runs"),
         ('<Delay msec="3"><AlwaysSuccess/></Delay>', r"unknown attribute|unknown port 'msec'"),
         ('<Parallel success_count="3"><AlwaysSuccess/><AlwaysSuccess/></Parallel>', r"1\.\.2"),
         ('<Parallel failure_count="-4"><AlwaysSuccess/><AlwaysSuccess/></Parallel>', r"1\.\.2"),

@@ -317,6 +317,25 @@ def test_retry_fails_at_once_when_the_last_attempt_fails_after_running() -> None
     assert [h.tick()["retry"] for _ in range(3)] == [R, R, F]
 
 
+@pytest.mark.parametrize(
+    ("cycles", "script", "expected"),
+    [
+        (3, "S,S,S", [R, R, S]),  # a child done in one tick: one cycle per tick
+        (3, "S,F", [R, F]),
+        (-1, "S,S,S,S,F", [R, R, R, R, F]),
+        (2, "R,S,R,S", [R, R, S]),  # a child that succeeds after RUNNING restarts at once
+    ],
+)
+def test_repeat(cycles: int, script: str, expected: list[Status]) -> None:
+    h = Harness(
+        f'<Repeat name="repeat" num_cycles="{cycles}">'
+        f'<Scripted name="leaf" script="{script}"/></Repeat>'
+    )
+    assert [h.tick()["repeat"] for _ in expected] == expected
+    if expected[-1] == S:
+        assert h.nodes["repeat"].feedback_message == f"repeated {cycles} cycles"
+
+
 def test_retry_restarts_the_child_after_each_failure() -> None:
     h = Harness(
         '<RetryUntilSuccessful name="retry" num_attempts="3">'

@@ -7,6 +7,7 @@
 | Parallel success_count failure_count | :class:`~sag_app.tree.parallel.ThresholdParallel` |
 | Inverter / ForceSuccess / ForceFailure | Inverter / FailureIsSuccess / SuccessIsFailure |
 | RetryUntilSuccessful num_attempts | :class:`~sag_app.tree.decorators.RetryUntilSuccessful` |
+| Repeat num_cycles | :class:`~sag_app.tree.decorators.Repeat` |
 | Timeout msec / Delay delay_msec | sim-clock decorators in :mod:`sag_app.tree.decorators` |
 | AlwaysSuccess / AlwaysFailure | py_trees Success / Failure |
 | Sleep msec | :class:`~sag_app.tree.leaves.Sleep` |
@@ -25,7 +26,7 @@ import py_trees
 from py_trees.behaviour import Behaviour
 
 from sag_app.tree.clock import Clock
-from sag_app.tree.decorators import Delay, RetryUntilSuccessful, Timeout
+from sag_app.tree.decorators import Delay, Repeat, RetryUntilSuccessful, Timeout
 from sag_app.tree.leaves import Sleep
 from sag_app.tree.parallel import ThresholdParallel, resolve_threshold
 from sag_app.tree.ports import Port
@@ -100,6 +101,16 @@ def _check_attempts(params: Mapping[str, Any], _n: int) -> str | None:
     return None
 
 
+def _check_cycles(params: Mapping[str, Any], _n: int) -> str | None:
+    if params["num_cycles"] == 0:
+        return "Repeat num_cycles=0 never runs the child; use >= 1 or -1"
+    return None
+
+
+def _repeat(a: NodeArgs) -> Behaviour:
+    return Repeat(a.name, a.children[0], a.params["num_cycles"])
+
+
 def _retry(a: NodeArgs) -> Behaviour:
     return RetryUntilSuccessful(a.name, a.children[0], a.params["num_attempts"])
 
@@ -147,6 +158,13 @@ BUILTINS: Mapping[str, BuiltinSpec] = {
             _retry,
             (Port("num_attempts", int, low=-1, description="-1 = unlimited"),),
             _check_attempts,
+        ),
+        BuiltinSpec(
+            "Repeat",
+            Arity.ONE,
+            _repeat,
+            (Port("num_cycles", int, low=-1, description="-1 = unlimited"),),
+            _check_cycles,
         ),
         BuiltinSpec("Timeout", Arity.ONE, _timeout, (Port("msec", int, low=1),)),
         BuiltinSpec("Delay", Arity.ONE, _delay, (Port("delay_msec", int, low=0),)),

@@ -18,17 +18,72 @@ from sag_app.tree.clock import Clock, ClockUser
 _TIME_EPS = 1e-9
 
 
-class RetryUntilSuccessful(py_trees.decorators.Decorator):
-    """Re-run the child after a FAILURE, up to ``num_attempts`` attempts in total.
+class _RestartingDecorator(py_trees.decorators.Decorator):
+    """Runs the child again each time it ends with :attr:`again`, up to ``limit`` rounds.
 
-    BehaviorTree.CPP 4 semantics (``RetryNode``): when the child fails and attempts are left,
+    BehaviorTree.CPP 4 semantics (``RetryNode`` / ``RepeatNode``): when a round ends and
+    rounds are left,
 
     * a child that *started in this tick* (it was not RUNNING before) makes this node RUNNING;
-      the next attempt starts on the next tick;
-    * a child that was already RUNNING before it failed is restarted (``initialise()``) at
-      once, in the same tick.
+      the next round starts on the next tick;
+    * a child that was already RUNNING before it ended is restarted (``initialise()``) at once,
+      in the same tick.
 
-    The last failure is FAILURE; any SUCCESS is SUCCESS.
+    After the last round this node ends with :attr:`again`; the other final status ends it at
+    once.
+
+    Args:
+        name: node name.
+        child: decorated behaviour.
+        limit: rounds allowed, -1 for unlimited.
+    """
+
+    status: Status
+    #: the child status that starts another round
+    again: Status
+
+    def __init__(self, name: str, child: py_trees.behaviour.Behaviour, limit: int) -> None:
+        super().__init__(name=name, child=child)
+        self.limit = limit
+        self.rounds = 0
+
+    def initialise(self) -> None:
+        """Start counting rounds afresh."""
+        self.rounds = 0
+
+    def update(self) -> Status:
+        """Reflect the child, counting a round and turning a non-final one into RUNNING."""
+        status = typing.cast(Status, self.decorated.status)
+        if status != self.again:
+            return status
+        self.rounds += 1
+        exhausted = 0 <= self.limit <= self.rounds
+        self.feedback_message = self._message(exhausted)
+        return status if exhausted else Status.RUNNING
+
+    def _message(self, exhausted: bool) -> str:
+        raise NotImplementedError
+
+    def tick(self) -> typing.Iterator[py_trees.behaviour.Behaviour]:
+        """Tick the child; when a round of a child that was RUNNING ends, restart it now."""
+        if self.status != Status.RUNNING:
+            self.initialise()
+        while True:
+            was_running = self.decorated.status == Status.RUNNING
+            yield from self.decorated.tick()
+            status = self.update()
+            round_ended = self.decorated.status == self.again
+            if status != Status.RUNNING or not (round_ended and was_running):
+                break
+        yield from _mirror(self, status)
+
+
+class RetryUntilSuccessful(_RestartingDecorator):
+    """Re-run the child after a FAILURE, up to ``num_attempts`` attempts in total.
+
+    See :class:`_RestartingDecorator` for when the next attempt starts (as BT.CPP 4: at once
+    when the child failed after RUNNING, else on the next tick). The last failure is FAILURE;
+    any SUCCESS is SUCCESS.
 
     Args:
         name: node name.
@@ -36,44 +91,47 @@ class RetryUntilSuccessful(py_trees.decorators.Decorator):
         num_attempts: attempts allowed, -1 for unlimited.
     """
 
-    status: Status
+    again = Status.FAILURE
 
-    def __init__(self, name: str, child: py_trees.behaviour.Behaviour, num_attempts: int) -> None:
-        super().__init__(name=name, child=child)
-        self.num_attempts = num_attempts
-        self.failures = 0
+    @property
+    def num_attempts(self) -> int:
+        """Attempts allowed, -1 for unlimited."""
+        return self.limit
 
-    def initialise(self) -> None:
-        """Start counting attempts afresh."""
-        self.failures = 0
+    @property
+    def failures(self) -> int:
+        """Failed attempts since this node started."""
+        return self.rounds
 
-    def update(self) -> Status:
-        """Reflect the child, counting a failure and turning a non-final one into RUNNING."""
-        status = typing.cast(Status, self.decorated.status)
-        if status != Status.FAILURE:
-            return status
-        self.failures += 1
-        if not self._exhausted():
-            self.feedback_message = f"attempt {self.failures} failed, retrying"
-            return Status.RUNNING
-        self.feedback_message = f"failed {self.failures} attempts"
-        return Status.FAILURE
+    def _message(self, exhausted: bool) -> str:
+        if exhausted:
+            return f"failed {self.rounds} attempts"
+        return f"attempt {self.rounds} failed, retrying"
 
-    def _exhausted(self) -> bool:
-        return 0 <= self.num_attempts <= self.failures
 
-    def tick(self) -> typing.Iterator[py_trees.behaviour.Behaviour]:
-        """Tick the child; after a failure of a child that was RUNNING, restart it this tick."""
-        if self.status != Status.RUNNING:
-            self.initialise()
-        while True:
-            was_running = self.decorated.status == Status.RUNNING
-            yield from self.decorated.tick()
-            status = self.update()
-            failed_now = self.decorated.status == Status.FAILURE
-            if status != Status.RUNNING or not (failed_now and was_running):
-                break
-        yield from _mirror(self, status)
+class Repeat(_RestartingDecorator):
+    """Run the child ``num_cycles`` times while it succeeds (BehaviorTree.CPP ``Repeat``).
+
+    See :class:`_RestartingDecorator` for when the next cycle starts. The last success is
+    SUCCESS; any FAILURE is FAILURE.
+
+    Args:
+        name: node name.
+        child: decorated behaviour.
+        num_cycles: cycles, -1 for unlimited.
+    """
+
+    again = Status.SUCCESS
+
+    @property
+    def num_cycles(self) -> int:
+        """Cycles to run, -1 for unlimited."""
+        return self.limit
+
+    def _message(self, exhausted: bool) -> str:
+        if exhausted:
+            return f"repeated {self.rounds} cycles"
+        return f"cycle {self.rounds} done, repeating"
 
 
 class _TimedDecorator(ClockUser, py_trees.decorators.Decorator):

@@ -33,6 +33,7 @@ BUILTIN_IDS: frozenset[str] = frozenset(
         "ForceSuccess",
         "ForceFailure",
         "RetryUntilSuccessful",
+        "Repeat",
         "Timeout",
         "Delay",
         "SubTree",
