@@ -24,8 +24,8 @@ pytest.importorskip(
     "the conformance suite needs the real engine",
 )
 
-#: wall-clock tick period of the timed cases [s]
-PERIOD_S = 0.05
+#: tick period [s]: sim time of our tree; wall-clock pace of BT.CPP in the timed cases
+PERIOD_S = 0.1
 N_TICKS = 12
 
 
@@ -211,20 +211,30 @@ def test_subtree_with_remapping_ticks_like_btcpp(subtree: str) -> None:
 
 
 TIMED_CASES = [
-    # times in ms; ticks at 0, 50, 100, ... ms; every duration between two ticks
-    ("timeout_fires", '<Timeout msec="125">' + _step("a") + "</Timeout>", {"a": "R"}),
-    ("timeout_in_time", '<Timeout msec="125">' + _step("a") + "</Timeout>", {"a": "RRS"}),
+    # times in ms; ticks at 0, 100, 200, ... ms; every duration ends half-way between two ticks
+    ("timeout_fires", '<Timeout msec="250">' + _step("a") + "</Timeout>", {"a": "R"}),
+    ("timeout_in_time", '<Timeout msec="250">' + _step("a") + "</Timeout>", {"a": "RRS"}),
     (
         "timeout_sequence",
-        '<Timeout msec="175">' + _seq("Sequence", _step("a"), _step("b")) + "</Timeout>",
+        '<Timeout msec="350">' + _seq("Sequence", _step("a"), _step("b")) + "</Timeout>",
         {"a": "RS", "b": "R"},
     ),
-    ("delay", '<Delay delay_msec="125">' + _step("a") + "</Delay>", {"a": "RS"}),
+    (
+        "timeout_restarts_after_firing",
+        _seq(
+            "RetryUntilSuccessful",
+            '<Timeout msec="150">' + _step("a") + "</Timeout>",
+            attrs=' num_attempts="2"',
+        ),
+        {"a": "RRRS"},
+    ),
+    ("delay", '<Delay delay_msec="250">' + _step("a") + "</Delay>", {"a": "RS"}),
     (
         "delay_in_sequence",
-        _seq("Sequence", _step("a"), '<Delay delay_msec="75">' + _step("b") + "</Delay>"),
+        _seq("Sequence", _step("a"), '<Delay delay_msec="150">' + _step("b") + "</Delay>"),
         {"a": "S", "b": "F"},
     ),
+    ("sleep", _seq("Sequence", '<Sleep msec="250"/>', _step("a")), {"a": "S"}),
 ]
 
 
@@ -237,3 +247,13 @@ def test_timed_tree_ticks_like_btcpp_on_the_wall_clock(body: str, scripts: dict[
     ours = run_sag(xml, scripts, N_TICKS, PERIOD_S)
     theirs = run_btcpp(xml, scripts, N_TICKS, PERIOD_S, realtime=True)
     assert ours == theirs, f"\nsag:\n{format_trace(ours)}\nBT.CPP:\n{format_trace(theirs)}"
+
+
+def test_timeout_counts_sim_time_where_btcpp_counts_wall_time() -> None:
+    """The deliberate difference: ours fires on sim time whatever the wall clock did."""
+    xml = document('<Timeout msec="2500">' + _step("a") + "</Timeout>")
+    ours = run_sag(xml, {"a": "R"}, 5, 1.0)  # sim time 0, 1, 2, 3 s: fires at the 4th tick
+    theirs = run_btcpp(xml, {"a": "R"}, 5, 1.0)  # five ticks back to back, far below 2.5 s
+    assert [status for status, _ in ours] == ["R", "R", "R", "F"]
+    assert ours[3][1] == (("halt", "a"),)
+    assert [status for status, _ in theirs] == ["R"] * 5
