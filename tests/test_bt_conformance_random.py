@@ -18,8 +18,10 @@ from hypothesis import strategies as st
 
 pytest.importorskip(
     "behaviortreepy",
-    reason="behaviortreepy (BehaviorTree.CPP 4 bindings) has no wheel for this platform; "
+    reason="behaviortreepy (BehaviorTree.CPP 4 bindings) is not installed or does not load "
+    "(wheels: Linux x86_64 only); "
     "the conformance suite needs the real engine",
+    exc_type=ImportError,  # also a wheel that is installed but does not load
 )
 
 MAX_DEPTH = 5

@@ -15,7 +15,8 @@ REPO = Path(__file__).resolve().parents[1]
 SAG_TREE = REPO / "trees" / "sag.xml"
 needs_btcpp = pytest.mark.skipif(
     btcpp.import_btcpp() is None,
-    reason="behaviortreepy (BehaviorTree.CPP 4 bindings) has no wheel for this platform",
+    reason="behaviortreepy (BehaviorTree.CPP 4 bindings) is not installed or does not load "
+    "(wheels: Linux x86_64 only)",
 )
 
 ACTION_UNDER_REACTIVE_SEQUENCE = """<root BTCPP_format="4" main_tree_to_execute="M">
