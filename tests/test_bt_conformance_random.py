@@ -1,15 +1,16 @@
 """Random trees (hypothesis): our loader and BehaviorTree.CPP 4 agree on every tick.
 
-Trees of depth <= 5 over the untimed built-ins (Timeout and Delay run on BT.CPP's wall clock:
-see tests/test_bt_conformance.py), with random leaf scripts; per tick the root status and the
-ordered leaf ticks and halts must be identical. The examples are derandomized so that CI is
-repeatable; ``SAG_BT_EXAMPLES=5000`` explores further.
+Trees of depth <= 5 over the untimed built-ins, SubTrees and a Timeout that never fires (timers
+run on BT.CPP's wall clock: see tests/test_bt_conformance.py), with random leaf scripts; per
+tick the root status and the ordered leaf ticks and halts must be identical. The examples are
+derandomized so that CI is repeatable; ``SAG_BT_EXAMPLES=5000`` explores further.
 """
 
 from __future__ import annotations
 
 import os
 import typing
+from dataclasses import dataclass, field
 
 import pytest
 from bt_conformance_harness import document, format_trace, run_btcpp, run_sag
@@ -27,19 +28,31 @@ pytest.importorskip(
 MAX_DEPTH = 5
 MAX_STEPS = 10
 N_TICKS = 15
-EXAMPLES = int(os.environ.get("SAG_BT_EXAMPLES", "150"))
+EXAMPLES = int(os.environ.get("SAG_BT_EXAMPLES", "200"))
 
 COMPOSITES = ("Sequence", "Fallback", "ReactiveSequence", "ReactiveFallback", "Parallel")
 DECORATORS = ("Inverter", "ForceSuccess", "ForceFailure", "RetryUntilSuccessful", "Repeat")
+#: also drawn: a SubTree (its content in a tree of its own) and a Timeout that never fires
+WRAPPERS = (*DECORATORS, "SubTree", "Timeout")
+#: [ms] far beyond any run here, on either clock
+NEVER_MS = 600_000
 
 Draw = typing.Callable[[st.SearchStrategy[typing.Any]], typing.Any]
 
 
-def _leaf(draw: Draw, scripts: dict[str, str]) -> str:
-    if len(scripts) >= MAX_STEPS or draw(st.integers(0, 9)) == 0:
+@dataclass
+class _Drawn:
+    """What drawing one tree collects besides its body."""
+
+    scripts: dict[str, str] = field(default_factory=dict)
+    subtrees: list[str] = field(default_factory=list)
+
+
+def _leaf(draw: Draw, drawn: _Drawn) -> str:
+    if len(drawn.scripts) >= MAX_STEPS or draw(st.integers(0, 9)) == 0:
         return draw(st.sampled_from(["<AlwaysSuccess/>", "<AlwaysFailure/>"]))
-    name = f"s{len(scripts)}"
-    scripts[name] = draw(st.text(alphabet="SFR", min_size=1, max_size=6))
+    name = f"s{len(drawn.scripts)}"
+    drawn.scripts[name] = draw(st.text(alphabet="SFR", min_size=1, max_size=6))
     return f'<Step name="{name}"/>'
 
 
@@ -47,18 +60,29 @@ def _threshold(draw: Draw, n_children: int) -> int:
     return draw(st.sampled_from([*range(1, n_children + 1), *range(-n_children, 0)]))
 
 
-def _node(draw: Draw, depth: int, scripts: dict[str, str]) -> str:
+def _wrapper(draw: Draw, tag: str, depth: int, drawn: _Drawn) -> str:
+    child = _node(draw, depth + 1, drawn)
+    if tag == "SubTree":
+        tree_id = f"T{len(drawn.subtrees)}"
+        drawn.subtrees.append(f'<BehaviorTree ID="{tree_id}">{child}</BehaviorTree>\n')
+        return f'<SubTree ID="{tree_id}"/>'
+    attrs = ""
+    if tag in ("RetryUntilSuccessful", "Repeat"):
+        port = "num_attempts" if tag == "RetryUntilSuccessful" else "num_cycles"
+        attrs = f' {port}="{draw(st.sampled_from([-1, 1, 2, 3]))}"'
+    if tag == "Timeout":
+        attrs = f' msec="{NEVER_MS}"'
+    return f"<{tag}{attrs}>{child}</{tag}>"
+
+
+def _node(draw: Draw, depth: int, drawn: _Drawn) -> str:
     if depth == MAX_DEPTH or (depth > 1 and draw(st.integers(0, 2)) == 0):
-        return _leaf(draw, scripts)
-    tag = draw(st.sampled_from(COMPOSITES + DECORATORS))
-    if tag in DECORATORS:
-        attrs = ""
-        if tag in ("RetryUntilSuccessful", "Repeat"):
-            port = "num_attempts" if tag == "RetryUntilSuccessful" else "num_cycles"
-            attrs = f' {port}="{draw(st.sampled_from([-1, 1, 2, 3]))}"'
-        return f"<{tag}{attrs}>{_node(draw, depth + 1, scripts)}</{tag}>"
+        return _leaf(draw, drawn)
+    tag = draw(st.sampled_from(COMPOSITES + WRAPPERS))
+    if tag in WRAPPERS:
+        return _wrapper(draw, tag, depth, drawn)
     n_children = draw(st.integers(2 if tag == "Parallel" else 1, 3))
-    children = "".join(_node(draw, depth + 1, scripts) for _ in range(n_children))
+    children = "".join(_node(draw, depth + 1, drawn) for _ in range(n_children))
     attrs = ""
     if tag == "Parallel":
         success, failure = _threshold(draw, n_children), _threshold(draw, n_children)
@@ -68,10 +92,10 @@ def _node(draw: Draw, depth: int, scripts: dict[str, str]) -> str:
 
 @st.composite
 def random_trees(draw: Draw) -> tuple[str, dict[str, str]]:
-    """A tree body of depth <= MAX_DEPTH and the scripts of its leaves."""
-    scripts: dict[str, str] = {}
-    body = _node(draw, 1, scripts)
-    return body, scripts
+    """A document whose main tree has depth <= MAX_DEPTH, and the scripts of its leaves."""
+    drawn = _Drawn()
+    body = _node(draw, 1, drawn)
+    return document(body, extra="".join(drawn.subtrees)), drawn.scripts
 
 
 @settings(
@@ -82,10 +106,9 @@ def random_trees(draw: Draw) -> tuple[str, dict[str, str]]:
 )
 @given(random_trees())
 def test_random_trees_tick_alike(tree: tuple[str, dict[str, str]]) -> None:
-    body, scripts = tree
-    xml = document(body)
+    xml, scripts = tree
     ours = run_sag(xml, scripts, N_TICKS, 0.02)
     theirs = run_btcpp(xml, scripts, N_TICKS, 0.02)
     assert ours == theirs, (
-        f"\n{body}\nscripts {scripts}\nsag:\n{format_trace(ours)}\nBT.CPP:\n{format_trace(theirs)}"
+        f"\n{xml}\nscripts {scripts}\nsag:\n{format_trace(ours)}\nBT.CPP:\n{format_trace(theirs)}"
     )
