@@ -130,3 +130,11 @@ def test_malformed_xml_is_rejected_with_its_line(tmp_path: Path) -> None:
     bad = _write(tmp_path, '<root BTCPP_format="4">\n<BehaviorTree ID="M">\n</root>\n')
     result = check.check_tree_file(bad, default_registry())
     assert not result.ok and result.ours is not None and result.ours.line == 3
+
+
+@needs_btcpp
+def test_a_leaf_named_like_a_btcpp_builtin_is_reported(tmp_path: Path) -> None:
+    registry = default_registry()
+    registry.register("Script", lambda name: None)
+    result = check.check_tree_file(SAG_TREE, registry)
+    assert result.ours is None and "ID [Script] already registered" in (result.btcpp or "")

@@ -109,7 +109,10 @@ def btcpp_load_error(root: XmlElement, registry: Registry) -> str | None:
     if bt is None:
         raise ImportError(f"{BTCPP_DISTRIBUTION} is not installed")
     factory = bt.BehaviorTreeFactory()
-    register_dummy_leaves(factory, bt, registry)
+    try:
+        register_dummy_leaves(factory, bt, registry)
+    except RuntimeError as exc:  # a leaf ID that BT.CPP defines itself
+        return f"our leaves cannot be registered in BehaviorTree.CPP: {exc}"
     try:
         factory.create_tree_from_text(btcpp_document(root, registry))
     except RuntimeError as exc:  # BT.CPP's exceptions arrive as RuntimeError
