@@ -11,11 +11,17 @@ from __future__ import annotations
 import os
 import typing
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import pytest
 from bt_conformance_harness import document, format_trace, run_btcpp, run_sag
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+
+from sag_app.tree.btcpp import btcpp_document
+from sag_app.tree.registry import Registry
+from sag_app.tree.render import default_registry
+from sag_app.tree.xml_parser import XmlElement, parse_xml_file
 
 pytest.importorskip(
     "behaviortreepy",
@@ -111,4 +117,51 @@ def test_random_trees_tick_alike(tree: tuple[str, dict[str, str]]) -> None:
     theirs = run_btcpp(xml, scripts, N_TICKS, 0.02)
     assert ours == theirs, (
         f"\n{xml}\nscripts {scripts}\nsag:\n{format_trace(ours)}\nBT.CPP:\n{format_trace(theirs)}"
+    )
+
+
+REPO = Path(__file__).resolve().parents[1]
+MISSION_TREE = REPO / "trees" / "sag.xml"
+
+
+def _steps_for_leaves(element: XmlElement, leaf_ids: typing.Collection[str]) -> list[str]:
+    """Turn every mission leaf below ``element`` into a ``Step`` in place; their names."""
+    names: list[str] = []
+    for child in element.children:
+        if child.tag in leaf_ids:
+            keys = [value for value in child.attrs.values() if value.startswith("{")]
+            child.tag = "Step"
+            child.attrs = {"name": child.attrs["name"], **({"key": keys[0]} if keys else {})}
+            names.append(child.attrs["name"])
+        names.extend(_steps_for_leaves(child, leaf_ids))
+    return names
+
+
+def _mission_tree_with_steps() -> tuple[str, list[str]]:
+    root = parse_xml_file(MISSION_TREE)
+    names = _steps_for_leaves(root, default_registry().ids)
+    assert len(set(names)) == len(names), "mission leaf names must be unique"
+    return btcpp_document(root, Registry()), names
+
+
+MISSION_XML, MISSION_LEAVES = _mission_tree_with_steps()
+
+
+@settings(
+    max_examples=max(EXAMPLES // 4, 10),
+    deadline=None,
+    derandomize="SAG_BT_EXAMPLES" not in os.environ,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+@given(
+    st.fixed_dictionaries(
+        {name: st.text(alphabet="SFR", min_size=1, max_size=6) for name in MISSION_LEAVES}
+    )
+)
+def test_the_mission_tree_ticks_alike(scripts: dict[str, str]) -> None:
+    """trees/sag.xml itself, every mission leaf a scripted Step (its Timeouts never fire)."""
+    ours = run_sag(MISSION_XML, scripts, 40, 0.02)
+    theirs = run_btcpp(MISSION_XML, scripts, 40, 0.02)
+    assert ours == theirs, (
+        f"\nscripts {scripts}\nsag:\n{format_trace(ours)}\nBT.CPP:\n{format_trace(theirs)}"
     )
