@@ -79,7 +79,7 @@ def _btcpp_attrs(element: XmlElement, registry: Registry) -> dict[str, str]:
 def register_dummy_leaves(factory: Any, bt: ModuleType, registry: Registry) -> None:
     """Register every leaf of ``registry`` in a BT.CPP factory as a node returning SUCCESS.
 
-    Actions become simple actions, conditions simple conditions (their XML forms differ).
+    Actions become simple actions, conditions simple conditions.
     """
     for node_id in registry.ids:
         if registry.spec(node_id).kind is LeafKind.CONDITION:

@@ -93,6 +93,9 @@ class RetryUntilSuccessful(_RestartingDecorator):
 
     again = Status.FAILURE
 
+    def __init__(self, name: str, child: py_trees.behaviour.Behaviour, num_attempts: int) -> None:
+        super().__init__(name, child, num_attempts)
+
     @property
     def num_attempts(self) -> int:
         """Attempts allowed, -1 for unlimited."""
@@ -122,6 +125,9 @@ class Repeat(_RestartingDecorator):
     """
 
     again = Status.SUCCESS
+
+    def __init__(self, name: str, child: py_trees.behaviour.Behaviour, num_cycles: int) -> None:
+        super().__init__(name, child, num_cycles)
 
     @property
     def num_cycles(self) -> int:
