@@ -1,40 +1,64 @@
 """``sag bench``: Monte-Carlo runs of one scenario over seeds and sampled parameters.
 
-Run ``i`` gets ``seed = seed0 + i`` and, for every ``--vary KEY=LO:HI``, a value drawn uniformly
-between LO and HI (numbers, or arrays of numbers drawn element-wise) from a generator seeded by
-``seed0``: the same command plans the same runs. Every planned scenario is validated before the
-first run starts. The runs are independent lockstep simulations, spread over worker processes;
-each writes its ``metrics.json`` and ``replay.json`` into ``OUT/run_NNN/`` (``sag replay`` works
-on them), and ``OUT/bench.json`` holds the plan, the per-run outcomes and the statistics.
+Run ``i`` gets ``seed = seed0 + i`` and, for every variation, values drawn from a generator
+seeded by ``seed0``: the same command plans the same runs. A :class:`Variation` (``--vary
+KEY=LO:HI``) draws a key uniformly in [LO, HI] (numbers, or arrays element-wise); a
+:class:`PolarVariation` (a sweep file's ``[polar]``) draws a distance and a bearing around a
+centre and sets an ``[x, y]`` key. Every planned scenario is validated before the first run
+starts.
+
+Outputs in ``OUT/``: ``plan.json`` (the plan, written first), ``runs.jsonl`` (one row per
+finished run, appended as each run finishes, in completion order; a row holds the overrides,
+the sampled ``values`` as numbers, the kept metrics, or an ``error``), ``run_NNN/`` (each run's
+``metrics.json`` and ``replay.json``, for ``sag replay``) and ``bench.json`` (the final summary:
+plan, rows by run index, statistics with ``success_ci95``). ``--resume`` keeps the rows of a
+previous bench of the same plan and runs only the others.
 """
 
 from __future__ import annotations
 
+import json
+import logging
 import math
-import multiprocessing
-import statistics
-from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
+from sag_app.bench_exec import ExecutorKind, Task, execute
+from sag_app.bench_resume import done_rows, write_plan
+from sag_app.bench_stats import summarise
 from sag_app.config import parse_value
-from sag_app.errors import ConfigError, SagError
+from sag_app.errors import ConfigError
 
-# metrics summarised over the runs when a scenario reports them
-SUMMARISED = (
-    "time_to_grasp_s",
-    "max_lift_m",
-    "in_fov_fraction",
-    "in_fov_fraction_flight",
-    "feature_err_rms",
-    "sim_time_s",
-    "wall_time_s",
-)
-KEPT = ("success", "fell", "qp_failures", "state_hash", *SUMMARISED)
+log = logging.getLogger(__name__)
+
+Values = dict[str, float | list[float]]
+
+
+class Sampler(Protocol):
+    """Something that draws one run's override and numeric values."""
+
+    @property
+    def key(self) -> str:
+        """The scenario key it sets."""
+        ...
+
+    def sample(self, rng: np.random.Generator) -> tuple[str, Values]:
+        """One ``key=value`` override and the values it sets (named columns)."""
+        ...
+
+
+def _rounded(values: np.ndarray) -> list[float]:
+    """Values as the override text writes them (6 significant digits), so columns match it."""
+    return [float(f"{v:.6g}") for v in values]
+
+
+def _override(key: str, values: Sequence[float], is_array: bool) -> str:
+    text = ", ".join(f"{v:.6g}" for v in values)
+    return f"{key}=[{text}]" if is_array else f"{key}={text}"
 
 
 @dataclass(frozen=True)
@@ -46,11 +70,55 @@ class Variation:
     hi: tuple[float, ...]
     is_array: bool
 
-    def sample(self, rng: np.random.Generator) -> str:
-        """One ``key=value`` override."""
-        values = rng.uniform(np.array(self.lo), np.array(self.hi))
-        text = ", ".join(f"{v:.6g}" for v in values)
-        return f"{self.key}=[{text}]" if self.is_array else f"{self.key}={text}"
+    def sample(self, rng: np.random.Generator) -> tuple[str, Values]:
+        """One ``key=value`` override and its value (a number or a list)."""
+        values = _rounded(rng.uniform(np.array(self.lo), np.array(self.hi)))
+        column = values if self.is_array else values[0]
+        return _override(self.key, values, self.is_array), {self.key: column}
+
+
+@dataclass(frozen=True)
+class PolarVariation:
+    """An ``[x, y]`` key at a distance and bearing from a centre, both drawn uniformly.
+
+    The distance is uniform in [r_lo, r_hi] (not uniform in area: every distance band gets as
+    many runs), the bearing in [b_lo, b_hi] [rad] from the world x axis. The run's values hold
+    ``KEY`` = [x, y] [m], ``KEY:radius`` [m] and ``KEY:bearing`` [rad].
+    """
+
+    key: str
+    centre: tuple[float, float]
+    radius: tuple[float, float]
+    bearing: tuple[float, float]
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.radius[0] <= self.radius[1]:
+            raise ConfigError(f"polar {self.key}: radius must be 0 <= LO <= HI, got {self.radius}")
+        if self.bearing[0] > self.bearing[1]:
+            raise ConfigError(f"polar {self.key}: bearing LO must not exceed HI")
+
+    def sample(self, rng: np.random.Generator) -> tuple[str, Values]:
+        """One ``key=[x, y]`` override, with the distance and bearing drawn."""
+        lo, hi = (self.radius[0], self.bearing[0]), (self.radius[1], self.bearing[1])
+        r, b = _rounded(rng.uniform(lo, hi))
+        xy = _rounded(np.array(self.centre) + r * np.array([math.cos(b), math.sin(b)]))
+        values: Values = {self.key: xy, f"{self.key}:radius": r, f"{self.key}:bearing": b}
+        return _override(self.key, xy, True), values
+
+
+@dataclass(frozen=True)
+class PlannedRun:
+    """One run of the plan: its index, seed, overrides (fixed, seed, sampled) and values."""
+
+    index: int
+    seed: int
+    overrides: tuple[str, ...]
+    values: Mapping[str, float | list[float]]
+
+    def record(self) -> dict[str, Any]:
+        """The run as a JSON row (``plan.json``, and the head of its ``runs.jsonl`` row)."""
+        return {"run": self.index, "seed": self.seed, "overrides": list(self.overrides),
+                "values": dict(self.values)}  # fmt: skip
 
 
 def parse_variation(spec: str) -> Variation:
@@ -63,101 +131,81 @@ def parse_variation(spec: str) -> Variation:
     lo_text, sep2, hi_text = rest.partition(":")
     if not (sep and sep2 and key.strip()):
         raise ConfigError(f"--vary {spec!r}: expected KEY=LO:HI")
-    lo, hi = parse_value(spec, lo_text, "--vary"), parse_value(spec, hi_text, "--vary")
-    lo_t, hi_t = _numbers(spec, lo), _numbers(spec, hi)
+    lo = parse_value(spec, lo_text, "--vary")
+    hi = parse_value(spec, hi_text, "--vary")
+    return make_variation(key.strip(), lo, hi, f"--vary {spec!r}")
+
+
+def make_variation(key: str, lo: Any, hi: Any, where: str) -> Variation:
+    """A variation from parsed bounds; ``where`` names the source in errors."""
+    lo_t, hi_t = _numbers(where, lo), _numbers(where, hi)
     if len(lo_t) != len(hi_t) or isinstance(lo, list) != isinstance(hi, list):
-        raise ConfigError(f"--vary {spec!r}: LO and HI must have the same shape")
+        raise ConfigError(f"{where}: LO and HI must have the same shape")
     if any(a > b for a, b in zip(lo_t, hi_t, strict=True)):
-        raise ConfigError(f"--vary {spec!r}: LO must not exceed HI")
-    return Variation(key.strip(), lo_t, hi_t, isinstance(lo, list))
+        raise ConfigError(f"{where}: LO must not exceed HI")
+    return Variation(key, lo_t, hi_t, isinstance(lo, list))
 
 
 def plan_runs(
-    runs: int, seed0: int, variations: Sequence[Variation], overrides: Sequence[str]
-) -> list[list[str]]:
-    """The overrides of every run (fixed overrides first, then seed and sampled values)."""
+    runs: int, seed0: int, samplers: Sequence[Sampler], overrides: Sequence[str]
+) -> list[PlannedRun]:
+    """Every run's overrides (fixed overrides first, then seed and sampled values)."""
     if runs < 1:
         raise ConfigError(f"--runs must be >= 1, got {runs}")
     rng = np.random.default_rng(seed0)
     plan = []
     for i in range(runs):
-        sampled = [v.sample(rng) for v in variations]
-        plan.append([*overrides, f"seed={seed0 + i}", *sampled])
+        drawn = [s.sample(rng) for s in samplers]
+        values: Values = {k: v for _, vals in drawn for k, v in vals.items()}
+        sampled = tuple(text for text, _ in drawn)
+        plan.append(PlannedRun(i, seed0 + i, (*overrides, f"seed={seed0 + i}", *sampled), values))
     return plan
 
 
 def run_bench(
     scenario: str,
-    plan: Sequence[Sequence[str]],
+    plan: Sequence[PlannedRun],
     out_dir: Path,
     jobs: int,
-    report: Callable[[int, dict[str, Any]], None] | None = None,
+    *,
+    executor: ExecutorKind = ExecutorKind.POOL,
+    address: str | None = None,
+    resume: bool = False,
+    report: Callable[[dict[str, Any]], None] | None = None,
 ) -> dict[str, Any]:
-    """Validate every planned run, run them on ``jobs`` processes, write ``bench.json``."""
+    """Validate every planned run, run those not done, stream rows, write ``bench.json``."""
+    from sag_app.app import write_json
     from sag_app.scenario import load_scenario
 
-    for overrides in plan:
-        load_scenario(scenario, overrides)  # raises ConfigError before anything runs
+    for run in plan:
+        load_scenario(scenario, run.overrides)  # raises ConfigError before anything runs
     out_dir.mkdir(parents=True, exist_ok=True)
-    tasks = [(scenario, list(o), str(out_dir / f"run_{i:03d}")) for i, o in enumerate(plan)]
-    results: list[dict[str, Any]] = [{} for _ in tasks]
-    context = multiprocessing.get_context("spawn")  # fresh interpreters: no forked GL state
-    with ProcessPoolExecutor(max_workers=max(1, jobs), mp_context=context) as pool:
-        futures = [pool.submit(_run_one, *t) for t in tasks]
-        for i, future in enumerate(futures):
-            try:
-                outcome = future.result()
-            except SagError as exc:  # a failed simulation is an outcome, not the bench's end
-                outcome = {"error": f"{type(exc).__name__}: {exc}"}
-            results[i] = {"run": i, "overrides": list(plan[i]), **outcome}
+    records = [run.record() for run in plan]
+    rows = done_rows(out_dir, scenario, records) if resume else {}
+    write_plan(out_dir, scenario, records, kept=list(rows.values()))
+    todo = [_task(scenario, run, out_dir) for run in plan if run.index not in rows]
+    log.info("%d runs to do, %d done before", len(todo), len(rows))
+    with (out_dir / "runs.jsonl").open("a") as stream:
+        for index, outcome in execute(executor, todo, jobs, address):
+            rows[index] = {**records[index], **outcome}
+            stream.write(json.dumps(rows[index]) + "\n")
+            stream.flush()
             if report is not None:
-                report(i, results[i])
-    summary = {"scenario": scenario, "runs": results, "stats": summarise(results)}
-    from sag_app.app import write_json
-
+                report(rows[index])
+    ordered = [rows[i] for i in sorted(rows)]
+    summary = {"scenario": scenario, "runs": ordered, "stats": summarise(ordered)}
     write_json(out_dir / "bench.json", summary)
     return summary
 
 
-def summarise(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
-    """Success, fall and error counts, and mean/std/min/max of every summarised metric."""
-    n = len(results)
-    successes = sum(1 for r in results if r.get("success") is True)
-    scored = any(r.get("success") is not None for r in results)  # None: the task has no goal
-    out: dict[str, Any] = {
-        "n": n,
-        "success": successes if scored else None,
-        "success_rate": successes / n if n and scored else None,
-        "fell": sum(1 for r in results if r.get("fell") is True),
-        "errors": sum(1 for r in results if "error" in r),
-    }
-    for key in SUMMARISED:
-        values = [float(r[key]) for r in results if isinstance(r.get(key), int | float)]
-        values = [v for v in values if math.isfinite(v)]
-        if values:
-            out[key] = {
-                "mean": statistics.fmean(values),
-                "std": statistics.pstdev(values),
-                "min": min(values),
-                "max": max(values),
-                "n": len(values),
-            }
-    return out
+def _task(scenario: str, run: PlannedRun, out_dir: Path) -> Task:
+    return Task(
+        run.index, scenario, run.overrides, str((out_dir / f"run_{run.index:03d}").resolve())
+    )
 
 
-def _run_one(scenario: str, overrides: list[str], out: str) -> dict[str, Any]:
-    """One run in a worker process; the metrics that the bench keeps."""
-    import sag_app  # noqa: F401  (environment before mujoco)
-    from sag_app.app import RunOptions, run_scenario
-    from sag_app.scenario import load_scenario
-
-    loaded = load_scenario(scenario, overrides)
-    metrics = run_scenario(loaded, RunOptions(Path(out), record=False, overrides=tuple(overrides)))
-    return {k: metrics.get(k) for k in KEPT if k in metrics}
-
-
-def _numbers(spec: str, value: Any) -> tuple[float, ...]:
+def _numbers(where: str, value: Any) -> tuple[float, ...]:
     items = value if isinstance(value, list) else [value]
     if not items or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in items):
-        raise ConfigError(f"--vary {spec!r}: LO and HI must be numbers or arrays of numbers")
+        raise ConfigError(f"{where}: LO and HI must be numbers or arrays of numbers")
     return tuple(float(v) for v in items)

@@ -1,4 +1,4 @@
-"""The ``sag`` command line: list, run and replay scenarios, draw the behaviour tree.
+"""The ``sag`` command line: list, run, bench and replay scenarios, report, draw the tree.
 
 Exit codes: 0 success, 1 a run whose verification failed (replay hash mismatch), 2 bad input
 (unknown scenario, bad key or value, bad tree), 3 the simulation itself failed.
@@ -13,8 +13,9 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
-from sag_app.errors import SagError, SimulationError
+from sag_app.errors import ConfigError, SagError, SimulationError
 from sag_app.sim.runner import ProgressFn
 
 log = logging.getLogger("sag")
@@ -25,7 +26,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("-v", "--verbose", action="store_true", help="debug logging")
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="list the scenarios with a one-line description")
-    common = argparse.ArgumentParser(add_help=False)  # what run and bench share
+    common = argparse.ArgumentParser(add_help=False)  # the scenario options of run
     common.add_argument("scenario", help="a name from scenarios/ or a path to a TOML file")
     common.add_argument(
         "--duration", type=float, help="simulated seconds (overrides sim.duration_s)"
@@ -45,20 +46,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--realtime", action="store_true", help="pace to the wall clock")
     run.add_argument("--out", type=Path, help="output directory (default runs/<scenario>)")
     run.add_argument("--no-record", action="store_true", help="do not write run.rrd")
-    bench = sub.add_parser(
-        "bench", parents=[common], help="Monte-Carlo runs of a scenario over seeds and values"
-    )
-    bench.add_argument("--runs", type=int, default=8, help="number of runs (default 8)")
-    bench.add_argument("--seed0", type=int, default=0, help="seed of run 0 and of the sampling")
-    bench.add_argument(
-        "--vary",
-        action="append",
-        default=[],
-        metavar="KEY=LO:HI",
-        help="draw a key uniformly per run, e.g. world.robot_yaw=-0.5:0.5 (repeatable)",
-    )
-    bench.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes")
-    bench.add_argument("--out", type=Path, help="output directory (default runs/bench_<scenario>)")
+    _add_bench_parser(sub)
+    _add_report_parser(sub)
     replay = sub.add_parser("replay", help="re-run a recorded run and verify its state hash")
     replay.add_argument("run_dir", type=Path, help="directory written by 'sag run'")
     replay.add_argument("--out", type=Path, help="where to write the replay's outputs")
@@ -70,6 +59,55 @@ def _parser() -> argparse.ArgumentParser:
     )
     tree.add_argument("-o", "--output", type=Path, help="write to a file instead of stdout")
     return parser
+
+
+def _add_bench_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    bench = sub.add_parser("bench", help="Monte-Carlo runs of a scenario over seeds and values")
+    bench.add_argument(
+        "scenario", nargs="?", help="a scenario name or TOML path (default: the sweep's)"
+    )
+    bench.add_argument("--sweep", type=Path, help="a sweep file (benchmarks/sweeps/NAME.toml)")
+    bench.add_argument("--duration", type=float, help="simulated seconds per run")
+    bench.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario key (repeatable)",
+    )
+    bench.add_argument("--runs", type=int, help="number of runs (default: the sweep's, else 8)")
+    bench.add_argument("--seed0", type=int, help="seed of run 0 and of the sampling (default 0)")
+    bench.add_argument(
+        "--vary",
+        action="append",
+        default=[],
+        metavar="KEY=LO:HI",
+        help="draw a key uniformly per run, e.g. world.robot_yaw=-0.5:0.5 (repeatable)",
+    )
+    bench.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel runs")
+    bench.add_argument("--out", type=Path, help="output directory (default runs/bench_<scenario>)")
+    bench.add_argument(
+        "--executor",
+        choices=["pool", "ray"],
+        default="pool",
+        help="local process pool, or Ray (pip install -e '.[ray]')",
+    )
+    bench.add_argument("--address", help="Ray cluster address (default: start a local Ray)")
+    bench.add_argument("--resume", action="store_true", help="keep the runs OUT already has")
+
+
+def _add_report_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    report = sub.add_parser("report", help="Markdown report and plots of one or two benches")
+    report.add_argument(
+        "bench_dirs",
+        nargs="+",
+        type=Path,
+        metavar="DIR",
+        help="a directory written by 'sag bench'; two: a comparison",
+    )
+    report.add_argument("--out", type=Path, help="report file (default DIR/report.md)")
+    report.add_argument("--no-plots", action="store_true", help="the Markdown only")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -98,6 +136,8 @@ def _dispatch(args: argparse.Namespace) -> int:
         return _cmd_replay(args)
     if args.command == "bench":
         return _cmd_bench(args)
+    if args.command == "report":
+        return _cmd_report(args)
     return _cmd_tree(args)
 
 
@@ -137,23 +177,62 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from sag_app.bench import parse_variation, plan_runs, run_bench
+    from sag_app.bench import run_bench
+    from sag_app.bench_exec import ExecutorKind
     from sag_app.scenario import load_scenario
 
-    fixed = _overrides(args)
-    variations = [parse_variation(v) for v in args.vary]
-    plan = plan_runs(args.runs, args.seed0, variations, fixed)
-    name = load_scenario(args.scenario, plan[0]).name
-    out = args.out or Path("runs") / f"bench_{name}"
-
-    def report(i: int, result: dict[str, object]) -> None:
-        varied = " ".join(plan[i][len(fixed) :])
-        print(f"run {i:3d}  success={result.get('success')!s:5}  "
-              f"time_to_grasp_s={result.get('time_to_grasp_s')}  {varied}", flush=True)  # fmt: skip
-
-    summary = run_bench(args.scenario, plan, out, args.jobs, report)
+    scenario, plan, n_fixed = _bench_plan(args)
+    out = args.out or Path("runs") / f"bench_{load_scenario(scenario, plan[0].overrides).name}"
+    summary = run_bench(
+        scenario,
+        plan,
+        out,
+        args.jobs,
+        executor=ExecutorKind(args.executor),
+        address=args.address,
+        resume=args.resume,
+        report=lambda row: print(_bench_row_line(row, n_fixed), flush=True),
+    )
     print(json.dumps(summary["stats"], indent=2))
-    print(f"outputs in {out}/ (bench.json, run_NNN/)")
+    print(f"outputs in {out}/ (bench.json, runs.jsonl, run_NNN/); 'sag report {out}' summarises")
+    return 0
+
+
+def _bench_plan(args: argparse.Namespace) -> tuple[str, list[Any], int]:
+    """The scenario, the planned runs and the number of fixed overrides of ``sag bench``.
+
+    The command line's scenario, ``--runs`` and ``--seed0`` win over the sweep file's; its
+    ``--set`` and ``--vary`` come after the sweep's.
+    """
+    from sag_app.bench import Sampler, parse_variation, plan_runs
+    from sag_app.bench_sweep import Sweep, load_sweep
+
+    sweep = load_sweep(args.sweep) if args.sweep else Sweep(args.scenario or "", 8, 0, (), ())
+    scenario = args.scenario or sweep.scenario
+    if not scenario:
+        raise ConfigError("sag bench: give a scenario, or a --sweep file that names one")
+    fixed = [*sweep.overrides, *_overrides(args)]
+    samplers: list[Sampler] = [*sweep.samplers, *(parse_variation(v) for v in args.vary)]
+    runs = args.runs if args.runs is not None else sweep.runs
+    seed0 = args.seed0 if args.seed0 is not None else sweep.seed0
+    return scenario, plan_runs(runs, seed0, samplers, fixed), len(fixed)
+
+
+def _bench_row_line(row: dict[str, Any], n_fixed: int) -> str:
+    """One finished run as a line: its outcome and its seed and sampled overrides."""
+    varied = " ".join(row["overrides"][n_fixed:])
+    if "error" in row:
+        return f"run {row['run']:3d}  {row.get('error_kind')} error: {row['error']}  {varied}"
+    outcome = f"success={row.get('success')!s:5}  failure={row.get('failure')}"
+    return f"run {row['run']:3d}  {outcome}  time_to_grasp_s={row.get('time_to_grasp_s')}  {varied}"
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from sag_app.report import write_report
+
+    path = write_report(args.bench_dirs, args.out, plots=not args.no_plots)
+    print(path.read_text())
+    print(f"report in {path}")
     return 0
 
 

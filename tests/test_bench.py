@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sag_app.bench import parse_variation, plan_runs, summarise
+from sag_app.bench import parse_variation, plan_runs
+from sag_app.bench_stats import summarise, wilson
 from sag_app.cli import main
 from sag_app.errors import ConfigError
 
@@ -18,11 +19,14 @@ def test_variations_sample_within_bounds_and_plans_repeat() -> None:
     pos = parse_variation("world.stool.pos=[1.0, -1.0]:[2.0, 1.0]")
     plan = plan_runs(50, 7, [yaw, pos], ["camera.enabled=false"])
     assert plan == plan_runs(50, 7, [yaw, pos], ["camera.enabled=false"])
-    assert plan[3][:2] == ["camera.enabled=false", "seed=10"]
-    yaws = np.array([float(p[2].split("=")[1]) for p in plan])
-    xs = np.array([json.loads(p[3].split("=")[1])[0] for p in plan])
+    assert plan[3].overrides[:2] == ("camera.enabled=false", "seed=10") and plan[3].seed == 10
+    yaws = np.array([float(p.overrides[2].split("=")[1]) for p in plan])
+    xs = np.array([json.loads(p.overrides[3].split("=")[1])[0] for p in plan])
     assert np.all((yaws >= -0.5) & (yaws <= 0.5)) and yaws.std() > 0.2
     assert np.all((xs >= 1.0) & (xs <= 2.0))
+    # the numeric columns are the values the overrides set
+    assert [p.values["world.robot_yaw"] for p in plan] == yaws.tolist()
+    assert [p.values["world.stool.pos"][0] for p in plan] == xs.tolist()
 
 
 @pytest.mark.parametrize(
@@ -33,14 +37,50 @@ def test_bad_variations_are_config_errors(spec: str) -> None:
         parse_variation(spec)
 
 
+def _wilson_formula(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """The Wilson score interval written out (to check scipy's)."""
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z / (1 + z * z / n) * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return centre - half, centre + half
+
+
+@pytest.mark.parametrize(("k", "n"), [(6, 8), (60, 80), (0, 5), (5, 5)])
+def test_wilson_interval_matches_the_formula_and_narrows_with_n(k: int, n: int) -> None:
+    rate = wilson(k, n)
+    assert (rate.lo, rate.hi) == pytest.approx(_wilson_formula(k, n), abs=1e-12)
+    assert rate.lo <= k / n <= rate.hi
+    assert wilson(6, 8).hi - wilson(6, 8).lo > 2.5 * (wilson(60, 80).hi - wilson(60, 80).lo)
+
+
 def test_summary_counts_and_statistics() -> None:
     runs = [{"success": True, "time_to_grasp_s": 30.0}, {"success": False, "fell": True},
             {"success": True, "time_to_grasp_s": 34.0}]  # fmt: skip
     stats = summarise(runs)
     assert stats["n"] == 3 and stats["success"] == 2 and stats["fell"] == 1
     assert stats["success_rate"] == pytest.approx(2 / 3)
-    assert stats["time_to_grasp_s"] == {"mean": 32.0, "std": 2.0, "min": 30.0, "max": 34.0, "n": 2}
-    assert summarise([{"success": None}])["success_rate"] is None
+    assert stats["success_ci95"] == pytest.approx(list(_wilson_formula(2, 3)))
+    assert stats["time_to_grasp_s"] == {"mean": 32.0, "std": 2.0, "median": 32.0, "min": 30.0,
+                                        "max": 34.0, "n": 2}  # fmt: skip
+    assert stats["failure"] is None  # no run reports the mission's failure metric
+    unscored = summarise([{"success": None}])
+    assert unscored["success_rate"] is None and unscored["success_ci95"] is None
+
+
+def test_failure_categories_and_error_rows() -> None:
+    runs = [
+        {"success": True, "failure": None},
+        {"success": False, "failure": "lost_in_approach"},
+        {"success": False, "failure": "lost_in_approach"},
+        {"success": False, "failure": "timeout"},
+        {"error": "SimulationError: QP diverged", "error_kind": "simulation"},
+        {"error": "BrokenProcessPool: killed", "error_kind": "crash"},
+    ]
+    stats = summarise(runs)
+    assert stats["failure"] == {"error": 1, "lost_in_approach": 2, "timeout": 1}
+    # a simulation error is a failed run; a crashed worker says nothing about the controller
+    assert (stats["success"], stats["scored"]) == (1, 5)
+    assert (stats["errors"], stats["crashes"]) == (2, 1)
 
 
 def test_bench_command_runs_replayable_runs(tmp_path: Path) -> None:
@@ -49,9 +89,13 @@ def test_bench_command_runs_replayable_runs(tmp_path: Path) -> None:
     args += ["--set", "camera.enabled=false", "--vary", "world.init_joint_noise=0.0:0.05"]
     assert main(args) == 0
     bench = json.loads((out / "bench.json").read_text())
-    assert bench["stats"]["n"] == 2 and len(bench["runs"]) == 2
+    assert bench["stats"]["n"] == 2 and [r["run"] for r in bench["runs"]] == [0, 1]
     hashes = {r["state_hash"] for r in bench["runs"]}
     assert len(hashes) == 2  # different seeds and noise: different trajectories
+    streamed = [json.loads(line) for line in (out / "runs.jsonl").read_text().splitlines()]
+    assert sorted(streamed, key=lambda r: r["run"]) == bench["runs"]
+    noise = [r["values"]["world.init_joint_noise"] for r in bench["runs"]]
+    assert all(isinstance(v, float) and 0.0 <= v <= 0.05 for v in noise)
     assert main(["replay", str(out / "run_001")]) == 0
 
 

@@ -1,0 +1,153 @@
+"""Where the runs of a bench execute: local worker processes or a Ray cluster.
+
+An executor takes the run tasks and yields ``(index, outcome)`` as each run finishes, in
+completion order. An outcome is the metrics the bench keeps, or an ``error`` row: ``simulation``
+when the run raised a :class:`SagError`, ``crash`` when its worker died. Both executors call the
+same :func:`run_one`, in a fresh interpreter, so the same task gives the same ``state_hash``.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import os
+from collections.abc import Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from enum import Enum
+from pathlib import Path
+from typing import Any
+
+from sag_app.errors import ConfigError, SagError
+
+log = logging.getLogger(__name__)
+
+KEPT = ("success", "failure", "interrupted", "fell", "qp_failures", "state_hash", "time_to_grasp_s",
+        "max_lift_m", "in_fov_fraction", "in_fov_fraction_flight", "feature_err_rms",
+        "sim_time_s", "wall_time_s")  # fmt: skip
+
+
+class ExecutorKind(Enum):
+    """The backend that runs the simulations."""
+
+    POOL = "pool"
+    RAY = "ray"
+
+
+@dataclass(frozen=True)
+class Task:
+    """One run: the scenario, its overrides and the (absolute) run directory."""
+
+    index: int
+    scenario: str
+    overrides: tuple[str, ...]
+    out_dir: str
+
+
+Outcome = dict[str, Any]
+
+
+def run_one(scenario: str, overrides: Sequence[str], out: str) -> Outcome:
+    """One run (in a worker); the metrics that the bench keeps, or a ``simulation`` error row."""
+    import sag_app  # noqa: F401  (environment before mujoco)
+    from sag_app.app import RunOptions, run_scenario
+    from sag_app.scenario import load_scenario
+
+    try:
+        loaded = load_scenario(scenario, list(overrides))
+        options = RunOptions(Path(out), record=False, overrides=tuple(overrides))
+        metrics = run_scenario(loaded, options)
+    except SagError as exc:  # a failed simulation is an outcome, not the bench's end
+        return error_row(exc, "simulation")
+    return {k: metrics[k] for k in KEPT if k in metrics}
+
+
+def error_row(exc: BaseException, kind: str) -> Outcome:
+    """The outcome of a run that did not finish."""
+    return {"error": f"{type(exc).__name__}: {exc}", "error_kind": kind}
+
+
+def execute(
+    kind: ExecutorKind, tasks: Sequence[Task], jobs: int, address: str | None = None
+) -> Iterator[tuple[int, Outcome]]:
+    """Run the tasks on ``kind``; yield ``(index, outcome)`` in completion order."""
+    if not tasks:
+        return iter(())
+    if kind is ExecutorKind.RAY:
+        return _ray(tasks, jobs, address)
+    if address is not None:
+        raise ConfigError("--address needs --executor ray")
+    return _pool(tasks, jobs)
+
+
+def _pool(tasks: Sequence[Task], jobs: int) -> Iterator[tuple[int, Outcome]]:
+    context = multiprocessing.get_context("spawn")  # fresh interpreters: no forked GL state
+    with ProcessPoolExecutor(max_workers=max(1, jobs), mp_context=context) as pool:
+        futures: dict[Future[Outcome], int] = {
+            pool.submit(run_one, t.scenario, t.overrides, t.out_dir): t.index for t in tasks
+        }
+        pending = set(futures)
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for future in done:
+                yield futures[future], _pool_outcome(future)
+
+
+def _pool_outcome(future: Future[Outcome]) -> Outcome:
+    try:
+        return future.result()
+    except BrokenProcessPool as exc:  # a worker died (killed, out of memory, segfault)
+        return error_row(exc, "crash")
+
+
+def _ray(tasks: Sequence[Task], jobs: int, address: str | None) -> Iterator[tuple[int, Outcome]]:
+    if address is None:  # a private local node advertises the loopback address (read at import)
+        os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
+    ray = _import_ray()
+    _start_ray(ray, jobs, address)
+    try:
+        remote = ray.remote(num_cpus=1, max_retries=0)(run_one)
+        refs = {remote.remote(t.scenario, t.overrides, t.out_dir): t.index for t in tasks}
+        pending = list(refs)
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            for ref in done:
+                yield refs[ref], _ray_outcome(ray, ref)
+    finally:
+        ray.shutdown()
+
+
+def _import_ray() -> Any:
+    try:
+        import ray
+    except ImportError:
+        raise ConfigError(
+            "--executor ray needs Ray, an optional extra: pip install -e '.[ray]'"
+        ) from None
+    return ray
+
+
+def _start_ray(ray: Any, jobs: int, address: str | None) -> None:
+    """Connect to the cluster at ``address``, else start a private local instance."""
+    if address is not None:
+        log.info("connecting to the Ray cluster at %s", address)
+        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+        return
+    # a private instance on this machine: ``jobs`` CPUs, no dashboard, loopback node address
+    ray.init(
+        address="local",
+        num_cpus=max(1, jobs),
+        include_dashboard=False,
+        log_to_driver=False,
+        _node_ip_address="127.0.0.1",
+    )
+
+
+def _ray_outcome(ray: Any, ref: Any) -> Outcome:
+    try:
+        return dict(ray.get(ref))
+    except ray.exceptions.RayTaskError:  # a bug, not an outcome: as in the process pool
+        raise
+    except ray.exceptions.RayError as exc:  # worker or node died
+        return error_row(exc, "crash")

@@ -1,0 +1,166 @@
+"""Sweep files: a committed ``sag bench`` plan (``sag bench --sweep benchmarks/sweeps/NAME.toml``).
+
+A sweep file is TOML::
+
+    scenario = "sag_bottle"     # a name from scenarios/ or a path (the command line may override)
+    runs = 20                   # number of runs
+    seed0 = 0                   # seed of run 0 and of the sampling
+    description = "..."         # optional
+
+    [set]                       # fixed overrides, like --set
+    "camera.enabled" = false
+
+    [vary]                      # KEY = [LO, HI], drawn uniformly per run, like --vary
+    "world.robot_yaw" = [-3.14159, 3.14159]
+    "world.stool.pos" = [[1.0, -1.0], [2.0, 1.0]]    # arrays: element-wise
+
+    [polar."world.stool.pos"]   # an [x, y] key at a distance and bearing from a centre
+    centre = [0.0, 0.0]         # [m], default the origin (where the robot starts)
+    radius = [1.2, 4.0]         # distance, uniform in [LO, HI] [m]
+    bearing = [-3.14159, 3.14159]   # [rad] from the world x axis, default all around
+
+Keys may be quoted (``"world.robot_yaw"``) or dotted TOML tables; the samplers draw in the
+order ``[vary]`` then ``[polar]`` then the command line's ``--vary``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from sag_app.bench import PolarVariation, Sampler, make_variation
+from sag_app.config import load_toml
+from sag_app.errors import ConfigError
+
+TOP_KEYS = ("scenario", "runs", "seed0", "description", "set", "vary", "polar")
+POLAR_KEYS = ("centre", "radius", "bearing")
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A parsed sweep file."""
+
+    scenario: str
+    runs: int
+    seed0: int
+    samplers: tuple[Sampler, ...]
+    overrides: tuple[str, ...]
+
+
+def load_sweep(path: Path) -> Sweep:
+    """Read and validate a sweep file.
+
+    Raises:
+        ConfigError: unreadable, bad TOML (with the line), an unknown key, a wrong type, or a
+            bad range; the message names the file, the key and its line.
+    """
+    data = load_toml(path)
+    text = path.read_text()
+    unknown = sorted(set(data) - set(TOP_KEYS))
+    if unknown:
+        raise ConfigError(f"{path}: unknown key(s) {unknown}; valid: {list(TOP_KEYS)}")
+    samplers: list[Sampler] = [
+        make_variation(key, *_bounds(path, text, f"vary.{key}", v), _where(path, text, key))
+        for key, v in _leaves(_table(path, data, "vary"))
+    ]
+    polar = _table(path, data, "polar")
+    samplers += [_polar(path, text, key, spec) for key, spec in _leaves(polar, polar=True)]
+    overrides = tuple(f"{k}={_toml(v)}" for k, v in _leaves(_table(path, data, "set")))
+    return Sweep(
+        scenario=_typed(path, data, "scenario", str, None),
+        runs=_typed(path, data, "runs", int, 8),
+        seed0=_typed(path, data, "seed0", int, 0),
+        samplers=tuple(samplers),
+        overrides=overrides,
+    )
+
+
+def _where(path: Path, text: str, key: str) -> str:
+    line = _line_of(text, key)
+    return f"{path}:{line}: {key}" if line else f"{path}: {key}"
+
+
+def _line_of(text: str, key: str) -> int | None:
+    """The line where ``key`` (quoted whole, or its last dotted part) is assigned or opened."""
+    leaf = re.escape(key.rsplit(".", 1)[-1])
+    pattern = re.compile(rf'^\s*\[?[^=#]*(?:"{re.escape(key)}"|\b{leaf}\b)[^=#]*(=|\])')
+    for number, line in enumerate(text.splitlines(), start=1):
+        if pattern.match(line):
+            return number
+    return None
+
+
+def _table(path: Path, data: Mapping[str, Any], name: str) -> Mapping[str, Any]:
+    table = data.get(name, {})
+    if not isinstance(table, dict):
+        raise ConfigError(f"{path}: '{name}' must be a table, got {type(table).__name__}")
+    return table
+
+
+def _leaves(table: Mapping[str, Any], prefix: str = "", polar: bool = False) -> Iterator[Any]:
+    """``(dotted key, value)`` of a nested table; a polar spec (has ``radius``) is a leaf."""
+    for name, value in table.items():
+        key = f"{prefix}{name}"
+        if isinstance(value, dict) and not (polar and "radius" in value):
+            yield from _leaves(value, f"{key}.", polar)
+        else:
+            yield key, value
+
+
+def _bounds(path: Path, text: str, key: str, value: Any) -> tuple[Any, Any]:
+    if not (isinstance(value, list) and len(value) == 2):
+        raise ConfigError(f"{_where(path, text, key)}: expected [LO, HI], got {value!r}")
+    return value[0], value[1]
+
+
+def _polar(path: Path, text: str, key: str, spec: Any) -> PolarVariation:
+    where = _where(path, text, key)
+    if not isinstance(spec, dict) or "radius" not in spec:
+        raise ConfigError(f"{where}: a polar entry is a table with radius = [LO, HI]")
+    unknown = sorted(set(spec) - set(POLAR_KEYS))
+    if unknown:
+        raise ConfigError(f"{where}: unknown polar key(s) {unknown}; valid: {list(POLAR_KEYS)}")
+    pairs = {
+        name: _pair(where, name, spec.get(name, default))
+        for name, default in (
+            ("centre", [0.0, 0.0]),
+            ("radius", None),
+            ("bearing", [-math.pi, math.pi]),
+        )  # fmt: skip
+    }
+    try:
+        return PolarVariation(key, pairs["centre"], pairs["radius"], pairs["bearing"])
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+
+
+def _pair(where: str, name: str, value: Any) -> tuple[float, float]:
+    ok = isinstance(value, list) and len(value) == 2
+    if not ok or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in value):
+        raise ConfigError(f"{where}: {name} must be two numbers, got {value!r}")
+    return float(value[0]), float(value[1])
+
+
+def _typed(path: Path, data: Mapping[str, Any], key: str, tp: type, default: Any) -> Any:
+    value = data.get(key, default)
+    if value is None:
+        raise ConfigError(f"{path}: '{key}' is required")
+    if not isinstance(value, tp) or isinstance(value, bool):
+        raise ConfigError(f"{path}: '{key}' must be {tp.__name__}, got {value!r}")
+    return value
+
+
+def _toml(value: Any) -> str:
+    """A value as TOML text, the way ``--set`` parses it."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    if isinstance(value, str):
+        return json.dumps(value)
+    return repr(value)

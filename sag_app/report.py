@@ -1,0 +1,135 @@
+"""``sag report DIR [DIR2]``: a Markdown report of a bench directory, or a comparison of two.
+
+One directory gives ``DIR/report.md``: the success rate with its Wilson 95 % interval, the runs
+per failure category, time-to-grasp statistics, and success against each varied parameter
+(binned, each bin with its interval); with plots (``pip install -e '.[plots]'``) it also writes
+``DIR/plots/success_vs_KEY.png`` and ``DIR/plots/time_to_grasp_hist.png``. Two directories give
+a side-by-side table (default ``DIR1/compare_DIR2.md``). The rows are read from ``runs.jsonl``
+(so an interrupted bench can be reported) or else from ``bench.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from sag_app.bench_resume import ROWS, read_rows
+from sag_app.bench_stats import Rate, finite_values, summarise, wilson
+from sag_app.errors import ConfigError
+
+MAX_BINS = 8
+
+
+@dataclass(frozen=True)
+class Bench:
+    """A bench directory's rows (by run index) and statistics."""
+
+    path: Path
+    scenario: str
+    rows: tuple[dict[str, Any], ...]
+    stats: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class Bin:
+    """The runs whose parameter lies in [lo, hi] and their success."""
+
+    lo: float
+    hi: float
+    rate: Rate
+
+
+def load_bench(path: Path) -> Bench:
+    """Read a bench directory.
+
+    Raises:
+        ConfigError: neither ``runs.jsonl`` nor ``bench.json`` is there, or no run is.
+    """
+    rows = read_rows(path / ROWS)
+    summary_path = path / "bench.json"
+    scenario = None
+    if summary_path.exists():
+        summary = json.loads(summary_path.read_text())
+        scenario = summary.get("scenario")
+        rows = rows or list(summary.get("runs", []))
+    if not rows:
+        raise ConfigError(f"{path}: no runs (expected {ROWS} or bench.json from 'sag bench')")
+    if scenario is None and (path / "plan.json").exists():
+        scenario = json.loads((path / "plan.json").read_text()).get("scenario")
+    ordered = tuple(sorted(rows, key=lambda r: int(r["run"])))
+    return Bench(path, str(scenario or path.name), ordered, summarise(ordered))
+
+
+def parameter_columns(rows: Sequence[dict[str, Any]]) -> dict[str, list[float | None]]:
+    """Every sampled number as a column (arrays element-wise, ``KEY[i]``), one entry per row."""
+    names: list[str] = []
+    for row in rows:
+        for key, value in row.get("values", {}).items():
+            items = [f"{key}[{i}]" for i in range(len(value))] if isinstance(value, list) else [key]
+            names += [n for n in items if n not in names]
+    return {name: [_column_value(row, name) for row in rows] for name in names}
+
+
+def _column_value(row: dict[str, Any], name: str) -> float | None:
+    values = row.get("values", {})
+    if name in values:
+        return float(values[name])
+    key, _, index = name.rpartition("[")
+    array = values.get(key)
+    return float(array[int(index[:-1])]) if isinstance(array, list) else None
+
+
+def success_bins(xs: Sequence[float | None], rows: Sequence[dict[str, Any]]) -> list[Bin]:
+    """Scored runs binned on equal widths of ``xs`` (about sqrt(n) bins, at most 8)."""
+    pairs = [(x, r) for x, r in zip(xs, rows, strict=True) if x is not None and _scored(r)]
+    if not pairs:
+        return []
+    lo, hi = min(x for x, _ in pairs), max(x for x, _ in pairs)
+    count = 1 if hi == lo else max(1, min(MAX_BINS, round(math.sqrt(len(pairs)))))
+    width = (hi - lo) / count
+    bins = []
+    for i in range(count):
+        b_lo, b_hi = lo + i * width, hi if i == count - 1 else lo + (i + 1) * width
+        inside = [r for x, r in pairs if b_lo <= x <= b_hi and (x < b_hi or i == count - 1)]
+        k = sum(1 for r in inside if r.get("success") is True)
+        bins.append(Bin(b_lo, b_hi, wilson(k, len(inside))))
+    return bins
+
+
+def _scored(row: dict[str, Any]) -> bool:
+    """A row that counts in the success rate (see :mod:`sag_app.bench_stats`)."""
+    if "error" in row:
+        return row.get("error_kind") == "simulation"
+    return row.get("success") is not None
+
+
+def time_to_grasp(bench: Bench) -> list[float]:
+    """The time to grasp of the successful runs [s]."""
+    return finite_values([r for r in bench.rows if r.get("success") is True], "time_to_grasp_s")
+
+
+def write_report(dirs: Sequence[Path], out: Path | None, plots: bool = True) -> Path:
+    """Write the report of one bench directory, or the comparison of two; its path."""
+    from sag_app.report_text import comparison_markdown, report_markdown
+
+    if not 1 <= len(dirs) <= 2:
+        raise ConfigError(f"sag report: give one or two bench directories, got {len(dirs)}")
+    benches = [load_bench(d) for d in dirs]
+    if len(benches) == 2:
+        path = out or dirs[0] / f"compare_{dirs[1].resolve().name}.md"
+        path.write_text(comparison_markdown(benches[0], benches[1]))
+        return path
+    bench = benches[0]
+    path = out or bench.path / "report.md"
+    figures: dict[str, Path] = {}
+    if plots:
+        from sag_app.report_plots import draw_plots
+
+        figures = draw_plots(bench, path.parent / "plots")
+    relative = {name: fig.relative_to(path.parent) for name, fig in figures.items()}
+    path.write_text(report_markdown(bench, relative))
+    return path

@@ -1,0 +1,116 @@
+"""The Markdown of ``sag report``: one bench, or two side by side."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from sag_app.bench_stats import SUMMARISED, moments
+from sag_app.report import Bench, parameter_columns, success_bins, time_to_grasp
+
+TTG = "time_to_grasp"
+
+
+def percent(x: float | None) -> str:
+    """A fraction as a percentage with one decimal, or a dash."""
+    return "–" if x is None else f"{100.0 * x:.1f} %"
+
+
+def success_text(stats: Mapping[str, Any]) -> str:
+    """``k / n = r % (95 % CI lo–hi %)``, or why there is no rate."""
+    if stats.get("success_rate") is None:
+        return "not scored (the task has no success criterion)"
+    lo, hi = stats["success_ci95"]
+    return (
+        f"{stats['success']} / {stats['scored']} = {percent(stats['success_rate'])} "
+        f"(95 % Wilson interval {percent(lo)} – {percent(hi)})"
+    )
+
+
+def report_markdown(bench: Bench, figures: Mapping[str, Path]) -> str:
+    """The report of one bench; ``figures`` maps plot names to paths relative to it."""
+    stats = bench.stats
+    lines = [f"# Bench report: {bench.scenario}", "", f"Directory: `{bench.path}`", "",
+             "| | |", "| --- | --- |", f"| runs | {stats['n']} |",
+             f"| errors | {stats['errors']} ({stats['crashes']} crashed workers) |",
+             f"| fell | {stats['fell']} |", f"| success | {success_text(stats)} |", ""]  # fmt: skip
+    lines += _failures(stats) + _ttg(bench, figures.get(TTG)) + _parameters(bench, figures)
+    return "\n".join(lines) + "\n"
+
+
+def _failures(stats: Mapping[str, Any]) -> list[str]:
+    lines = ["## Failures", ""]
+    failure = stats.get("failure")
+    if failure is None:
+        return [*lines, "The runs report no `failure` metric: success only.", ""]
+    if not failure:
+        return [*lines, "No failed run.", ""]
+    rows = [f"| {name} | {count} |" for name, count in failure.items()]
+    return [*lines, "| category | runs |", "| --- | ---: |", *rows, ""]
+
+
+def _ttg(bench: Bench, figure: Path | None) -> list[str]:
+    lines = ["## Time to grasp (successful runs)", ""]
+    values = time_to_grasp(bench)
+    if not values:
+        return [*lines, "No successful run with a time to grasp.", ""]
+    m = moments(values)
+    lines += ["| n | mean [s] | std [s] | median [s] | min [s] | max [s] |",
+              "| ---: | ---: | ---: | ---: | ---: | ---: |",
+              f"| {m['n']} | {m['mean']:.2f} | {m['std']:.2f} | {m['median']:.2f} | "
+              f"{m['min']:.2f} | {m['max']:.2f} |", ""]  # fmt: skip
+    return lines + ([f"![time-to-grasp histogram]({figure})", ""] if figure else [])
+
+
+def _parameters(bench: Bench, figures: Mapping[str, Path]) -> list[str]:
+    columns = parameter_columns(bench.rows)
+    if not columns or bench.stats.get("success_rate") is None:
+        return []
+    lines = ["## Success against the varied parameters", ""]
+    for name, xs in columns.items():
+        lines += [f"### `{name}`", "", "| bin | runs | successes | rate | 95 % interval |",
+                  "| --- | ---: | ---: | ---: | --- |"]  # fmt: skip
+        for b in success_bins(xs, list(bench.rows)):
+            interval = f"{percent(b.rate.lo)} – {percent(b.rate.hi)}"
+            lines.append(
+                f"| {b.lo:.3g} – {b.hi:.3g} | {b.rate.n} | {b.rate.k} | "
+                f"{percent(b.rate.rate)} | {interval} |"
+            )
+        figure = figures.get(name)
+        lines += ["", f"![success against {name}]({figure})", ""] if figure else [""]
+    return lines
+
+
+def comparison_markdown(a: Bench, b: Bench) -> str:
+    """Two benches side by side: success and interval, failures, metric means."""
+    sa, sb = a.stats, b.stats
+    rows = [("scenario", a.scenario, b.scenario), ("runs", sa["n"], sb["n"]),
+            ("errors", sa["errors"], sb["errors"]), ("fell", sa["fell"], sb["fell"]),
+            ("success", success_text(sa), success_text(sb))]  # fmt: skip
+    categories = sorted({*(sa.get("failure") or {}), *(sb.get("failure") or {})})
+    rows += [(f"failure: {c}", _count(sa, c), _count(sb, c)) for c in categories]
+    rows += [(f"{key} (mean ± std)", _mean(sa, key), _mean(sb, key)) for key in SUMMARISED]
+    lines = [f"# Bench comparison: `{a.path}` vs `{b.path}`", "",
+             f"| | `{a.path.name}` | `{b.path.name}` |", "| --- | --- | --- |"]  # fmt: skip
+    lines += [f"| {name} | {x} | {y} |" for name, x, y in rows]
+    return "\n".join([*lines, "", _overlap(sa, sb), ""])
+
+
+def _count(stats: Mapping[str, Any], category: str) -> str:
+    failure = stats.get("failure")
+    return "–" if failure is None else str(failure.get(category, 0))
+
+
+def _mean(stats: Mapping[str, Any], key: str) -> str:
+    m = stats.get(key)
+    return "–" if m is None else f"{m['mean']:.4g} ± {m['std']:.2g} (n={m['n']})"
+
+
+def _overlap(sa: Mapping[str, Any], sb: Mapping[str, Any]) -> str:
+    if sa.get("success_ci95") is None or sb.get("success_ci95") is None:
+        return "Success intervals: not both benches are scored."
+    (alo, ahi), (blo, bhi) = sa["success_ci95"], sb["success_ci95"]
+    overlap = alo <= bhi and blo <= ahi
+    verdict = "overlap" if overlap else "do not overlap"
+    return f"The two 95 % success intervals {verdict}."
