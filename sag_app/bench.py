@@ -179,14 +179,15 @@ def run_bench(
 
     for run in plan:
         load_scenario(scenario, run.overrides)  # raises ConfigError before anything runs
-    out_dir.mkdir(parents=True, exist_ok=True)
     records = [run.record() for run in plan]
     rows = done_rows(out_dir, scenario, records) if resume else {}
-    write_plan(out_dir, scenario, records, kept=list(rows.values()))
     todo = [_task(scenario, run, out_dir) for run in plan if run.index not in rows]
+    results = execute(executor, todo, jobs, address)  # checks the executor, runs nothing yet
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_plan(out_dir, scenario, records, kept=list(rows.values()))
     log.info("%d runs to do, %d done before", len(todo), len(rows))
     with (out_dir / "runs.jsonl").open("a") as stream:
-        for index, outcome in execute(executor, todo, jobs, address):
+        for index, outcome in results:
             rows[index] = {**records[index], **outcome}
             stream.write(json.dumps(rows[index]) + "\n")
             stream.flush()

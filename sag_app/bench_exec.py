@@ -71,14 +71,21 @@ def error_row(exc: BaseException, kind: str) -> Outcome:
 def execute(
     kind: ExecutorKind, tasks: Sequence[Task], jobs: int, address: str | None = None
 ) -> Iterator[tuple[int, Outcome]]:
-    """Run the tasks on ``kind``; yield ``(index, outcome)`` in completion order."""
-    if not tasks:
-        return iter(())
+    """Run the tasks on ``kind``; yield ``(index, outcome)`` in completion order.
+
+    Bad choices (Ray missing, ``address`` without Ray) raise here, before any run starts.
+
+    Raises:
+        ConfigError: Ray is not installed, or ``address`` is given for the process pool.
+    """
     if kind is ExecutorKind.RAY:
-        return _ray(tasks, jobs, address)
+        if address is None:  # a private local node on the loopback address (read at import)
+            os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
+        ray = _import_ray()
+        return _ray(ray, tasks, jobs, address) if tasks else iter(())
     if address is not None:
         raise ConfigError("--address needs --executor ray")
-    return _pool(tasks, jobs)
+    return _pool(tasks, jobs) if tasks else iter(())
 
 
 def _pool(tasks: Sequence[Task], jobs: int) -> Iterator[tuple[int, Outcome]]:
@@ -101,10 +108,9 @@ def _pool_outcome(future: Future[Outcome]) -> Outcome:
         return error_row(exc, "crash")
 
 
-def _ray(tasks: Sequence[Task], jobs: int, address: str | None) -> Iterator[tuple[int, Outcome]]:
-    if address is None:  # a private local node advertises the loopback address (read at import)
-        os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
-    ray = _import_ray()
+def _ray(
+    ray: Any, tasks: Sequence[Task], jobs: int, address: str | None
+) -> Iterator[tuple[int, Outcome]]:
     _start_ray(ray, jobs, address)
     try:
         remote = ray.remote(num_cpus=1, max_retries=0)(run_one)

@@ -231,7 +231,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
     from sag_app.report import write_report
 
     path = write_report(args.bench_dirs, args.out, plots=not args.no_plots)
-    print(path.read_text())
+    print(path.read_text(), end="")
     print(f"report in {path}")
     return 0
 

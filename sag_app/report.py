@@ -65,13 +65,17 @@ def load_bench(path: Path) -> Bench:
 
 
 def parameter_columns(rows: Sequence[dict[str, Any]]) -> dict[str, list[float | None]]:
-    """Every sampled number as a column (arrays element-wise, ``KEY[i]``), one entry per row."""
+    """Every sampled number that varies as a column (arrays element-wise, ``KEY[i]``).
+
+    A column has one entry per row (None where the row lacks it); constant columns are left out.
+    """
     names: list[str] = []
     for row in rows:
         for key, value in row.get("values", {}).items():
             items = [f"{key}[{i}]" for i in range(len(value))] if isinstance(value, list) else [key]
             names += [n for n in items if n not in names]
-    return {name: [_column_value(row, name) for row in rows] for name in names}
+    columns = {name: [_column_value(row, name) for row in rows] for name in names}
+    return {name: xs for name, xs in columns.items() if len({x for x in xs if x is not None}) > 1}
 
 
 def _column_value(row: dict[str, Any], name: str) -> float | None:

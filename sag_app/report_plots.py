@@ -28,23 +28,23 @@ def _pyplot() -> Any:
 def draw_plots(bench: Bench, out_dir: Path) -> dict[str, Path]:
     """Success against each varied parameter and the time-to-grasp histogram; name -> file."""
     plt = _pyplot()
-    out_dir.mkdir(parents=True, exist_ok=True)
     figures: dict[str, Path] = {}
     if bench.stats.get("success_rate") is not None:
         for name, xs in parameter_columns(bench.rows).items():
             bins = success_bins(xs, list(bench.rows))
             if bins:
                 path = out_dir / f"success_vs_{_slug(name)}.png"
-                figures[name] = _success_plot(plt, name, bins, path)
+                figures[name] = _success_plot(plt, name, bins, bench.stats["success_rate"], path)
     values = time_to_grasp(bench)
     if values:
         figures[TTG] = _histogram(plt, values, out_dir / "time_to_grasp_hist.png")
     return figures
 
 
-def _success_plot(plt: Any, name: str, bins: list[Bin], path: Path) -> Path:
+def _success_plot(plt: Any, name: str, bins: list[Bin], overall: float, path: Path) -> Path:
     """Success rate per bin with its 95 % interval as error bars, run counts as labels."""
     fig, ax = plt.subplots(figsize=(6.0, 3.6))
+    ax.axhline(overall, color="grey", linestyle="--", linewidth=1, label="all runs")
     centres = [0.5 * (b.lo + b.hi) for b in bins]
     rates = [b.rate.rate if b.rate.rate is not None else float("nan") for b in bins]
     below = [r - b.rate.lo if b.rate.n else 0.0 for r, b in zip(rates, bins, strict=True)]
@@ -55,6 +55,7 @@ def _success_plot(plt: Any, name: str, bins: list[Bin], path: Path) -> Path:
     ax.set_ylim(-0.05, 1.1)
     ax.set_xlabel(name)
     ax.set_ylabel("success rate (95 % Wilson)")
+    ax.legend(loc="lower right", fontsize=8)
     ax.grid(alpha=0.3)
     return _save(plt, fig, path)
 
@@ -69,6 +70,7 @@ def _histogram(plt: Any, values: list[float], path: Path) -> Path:
 
 
 def _save(plt: Any, fig: Any, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)

@@ -90,7 +90,8 @@ def comparison_markdown(a: Bench, b: Bench) -> str:
             ("success", success_text(sa), success_text(sb))]  # fmt: skip
     categories = sorted({*(sa.get("failure") or {}), *(sb.get("failure") or {})})
     rows += [(f"failure: {c}", _count(sa, c), _count(sb, c)) for c in categories]
-    rows += [(f"{key} (mean ± std)", _mean(sa, key), _mean(sb, key)) for key in SUMMARISED]
+    means = [(f"{key} (mean ± std)", _mean(sa, key), _mean(sb, key)) for key in SUMMARISED]
+    rows += [row for row in means if row[1:] != ("–", "–")]
     lines = [f"# Bench comparison: `{a.path}` vs `{b.path}`", "",
              f"| | `{a.path.name}` | `{b.path.name}` |", "| --- | --- | --- |"]  # fmt: skip
     lines += [f"| {name} | {x} | {y} |" for name, x, y in rows]
