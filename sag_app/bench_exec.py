@@ -90,7 +90,8 @@ def execute(
 
 def _pool(tasks: Sequence[Task], jobs: int) -> Iterator[tuple[int, Outcome]]:
     context = multiprocessing.get_context("spawn")  # fresh interpreters: no forked GL state
-    with ProcessPoolExecutor(max_workers=max(1, jobs), mp_context=context) as pool:
+    pool = ProcessPoolExecutor(max_workers=max(1, jobs), mp_context=context)
+    try:
         futures: dict[Future[Outcome], int] = {
             pool.submit(run_one, t.scenario, t.overrides, t.out_dir): t.index for t in tasks
         }
@@ -99,6 +100,8 @@ def _pool(tasks: Sequence[Task], jobs: int) -> Iterator[tuple[int, Outcome]]:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for future in done:
                 yield futures[future], _pool_outcome(future)
+    finally:  # Ctrl-C or an error: start no queued run, let the running ones stop
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _pool_outcome(future: Future[Outcome]) -> Outcome:

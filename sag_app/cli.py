@@ -177,13 +177,27 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from sag_app.bench import run_bench
-    from sag_app.bench_exec import ExecutorKind
     from sag_app.scenario import load_scenario
 
     scenario, plan, n_fixed = _bench_plan(args)
     out = args.out or Path("runs") / f"bench_{load_scenario(scenario, plan[0].overrides).name}"
-    summary = run_bench(
+    try:
+        summary = _run_bench(args, scenario, plan, out, n_fixed)
+    except KeyboardInterrupt:
+        print(f"interrupted: the finished runs are in {out}/runs.jsonl; add --resume to go on")
+        return 130
+    print(json.dumps(summary["stats"], indent=2))
+    print(f"outputs in {out}/ (bench.json, runs.jsonl, run_NNN/); 'sag report {out}' summarises")
+    return 0
+
+
+def _run_bench(
+    args: argparse.Namespace, scenario: str, plan: list[Any], out: Path, n_fixed: int
+) -> dict[str, Any]:
+    from sag_app.bench import run_bench
+    from sag_app.bench_exec import ExecutorKind
+
+    return run_bench(
         scenario,
         plan,
         out,
@@ -193,9 +207,6 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         resume=args.resume,
         report=lambda row: print(_bench_row_line(row, n_fixed), flush=True),
     )
-    print(json.dumps(summary["stats"], indent=2))
-    print(f"outputs in {out}/ (bench.json, runs.jsonl, run_NNN/); 'sag report {out}' summarises")
-    return 0
 
 
 def _bench_plan(args: argparse.Namespace) -> tuple[str, list[Any], int]:
@@ -223,7 +234,9 @@ def _bench_row_line(row: dict[str, Any], n_fixed: int) -> str:
     varied = " ".join(row["overrides"][n_fixed:])
     if "error" in row:
         return f"run {row['run']:3d}  {row.get('error_kind')} error: {row['error']}  {varied}"
-    outcome = f"success={row.get('success')!s:5}  failure={row.get('failure')}"
+    outcome = f"success={row.get('success')!s:5}"
+    if "failure" in row:  # the mission's failure category, when it reports one
+        outcome += f"  failure={row['failure']}"
     return f"run {row['run']:3d}  {outcome}  time_to_grasp_s={row.get('time_to_grasp_s')}  {varied}"
 
 

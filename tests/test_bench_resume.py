@@ -23,7 +23,9 @@ BENCH += ["--set", "camera.enabled=false", "--vary", "world.init_joint_noise=0.0
 
 
 def _rows(out: Path) -> list[dict[str, object]]:
-    return json.loads((out / "bench.json").read_text())["runs"]
+    """The rows of bench.json without the wall time (which differs from run to run)."""
+    rows = json.loads((out / "bench.json").read_text())["runs"]
+    return [{k: v for k, v in row.items() if k != "wall_time_s"} for row in rows]
 
 
 def test_resume_runs_only_what_is_missing(tmp_path: Path) -> None:
