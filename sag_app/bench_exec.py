@@ -17,7 +17,7 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from sag_app.errors import ConfigError, SagError
 
@@ -63,7 +63,10 @@ def run_one(scenario: str, overrides: Sequence[str], out: str) -> Outcome:
     return {k: metrics[k] for k in KEPT if k in metrics}
 
 
-def error_row(exc: BaseException, kind: str) -> Outcome:
+ErrorKind = Literal["simulation", "crash"]
+
+
+def error_row(exc: BaseException, kind: ErrorKind) -> Outcome:
     """The outcome of a run that did not finish."""
     return {"error": f"{type(exc).__name__}: {exc}", "error_kind": kind}
 
