@@ -82,13 +82,21 @@ def execute(
         ConfigError: Ray is not installed, or ``address`` is given for the process pool.
     """
     if kind is ExecutorKind.RAY:
-        if address is None:  # a private local node on the loopback address (read at import)
+        if address is None or is_loopback(address):
+            # Ray otherwise swaps 127.0.0.1 for this machine's network address, for the local
+            # node it starts and for the cluster it joins (the switch is read at import)
             os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
         ray = _import_ray()
         return _ray(ray, tasks, jobs, address) if tasks else iter(())
     if address is not None:
         raise ConfigError("--address needs --executor ray")
     return _pool(tasks, jobs) if tasks else iter(())
+
+
+def is_loopback(address: str) -> bool:
+    """A Ray address ``HOST:PORT`` on this machine's loopback interface."""
+    host = address.rsplit(":", 1)[0].strip("[]")
+    return host in ("localhost", "::1") or host.startswith("127.")
 
 
 def _pool(tasks: Sequence[Task], jobs: int) -> Iterator[tuple[int, Outcome]]:
@@ -144,7 +152,10 @@ def _start_ray(ray: Any, jobs: int, address: str | None) -> None:
     """Connect to the cluster at ``address``, else start a private local instance."""
     if address is not None:
         log.info("connecting to the Ray cluster at %s", address)
-        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+        try:
+            ray.init(address=address, log_to_driver=False)
+        except (ConnectionError, ValueError) as exc:
+            raise ConfigError(f"--address {address}: cannot connect to Ray: {exc}") from None
         return
     # a private instance on this machine: ``jobs`` CPUs, no dashboard, loopback node address
     ray.init(

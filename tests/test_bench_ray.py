@@ -4,6 +4,13 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -28,6 +35,52 @@ def test_ray_and_the_process_pool_give_the_same_hashes(tmp_path: Path) -> None:
     pool, ray = _hashes(tmp_path / "pool"), _hashes(tmp_path / "ray")
     assert sorted(ray) == [0, 1, 2, 3] and len(set(ray.values())) == 4
     assert ray == pool
+
+
+def _free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
+
+
+def _wait_for_port(port: int, timeout_s: float) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        with socket.socket() as sock:
+            if sock.connect_ex(("127.0.0.1", port)) == 0:
+                return
+        time.sleep(0.5)
+    raise TimeoutError(f"no Ray head on port {port} after {timeout_s} s")
+
+
+@pytest.fixture
+def ray_head(tmp_path: Path) -> Iterator[str]:
+    """A one-node Ray cluster on the loopback interface, started with ``ray start --head``."""
+    ray_cli = shutil.which("ray")
+    if ray_cli is None:
+        pytest.skip("Ray is an optional extra: pip install -e '.[ray]'")
+    port = _free_port()
+    env = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0"}
+    argv = [ray_cli, "start", "--head", "--block", f"--port={port}", "--num-cpus=2"]
+    argv += ["--include-dashboard=false", "--node-ip-address=127.0.0.1", "--disable-usage-stats"]
+    log = (tmp_path / "ray_head.log").open("w")
+    head = subprocess.Popen(argv, env=env, start_new_session=True, stdout=log, stderr=log)
+    try:
+        _wait_for_port(port, 90.0)
+        yield f"127.0.0.1:{port}"
+    finally:
+        os.killpg(head.pid, signal.SIGKILL)  # the head and the processes it started
+        head.wait()
+        log.close()
+
+
+@pytest.mark.skipif(not HAS_RAY, reason="Ray is an optional extra: pip install -e '.[ray]'")
+def test_bench_on_a_ray_cluster_given_by_address(tmp_path: Path, ray_head: str) -> None:
+    small = [*BENCH, "--runs", "2"]
+    assert main([*small, "--out", str(tmp_path / "pool")]) == 0
+    args = ["--executor", "ray", "--address", ray_head, "--out", str(tmp_path / "cluster")]
+    assert main([*small, *args]) == 0
+    assert _hashes(tmp_path / "cluster") == _hashes(tmp_path / "pool")
 
 
 def test_missing_ray_is_a_clear_error(
