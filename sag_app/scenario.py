@@ -18,8 +18,9 @@ from sag_app.control.arm_params import ArmParams
 from sag_app.control.locomotion_params import LocomotionParams
 from sag_app.errors import ConfigError
 from sag_app.mission.params import MissionParams
+from sag_app.resources import data_dir
 
-SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+SCENARIO_DIR = data_dir("scenarios")
 
 
 class Task(enum.Enum):

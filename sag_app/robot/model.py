@@ -28,6 +28,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from sag_app.errors import ModelError
+from sag_app.resources import data_dir
 from sag_app.robot.index import RobotIndex, resolve_index
 
 __all__ = ["ROBOT_XML", "SCENE_XML", "RobotIndex", "RobotModel", "load_robot", "models_dir"]
@@ -38,17 +39,12 @@ FloatArray = NDArray[np.float64]
 
 
 def models_dir() -> Path:
-    """The repository's ``models/`` directory (next to the package's parent directory).
+    """The shipped ``models/`` directory (see :mod:`sag_app.resources`).
 
     Raises:
-        ModelError: if no ``models/robot.xml`` is found.
+        MissingDataError: if no ``models/robot.xml`` is found.
     """
-    here = Path(__file__).resolve()
-    for parent in here.parents:
-        candidate = parent / "models"
-        if (candidate / "robot.xml").is_file():
-            return candidate
-    raise ModelError(f"no models/robot.xml found above {here}")
+    return data_dir("models")
 
 
 ROBOT_XML: Path = models_dir() / "robot.xml"

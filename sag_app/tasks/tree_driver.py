@@ -12,7 +12,8 @@ from sag_app.mission.context import MissionContext
 from sag_app.mission.geometry import camera_yaw, world_to_h, yaw_of_quat_xyzw
 from sag_app.mission.phases import PhaseLog
 from sag_app.mission.registry import build_registry
-from sag_app.robot.model import RobotModel, models_dir
+from sag_app.resources import data_path
+from sag_app.robot.model import RobotModel
 from sag_app.robot.state import RobotState
 from sag_app.tree.loader import load_tree
 from sag_app.tree.ticker import TreeTicker
@@ -21,9 +22,8 @@ PHASES = ("Search", "Approach", "Grasp")  # the SubTree node names of trees/sag.
 
 
 def tree_path(name: str) -> Path:
-    """A tree file, relative to the repository root unless absolute."""
-    path = Path(name)
-    return path if path.is_absolute() else models_dir().parent / path
+    """A tree file, relative to the shipped data (``trees/sag.xml``) unless absolute."""
+    return data_path(name)
 
 
 class TreeDriver:

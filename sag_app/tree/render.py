@@ -17,12 +17,13 @@ import py_trees
 from py_trees.behaviour import Behaviour
 
 from sag_app.errors import ConfigError, SagError
+from sag_app.resources import data_path
 from sag_app.tree.loader import load_tree
 from sag_app.tree.registry import Registry
 
 logger = logging.getLogger(__name__)
 
-DEFAULT_TREE = Path("trees/sag.xml")
+DEFAULT_TREE = data_path("trees/sag.xml")
 #: module providing ``build_registry() -> Registry`` with the mission leaves
 MISSION_REGISTRY_MODULE = "sag_app.mission.registry"
 
