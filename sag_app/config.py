@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import math
 import tomllib
 import types
 import typing
@@ -33,9 +34,14 @@ def param(
     lo: float | None = None,
     hi: float | None = None,
     doc: str = "",
+    finite: bool = True,
 ) -> Any:
-    """A dataclass field with a default and an inclusive valid range ``[lo, hi]``."""
-    meta = {"lo": lo, "hi": hi, "doc": doc}
+    """A dataclass field with a default and an inclusive valid range ``[lo, hi]``.
+
+    A number must be finite (NaN passes no range check by itself) unless ``finite=False``,
+    which the field's ``doc`` should then explain.
+    """
+    meta = {"lo": lo, "hi": hi, "doc": doc, "finite": finite}
     if isinstance(default, list | dict):
         raise TypeError("use tuples or frozen dataclasses for mutable defaults")
     if dataclasses.is_dataclass(default):
@@ -55,6 +61,8 @@ class _Where:
         return _Where(self.source, key.lstrip("."))
 
     def fail(self, what: str) -> ConfigError:
+        if not self.key:
+            return ConfigError(f"{self.source}: {what}")
         return ConfigError(f"{self.source}: key '{self.key}': {what}")
 
 
@@ -94,9 +102,12 @@ def _build(cls: type, data: Any, where: _Where) -> Any:
 
 def _check_range(field: dataclasses.Field[Any], value: Any, where: _Where) -> None:
     lo, hi = field.metadata.get("lo"), field.metadata.get("hi")
+    finite = field.metadata.get("finite", True)
     for v in _flat(value):
         if not isinstance(v, int | float) or isinstance(v, bool):
             continue
+        if finite and not math.isfinite(v):
+            raise where.fail(f"value {v} is not a finite number")
         if (lo is not None and v < lo) or (hi is not None and v > hi):
             raise where.fail(f"value {v} out of range [{lo}, {hi}]")
 
@@ -156,15 +167,45 @@ def _convert_scalar(tp: Any, value: Any, where: _Where) -> Any:
     raise where.fail(f"expected {name}, got {type(value).__name__} {value!r}")
 
 
+MAX_DEPTH = 16  # tables and arrays nested deeper than this are refused (scenarios need 4)
+
+
 def load_toml(path: Path) -> dict[str, Any]:
-    """Parse a TOML file; a syntax error becomes a ConfigError with the file and line."""
+    """Parse a TOML file into a table nested at most :data:`MAX_DEPTH` deep.
+
+    Raises:
+        ConfigError: unreadable, not UTF-8, a syntax error (with its line), or nested too deep.
+    """
     try:
         with path.open("rb") as fh:
-            return tomllib.load(fh)
+            data = tomllib.load(fh)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not a UTF-8 text file (byte {exc.start})") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: nested deeper than {MAX_DEPTH} levels") from None
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
+    check_depth(data, str(path))
+    return data
+
+
+def check_depth(value: Any, source: str, limit: int = MAX_DEPTH) -> None:
+    """Refuse tables and arrays nested deeper than ``limit`` (iteratively: no recursion).
+
+    Raises:
+        ConfigError: naming ``source`` and the dotted key where the limit is passed.
+    """
+    stack: list[tuple[Any, str, int]] = [(value, "", 0)]
+    while stack:
+        node, key, depth = stack.pop()
+        if depth > limit:
+            raise ConfigError(f"{source}: key '{key}': nested deeper than {limit} levels")
+        if isinstance(node, Mapping):
+            stack += [(v, f"{key}.{k}".lstrip("."), depth + 1) for k, v in node.items()]
+        elif isinstance(node, list | tuple):
+            stack += [(v, f"{key}[{i}]", depth + 1) for i, v in enumerate(node)]
 
 
 def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str, Any]:
@@ -193,12 +234,16 @@ def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str,
 def parse_value(item: str, raw: str, flag: str = "--set") -> Any:
     """A command-line value as TOML (a bare word is a string); ``item`` names it in errors."""
     try:
-        return tomllib.loads(f"v = {raw.strip()}")["v"]
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except RecursionError:
+        raise ConfigError(f"{flag} {item!r}: nested deeper than {MAX_DEPTH} levels") from None
     except tomllib.TOMLDecodeError:
         # a bare word is a string: --set arm.mode=coupled
         if raw.strip().replace("_", "").replace("-", "").isalnum():
             return raw.strip()
         raise ConfigError(f"{flag} {item!r}: cannot parse value {raw!r}") from None
+    check_depth(value, f"{flag} {item!r}")
+    return value
 
 
 def _deep_copy(data: Mapping[str, Any]) -> dict[str, Any]:

@@ -9,9 +9,12 @@ and a range; an unknown key, a wrong type or an out-of-range value is a
 from __future__ import annotations
 
 import enum
-from collections.abc import Sequence
+import functools
+import re
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from xml.etree import ElementTree
 
 from sag_app.config import apply_overrides, build, load_toml, param
 from sag_app.control.arm_params import ArmParams
@@ -21,6 +24,28 @@ from sag_app.mission.params import MissionParams
 from sag_app.resources import data_dir
 
 SCENARIO_DIR = data_dir("scenarios")
+#: a scenario name: it names the default output directory runs/<name>, so no path in it
+SCENARIO_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_-]{0,63}")
+#: a person's name: it prefixes MuJoCo element names (<name>, <name>_hand, <name>_grip)
+PERSON_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,31}")
+#: MuJoCo model files whose element names a person's must not shadow (person.xml is renamed)
+_NAMED_MODEL_FILES = ("robot.xml", "scene.xml", "props/bottle.xml", "props/stool.xml")
+_PROP_NAMES = ("world", "stool2")  # names the world builder itself uses
+
+
+@functools.cache
+def model_element_names() -> frozenset[str]:
+    """Every ``name`` attribute of the robot, scene and prop files (our own trusted MJCF)."""
+    names: set[str] = set(_PROP_NAMES)
+    for rel in _NAMED_MODEL_FILES:
+        root = ElementTree.parse(data_dir("models") / rel).getroot()
+        names.update(e.attrib["name"] for e in root.iter() if "name" in e.attrib)
+    return frozenset(names)
+
+
+def name_collision(name: str, others: Iterable[str]) -> str | None:
+    """The first of ``others`` that ``name``'s elements would clash with (equal or ``name_…``)."""
+    return next((o for o in sorted(others) if o == name or o.startswith(f"{name}_")), None)
 
 
 class Task(enum.Enum):
@@ -53,8 +78,9 @@ class CameraParams:
 
     enabled: bool = param(True)
     rate_hz: float = param(30.0, lo=1.0, hi=120.0, doc="render rate [Hz]")
-    width: int = param(640, lo=32, hi=1920, doc="[px]")
-    height: int = param(480, lo=24, hi=1080, doc="[px]")
+    # at most the off-screen buffer of models/scene.xml (<visual><global offwidth offheight>)
+    width: int = param(640, lo=32, hi=1280, doc="[px], at most the off-screen buffer's width")
+    height: int = param(480, lo=24, hi=960, doc="[px], at most the off-screen buffer's height")
 
 
 @dataclass(frozen=True)
@@ -100,6 +126,15 @@ class PersonParams:
     name: str = param("alice", doc="unique name; bodies are '<name>' and '<name>_hand'")
     pos: tuple[float, float] = param((2.5, 1.0), lo=-50.0, hi=50.0, doc="feet x, y [m]")
     hand: tuple[float, float, float] = param((2.3, 0.9, 1.1), lo=-50.0, hi=50.0, doc="[m]")
+
+    def __post_init__(self) -> None:
+        if not PERSON_NAME.fullmatch(self.name):
+            raise ConfigError(
+                f"name {self.name!r}: a person's name is a letter, then letters, digits or _"
+            )
+        clash = name_collision(self.name, model_element_names())
+        if clash is not None:
+            raise ConfigError(f"name {self.name!r} collides with the model's element {clash!r}")
 
 
 @dataclass(frozen=True)
@@ -173,8 +208,10 @@ class WorldParams:
 
     def __post_init__(self) -> None:
         names = [p.name for p in self.people]
-        if len(set(names)) != len(names):
-            raise ConfigError(f"people: duplicate names in {names}")
+        for i, name in enumerate(names):
+            clash = name_collision(name, names[:i] + names[i + 1 :])
+            if clash is not None:
+                raise ConfigError(f"people: names {name!r} and {clash!r} collide")
         held = self.bottle.held_by
         if held is not None and held not in names:
             raise ConfigError(f"bottle.held_by {held!r} is not one of the people {names}")
@@ -285,6 +322,13 @@ class Scenario:
     servo_walk: ServoWalkParams = param(ServoWalkParams())
     mission: MissionParams = param(MissionParams())
     arm: ArmParams = param(ArmParams())
+
+    def __post_init__(self) -> None:
+        if not SCENARIO_NAME.fullmatch(self.name):
+            raise ConfigError(
+                f"name {self.name!r}: a scenario name is letters, digits, _ and - (at most 64; "
+                "it names the output directory, so it is not a path)"
+            )
 
 
 def scenario_names(directory: Path = SCENARIO_DIR) -> list[str]:

@@ -14,6 +14,9 @@ from xml.parsers import expat
 
 from sag_app.tree.errors import TreeError
 
+#: elements nested deeper than this are refused (trees/sag.xml needs 7; building the tree recurses)
+MAX_DEPTH = 64
+
 
 @dataclass
 class XmlElement:
@@ -71,6 +74,10 @@ class _Builder:
         raise self._refuse("an external entity reference")
 
     def _start(self, tag: str, attrs: dict[str, str]) -> None:
+        if len(self._stack) >= MAX_DEPTH:
+            raise TreeError(
+                self._source, self._parser.CurrentLineNumber, f"nested deeper than {MAX_DEPTH}"
+            )
         element = XmlElement(tag, dict(attrs), self._parser.CurrentLineNumber, self._source)
         if self._stack:
             self._stack[-1].children.append(element)
