@@ -1,20 +1,23 @@
 """Assemble a run from a scenario: world, robot, task, handlers; run it; write its outputs.
 
-Outputs in the run directory (nothing is half-written: files are written whole at the end, the
-recording is flushed on every exit path):
+Outputs in the run directory, staged beside it and moved into place when the run has finished
+or was interrupted (:mod:`sag_app.outputs`; a run that fails to start or crashes leaves an
+earlier run's files as they were):
 
 * ``metrics.json``: scenario, seed, sim/wall time, RTF, ``fell``, ``success``, ``state_hash`` and
   the task's own metrics;
 * ``replay.json``: what is needed to re-simulate (scenario table, seed, overrides, versions);
-* ``run.rrd``: the rerun recording (unless disabled).
+* ``run.rrd``: the rerun recording (unless disabled);
+* the task's plots (``*.png``).
 """
 
 from __future__ import annotations
 
-import json
+import dataclasses
 import logging
 import os
 import platform
+import signal
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +31,8 @@ import numpy as np  # noqa: E402
 import sag_app  # noqa: E402
 from sag_app.config import to_dict  # noqa: E402
 from sag_app.control.references import References  # noqa: E402
+from sag_app.fingerprints import fingerprints  # noqa: E402
+from sag_app.outputs import publish, staging_dir, write_json  # noqa: E402
 from sag_app.robot.model import RobotModel, load_robot  # noqa: E402
 from sag_app.scenario import Scenario, Task  # noqa: E402
 from sag_app.sim.camera import CameraSensor  # noqa: E402
@@ -42,6 +47,15 @@ from sag_app.tasks import locomotion, mission, servo, settle  # noqa: E402
 from sag_app.tasks.base import TaskContext, TaskParts  # noqa: E402
 
 log = logging.getLogger(__name__)
+_mujoco_log = logging.getLogger("sag.mujoco")
+
+
+def _log_mujoco_warning(message: str) -> None:
+    _mujoco_log.warning("%s", message.strip())
+
+
+# MuJoCo's warnings go to our logger (its default also writes MUJOCO_LOG.TXT into the cwd)
+mujoco.set_mju_user_warning(_log_mujoco_warning)
 
 TaskBuilder = Callable[[TaskContext], TaskParts]
 TASKS: dict[Task, TaskBuilder] = {
@@ -60,6 +74,7 @@ class RunOptions:
     record: bool = True
     overrides: tuple[str, ...] = ()
     progress: ProgressFn | None = None
+    publish_interrupted: bool = True  # move an interrupted run's files into out_dir too
 
 
 @dataclass
@@ -124,34 +139,38 @@ def _has_people(scenario: Scenario) -> bool:
 
 
 def run_scenario(scenario: Scenario, options: RunOptions) -> dict[str, Any]:
-    """Run a scenario to the end (or Ctrl-C) and write ``metrics.json`` and ``replay.json``.
+    """Run a scenario to the end (or a stop signal) and publish its outputs into ``out_dir``.
 
-    Outputs of an earlier run in the same directory are removed first, so a run that fails
-    leaves no stale pair behind for ``sag replay`` to trust; ``metrics.json`` (with the hash)
-    is written last.
+    The run writes into a staging directory beside ``out_dir`` (checked writable before the
+    simulation starts); its files replace an earlier run's only once it has finished, or was
+    interrupted and ``options.publish_interrupted``. A bad input found while assembling, or a
+    crash, leaves ``out_dir`` as it was.
     """
-    for stale in ("metrics.json", "replay.json"):
-        (options.out_dir / stale).unlink(missing_ok=True)
-    run = assemble(scenario, options)
-    timing = SimRunner(run.sim, scenario.sim.duration_s, realtime=scenario.sim.realtime).run(
-        options.progress
-    )
-    metrics = collect_metrics(run, timing)
-    options.out_dir.mkdir(parents=True, exist_ok=True)
-    write_json(options.out_dir / "replay.json", replay_record(scenario, options.overrides))
-    write_json(options.out_dir / "metrics.json", metrics)
+    with staging_dir(options.out_dir) as staging:
+        run = assemble(scenario, dataclasses.replace(options, out_dir=staging))
+        timing = SimRunner(run.sim, scenario.sim.duration_s, realtime=scenario.sim.realtime).run(
+            options.progress
+        )
+        metrics = collect_metrics(run, timing)
+        if timing.interrupted and not options.publish_interrupted:
+            return metrics
+        write_json(staging / "replay.json", replay_record(scenario, options.overrides))
+        write_json(staging / "metrics.json", metrics)
+        publish(staging, options.out_dir)
     return metrics
 
 
 def collect_metrics(run: Run, timing: RunTiming) -> dict[str, Any]:
     """The common metrics, then the task's (a task may refine ``success``)."""
+    sim_time_s = run.falls.diverged_time_s or timing.sim_time_s  # MuJoCo rewinds on reset
     metrics: dict[str, Any] = {
         "scenario": run.scenario.name,
         "seed": run.scenario.seed,
-        "sim_time_s": round(timing.sim_time_s, 6),
+        "sim_time_s": round(sim_time_s, 6),
         "wall_time_s": round(timing.wall_time_s, 3),
-        "rtf": round(timing.rtf, 3),
+        "rtf": round(sim_time_s / timing.wall_time_s if timing.wall_time_s > 0 else 0.0, 3),
         "interrupted": timing.interrupted,
+        "stop_signal": signal_name(timing.stop_signal),
         "success": None,
         "camera_frames": run.camera.n_frames if run.camera else 0,
     }
@@ -159,35 +178,42 @@ def collect_metrics(run: Run, timing: RunTiming) -> dict[str, Any]:
     if run.people is not None:
         metrics.update(run.people.metrics())
     metrics.update(run.parts.metrics(metrics))
+    if run.falls.diverged:
+        metrics["success"] = False
     metrics["state_hash"] = run.hasher.hexdigest
     return metrics
 
 
+def signal_name(signum: int | None) -> str | None:
+    """``"SIGINT"`` for ``signal.SIGINT``; None for None."""
+    return None if signum is None else signal.Signals(signum).name
+
+
 def replay_record(scenario: Scenario, overrides: Sequence[str]) -> dict[str, Any]:
-    """Enough to re-simulate bit for bit on the same software versions."""
+    """Enough to re-simulate bit for bit on the same software versions, with fingerprints."""
+    record: dict[str, Any] = {
+        "scenario": to_dict(scenario),
+        "seed": scenario.seed,
+        "overrides": list(overrides),
+        "versions": software_versions(),
+    }
+    record["fingerprints"] = fingerprints(record, scenario)
+    return record
+
+
+def software_versions() -> dict[str, str]:
+    """Versions of everything that decides a trajectory's last bit."""
     import pinocchio
     import proxsuite
 
     from sag_app._proxsuite import loaded_build
 
     return {
-        "scenario": to_dict(scenario),
-        "seed": scenario.seed,
-        "overrides": list(overrides),
-        "versions": {
-            "sag_app": sag_app.__version__,
-            "mujoco": mujoco.__version__,
-            "pinocchio": pinocchio.__version__,
-            "proxsuite": proxsuite.__version__,
-            "proxsuite_build": loaded_build(),
-            "numpy": np.__version__,
-            "python": platform.python_version(),
-        },
+        "sag_app": sag_app.__version__,
+        "mujoco": mujoco.__version__,
+        "pinocchio": pinocchio.__version__,
+        "proxsuite": proxsuite.__version__,
+        "proxsuite_build": loaded_build(),
+        "numpy": np.__version__,
+        "python": platform.python_version(),
     }
-
-
-def write_json(path: Path, payload: dict[str, Any]) -> None:
-    """Write JSON atomically (temp file + rename)."""
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(payload, indent=2, sort_keys=False) + "\n")
-    tmp.replace(path)

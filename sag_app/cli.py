@@ -1,21 +1,34 @@
 """The ``sag`` command line: list, run and replay scenarios, draw the behaviour tree.
 
-Exit codes: 0 success, 1 a run whose verification failed (replay hash mismatch), 2 bad input
-(unknown scenario, bad key or value, bad tree), 3 the simulation itself failed.
+Exit codes: 0 success, 1 a run whose verification failed (replay hash mismatch, or a record
+that does not match its fingerprints), 2 bad input (unknown scenario, bad key or value, bad tree,
+unwritable output), 3 the simulation failed or diverged, or an internal error (traceback logged),
+130 / 143 stopped by SIGINT / SIGTERM (outputs written, ``interrupted: true``), 141 standard
+output closed early (``sag list | head``).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
+import math
 import os
+import signal
 import sys
-from collections.abc import Sequence
+import threading
+from collections.abc import Iterator, Sequence
 from pathlib import Path
+from types import FrameType
+from typing import Any
 
-from sag_app.errors import SagError, SimulationError
+import sag_app
+from sag_app.errors import ConfigError, SagError, SimulationError
 from sag_app.sim.runner import ProgressFn
+
+EXIT_SIMULATION = SimulationError.exit_code
+EXIT_BROKEN_PIPE = 128 + signal.SIGPIPE
 
 log = logging.getLogger("sag")
 
@@ -23,12 +36,13 @@ log = logging.getLogger("sag")
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sag", description=__doc__.splitlines()[0])
     parser.add_argument("-v", "--verbose", action="store_true", help="debug logging")
+    parser.add_argument("--version", action="version", version=f"sag {sag_app.__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="list the scenarios with a one-line description")
     common = argparse.ArgumentParser(add_help=False)  # what run and bench share
     common.add_argument("scenario", help="a name from scenarios/ or a path to a TOML file")
     common.add_argument(
-        "--duration", type=float, help="simulated seconds (overrides sim.duration_s)"
+        "--duration", type=_finite_float, help="simulated seconds (overrides sim.duration_s)"
     )
     common.add_argument(
         "--set",
@@ -72,6 +86,21 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _finite_float(text: str) -> float:
+    """An argparse type: a finite float (``nan`` and ``inf`` are refused, exit 2)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+class _Terminated(BaseException):
+    """SIGTERM outside the simulation (while loading or assembling): unwind, exit 143."""
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Parse the command line and run the command (what ``sag`` runs)."""
     args = _parser().parse_args(argv)
@@ -80,13 +109,50 @@ def main(argv: Sequence[str] | None = None) -> int:
         format="%(levelname)s %(name)s: %(message)s",
     )
     try:
-        return int(_dispatch(args))
+        with _sigterm_unwinds():
+            return int(_dispatch(args))
     except SimulationError as exc:  # with the traceback of its cause
         log.error("%s", exc, exc_info=exc.__cause__ or exc)
         return exc.exit_code
     except SagError as exc:  # bad input (ConfigError, ModelError, ...)
         print(f"sag: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except BrokenPipeError:
+        return _quiet_broken_pipe()
+    except KeyboardInterrupt:
+        log.warning("interrupted before the simulation started: no outputs written")
+        return 128 + signal.SIGINT
+    except _Terminated:
+        log.warning("terminated before the simulation started: no outputs written")
+        return 128 + signal.SIGTERM
+    except Exception:  # an internal error: never a bare traceback
+        log.exception("internal error (please report it with this traceback)")
+        return EXIT_SIMULATION
+
+
+@contextlib.contextmanager
+def _sigterm_unwinds() -> Iterator[None]:
+    """SIGTERM raises :class:`_Terminated` (so staging directories are removed on the way)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def terminate(signum: int, frame: FrameType | None) -> None:
+        del signum, frame
+        raise _Terminated
+
+    previous = signal.signal(signal.SIGTERM, terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _quiet_broken_pipe() -> int:
+    """Standard output was closed by its reader: stop quietly, as a SIGPIPE'd tool would."""
+    with contextlib.suppress(OSError):  # Python would report the failing flush at exit
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    return EXIT_BROKEN_PIPE
 
 
 def _dispatch(args: argparse.Namespace) -> int:
@@ -133,6 +199,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
     )
     metrics = run_scenario(scenario, options)
     _print_summary(metrics, out)
+    return _run_exit_code(metrics)
+
+
+def _run_exit_code(metrics: dict[str, Any]) -> int:
+    """0, or 3 for a diverged simulation, or 128 + the signal that stopped the run."""
+    if metrics.get("diverged"):
+        log.error("the simulation diverged at t = %s s; outputs kept", metrics.get("sim_time_s"))
+        return EXIT_SIMULATION
+    stop = metrics.get("stop_signal")
+    if isinstance(stop, str):
+        return 128 + int(signal.Signals[stop])
     return 0
 
 
@@ -161,14 +238,21 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     from sag_app.replay import replay_run
 
     ok, metrics, expected = replay_run(args.run_dir, args.out, record=args.record)
+    if metrics.get("interrupted"):
+        print(f"replay interrupted at t = {metrics['sim_time_s']} s: not verified")
+        return _run_exit_code(metrics) or 128 + signal.SIGINT
     status = "identical" if ok else "MISMATCH"
     print(f"replay {status}: state_hash {metrics['state_hash']} (recorded {expected})")
+    if metrics.get("diverged"):
+        return _run_exit_code(metrics)
     return 0 if ok else 1
 
 
 def _cmd_tree(args: argparse.Namespace) -> int:
     from sag_app.tree.render import tree_command
 
+    if args.output is not None and not args.output.parent.is_dir():
+        raise ConfigError(f"-o {args.output}: no directory {args.output.parent}")
     return int(tree_command(args.tree, args.format, args.output))
 
 
@@ -194,7 +278,19 @@ def _print_summary(metrics: dict[str, object], out: Path) -> None:
     if isinstance(snapshot, str):
         print(snapshot)
     keys = ("scenario", "sim_time_s", "rtf", "fell", "success", "time_to_grasp_s", "state_hash")
-    print(json.dumps({k: metrics.get(k) for k in keys if k in metrics}, indent=2))
+    summary = {k: metrics.get(k) for k in keys if k in metrics}
+    for flag in ("interrupted", "diverged"):  # loud when set
+        if metrics.get(flag):
+            summary[flag] = True
+    if metrics.get("qp_failures"):
+        summary["qp_failures"] = metrics["qp_failures"]
+    print(json.dumps(summary, indent=2))
+    if metrics.get("diverged"):
+        print(f"DIVERGED: the simulation blew up at t = {metrics.get('sim_time_s')} s")
+    if metrics.get("qp_failures"):
+        print(f"warning: the ground-force QP failed {metrics['qp_failures']} times")
+    if metrics.get("interrupted"):
+        print(f"interrupted by {metrics.get('stop_signal') or 'a stop'}: the run is incomplete")
     print(f"outputs in {out}/")
 
 

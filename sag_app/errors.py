@@ -19,3 +19,9 @@ class SimulationError(SagError):
     """The simulation thread failed; the original exception is chained."""
 
     exit_code = 3
+
+
+class RecordMismatchError(SagError):
+    """A run's record does not match its own fingerprints: the record or an input file changed."""
+
+    exit_code = 1

@@ -1,56 +1,107 @@
-"""Re-simulate a recorded run from its ``replay.json`` and verify the state hash."""
+"""Re-simulate a recorded run from its ``replay.json`` and verify the state hash.
+
+The record is checked first: its own fingerprints (scenario record, model and tree files,
+:mod:`sag_app.fingerprints`), then its shape. The replay runs into a temporary directory that is
+removed afterwards, unless an output directory is given; an interrupted replay publishes
+nothing, so ``--out RUN_DIR`` cannot damage the record it verifies.
+"""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import tempfile
 from pathlib import Path
 from typing import Any
 
-from sag_app.app import RunOptions, replay_record, run_scenario
-from sag_app.config import build
+from sag_app.app import RunOptions, run_scenario, software_versions
+from sag_app.config import build, check_depth
 from sag_app.errors import ConfigError
+from sag_app.fingerprints import verify
 from sag_app.scenario import Scenario
 
 _log = logging.getLogger(__name__)
 
 
-def load_recorded(run_dir: Path) -> tuple[Scenario, dict[str, Any], list[str]]:
-    """The scenario, metrics and overrides a run recorded (warns about changed versions)."""
+def read_json(path: Path) -> Any:
+    """A JSON file's content.
+
+    Raises:
+        ConfigError: missing, unreadable, not UTF-8, not JSON or nested too deep.
+    """
     try:
-        replay = json.loads((run_dir / "replay.json").read_text())
-        metrics = json.loads((run_dir / "metrics.json").read_text())
-    except FileNotFoundError as exc:
-        raise ConfigError(f"{run_dir}: not a run directory ({exc.filename} missing)") from None
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(f"{path.parent}: not a run directory ({path.name} missing)") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not a UTF-8 text file (byte {exc.start})") from None
     except json.JSONDecodeError as exc:
-        raise ConfigError(f"{run_dir}: corrupt run file: {exc}") from None
+        raise ConfigError(f"{path}: corrupt run file: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: nested too deep") from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
+    check_depth(data, str(path))
+    return data
+
+
+def load_recorded(run_dir: Path) -> tuple[Scenario, dict[str, Any], list[str]]:
+    """The scenario, metrics and overrides a run recorded (warns about changed versions).
+
+    Raises:
+        ConfigError: not a run directory, or a malformed record (exit 2).
+        RecordMismatchError: the record does not match its fingerprints (exit 1).
+    """
+    source = run_dir / "replay.json"
+    replay, metrics = read_json(source), read_json(run_dir / "metrics.json")
     if not isinstance(replay, dict) or not isinstance(replay.get("scenario"), dict):
-        raise ConfigError(f"{run_dir / 'replay.json'}: no 'scenario' table")
-    if not isinstance(metrics, dict) or "state_hash" not in metrics:
+        raise ConfigError(f"{source}: no 'scenario' table")
+    if not isinstance(metrics, dict) or not isinstance(metrics.get("state_hash"), str):
         raise ConfigError(f"{run_dir / 'metrics.json'}: no 'state_hash'")
     if metrics.get("interrupted"):
         raise ConfigError(f"{run_dir}: the run was interrupted; only complete runs can replay")
-    scenario = build(Scenario, replay["scenario"], str(run_dir / "replay.json"), "scenario")
+    verify(replay, source)
+    scenario = build(Scenario, replay["scenario"], str(source), "scenario")
     if scenario.sim.realtime:
         _log.warning("%s ran in realtime mode: its tree was not lockstep, the hash may differ",
                      run_dir)  # fmt: skip
-    now = replay_record(scenario, [])["versions"]
-    for name, then in dict(replay.get("versions", {})).items():
-        if now.get(name) != then:
-            _log.warning(
-                "%s was %s when recorded, is %s now: the hash may differ", name, then, now.get(name)
-            )
-    return scenario, metrics, list(replay.get("overrides", []))
+    _warn_versions(_str_table(replay, "versions", source))
+    overrides = replay.get("overrides", [])
+    if not isinstance(overrides, list) or not all(isinstance(o, str) for o in overrides):
+        raise ConfigError(f"{source}: key 'overrides': expected an array of strings")
+    return scenario, metrics, overrides
+
+
+def _str_table(replay: dict[str, Any], key: str, source: Path) -> dict[str, str]:
+    table = replay.get(key, {})
+    if not isinstance(table, dict) or not all(isinstance(v, str) for v in table.values()):
+        raise ConfigError(f"{source}: key '{key}': expected a table of strings")
+    return table
+
+
+def _warn_versions(then: dict[str, str]) -> None:
+    now = software_versions()
+    for name, version in then.items():
+        if now.get(name) != version:
+            _log.warning("%s was %s when recorded, is %s now: the hash may differ",
+                         name, version, now.get(name))  # fmt: skip
 
 
 def replay_run(
     run_dir: Path, out_dir: Path | None = None, *, record: bool = False
 ) -> tuple[bool, dict[str, Any], str]:
-    """Re-run ``run_dir``; return (hash identical, new metrics, recorded hash)."""
+    """Re-run ``run_dir``; return (hash identical, new metrics, recorded hash).
+
+    Without ``out_dir`` the replay's files go to a temporary directory, removed on return.
+    """
     scenario, recorded, overrides = load_recorded(run_dir)
-    out = out_dir or Path(tempfile.mkdtemp(prefix="sag-replay-"))
-    options = RunOptions(out, record=record, overrides=tuple(overrides))
-    metrics = run_scenario(scenario, options)
-    expected = str(recorded.get("state_hash"))
+    with contextlib.ExitStack() as stack:
+        if out_dir is None:
+            out_dir = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="sag-replay-")))
+        options = RunOptions(
+            out_dir, record=record, overrides=tuple(overrides), publish_interrupted=False
+        )
+        metrics = run_scenario(scenario, options)
+    expected = str(recorded["state_hash"])
     return metrics["state_hash"] == expected, metrics, expected

@@ -88,9 +88,12 @@ def test_replay_of_an_interrupted_run_exits_2(tmp_path: Path) -> None:
     assert main(["replay", str(out)]) == 2
 
 
-def test_a_failed_run_leaves_no_stale_outputs(tmp_path: Path) -> None:
+def test_a_run_that_fails_to_assemble_leaves_the_earlier_run_intact(tmp_path: Path) -> None:
     out = tmp_path / "run"
     assert main(["run", "settle", *FAST, "--out", str(out), "--no-record"]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
     bad = ["--set", "disturbances=[{body='no_such_body'}]"]
     assert main(["run", "settle", *FAST, *bad, "--out", str(out), "--no-record"]) == 2
-    assert not (out / "metrics.json").exists() and not (out / "replay.json").exists()
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert main(["replay", str(out)]) == 0
+    assert [p.name for p in tmp_path.iterdir()] == ["run"]  # no staging directory left

@@ -1,15 +1,29 @@
-"""Run-wide metrics every scenario reports: falls and simulator health."""
+"""Run-wide metrics every scenario reports: falls and simulator health.
+
+A diverged simulation (a non-finite state, or MuJoCo's bad-qpos/qvel/qacc warning, after which
+MuJoCo resets the data and rewinds its clock) ends the run: the monitor sets ``sim.finished``
+and keeps the sim time the divergence was found at, since ``data.time`` no longer says it.
+"""
 
 from __future__ import annotations
 
+import logging
 import math
 
 import mujoco
 
 from sag_app.sim.loop import Handler, Simulation
 
+log = logging.getLogger(__name__)
+
 FALL_HEIGHT_M = 0.25  # trunk origin below this height: fallen (standing ≈ 0.5 m)
 FALL_TILT_RAD = math.radians(50.0)  # trunk z axis tilted more than this from vertical: fallen
+#: MuJoCo's warnings that it raises before auto-resetting a diverged state
+DIVERGENCE_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+)
 
 
 class FallMonitor(Handler):
@@ -19,23 +33,38 @@ class FallMonitor(Handler):
         self.fell = False
         self.fall_time_s: float | None = None
         self.diverged = False
+        self.diverged_time_s: float | None = None
         self.min_height_m = math.inf
         self._cos_fall_tilt = math.cos(FALL_TILT_RAD)
-        self._bad_qacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
+        self._warnings = [int(w) for w in DIVERGENCE_WARNINGS]
+        self._last_time_s = 0.0
 
     def after_step(self, sim: Simulation) -> None:
-        """Check the state the controller saw this tick."""
+        """Check the state the controller saw this tick; stop the run if it diverged."""
         q = sim.state.q
         height, x, y = float(q[2]), float(q[3]), float(q[4])
-        if sim.data.warning[self._bad_qacc].number > 0 or not math.isfinite(height + x + y):
-            self.diverged = True
-            self._fall(sim.time)
+        if self._diverging(sim) or not math.isfinite(height + x + y):
+            self._diverge(sim)
             return
+        self._last_time_s = sim.time
         cos_tilt = 1.0 - 2.0 * (x * x + y * y)  # quaternion xyzw: tilt of the trunk z axis
         if height < self.min_height_m:
             self.min_height_m = height
         if height < FALL_HEIGHT_M or cos_tilt < self._cos_fall_tilt:
             self._fall(sim.time)
+
+    def _diverging(self, sim: Simulation) -> bool:
+        data = sim.data
+        bad = any(data.warning[w].number > 0 for w in self._warnings)
+        return bad or sim.time < self._last_time_s or not math.isfinite(float(data.qacc.sum()))
+
+    def _diverge(self, sim: Simulation) -> None:
+        # the state after the last good step, or this step's if MuJoCo has not reset it
+        t = max(sim.time, self._last_time_s + sim.dt)
+        self.diverged, self.diverged_time_s = True, t
+        log.error("the simulation diverged at t = %.3f s: stopping the run", t)
+        self._fall(t)
+        sim.finished = True
 
     def _fall(self, t: float) -> None:
         if not self.fell:

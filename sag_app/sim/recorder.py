@@ -79,9 +79,10 @@ class RerunRecorder(Handler):
                 self._next_camera_t = sim.time + 1.0 / self.params.camera_rate_hz
 
     def close(self, sim: Simulation) -> None:
-        """Flush the file."""
+        """Flush and close the file (closing writes the footer ``rerun rrd verify`` checks)."""
         del sim
         self.rec.flush()
+        self.rec.disconnect()
 
     def _log_state(self, sim: Simulation) -> None:
         state = sim.state

@@ -2,18 +2,23 @@
 
 The sim thread is the clock. In lockstep mode it steps as fast as it can (consumers block it
 until they are done); in realtime mode it sleeps so that sim time never runs ahead of the wall
-clock. The main thread only waits, reports progress and turns Ctrl-C into a clean stop; an
-exception in the sim thread is re-raised in the main thread as a
+clock. The main thread only waits, reports progress and turns SIGINT (Ctrl-C) and SIGTERM into a
+clean stop: the sim thread finishes its tick, closes every handler (the camera's GL context, the
+recording) and ends before :meth:`SimRunner.run` returns, so nothing is torn down by the
+interpreter's exit. An exception in the sim thread is re-raised in the main thread as a
 :class:`~sag_app.errors.SimulationError` chained to the original (traceback kept).
 """
 
 from __future__ import annotations
 
+import contextlib
 import logging
+import signal
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from types import FrameType
 
 from sag_app.errors import SimulationError
 from sag_app.sim.loop import Simulation
@@ -21,6 +26,7 @@ from sag_app.sim.loop import Simulation
 log = logging.getLogger(__name__)
 
 ProgressFn = Callable[[float, float], None]  # (sim time [s], wall time [s])
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 @dataclass(frozen=True)
@@ -30,12 +36,14 @@ class RunTiming:
     Attributes:
         sim_time_s: simulated time reached [s].
         wall_time_s: wall time of the stepping loop [s].
-        interrupted: True when stopped by Ctrl-C (or :meth:`SimRunner.stop`).
+        interrupted: True when stopped by a signal (or :meth:`SimRunner.stop`) before the end.
+        stop_signal: the signal that stopped it (``signal.SIGINT``, ``SIGTERM``), else None.
     """
 
     sim_time_s: float
     wall_time_s: float
     interrupted: bool
+    stop_signal: int | None = None
 
     @property
     def rtf(self) -> float:
@@ -52,6 +60,7 @@ class SimRunner:
         self.realtime = realtime
         self._stop = threading.Event()
         self._error: BaseException | None = None
+        self._signal: int | None = None
         self._wall = 0.0
         self._n_ticks = round(duration_s / sim.dt)
 
@@ -60,27 +69,35 @@ class SimRunner:
         self._stop.set()
 
     def run(self, progress: ProgressFn | None = None, progress_period_s: float = 0.5) -> RunTiming:
-        """Run to the end (or Ctrl-C) and return the timing; re-raise sim-thread errors."""
+        """Run to the end (or a stop signal) and return the timing; re-raise sim-thread errors."""
         thread = threading.Thread(target=self._thread_main, name="sim", daemon=True)
         start = time.perf_counter()
-        thread.start()
-        interrupted = False
-        try:
-            while thread.is_alive():
-                thread.join(timeout=progress_period_s)
-                if progress is not None:
-                    progress(self.sim.time, time.perf_counter() - start)
-        except KeyboardInterrupt:
-            log.warning("interrupted: stopping the simulation")
-            interrupted = True
-            self._stop.set()
-            thread.join()
+        with _signals_stop(self._on_signal):
+            thread.start()
+            try:
+                while thread.is_alive():
+                    thread.join(timeout=progress_period_s)
+                    if progress is not None:
+                        progress(self.sim.time, time.perf_counter() - start)
+            except KeyboardInterrupt:  # SIGINT off the main thread, where no handler is set
+                self._on_signal(signal.SIGINT, None)
+            finally:
+                self._stop.set()
+                thread.join()  # the sim thread has closed its handlers: GL, recording
         if self._error is not None:
             raise SimulationError(f"simulation failed: {self._error!r}") from self._error
-        return RunTiming(self.sim.time, self._wall, interrupted or self._stopped_early())
+        interrupted = self._signal is not None or self._stopped_early()
+        return RunTiming(self.sim.time, self._wall, interrupted, self._signal)
+
+    def _on_signal(self, signum: int, frame: FrameType | None) -> None:
+        del frame
+        if self._signal is None:
+            log.warning("%s: stopping the simulation", signal.Signals(signum).name)
+        self._signal = self._signal or signum
+        self._stop.set()
 
     def _stopped_early(self) -> bool:
-        return self._stop.is_set() and self.sim.tick < self._n_ticks
+        return self._stop.is_set() and self.sim.tick < self._n_ticks and not self.sim.finished
 
     def _thread_main(self) -> None:
         start = time.perf_counter()
@@ -109,3 +126,18 @@ class SimRunner:
                 ahead = (sim.time - t0) - (time.perf_counter() - start)
                 if ahead > dt:
                     time.sleep(ahead)
+
+
+@contextlib.contextmanager
+def _signals_stop(handler: Callable[[int, FrameType | None], None]) -> Iterator[None]:
+    """Route SIGINT and SIGTERM to ``handler`` inside the block (main thread only), then restore."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {s: signal.signal(s, handler) for s in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for sig, old in previous.items():
+            if old is not None:  # None: a handler set from C, which Python cannot restore
+                signal.signal(sig, old)
