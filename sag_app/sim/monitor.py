@@ -59,8 +59,8 @@ class FallMonitor(Handler):
         return bad or sim.time < self._last_time_s or not math.isfinite(float(data.qacc.sum()))
 
     def _diverge(self, sim: Simulation) -> None:
-        # the state after the last good step, or this step's if MuJoCo has not reset it
-        t = max(sim.time, self._last_time_s + sim.dt)
+        # after MuJoCo's reset (clock back at 0) the last good time, else this step's
+        t = self._last_time_s if sim.time < self._last_time_s else sim.time
         self.diverged, self.diverged_time_s = True, t
         log.error("the simulation diverged at t = %.3f s: stopping the run", t)
         self._fall(t)

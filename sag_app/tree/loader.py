@@ -205,6 +205,8 @@ class _TreeBuilder:
             return self.registry.build(node_id, name, params)
         except PortError as exc:
             raise located(element, exc, node_id) from None
+        except (TypeError, ValueError) as exc:  # e.g. a {key} where the leaf needs a literal
+            raise element.error(f"{node_id} cannot take these ports: {exc}") from None
 
     def subtree(
         self, element: XmlElement, attrs: dict[str, str], scope: Scope, stack: tuple[str, ...]
