@@ -98,7 +98,7 @@ def _finite_float(text: str) -> float:
 
 
 class _Terminated(BaseException):
-    """SIGTERM outside the simulation (while loading or assembling): unwind, exit 143."""
+    """SIGTERM outside the simulation (loading, assembling, publishing): unwind, exit 143."""
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -120,10 +120,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:
         return _quiet_broken_pipe()
     except KeyboardInterrupt:
-        log.warning("interrupted before the simulation started: no outputs written")
+        log.warning("interrupted (SIGINT) outside the simulation")
         return 128 + signal.SIGINT
     except _Terminated:
-        log.warning("terminated before the simulation started: no outputs written")
+        log.warning("terminated (SIGTERM) outside the simulation")
         return 128 + signal.SIGTERM
     except Exception:  # an internal error: never a bare traceback
         log.exception("internal error (please report it with this traceback)")

@@ -14,12 +14,15 @@ import contextlib
 import json
 import logging
 import shutil
+import signal
 import tempfile
+import threading
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 from sag_app.errors import ConfigError
+from sag_app.sim.runner import STOP_SIGNALS
 
 log = logging.getLogger(__name__)
 
@@ -71,14 +74,33 @@ def publish(staging: Path, out: Path) -> list[str]:
     files) and the new one comes last; old run files and plots not written again are removed.
     """
     new = sorted(p.name for p in staging.iterdir() if p.is_file())
-    (out / "metrics.json").unlink(missing_ok=True)
-    for stale in _run_files(out):
-        if stale.name not in new:
-            stale.unlink(missing_ok=True)
-    for name in sorted(new, key=lambda n: n == RUN_FILES[-1]):
-        shutil.move(staging / name, out / name)  # a rename; a copy across file systems
+    with _signals_deferred():
+        (out / "metrics.json").unlink(missing_ok=True)
+        for stale in _run_files(out):
+            if stale.name not in new:
+                stale.unlink(missing_ok=True)
+        for name in sorted(new, key=lambda n: n == RUN_FILES[-1]):
+            shutil.move(staging / name, out / name)  # a rename; a copy across file systems
     log.debug("published %s into %s", ", ".join(new), out)
     return new
+
+
+@contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back while files move; re-raise the first when the block ends."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    previous = {s: signal.signal(s, lambda n, _f: caught.append(n)) for s in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for sig, old in previous.items():
+            if old is not None:
+                signal.signal(sig, old)
+        if caught:
+            signal.raise_signal(caught[0])
 
 
 def _run_files(out: Path) -> list[Path]:

@@ -14,6 +14,7 @@ import pytest
 
 import sag_app.app
 from sag_app.cli import main
+from sag_app.outputs import publish
 from sag_app.sim.runner import SimRunner
 
 SMALL_CAMERA = ["--set", "camera.width=64", "--set", "camera.height=48"]
@@ -83,3 +84,50 @@ def test_an_interrupted_replay_into_its_own_directory_says_so_and_keeps_the_reco
     assert "replay interrupted" in printed and "MISMATCH" not in printed
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+
+
+def test_sigterm_while_assembling_exits_143_and_keeps_the_earlier_run(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    out = tmp_path / "run"
+    fast = ["--set", "camera.enabled=false", "--duration", "0.1", "--no-record"]
+    assert main(["run", "settle", *fast, "--out", str(out)]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+
+    def terminated(*_args: object) -> None:
+        signal.raise_signal(signal.SIGTERM)
+
+    monkeypatch.setattr(sag_app.app, "assemble", terminated)
+    handler = signal.getsignal(signal.SIGTERM)
+    assert main(["run", "settle", *fast, "--seed", "5", "--out", str(out)]) == 143
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+    assert signal.getsignal(signal.SIGTERM) is handler  # restored
+
+
+def test_a_signal_while_publishing_waits_until_every_file_is_in_place(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    staging, out = tmp_path / "staging", tmp_path / "out"
+    staging.mkdir()
+    out.mkdir()
+    for name in ("metrics.json", "replay.json", "run.rrd"):
+        (staging / name).write_text(name)
+    real_move = shutil.move
+    seen: list[list[str]] = []
+
+    def move_and_signal(src: Path, dst: Path) -> object:
+        if not seen:
+            signal.raise_signal(signal.SIGINT)
+        return real_move(src, dst)
+
+    def handler(signum: int, _frame: object) -> None:
+        seen.append(sorted(p.name for p in out.iterdir()))
+
+    monkeypatch.setattr(shutil, "move", move_and_signal)
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        publish(staging, out)
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert seen == [["metrics.json", "replay.json", "run.rrd"]]
