@@ -106,10 +106,16 @@ def _check_range(field: dataclasses.Field[Any], value: Any, where: _Where) -> No
     for v in _flat(value):
         if not isinstance(v, int | float) or isinstance(v, bool):
             continue
-        if finite and not math.isfinite(v):
-            raise where.fail(f"value {v} is not a finite number")
+        if finite and isinstance(v, float) and not math.isfinite(v):
+            raise where.fail(f"value {_show(v)} is not a finite number")
         if (lo is not None and v < lo) or (hi is not None and v > hi):
-            raise where.fail(f"value {v} out of range [{lo}, {hi}]")
+            raise where.fail(f"value {_show(v)} out of range [{lo}, {hi}]")
+
+
+def _show(value: float) -> str:
+    """A number for a message, a huge integer abbreviated."""
+    text = repr(value)
+    return text if len(text) <= 24 else f"{text[:12]}…({len(text)} digits)"
 
 
 def _flat(value: Any) -> list[Any]:
@@ -158,7 +164,10 @@ def _convert_tuple(tp: Any, value: Any, where: _Where) -> tuple[Any, ...]:
 
 def _convert_scalar(tp: Any, value: Any, where: _Where) -> Any:
     if tp is float and isinstance(value, int | float) and not isinstance(value, bool):
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:  # an integer beyond any float
+            raise where.fail(f"value {_show(value)} is not a finite number") from None
     if tp is int and isinstance(value, int) and not isinstance(value, bool):
         return value
     if tp in (bool, str) and isinstance(value, tp):
@@ -181,8 +190,10 @@ def load_toml(path: Path) -> dict[str, Any]:
             data = tomllib.load(fh)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: {exc}") from None
-    except UnicodeDecodeError as exc:
+    except UnicodeDecodeError as exc:  # before ValueError: it is one
         raise ConfigError(f"{path}: not a UTF-8 text file (byte {exc.start})") from None
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+        raise ConfigError(f"{path}: {exc}") from None
     except RecursionError:
         raise ConfigError(f"{path}: nested deeper than {MAX_DEPTH} levels") from None
     except OSError as exc:
@@ -237,7 +248,9 @@ def parse_value(item: str, raw: str, flag: str = "--set") -> Any:
         value = tomllib.loads(f"v = {raw.strip()}")["v"]
     except RecursionError:
         raise ConfigError(f"{flag} {item!r}: nested deeper than {MAX_DEPTH} levels") from None
-    except tomllib.TOMLDecodeError:
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+        if not isinstance(exc, tomllib.TOMLDecodeError):
+            raise ConfigError(f"{flag} {item[:40]!r}…: {exc}") from None
         # a bare word is a string: --set arm.mode=coupled
         if raw.strip().replace("_", "").replace("-", "").isalnum():
             return raw.strip()

@@ -33,6 +33,7 @@ NUMBERS = st.one_of(
     st.floats(-10.0, 10.0),
     st.integers(-(2**70), 2**70),
     st.integers(-3, 100),
+    st.sampled_from([10**400, -(10**400), 2**63, -(2**63) - 1]),
 )
 SCALARS = st.one_of(NUMBERS, st.booleans(), st.text(max_size=8), st.sampled_from(WORDS))
 JUNK = st.recursive(
@@ -131,7 +132,7 @@ KEYS = _dotted_keys(Scenario)
 @SETTINGS
 @given(
     st.one_of(st.sampled_from(KEYS), st.text(max_size=12)),
-    st.one_of(JUNK.map(_toml), st.text(max_size=20)),
+    st.one_of(JUNK.map(_toml), st.text(max_size=20), st.just("1" + "0" * 5000)),
 )
 def test_random_set_values_load_or_raise_config_error(key: str, raw: str) -> None:
     try:

@@ -64,6 +64,14 @@ def test_every_float_key_rejects_non_finite_values(bad: str) -> None:
             load_scenario("settle", [f"{key}={_value_of(tp, bad)}"])
 
 
+@pytest.mark.parametrize(
+    "item", ["sim.duration_s=1" + "0" * 400, "seed=1" + "0" * 400, "seed=1" + "0" * 5000]
+)
+def test_huge_integers_are_config_errors(item: str) -> None:
+    with pytest.raises(ConfigError, match="sim.duration_s|seed"):
+        load_scenario("settle", [item])
+
+
 def test_duration_nan_is_refused_by_the_cli(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as exit_info:
         main(["run", "settle", "--duration", "nan"])
