@@ -24,26 +24,33 @@ from sag_app.scenario import Scenario
 _log = logging.getLogger(__name__)
 
 
-def read_json(path: Path) -> Any:
-    """A JSON file's content.
+def read_json(path: Path, *, strict: bool = False) -> Any:
+    """A JSON file's content; ``strict`` refuses NaN and Infinity (not standard JSON).
 
     Raises:
         ConfigError: missing, unreadable, not UTF-8, not JSON or nested too deep.
     """
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        text = path.read_text(encoding="utf-8")
+        data = json.loads(text, parse_constant=_refuse_constant) if strict else json.loads(text)
     except FileNotFoundError:
         raise ConfigError(f"{path.parent}: not a run directory ({path.name} missing)") from None
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{path}: not a UTF-8 text file (byte {exc.start})") from None
     except json.JSONDecodeError as exc:
         raise ConfigError(f"{path}: corrupt run file: {exc}") from None
+    except ValueError as exc:  # a NaN / Infinity constant in a strict file
+        raise ConfigError(f"{path}: {exc}") from None
     except RecursionError:
         raise ConfigError(f"{path}: nested too deep") from None
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
     check_depth(data, str(path))
     return data
+
+
+def _refuse_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not a JSON number")
 
 
 def load_recorded(run_dir: Path) -> tuple[Scenario, dict[str, Any], list[str]]:
@@ -54,7 +61,7 @@ def load_recorded(run_dir: Path) -> tuple[Scenario, dict[str, Any], list[str]]:
         RecordMismatchError: the record does not match its fingerprints (exit 1).
     """
     source = run_dir / "replay.json"
-    replay, metrics = read_json(source), read_json(run_dir / "metrics.json")
+    replay, metrics = read_json(source, strict=True), read_json(run_dir / "metrics.json")
     if not isinstance(replay, dict) or not isinstance(replay.get("scenario"), dict):
         raise ConfigError(f"{source}: no 'scenario' table")
     if not isinstance(metrics, dict) or not isinstance(metrics.get("state_hash"), str):

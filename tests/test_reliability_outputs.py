@@ -126,6 +126,15 @@ def test_replay_of_malformed_versions_exits_2(tmp_path: Path, versions: str) -> 
     assert main(["replay", str(out)]) == 2
 
 
+def test_replay_of_a_record_with_nan_exits_2(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    assert _run(out) == 0
+    record = json.loads((out / "replay.json").read_text())
+    record["scenario"]["sim"]["duration_s"] = float("nan")
+    (out / "replay.json").write_text(json.dumps(record))  # Python writes NaN, JSON has none
+    assert main(["replay", str(out)]) == 2
+
+
 @pytest.mark.parametrize("name", ["replay.json", "metrics.json"])
 def test_replay_of_a_binary_or_deep_record_exits_2(tmp_path: Path, name: str) -> None:
     out = tmp_path / "run"
