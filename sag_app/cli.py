@@ -251,9 +251,13 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 def _cmd_tree(args: argparse.Namespace) -> int:
     from sag_app.tree.render import tree_command
 
-    if args.output is not None and not args.output.parent.is_dir():
-        raise ConfigError(f"-o {args.output}: no directory {args.output.parent}")
-    return int(tree_command(args.tree, args.format, args.output))
+    out = args.output
+    if out is not None and (out.is_dir() or not out.parent.is_dir()):
+        raise ConfigError(f"-o {out}: {'a directory' if out.is_dir() else 'no directory'} there")
+    try:
+        return int(tree_command(args.tree, args.format, out))
+    except OSError as exc:  # reading the tree is a TreeError already: this is the output
+        raise ConfigError(f"-o {out}: cannot write ({exc.strerror})") from None
 
 
 def _progress_printer() -> ProgressFn:

@@ -167,6 +167,8 @@ def test_tree_output_into_a_missing_directory_exits_2(
 ) -> None:
     assert main(["tree", "-o", str(tmp_path / "no" / "such" / "tree.txt")]) == 2
     assert "no directory" in capsys.readouterr().err
+    assert main(["tree", "-o", str(tmp_path)]) == 2
+    assert "a directory" in capsys.readouterr().err
 
 
 def test_the_default_tree_is_found_from_any_directory(
