@@ -162,7 +162,8 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> dict[str, Any]:
 
 def collect_metrics(run: Run, timing: RunTiming) -> dict[str, Any]:
     """The common metrics, then the task's (a task may refine ``success``)."""
-    sim_time_s = run.falls.diverged_time_s or timing.sim_time_s  # MuJoCo rewinds on reset
+    diverged_at = run.falls.diverged_time_s  # MuJoCo rewinds its clock when it resets
+    sim_time_s = timing.sim_time_s if diverged_at is None else diverged_at
     metrics: dict[str, Any] = {
         "scenario": run.scenario.name,
         "seed": run.scenario.seed,

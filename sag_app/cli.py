@@ -204,8 +204,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _run_exit_code(metrics: dict[str, Any]) -> int:
     """0, or 3 for a diverged simulation, or 128 + the signal that stopped the run."""
-    if metrics.get("diverged"):
-        log.error("the simulation diverged at t = %s s; outputs kept", metrics.get("sim_time_s"))
+    if metrics.get("diverged"):  # logged by the monitor, printed in the summary
         return EXIT_SIMULATION
     stop = metrics.get("stop_signal")
     if isinstance(stop, str):
