@@ -164,3 +164,17 @@ def test_check_writable_refuses_a_file(tmp_path: Path) -> None:
     (tmp_path / "f").write_text("")
     with pytest.raises(ConfigError, match="not a directory"):
         check_writable(tmp_path / "f")
+
+
+def test_the_summary_shows_qp_failures_divergence_and_interruption(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from sag_app.cli import _print_summary
+
+    _print_summary({"scenario": "x", "qp_failures": 12, "fell": False}, Path("o"))
+    assert "QP failed 12 times" in capsys.readouterr().out
+    _print_summary({"diverged": True, "interrupted": True, "stop_signal": "SIGTERM"}, Path("o"))
+    out = capsys.readouterr().out
+    assert "DIVERGED" in out and "interrupted by SIGTERM" in out
+    _print_summary({"scenario": "x", "qp_failures": 0}, Path("o"))
+    assert "QP" not in capsys.readouterr().out
