@@ -1,11 +1,13 @@
 """Property tests that hunt for tracebacks: random scenario documents, ``--set`` values, trees.
 
 Each input must either load or raise our :class:`~sag_app.errors.ConfigError` (a
-:class:`~sag_app.tree.errors.TreeError` is one); any other exception is a bug.
+:class:`~sag_app.tree.errors.TreeError` is one; an edited run record may also be a
+:class:`~sag_app.errors.RecordMismatchError`); any other exception is a bug.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import enum
 import json
@@ -15,12 +17,16 @@ import typing
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from py_trees.behaviour import Behaviour
 
-from sag_app.errors import ConfigError
+from sag_app.app import RunOptions, run_scenario
+from sag_app.errors import ConfigError, SagError
+from sag_app.fingerprints import record_hash
 from sag_app.mission.registry import build_registry
+from sag_app.replay import load_recorded
 from sag_app.scenario import Scenario, load_scenario
 from sag_app.tree.builtins import BUILTINS
 from sag_app.tree.loader import load_tree_string
@@ -190,3 +196,49 @@ def test_random_trees_of_our_nodes_load_or_raise_config_error(body: str, main: s
         assert isinstance(load_tree_string(text, REGISTRY), Behaviour)
     except ConfigError:
         pass
+
+
+@pytest.fixture(scope="module")
+def recorded_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("recorded") / "run"
+    run_scenario(load_scenario("settle", ["sim.duration_s=0.01", "camera.enabled=false"]),
+                 RunOptions(out, record=False))  # fmt: skip
+    return out
+
+
+def _paths(value: object, prefix: tuple[object, ...] = ()) -> list[tuple[object, ...]]:
+    """Every path into a JSON value (dict keys and list indices)."""
+    out = [prefix]
+    if isinstance(value, dict):
+        out += [p for k, v in value.items() for p in _paths(v, (*prefix, k))]
+    elif isinstance(value, list):
+        out += [p for i, v in enumerate(value) for p in _paths(v, (*prefix, i))]
+    return out
+
+
+@SETTINGS
+@given(data=st.data())
+def test_random_edits_of_a_record_replay_or_raise_our_errors(
+    recorded_run: Path, data: st.DataObject
+) -> None:
+    name = data.draw(st.sampled_from(["replay.json", "metrics.json"]))
+    original = json.loads((recorded_run / name).read_text())
+    path = data.draw(st.sampled_from(_paths(original)[1:]))
+    record = json.loads(json.dumps(original))
+    node = record
+    for part in path[:-1]:
+        node = node[part]
+    node[path[-1]] = data.draw(JUNK)
+    fingerprints = record.get("fingerprints") if isinstance(record, dict) else None
+    if isinstance(fingerprints, dict) and data.draw(st.booleans()):  # past the fingerprint
+        with contextlib.suppress(ValueError):  # NaN: no standard JSON, so no hash
+            fingerprints["scenario"] = record_hash(record)
+    with tempfile.TemporaryDirectory() as tmp:
+        run_dir = Path(tmp)
+        for other in ("replay.json", "metrics.json"):
+            (run_dir / other).write_text((recorded_run / other).read_text())
+        (run_dir / name).write_text(json.dumps(record))
+        try:
+            load_recorded(run_dir)
+        except SagError:
+            pass
