@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import math
 import tomllib
 import types
 import typing
@@ -33,9 +34,14 @@ def param(
     lo: float | None = None,
     hi: float | None = None,
     doc: str = "",
+    finite: bool = True,
 ) -> Any:
-    """A dataclass field with a default and an inclusive valid range ``[lo, hi]``."""
-    meta = {"lo": lo, "hi": hi, "doc": doc}
+    """A dataclass field with a default and an inclusive valid range ``[lo, hi]``.
+
+    A number must be finite (NaN passes no range check by itself) unless ``finite=False``,
+    which the field's ``doc`` should then explain.
+    """
+    meta = {"lo": lo, "hi": hi, "doc": doc, "finite": finite}
     if isinstance(default, list | dict):
         raise TypeError("use tuples or frozen dataclasses for mutable defaults")
     if dataclasses.is_dataclass(default):
@@ -55,6 +61,8 @@ class _Where:
         return _Where(self.source, key.lstrip("."))
 
     def fail(self, what: str) -> ConfigError:
+        if not self.key:
+            return ConfigError(f"{self.source}: {what}")
         return ConfigError(f"{self.source}: key '{self.key}': {what}")
 
 
@@ -94,11 +102,20 @@ def _build(cls: type, data: Any, where: _Where) -> Any:
 
 def _check_range(field: dataclasses.Field[Any], value: Any, where: _Where) -> None:
     lo, hi = field.metadata.get("lo"), field.metadata.get("hi")
+    finite = field.metadata.get("finite", True)
     for v in _flat(value):
         if not isinstance(v, int | float) or isinstance(v, bool):
             continue
+        if finite and isinstance(v, float) and not math.isfinite(v):
+            raise where.fail(f"value {_show(v)} is not a finite number")
         if (lo is not None and v < lo) or (hi is not None and v > hi):
-            raise where.fail(f"value {v} out of range [{lo}, {hi}]")
+            raise where.fail(f"value {_show(v)} out of range [{lo}, {hi}]")
+
+
+def _show(value: float) -> str:
+    """A number for a message, a huge integer abbreviated."""
+    text = repr(value)
+    return text if len(text) <= 24 else f"{text[:12]}…({len(text)} digits)"
 
 
 def _flat(value: Any) -> list[Any]:
@@ -147,7 +164,10 @@ def _convert_tuple(tp: Any, value: Any, where: _Where) -> tuple[Any, ...]:
 
 def _convert_scalar(tp: Any, value: Any, where: _Where) -> Any:
     if tp is float and isinstance(value, int | float) and not isinstance(value, bool):
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:  # an integer beyond any float
+            raise where.fail(f"value {_show(value)} is not a finite number") from None
     if tp is int and isinstance(value, int) and not isinstance(value, bool):
         return value
     if tp in (bool, str) and isinstance(value, tp):
@@ -156,15 +176,47 @@ def _convert_scalar(tp: Any, value: Any, where: _Where) -> Any:
     raise where.fail(f"expected {name}, got {type(value).__name__} {value!r}")
 
 
+MAX_DEPTH = 16  # tables and arrays nested deeper than this are refused (scenarios need 4)
+
+
 def load_toml(path: Path) -> dict[str, Any]:
-    """Parse a TOML file; a syntax error becomes a ConfigError with the file and line."""
+    """Parse a TOML file into a table nested at most :data:`MAX_DEPTH` deep.
+
+    Raises:
+        ConfigError: unreadable, not UTF-8, a syntax error (with its line), or nested too deep.
+    """
     try:
         with path.open("rb") as fh:
-            return tomllib.load(fh)
+            data = tomllib.load(fh)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: {exc}") from None
+    except UnicodeDecodeError as exc:  # before ValueError: it is one
+        raise ConfigError(f"{path}: not a UTF-8 text file (byte {exc.start})") from None
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+        raise ConfigError(f"{path}: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: nested deeper than {MAX_DEPTH} levels") from None
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
+    check_depth(data, str(path))
+    return data
+
+
+def check_depth(value: Any, source: str, limit: int = MAX_DEPTH) -> None:
+    """Refuse tables and arrays nested deeper than ``limit`` (iteratively: no recursion).
+
+    Raises:
+        ConfigError: naming ``source`` and the dotted key where the limit is passed.
+    """
+    stack: list[tuple[Any, str, int]] = [(value, "", 0)]
+    while stack:
+        node, key, depth = stack.pop()
+        if depth > limit:
+            raise ConfigError(f"{source}: key '{key}': nested deeper than {limit} levels")
+        if isinstance(node, Mapping):
+            stack += [(v, f"{key}.{k}".lstrip("."), depth + 1) for k, v in node.items()]
+        elif isinstance(node, list | tuple):
+            stack += [(v, f"{key}[{i}]", depth + 1) for i, v in enumerate(node)]
 
 
 def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str, Any]:
@@ -193,12 +245,18 @@ def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str,
 def parse_value(item: str, raw: str, flag: str = "--set") -> Any:
     """A command-line value as TOML (a bare word is a string); ``item`` names it in errors."""
     try:
-        return tomllib.loads(f"v = {raw.strip()}")["v"]
-    except tomllib.TOMLDecodeError:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except RecursionError:
+        raise ConfigError(f"{flag} {item!r}: nested deeper than {MAX_DEPTH} levels") from None
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+        if not isinstance(exc, tomllib.TOMLDecodeError):
+            raise ConfigError(f"{flag} {item[:40]!r}…: {exc}") from None
         # a bare word is a string: --set arm.mode=coupled
         if raw.strip().replace("_", "").replace("-", "").isalnum():
             return raw.strip()
         raise ConfigError(f"{flag} {item!r}: cannot parse value {raw!r}") from None
+    check_depth(value, f"{flag} {item!r}")
+    return value
 
 
 def _deep_copy(data: Mapping[str, Any]) -> dict[str, Any]:

@@ -157,18 +157,21 @@ class RerunRecorder(Handler):
                     hook(frame.t)
 
     def close(self, sim: Simulation) -> None:
-        """Send the buffered poses and flush the file."""
+        """Send the buffered poses, flush and close the file (closing writes the footer
+        ``rerun rrd verify`` checks)."""
         del sim
         if self._poses is not None:
             self._poses.flush()
         if not self.spawn:
             self.rec.flush()
+            self.rec.disconnect()
             return
         try:  # a closed or crashed live viewer must not hold or fail the run
             self.rec.flush(timeout_sec=VIEWER_FLUSH_TIMEOUT_S)
         except RuntimeError as exc:
             log.warning("the rerun viewer did not take the whole stream (%s); see %s", exc,
                         self.path)  # fmt: skip
+        self.rec.disconnect()
 
     def _log_series_names(self, model: mujoco.MjModel, actuators: np.ndarray) -> None:
         """Per-joint legends of the torque plots (actuator names in command order)."""

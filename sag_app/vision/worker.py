@@ -171,9 +171,11 @@ class InlineWorker:
 def _serve(conn: Connection, model: mujoco.MjModel, size: tuple[int, int], det: object) -> None:
     """The worker process: build the core, then answer snapshots until told to stop.
 
-    Ctrl-C reaches the whole process group; the worker ignores it: the sim stops it in order
-    (a worker that died first would turn a clean interruption into a failed run)."""
+    Ctrl-C (and a SIGTERM sent to the process group) reaches the worker too; it ignores both:
+    the sim stops it in order (a worker that died first would turn a clean interruption into a
+    failed run). A parent that dies closes the pipe, which ends the loop."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     core = None
     try:
         core = VisionCore(model, size[0], size[1], det)  # type: ignore[arg-type]
@@ -251,7 +253,7 @@ class ProcessWorker:
             pass
         proc.join(timeout=5.0)
         if proc.is_alive():
-            log.warning("vision worker did not stop; terminating it")
-            proc.terminate()
+            log.warning("vision worker did not stop; killing it")
+            proc.kill()  # it ignores SIGTERM
             proc.join(timeout=5.0)
         self._conn.close()
