@@ -1,4 +1,4 @@
-"""Locomotion controller cost per tick and the real-time factor of trotting in place.
+"""Locomotion controller cost per tick, part by part, and the real-time factor of trotting in place.
 
 Usage: ``python benchmarks/bench_locomotion.py [--seconds 10]``
 
@@ -6,6 +6,14 @@ One lockstep run of the robot trotting in place (arm held by a joint PD + bias c
 timing each part of the tick separately, then bare ``mj_step`` on the same world with the torques
 recorded in the first run replayed open loop (same contacts for the first seconds), so both figures
 come from the same run on the same machine load.
+
+Parts: ``state`` (the RobotState snapshot), ``dynamics`` (:class:`RobotDynamics` update),
+``HF`` (Horizontal Frame, the tick's one yaw), then inside the locomotion controller ``gait``
+(schedule and early touchdown), ``feet`` (foot poses and Jacobians), ``trunk wrench`` (references
+and eqs. 3-4 + eq. 1), ``QP`` (eq. 2), ``swing`` (footholds and trajectories), ``legs`` (eq. 5) and
+``loco glue`` (the rest of :meth:`LocomotionController.compute`); ``arm + ctrl`` is the bench's
+own arm PD and the writes into ``data.ctrl``. The sub-parts are timed by wrapping the methods of
+the controller's layers, which adds ~0.1 us per wrapped call.
 """
 
 from __future__ import annotations
@@ -13,10 +21,14 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from collections.abc import Callable
+from typing import Any
 
 import mujoco
 import numpy as np
 
+from sag_app.control.horizontal_frame import HorizontalFrame
+from sag_app.control.inputs import ControlInput
 from sag_app.control.locomotion import LocomotionController
 from sag_app.control.locomotion_params import LocomotionParams
 from sag_app.control.references import BaseReference, GaitMode
@@ -24,48 +36,85 @@ from sag_app.robot.dynamics import RobotDynamics
 from sag_app.robot.model import SCENE_XML, load_robot
 from sag_app.sim.snapshot import StateReader
 
-PARTS = ("state", "dynamics", "locomotion", "arm + ctrl", "mj_step")
+OUTER = ("state", "dynamics", "HF", "locomotion", "arm + ctrl", "mj_step")
+INNER = ("gait", "feet", "trunk wrench", "QP", "swing", "legs")
+
+
+def _time_calls(obj: object, method: str, part: str, spent: dict[str, float]) -> None:
+    """Replace ``obj.method`` by a wrapper that adds its wall time to ``spent[part]``."""
+    inner: Callable[..., Any] = getattr(obj, method)
+    clock = time.perf_counter
+
+    def timed(*args: Any, **kwargs: Any) -> Any:
+        start = clock()
+        result = inner(*args, **kwargs)
+        spent[part] += clock() - start
+        return result
+
+    setattr(obj, method, timed)
+
+
+def _instrument(ctrl: LocomotionController, spent: dict[str, float]) -> None:
+    for obj, method, part in (
+        (ctrl.gait, "update", "gait"),
+        (ctrl.gait, "stance_with_contact", "gait"),
+        (ctrl, "_read_feet", "feet"),
+        (ctrl.trunk, "update_reference", "trunk wrench"),
+        (ctrl.trunk, "compute_wrench", "trunk wrench"),
+        (ctrl.qp, "solve", "QP"),
+        (ctrl.swing, "plan", "swing"),
+        (ctrl.swing, "lift_off", "swing"),
+        (ctrl.legs, "compute", "legs"),
+    ):
+        _time_calls(obj, method, part, spent)
 
 
 def closed_loop(seconds: float) -> tuple[dict[str, float], np.ndarray, float, float]:
     """Trot in place.
 
     Returns:
-        Wall seconds per part, the applied controls (n, nu), simulated time [s] and the CPU
-        time of the loop [s] (unaffected by other processes taking the cores).
+        Wall seconds per part (OUTER and INNER), the applied controls (n, nu), simulated time
+        [s] and the CPU time of the loop [s] (unaffected by other processes taking the cores).
     """
     model = mujoco.MjModel.from_xml_path(str(SCENE_XML))
     robot = load_robot(model)
     data = mujoco.MjData(model)
     robot.set_home(data)
     dyn, reader = RobotDynamics(robot), StateReader(robot)
+    hf = HorizontalFrame(robot.pin.nv)
     ctrl = LocomotionController(robot, LocomotionParams())
+    spent = dict.fromkeys(OUTER + INNER, 0.0)
+    _instrument(ctrl, spent)
     ix = robot.index
     arm_q, arm_v = np.asarray(ix.arm_q), np.asarray(ix.arm_v)
     q_arm = robot.q_home[arm_q]
     n = round(seconds / model.opt.timestep)
     ctrls = np.zeros((n, model.nu))
-    spent = dict.fromkeys(PARTS, 0.0)
+    stand, trot = BaseReference(gait=GaitMode.STAND), BaseReference(gait=GaitMode.TROT)
+    clock = time.perf_counter
     cpu = time.process_time()
     for k in range(n):
-        ref = BaseReference(gait=GaitMode.TROT if k >= 300 else GaitMode.STAND)
-        t0 = time.perf_counter()
+        ref = trot if k >= 300 else stand
+        t0 = clock()
         state = reader.read(data, data.ctrl)
-        t1 = time.perf_counter()
+        t1 = clock()
         dyn.update(state.q, state.v)
-        t2 = time.perf_counter()
-        tau_legs = ctrl.compute(state, dyn, ref)
-        t3 = time.perf_counter()
+        t2 = clock()
+        hf.update(dyn)
+        t3 = clock()
+        tau_legs = ctrl.compute(ControlInput(state, dyn, hf), ref)
+        t4 = clock()
         data.ctrl[ix.leg_act.ravel()] = tau_legs.ravel()
         data.ctrl[ix.arm_act] = (
             100.0 * (q_arm - state.q[arm_q]) - 5.0 * state.v[arm_v] + dyn.h[arm_v]
         )
         data.ctrl[ix.gripper_act] = robot.ctrl_home[-2:]
         ctrls[k] = data.ctrl
-        t4 = time.perf_counter()
+        t5 = clock()
         mujoco.mj_step(model, data)
-        t5 = time.perf_counter()
-        for part, dt in zip(PARTS, (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4), strict=True):
+        t6 = clock()
+        laps = (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t6 - t5)
+        for part, dt in zip(OUTER, laps, strict=True):
             spent[part] += dt
     cpu = time.process_time() - cpu
     if ctrl.qp.failures:
@@ -86,6 +135,10 @@ def bare_mj_step(ctrls: np.ndarray) -> float:
     return time.perf_counter() - start
 
 
+def _row(name: str, seconds: float, n: int, bare: float) -> str:
+    return f"  {name:<16s} {seconds / n * 1e6:8.1f} us/tick  {seconds / bare:6.2f} x bare"
+
+
 def main() -> None:
     """Print the table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -95,15 +148,22 @@ def main() -> None:
     spent, ctrls, sim_time, cpu = closed_loop(args.seconds)
     bare = bare_mj_step(ctrls)
     n = len(ctrls)
-    total = sum(spent.values())
+    total = sum(spent[p] for p in OUTER)
+    controller = spent["dynamics"] + spent["HF"] + spent["locomotion"]
     print(f"trot in place, {sim_time:.1f} s simulated, {n} ticks, load average {load:.2f}")
-    for part in PARTS:
-        print(f"  {part:<12s} {spent[part] / n * 1e6:8.1f} us/tick")
-    print(f"  {'total':<12s} {total / n * 1e6:8.1f} us/tick")
+    for part in OUTER:
+        print(_row(part, spent[part], n, bare))
+        if part == "locomotion":
+            for sub in INNER:
+                print(_row("  " + sub, spent[sub], n, bare))
+            glue = spent["locomotion"] - sum(spent[s] for s in INNER)
+            print(_row("  loco glue", glue, n, bare))
+    print(_row("dyn + HF + loco", controller, n, bare))
+    print(_row("total", total, n, bare))
+    print(_row("bare mj_step", bare, n, bare))
     print(f"real-time factor, closed loop : {sim_time / total:6.2f}")
     print(f"  by CPU time (load-free)     : {sim_time / cpu:6.2f}")
-    print(f"real-time factor, bare mj_step: {sim_time / bare:6.2f}  ({bare / n * 1e6:.1f} us/tick)")
-    print(f"closed loop / bare mj_step    : {total / bare:6.2f} x")
+    print(f"real-time factor, bare mj_step: {sim_time / bare:6.2f}")
 
 
 if __name__ == "__main__":

@@ -17,6 +17,8 @@ import mujoco
 import numpy as np
 import pytest
 
+from sag_app.control.horizontal_frame import HorizontalFrame
+from sag_app.control.inputs import ControlInput
 from sag_app.control.locomotion import LocomotionController
 from sag_app.control.locomotion_params import LocomotionParams
 from sag_app.control.references import BaseReference, GaitMode
@@ -65,6 +67,7 @@ def simulate(
     data = mujoco.MjData(model)
     robot.set_home(data)
     dyn = RobotDynamics(robot)
+    hf = HorizontalFrame(robot.pin.nv)
     reader = StateReader(robot)
     ctrl = LocomotionController(robot, LocomotionParams())
     ix = robot.index
@@ -79,7 +82,8 @@ def simulate(
     for k in range(n):
         state = reader.read(data, tau)
         dyn.update(state.q, state.v)
-        tau_legs = ctrl.compute(state, dyn, ref_fn(state.t))
+        hf.update(dyn)
+        tau_legs = ctrl.compute(ControlInput(state, dyn, hf), ref_fn(state.t))
         q_arm_d = q_arm_home if arm_fn is None else q_arm_home + arm_fn(state.t)
         tau_arm = 100.0 * (q_arm_d - state.q[arm_q]) - 5.0 * state.v[arm_v] + dyn.h[arm_v]
         data.ctrl[ix.leg_act.ravel()] = tau_legs.ravel()

@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import math
 
+import mujoco
 import numpy as np
+import pinocchio as pin
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from sag_app.control.horizontal_frame import HorizontalFrame
+from sag_app.control.inputs import ControlInput
 from sag_app.control.locomotion_params import TrunkParams
 from sag_app.control.references import BaseReference, GaitMode
 from sag_app.control.trunk import (
@@ -20,6 +24,9 @@ from sag_app.control.trunk import (
     wrap_angle,
     yaw_of,
 )
+from sag_app.robot.dynamics import RobotDynamics
+from sag_app.robot.model import SCENE_XML, RobotModel, load_robot
+from sag_app.robot.state import RobotState
 
 
 def _exp(w: np.ndarray) -> np.ndarray:
@@ -95,42 +102,62 @@ def _controller(**kw: object) -> TrunkController:
     return TrunkController(params, mass=140.0, n_joints=21)
 
 
-def _wrench(tc: TrunkController, rot: np.ndarray, p: np.ndarray) -> np.ndarray:
-    h_b = np.array([0, 0, 1373.4, 1.5, -32.0, 0])
+@pytest.fixture(scope="module")
+def robot() -> RobotModel:
+    return load_robot(mujoco.MjModel.from_xml_path(str(SCENE_XML)))
+
+
+def _input(robot: RobotModel, rot: np.ndarray, p: np.ndarray) -> ControlInput:
+    """The robot at rest at home joint angles, base at ``(p, rot)``: h_b is its weight only."""
+    q = robot.q_home.copy()
+    q[0:3] = p
+    q[3:7] = pin.Quaternion(rot).coeffs()  # xyzw
+    v = np.zeros(robot.pin.nv)
+    state = RobotState(t=0.0, q=q, v=v, tau=np.zeros(21), foot_contact=np.ones(4, dtype=bool))
+    dyn = RobotDynamics(robot)
+    dyn.update(q, v)
+    hf = HorizontalFrame(robot.pin.nv)
+    hf.update(dyn)
+    return ControlInput(state, dyn, hf)
+
+
+def _wrench(tc: TrunkController, inp: ControlInput) -> np.ndarray:
     z3 = np.zeros(3)
-    return tc.compute_wrench(rot, p, z3, z3, np.zeros((6, 21)), h_b, np.zeros(21), 0.001)
+    return tc.compute_wrench(inp, z3, z3, 0.001)
 
 
-def test_wrench_at_reference_is_feed_forward_only() -> None:
+def test_wrench_at_reference_is_feed_forward_only(robot: RobotModel) -> None:
     tc = _controller()
     rot = rot_z(0.7)
     tc.reset(np.array([1.0, 2.0, 0.5]), 0.7, 0.5, 0.0)
-    w = _wrench(tc, rot, np.array([1.0, 2.0, 0.5]))
-    h_b = np.array([0, 0, 1373.4, 1.5, -32.0, 0])
+    inp = _input(robot, rot, np.array([1.0, 2.0, 0.5]))
+    w = _wrench(tc, inp)
+    h_b = inp.dyn.h[0:6]
+    assert h_b[2] == pytest.approx(robot.mass * 9.81, rel=1e-6)  # the model feed-forward
     np.testing.assert_allclose(w[:3], rot @ h_b[:3], atol=1e-9)
     np.testing.assert_allclose(w[3:], rot @ h_b[3:], atol=1e-9)
 
 
-def test_position_and_orientation_gains_act_in_yaw_frame() -> None:
+def test_position_and_orientation_gains_act_in_yaw_frame(robot: RobotModel) -> None:
     tc = _controller(kp_lin=(1000.0, 2000.0, 3000.0), kp_rot=(100.0, 200.0, 300.0))
     yaw = 0.5
     rot = rot_z(yaw)
     tc.reset(np.zeros(3), yaw, 0.5, 0.0)
-    ff = _wrench(tc, rot, np.array([0.0, 0.0, 0.5])).copy()
+    ff = _wrench(tc, _input(robot, rot, np.array([0.0, 0.0, 0.5]))).copy()
     # 1 cm behind the reference along the body's forward axis
     p = -0.01 * rot[:, 0] + np.array([0, 0, 0.5])
-    w = _wrench(tc, rot, p) - ff
+    w = _wrench(tc, _input(robot, rot, p)) - ff
     np.testing.assert_allclose(w[:3], 10.0 * rot[:, 0], atol=1e-9)
     # a 0.02 rad pitch command: torque about the yaw frame's y axis, gain kp_rot[1]
     tc.pitch_ref = 0.02
-    w = _wrench(tc, rot, np.array([0.0, 0.0, 0.5])) - ff
+    w = _wrench(tc, _input(robot, rot, np.array([0.0, 0.0, 0.5]))) - ff
     np.testing.assert_allclose(w[3:], 200.0 * 0.02 * rot[:, 1], atol=1e-6)
 
 
-def test_no_model_feed_forward_uses_weight() -> None:
+def test_no_model_feed_forward_uses_weight(robot: RobotModel) -> None:
     tc = _controller(coupling_comp=False)
     tc.reset(np.zeros(3), 0.0, 0.5, 0.0)
-    w = _wrench(tc, np.eye(3), np.array([0, 0, 0.5]))
+    w = _wrench(tc, _input(robot, np.eye(3), np.array([0, 0, 0.5])))
     np.testing.assert_allclose(w, [0, 0, 140.0 * 9.81, 0, 0, 0], atol=1e-9)
 
 

@@ -23,7 +23,6 @@ BoolArray = NDArray[np.bool_]
 
 #: phase offsets of FL, FR, RL, RR: diagonal pairs share a phase
 TROT_OFFSETS = np.array([0.0, 0.5, 0.5, 0.0])
-_OFFSETS = tuple(float(o) for o in TROT_OFFSETS)
 
 
 class GaitSchedule:
@@ -52,6 +51,8 @@ class GaitSchedule:
         self.lift_off = np.zeros(4, dtype=bool)
         self.touch_down = np.zeros(4, dtype=bool)
         self._prev_stance = np.ones(4, dtype=bool)
+        self._phis = np.zeros(4)
+        self._swing_share = 1.0 - params.duty
 
     @property
     def period(self) -> float:
@@ -70,7 +71,7 @@ class GaitSchedule:
 
     def update(self, dt: float, requested: GaitMode) -> None:
         """Advance the schedule by ``dt`` [s] towards the ``requested`` gait."""
-        self._prev_stance[:] = self.stance
+        np.copyto(self._prev_stance, self.stance)
         if self.mode is GaitMode.STAND:
             if requested is GaitMode.TROT:
                 self.mode = GaitMode.TROT
@@ -89,16 +90,25 @@ class GaitSchedule:
         return crossed_half or wrapped or self._all_down(new)
 
     def _all_down(self, phase: float) -> bool:
-        return all((phase + o) % 1.0 < self.params.duty for o in _OFFSETS)
+        phis = self._leg_phases(phase)
+        return bool((phis < self.params.duty).all())
+
+    def _leg_phases(self, phase: float) -> FloatArray:
+        """``phi_i = (phase + offset_i) mod 1`` (4,), an internal buffer."""
+        np.add(TROT_OFFSETS, phase, out=self._phis)
+        np.remainder(self._phis, 1.0, out=self._phis)
+        return self._phis
 
     def _update_legs(self) -> None:
-        """Per-leg stance flags and swing phases (scalar maths: four legs, two phases)."""
-        duty = self.params.duty
-        trot = self.mode is GaitMode.TROT
-        if trot:
-            phis = [(self.phase + offset) % 1.0 for offset in _OFFSETS]
-            self.stance[:] = [phi < duty for phi in phis]
-            self.swing_phase[:] = [max(0.0, (phi - duty) / (1.0 - duty)) for phi in phis]
+        """Per-leg stance flags and swing phases, the four legs at once."""
+        if self.mode is GaitMode.TROT:
+            phis = self._leg_phases(self.phase)
+            duty = self.params.duty
+            np.less(phis, duty, out=self.stance)
+            # swing progress max(0, (phi - duty) / (1 - duty))
+            np.subtract(phis, duty, out=self.swing_phase)
+            self.swing_phase /= self._swing_share
+            np.maximum(self.swing_phase, 0.0, out=self.swing_phase)
         else:
             self.stance[:] = True
             self.swing_phase[:] = 0.0

@@ -29,8 +29,6 @@ __all__ = ["HorizontalFrame"]
 
 FloatArray = NDArray[np.float64]
 
-_ROOT_JOINT = 1  # pinocchio joint id of the free flyer (0 is the universe)
-
 
 class HorizontalFrame:
     """The Horizontal Frame at one state, and frame quantities expressed in it.
@@ -48,6 +46,7 @@ class HorizontalFrame:
         self.yaw = 0.0
         self.yaw_row = np.zeros(nv)  # ∂ψ/∂v (nv,)
         self._R_wb = np.eye(3)
+        self._row_w = np.array([0.0, 0.0, 1.0])  # ∂ψ/∂ω_w
         self._jac: dict[int, FloatArray] = {}
         self._jac_stamp: dict[int, int] = {}
         self._stamp = 0
@@ -55,20 +54,28 @@ class HorizontalFrame:
         self._dyn: RobotDynamics | None = None
 
     def update(self, dyn: RobotDynamics) -> None:
-        """Read the base pose from ``dyn`` (already updated for this tick)."""
-        base = dyn.data.oMi[_ROOT_JOINT]
-        np.copyto(self._R_wb, base.rotation)
-        np.copyto(self.p_wb, base.translation)
-        a = self._R_wb[:, 0]
-        n2 = a[0] * a[0] + a[1] * a[1]
-        self.yaw = math.atan2(a[1], a[0])
+        """Read the base pose from ``dyn`` (already updated for this tick).
+
+        The one yaw computation of the tick: the locomotion layers read :attr:`yaw` and
+        :attr:`R_wh` from here.
+        """
+        np.copyto(self._R_wb, dyn.base_rotation)
+        np.copyto(self.p_wb, dyn.base_position)
+        a0, a1, a2 = self._R_wb[:, 0].tolist()  # a = R_wb e_x, as Python floats
+        n2 = a0 * a0 + a1 * a1
+        self.yaw = math.atan2(a1, a0)
         c, s = math.cos(self.yaw), math.sin(self.yaw)
-        self.R_wh[0, 0], self.R_wh[0, 1] = c, -s
-        self.R_wh[1, 0], self.R_wh[1, 1] = s, c
-        row_w = np.array([-a[2] * a[0] / n2, -a[2] * a[1] / n2, 1.0])
-        self.yaw_row[3:6] = row_w @ self._R_wb
+        r = self.R_wh
+        r[0, 0], r[0, 1], r[1, 0], r[1, 1] = c, -s, s, c
+        self._row_w[0], self._row_w[1] = -a2 * a0 / n2, -a2 * a1 / n2
+        np.matmul(self._row_w, self._R_wb, out=self.yaw_row[3:6])
         self._dyn = dyn
         self._stamp += 1
+
+    @property
+    def R_wb(self) -> FloatArray:  # noqa: N802 (rotation names carry their frames)
+        """Base orientation ``R_wb`` (3, 3) at the last update."""
+        return self._R_wb
 
     def rotate_in(self, vec_w: FloatArray) -> FloatArray:
         """A world vector (3,) in H axes, ``R_whᵀ vec_w`` (no translation)."""

@@ -42,7 +42,6 @@ class LegController:
         self._neg_tau_max = -self._tau_max
         self.f_foot = np.zeros((4, 3))
         self.saturated = np.zeros((4, 3), dtype=bool)
-        self._f_swing = np.zeros((4, 3))
         self._tmp = np.zeros((4, 3))
 
     def compute(
@@ -71,14 +70,14 @@ class LegController:
         Returns:
             ``out``.
         """
-        np.multiply(self._kp, p_err, out=self._f_swing)
+        f = self.f_foot
+        np.multiply(self._kp, p_err, out=f)
         np.multiply(self._kd, v_err, out=self._tmp)
-        self._f_swing += self._tmp
+        f += self._tmp  # swing PD force
         st = stance[:, None]
-        np.copyto(self.f_foot, self._f_swing)
-        np.negative(f_ground, out=self.f_foot, where=st)
+        np.negative(f_ground, out=f, where=st)
         # tau = J^T f for each leg: (4, 3, 3)^T @ (4, 3, 1)
-        np.matmul(self.f_foot[:, None, :], j_legs, out=out[:, None, :])
+        np.matmul(f[:, None, :], j_legs, out=out[:, None, :])
         if self.params.gravity_comp:
             out += h_legs
         if self.params.kd_stance > 0.0:
@@ -86,6 +85,5 @@ class LegController:
             np.subtract(out, self._tmp, out=out, where=st)
         np.abs(out, out=self._tmp)
         np.greater(self._tmp, self._tau_max, out=self.saturated)
-        np.minimum(out, self._tau_max, out=out)
-        np.maximum(out, self._neg_tau_max, out=out)
+        np.clip(out, self._neg_tau_max, self._tau_max, out=out)
         return out

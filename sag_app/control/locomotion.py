@@ -7,9 +7,10 @@ One call per 1 kHz tick (paper Sec. II-B, II-C)::
     F_g           ← QP (eq. 2) over the stance feet
     tau_l         ← -J_lᵀ F_g + swing PD + h_l (eq. 5), clipped
 
-The caller owns the clock and the model update: :meth:`LocomotionController.compute` expects
-``dyn`` already updated at ``(state.q, state.v)`` for this tick. Every buffer is allocated in the
-constructor.
+The caller owns the clock and the model update: :meth:`LocomotionController.compute` takes the
+tick's :class:`~sag_app.control.inputs.ControlInput`, whose dynamics and Horizontal Frame are
+already updated at ``(state.q, state.v)``; the base pose and the one yaw of the tick come from
+that Horizontal Frame. Every buffer is allocated in the constructor.
 """
 
 from __future__ import annotations
@@ -20,16 +21,16 @@ from numpy.typing import NDArray
 
 from sag_app.control.force_qp import ForceQP
 from sag_app.control.gait import GaitSchedule
+from sag_app.control.inputs import ControlInput
 from sag_app.control.legs import LegController
 from sag_app.control.locomotion_params import LocomotionParams
 from sag_app.control.references import BaseReference
 from sag_app.control.swing import SwingPlanner
-from sag_app.control.trunk import TrunkController, yaw_of
+from sag_app.control.trunk import TrunkController
 from sag_app.errors import ModelError
 from sag_app.robot import names
 from sag_app.robot.dynamics import RobotDynamics
 from sag_app.robot.model import RobotModel
-from sag_app.robot.state import RobotState
 
 FloatArray = NDArray[np.float64]
 
@@ -47,6 +48,14 @@ def _trunk_frame(robot: RobotModel) -> int:
     if not robot.pin.existFrame(names.TRUNK_BODY):
         raise ModelError(f"pinocchio model has no frame named {names.TRUNK_BODY!r}")
     return int(robot.pin.getFrameId(names.TRUNK_BODY))
+
+
+def _rows_of(index: NDArray[np.intp]) -> slice | NDArray[np.intp]:
+    """``index`` (4, 3) as a slice when it is one contiguous run (a view, no gather), else flat."""
+    flat = index.ravel()
+    if np.array_equal(flat, np.arange(flat[0], flat[0] + flat.size)):
+        return slice(int(flat[0]), int(flat[0]) + flat.size)
+    return flat
 
 
 class LocomotionController:
@@ -76,9 +85,10 @@ class LocomotionController:
         self.qp = ForceQP(params.qp)
         self.swing = SwingPlanner(params.swing, nominal_feet_base(robot))
         self.legs = LegController(params.legs)
-        self._trunk_frame = _trunk_frame(robot)
+        _trunk_frame(robot)  # the base the trunk layer controls must exist
         self._feet = [int(f) for f in robot.index.frame_feet]
         self._leg_v = np.asarray(robot.index.leg_v)
+        self._leg_rows = _rows_of(self._leg_v)
         self._leg_j = self._leg_v - 6  # leg columns among the joints
         self.stance = np.ones(4, dtype=bool)
         self.f_ground = np.zeros((4, 3))
@@ -104,50 +114,39 @@ class LocomotionController:
         return {"qp_failures": self.qp.failures, "qp_cold_retries": self.qp.cold_retries}
 
     def compute(
-        self,
-        state: RobotState,
-        dyn: RobotDynamics,
-        ref: BaseReference,
-        out: FloatArray | None = None,
+        self, inp: ControlInput, ref: BaseReference, out: FloatArray | None = None
     ) -> FloatArray:
         """Leg torques for this tick.
 
         Args:
-            state: measured state (pinocchio conventions).
-            dyn: rigid-body terms already updated at ``(state.q, state.v)``.
+            inp: this tick's state, dynamics and Horizontal Frame (all updated).
             ref: the base reference.
             out: optional (4, 3) array for the torques; else an internal buffer.
 
         Returns:
             (4, 3) joint torques [N m], legs FL, FR, RL, RR x (HAA, HFE, KFE).
         """
-        dt = self._advance_clock(state.t)
-        q, v = state.q, state.v
+        dt = self._advance_clock(inp.t)
+        v, hf = inp.v, inp.hf
         self.gait.update(dt, ref.gait)
-        self.gait.stance_with_contact(state.foot_contact, self.stance)
-        rot = dyn.frame_rotation(self._trunk_frame)
-        p_base = q[0:3]
-        yaw = yaw_of(rot)
-        self._read_feet(dyn, v)
+        self.gait.stance_with_contact(inp.state.foot_contact, self.stance)
+        self._read_feet(inp.dyn, v)
         if self.gait.lift_off.any():
             self.swing.lift_off(self.gait.lift_off, self.p_feet)
         trunk = self.trunk
-        trunk.update_reference(ref, p_base, yaw, dt)
-        np.matmul(rot, v[0:3], out=self._v_w)
-        np.matmul(rot, v[3:6], out=self._w_w)
+        trunk.update_reference(ref, hf.p_wb, hf.yaw, dt)
+        np.matmul(hf.R_wb, v[0:3], out=self._v_w)
+        np.matmul(hf.R_wb, v[3:6], out=self._w_w)
         trunk.coupling_mask[self._leg_j] = ~self.stance[:, None]
-        m, h = dyn.M, dyn.h
-        wrench = trunk.compute_wrench(
-            rot, p_base, self._v_w, self._w_w, m[0:6, 6:], h[0:6], v[6:], dt
-        )
-        np.subtract(self.p_feet, p_base, out=self._p_rel)
+        wrench = trunk.compute_wrench(inp, self._v_w, self._w_w, dt)
+        np.subtract(self.p_feet, hf.p_wb, out=self._p_rel)
         np.copyto(self.f_ground, self.qp.solve(wrench, self._p_rel, self.stance))
-        self._swing_errors(p_base, yaw)
+        self._swing_errors(hf.p_wb, hf.yaw)
         tau = self._tau if out is None else out
-        leg_v = self._leg_v
+        rows = self._leg_rows
         return self.legs.compute(
             self._j_legs, self.f_ground, self.stance, self._p_err, self._v_err,
-            h[leg_v], v[leg_v], tau,
+            inp.dyn.h[rows].reshape(4, 3), v[rows].reshape(4, 3), tau,
         )  # fmt: skip
 
     def _advance_clock(self, t: float) -> float:
@@ -160,13 +159,12 @@ class LocomotionController:
 
     def _read_feet(self, dyn: RobotDynamics, v: FloatArray) -> None:
         """Foot positions, velocities and leg Jacobian blocks, world-aligned."""
-        j_feet = self._j_feet
-        for i, frame in enumerate(self._feet):
-            j_feet[3 * i : 3 * i + 3] = dyn.jacobian(frame)[0:3]
-            self.p_feet[i] = dyn.frame_position(frame)
-        np.matmul(j_feet, v, out=self._v_feet.reshape(12))
+        feet = self._feet
+        np.concatenate([dyn.jacobian(frame)[0:3] for frame in feet], out=self._j_feet)
+        np.stack([dyn.frame_position(frame) for frame in feet], out=self.p_feet)
+        np.matmul(self._j_feet, v, out=self._v_feet.reshape(12))
         # (4, 3, 3) blocks: rows of leg i, columns of leg i's joints
-        self._j_legs.reshape(36)[:] = j_feet.take(self._leg_block)
+        self._j_legs.reshape(36)[:] = self._j_feet.take(self._leg_block)
         if not self._started:
             self.swing.lift_off(np.ones(4, dtype=bool), self.p_feet)
             self._started = True

@@ -25,6 +25,10 @@ from sag_app.control.locomotion_params import SwingParams
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 GRAVITY = 9.81
+_POWERS = np.array([2.0, 3.0, 4.0, 5.0])
+#: columns: b(s) and T_sw db/ds of the minimum-jerk blend, on the powers (s², s³, s⁴, s⁵)
+_BLEND_COEFFS = np.array([[0.0, 30.0], [10.0, -60.0], [-15.0, 30.0], [6.0, 0.0]])
+_BUMP_SCALE = np.array([[-0.5], [math.pi]])  # -cos / 2 and pi sin
 
 
 class SwingPlanner:
@@ -51,6 +55,15 @@ class SwingPlanner:
         self.v_des = np.zeros((4, 3))
         self._hip = np.zeros((4, 3))
         self._corr = np.zeros(2)
+        # the nominal hip footprints as complex numbers x + i y: rotating them all by their own
+        # angle is then one product with exp(i angle)
+        self._nominal_c = self.nominal_xy[:, 0] + 1j * self.nominal_xy[:, 1]
+        self._rot_c = np.zeros(4, dtype=np.complex128)
+        self._t_rem = np.zeros(4)
+        self._powers = np.zeros((4, 4))
+        self._blend = np.zeros((4, 2))
+        self._bump = np.zeros((2, 4))
+        self._d = np.zeros((4, 3))
 
     def lift_off(self, legs: BoolArray, p_feet_w: FloatArray) -> None:
         """Record the lift-off point of the ``legs`` (4,) that start a swing."""
@@ -99,14 +112,20 @@ class SwingPlanner:
         t_swing: float,
     ) -> None:
         """Hip footprint predicted at touchdown (reference velocity and yaw rate), per leg."""
-        t_rem = (1.0 - s) * t_swing
-        ang = yaw + yaw_rate * t_rem
-        c, sn = np.cos(ang), np.sin(ang)
-        x, y = self.nominal_xy[:, 0], self.nominal_xy[:, 1]
+        t_rem = self._t_rem
+        np.subtract(1.0, s, out=t_rem)
+        t_rem *= t_swing  # (1 - s) T_sw
+        rot = self._rot_c  # exp(i (yaw + yaw_rate t_rem)) x_nominal
+        np.multiply(t_rem, 1j * yaw_rate, out=rot)
+        rot += 1j * yaw
+        np.exp(rot, out=rot)
+        rot *= self._nominal_c
+        rot += complex(p_base[0], p_base[1])
         hip = self._hip
-        hip[:, 0] = p_base[0] + c * x - sn * y + v_ref_w[0] * t_rem
-        hip[:, 1] = p_base[1] + sn * x + c * y + v_ref_w[1] * t_rem
-        hip[:, 2] = self.p_start[:, 2] - self.params.touchdown_depth
+        np.multiply.outer(t_rem, v_ref_w[0:2], out=hip[:, 0:2])
+        hip[:, 0] += rot.real
+        hip[:, 1] += rot.imag
+        np.subtract(self.p_start[:, 2], self.params.touchdown_depth, out=hip[:, 2])
         np.copyto(self.p_target, hip, where=legs[:, None])
 
     def _add_correction(
@@ -119,24 +138,39 @@ class SwingPlanner:
     ) -> None:
         """Raibert ``v T_st / 2`` plus the (v - v_ref) feedback, clipped to ``max_step``."""
         p = self.params
-        st = self.p_start
-        height = max(0.05, p_base[2] - 0.25 * (st[0, 2] + st[1, 2] + st[2, 2] + st[3, 2]))
+        z_start = 0.25 * float(self.p_start[:, 2].sum())
+        height = max(0.05, float(p_base[2]) - z_start)
         k = p.k_raibert + p.k_capture * math.sqrt(height / GRAVITY)
-        self._corr[:] = v_w[0:2] * (0.5 * t_stance) + k * (v_w[0:2] - v_ref_w[0:2])
-        n = math.hypot(self._corr[0], self._corr[1])
+        vx, vy = v_w[0:2].tolist()
+        rx, ry = v_ref_w[0:2].tolist()
+        half = 0.5 * t_stance
+        cx, cy = vx * half + k * (vx - rx), vy * half + k * (vy - ry)
+        n = math.hypot(cx, cy)
         if n > p.max_step:
-            self._corr *= p.max_step / n
+            cx, cy = cx * (p.max_step / n), cy * (p.max_step / n)
+        self._corr[:] = (cx, cy)
         np.add(self.p_target[:, 0:2], self._corr, out=self.p_target[:, 0:2], where=legs[:, None])
 
     def _trajectory(self, s: FloatArray, t_swing: float) -> None:
-        """Minimum-jerk blend in x, y, z plus the step-height bump in z (see module doc)."""
-        s2 = s * s
-        b = s2 * s * (10.0 - 15.0 * s + 6.0 * s2)
-        db = 30.0 * s2 * (1.0 - 2.0 * s + s2) / t_swing
-        d = self.p_target - self.p_start
-        np.multiply(d, b[:, None], out=self.p_des)
+        """Minimum-jerk blend in x, y, z plus the step-height bump in z (see module doc).
+
+        ``b(s) = 10 s³ - 15 s⁴ + 6 s⁵`` and ``T_sw ḃ = 30 (s² - 2 s³ + s⁴)`` as one product of
+        the powers ``(s², s³, s⁴, s⁵)`` with their coefficients.
+        """
+        np.power(s[:, None], _POWERS, out=self._powers)
+        np.matmul(self._powers, _BLEND_COEFFS, out=self._blend)  # columns b, T_sw ḃ
+        d = self._d
+        np.subtract(self.p_target, self.p_start, out=d)
+        np.multiply(d, self._blend[:, 0:1], out=self.p_des)
         self.p_des += self.p_start
-        np.multiply(d, db[:, None], out=self.v_des)
-        two_pi_s = 2.0 * math.pi * s
-        self.p_des[:, 2] += self.params.step_height * 0.5 * (1.0 - np.cos(two_pi_s))
-        self.v_des[:, 2] += self.params.step_height * math.pi * np.sin(two_pi_s) / t_swing
+        np.multiply(d, self._blend[:, 1:2], out=self.v_des)
+        self.v_des /= t_swing
+        bump = self._bump  # rows (1 - cos 2 pi s) / 2, pi sin(2 pi s) / T_sw
+        np.multiply(s, 2.0 * math.pi, out=bump[0])
+        np.sin(bump[0], out=bump[1])
+        np.cos(bump[0], out=bump[0])
+        bump *= _BUMP_SCALE
+        bump[0] += 0.5
+        h = self.params.step_height
+        self.p_des[:, 2] += h * bump[0]
+        self.v_des[:, 2] += (h / t_swing) * bump[1]

@@ -17,6 +17,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from sag_app.control.inputs import ControlInput
 from sag_app.control.locomotion_params import TrunkParams
 from sag_app.control.references import BaseReference, GaitMode
 
@@ -36,10 +37,14 @@ def rot_y(pitch: float) -> FloatArray:
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
-def rot_zy(yaw: float, pitch: float) -> FloatArray:
-    """``rot_z(yaw) @ rot_y(pitch)`` (3, 3) in closed form."""
+def rot_zy(yaw: float, pitch: float, out: FloatArray | None = None) -> FloatArray:
+    """``rot_z(yaw) @ rot_y(pitch)`` (3, 3) in closed form (into ``out`` when given)."""
     cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
-    return np.array([[cy * cp, -sy, cy * sp], [sy * cp, cy, sy * sp], [-sp, 0.0, cp]])
+    rows = ((cy * cp, -sy, cy * sp), (sy * cp, cy, sy * sp), (-sp, 0.0, cp))
+    if out is None:
+        return np.array(rows)
+    out[...] = rows
+    return out
 
 
 def yaw_of(rot: FloatArray) -> float:
@@ -52,27 +57,32 @@ def wrap_angle(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def so3_log(rot: FloatArray) -> FloatArray:
+def so3_log(rot: FloatArray, out: FloatArray | None = None) -> FloatArray:
     """Rotation vector (3,) of a rotation matrix: ``exp([w]x) = rot``, ``|w| <= pi``.
 
-    Uses the antisymmetric part away from pi and the symmetric part near pi.
+    Uses the antisymmetric part away from pi and the symmetric part near pi. Scalar maths on
+    the nine entries (no temporary arrays); written into ``out`` when given.
     """
-    cos_t = min(1.0, max(-1.0, 0.5 * (rot[0, 0] + rot[1, 1] + rot[2, 2] - 1.0)))
-    vee = np.array([rot[2, 1] - rot[1, 2], rot[0, 2] - rot[2, 0], rot[1, 0] - rot[0, 1]])
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot.ravel().tolist()
+    cos_t = min(1.0, max(-1.0, 0.5 * (r00 + r11 + r22 - 1.0)))
+    vee = (r21 - r12, r02 - r20, r10 - r01)
     theta = math.acos(cos_t)
-    if theta < 1e-6:
-        return 0.5 * vee
     if theta < math.pi - 1e-3:
-        return vee * (0.5 * theta / math.sin(theta))
+        k = 0.5 if theta < 1e-6 else 0.5 * theta / math.sin(theta)
+        res = np.empty(3) if out is None else out
+        res[:] = (vee[0] * k, vee[1] * k, vee[2] * k)
+        return res
     # near pi: sym(rot) = cos(t) I + (1 - cos(t)) a a^T; its largest diagonal entry gives the
     # best-conditioned column a a_k; the sign comes from vee = 2 sin(t) a
     sym = 0.5 * (rot + rot.T)
-    k = int(np.argmax(np.diag(sym)))
-    axis = sym[:, k] - cos_t * np.eye(3)[k]
+    k_col = int(np.argmax(np.diag(sym)))
+    axis = sym[:, k_col] - cos_t * np.eye(3)[k_col]
     axis /= np.linalg.norm(axis)
-    if axis @ vee < 0.0:
+    if axis @ np.array(vee) < 0.0:
         axis = -axis
-    return theta * axis
+    res = np.empty(3) if out is None else out
+    np.multiply(axis, theta, out=res)
+    return res
 
 
 def _step_towards(value: float, target: float, max_step: float) -> float:
@@ -86,8 +96,12 @@ class TrunkController:
         p_ref: (3,) base position reference in the world [m].
         yaw_ref: yaw reference [rad] (unwrapped).
         v_ref_h: (2,) forward/lateral velocity reference after the rate limit [m/s].
+        v_ref_w: (3,) the same in world axes [m/s]; w_ref_w: (3,) angular velocity ref [rad/s].
         yaw_rate_ref: yaw rate reference [rad/s].
         pitch_ref: pitch reference [rad].
+        coupling_mask: (nv - 6,) 1 for the joints whose acceleration enters ``M_bj q̈_j`` (arm,
+            swing legs); stance legs move with the base through the closed chain and are left
+            out.
         wrench: (6,) last desired wrench [N, N m], world-aligned, about the base origin.
     """
 
@@ -99,25 +113,27 @@ class TrunkController:
         """
         self.params = params
         self.mass = mass
-        self.p_ref = np.zeros(3)
+        # rows: p_ref, v_ref_w, (rotation: computed on SO(3)), w_ref_w; and the measured twins
+        self._ref = np.zeros((4, 3))
+        self._meas = np.zeros((4, 3))
+        self.p_ref, self.v_ref_w, self.w_ref_w = self._ref[0], self._ref[1], self._ref[3]
         self.yaw_ref = 0.0
         self.v_ref_h = np.zeros(2)
         self.yaw_rate_ref = 0.0
         self.pitch_ref = 0.0
         self.wrench = np.zeros(6)
         self._initialised = False
-        self.v_ref_w = np.zeros(3)
-        self.w_ref_w = np.zeros(3)
         self._gains = np.array([params.kp_lin, params.kd_lin, params.kp_rot, params.kd_rot])
         self._err = np.zeros((4, 3))
         self._err_h = np.zeros((4, 3))
         self._pd_h = np.zeros((2, 3))
+        self._rot_d = np.eye(3)
+        self._rot_err = np.eye(3)
         self._qdd = np.zeros(n_joints)
-        #: (nv - 6,) 1 for the joints whose acceleration enters M_bj q̈_j (arm, swing legs);
-        #: stance legs move with the base through the closed chain and are left out
         self.coupling_mask = np.ones(n_joints)
         self._qdd_masked = np.zeros(n_joints)
         self._ff = np.zeros(6)
+        self._ff_w = np.zeros((2, 3))
         self._wrench_2x3 = self.wrench.reshape(2, 3)
         self._v_prev = np.zeros(n_joints)
 
@@ -138,34 +154,35 @@ class TrunkController:
 
         Velocities are in the yaw frame of the measured base; standing ignores velocity
         commands. The references are kept on a leash around the measured pose so that a push
-        does not wind them up.
+        does not wind them up. Scalar maths on Python floats (a handful of values).
         """
         p = self.params
-        px, py = float(p_base[0]), float(p_base[1])
+        px, py, pz = p_base.tolist()
         if not self._initialised:
-            self.reset(p_base, yaw, float(p_base[2]), 0.0)
+            self.reset(p_base, yaw, pz, 0.0)
         trot = ref.gait is GaitMode.TROT
         dv = p.max_accel * dt
-        vx = _step_towards(float(self.v_ref_h[0]), ref.v_forward if trot else 0.0, dv)
-        vy = _step_towards(float(self.v_ref_h[1]), ref.v_lateral if trot else 0.0, dv)
+        vx0, vy0 = self.v_ref_h.tolist()
+        vx = _step_towards(vx0, ref.v_forward if trot else 0.0, dv)
+        vy = _step_towards(vy0, ref.v_lateral if trot else 0.0, dv)
         self.yaw_rate_ref = _step_towards(
             self.yaw_rate_ref, self._yaw_rate_target(ref, trot), p.max_yaw_accel * dt
         )
         c, s = math.cos(yaw), math.sin(yaw)
         vwx, vwy = c * vx - s * vy, s * vx + c * vy
         # integrate, then keep on the leash around the measured position
-        dx = float(self.p_ref[0]) + vwx * dt - px
-        dy = float(self.p_ref[1]) + vwy * dt - py
+        rx, ry, rz = self.p_ref.tolist()
+        dx = rx + vwx * dt - px
+        dy = ry + vwy * dt - py
         n = math.hypot(dx, dy)
         if n > p.max_pos_err:
             dx, dy = dx * p.max_pos_err / n, dy * p.max_pos_err / n
-        z = _step_towards(float(self.p_ref[2]), ref.height, p.max_height_rate * dt)
+        z = _step_towards(rz, ref.height, p.max_height_rate * dt)
         yaw_ref = self.yaw_ref + self.yaw_rate_ref * dt
         self.yaw_ref = yaw + min(p.max_yaw_err, max(-p.max_yaw_err, yaw_ref - yaw))
         self.pitch_ref = _step_towards(self.pitch_ref, ref.pitch, p.max_pitch_rate * dt)
-        self.p_ref[:] = (px + dx, py + dy, z)
+        self._ref[0:2] = ((px + dx, py + dy, z), (vwx, vwy, 0.0))
         self.v_ref_h[:] = (vx, vy)
-        self.v_ref_w[:] = (vwx, vwy, 0.0)
         self.w_ref_w[2] = self.yaw_rate_ref
 
     def _yaw_rate_target(self, ref: BaseReference, trot: bool) -> float:
@@ -179,45 +196,36 @@ class TrunkController:
         return ref.yaw_rate
 
     def compute_wrench(
-        self,
-        rot: FloatArray,
-        p_base: FloatArray,
-        v_w: FloatArray,
-        omega_w: FloatArray,
-        m_bj: FloatArray,
-        h_b: FloatArray,
-        v_joints: FloatArray,
-        dt: float,
+        self, inp: ControlInput, v_w: FloatArray, omega_w: FloatArray, dt: float
     ) -> FloatArray:
         """Desired wrench W_b^d (6,) about the base origin, world-aligned (eqs. 3-4 + eq. 1).
 
         Args:
-            rot: base rotation R_wb (3, 3).
-            p_base: base position in the world [m] (3,).
+            inp: this tick's input: the base pose ``R_wb``, ``p_wb`` and the yaw frame
+                ``R_wh = Rz(ψ)`` from its Horizontal Frame; ``M_bj`` (base rows of the mass
+                matrix, joint columns, base-local convention) and ``h_b`` (base rows of the
+                nonlinear effects) from its dynamics; the joint rates from its ``v``.
             v_w, omega_w: base linear [m/s] and angular [rad/s] velocity, world-aligned (3,).
-            m_bj: base rows of the mass matrix against the joints M_b[lj] (6, nv - 6), pinocchio
-                base-local convention.
-            h_b: base rows of the nonlinear effects h (6,), base-local.
-            v_joints: joint rates (nv - 6,) [rad/s].
             dt: time since the last call [s].
 
         Returns:
             The wrench (owned by the controller, overwritten next call).
         """
-        r_yaw = rot_z(yaw_of(rot))
-        rot_d = rot_zy(self.yaw_ref, self.pitch_ref)
+        hf = inp.hf
+        rot, r_yaw = hf.R_wb, hf.R_wh
+        meas = self._meas  # rows: p, v, (unused), omega (world-aligned)
+        meas[0], meas[1], meas[3] = hf.p_wb, v_w, omega_w
         err = self._err  # rows: e_p, e_v, e_r, e_w (world-aligned)
-        np.subtract(self.p_ref, p_base, out=err[0])
-        np.subtract(self.v_ref_w, v_w, out=err[1])
-        err[2] = so3_log(rot_d @ rot.T)
-        np.subtract(self.w_ref_w, omega_w, out=err[3])
+        np.subtract(self._ref, meas, out=err)
+        np.matmul(rot_zy(self.yaw_ref, self.pitch_ref, self._rot_d), rot.T, out=self._rot_err)
+        so3_log(self._rot_err, out=err[2])
         # eqs. 3-4 with diagonal gains in the yaw frame: rows e^T R_yaw = (R_yaw^T e)^T
         np.matmul(err, r_yaw, out=self._err_h)
         self._err_h *= self._gains
-        self._pd_h[0] = self._err_h[0] + self._err_h[1]
-        self._pd_h[1] = self._err_h[2] + self._err_h[3]
+        np.add(self._err_h[0::2], self._err_h[1::2], out=self._pd_h)  # K e + D ė, lin / rot
         np.matmul(self._pd_h, r_yaw.T, out=self._wrench_2x3)
-        self._add_feed_forward(rot, m_bj, h_b, v_joints, dt)
+        dyn = inp.dyn
+        self._add_feed_forward(rot, dyn.M[0:6, 6:], dyn.h[0:6], inp.v[6:], dt)
         return self.wrench
 
     def _add_feed_forward(
@@ -228,7 +236,6 @@ class TrunkController:
             self.wrench[2] += self.mass * GRAVITY
             return
         ff = self._ff
-        ff[:] = h_b
         if self.params.accel_filter_hz > 0.0 and dt > 0.0:
             # first-order low-pass of the finite-difference joint accelerations
             alpha = min(1.0, 2.0 * math.pi * self.params.accel_filter_hz * dt)
@@ -238,6 +245,10 @@ class TrunkController:
             self._qdd *= 1.0 - alpha
             self._qdd += tmp
             np.multiply(self._qdd, self.coupling_mask, out=tmp)
-            ff += m_bj @ tmp
+            np.matmul(m_bj, tmp, out=ff)
+            ff += h_b
+        else:
+            np.copyto(ff, h_b)
         np.copyto(self._v_prev, v_joints)
-        self._wrench_2x3 += ff.reshape(2, 3) @ rot.T
+        np.matmul(ff.reshape(2, 3), rot.T, out=self._ff_w)
+        self._wrench_2x3 += self._ff_w

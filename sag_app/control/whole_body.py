@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 from sag_app.control.arm import ArmController
 from sag_app.control.gripper import GripperController
 from sag_app.control.horizontal_frame import HorizontalFrame
+from sag_app.control.inputs import ControlInput
 from sag_app.control.references import BaseReference, References
 from sag_app.robot.dynamics import RobotDynamics
 from sag_app.robot.model import RobotModel
@@ -32,11 +33,7 @@ class LegLayer(Protocol):
     """What the whole-body controller needs from a leg controller."""
 
     def compute(
-        self,
-        state: RobotState,
-        dyn: RobotDynamics,
-        ref: BaseReference,
-        out: FloatArray | None = None,
+        self, inp: ControlInput, ref: BaseReference, out: FloatArray | None = None
     ) -> FloatArray:
         """Leg torques (4, 3) [N m], legs FL, FR, RL, RR x (HAA, HFE, KFE)."""
         ...
@@ -64,25 +61,26 @@ class LegPostureHold:
         self._q0 = robot.q_home[self._q].copy()
         self._kp, self._kd = kp, kd
         g = float(np.linalg.norm(robot.pin.gravity.linear))
-        self._f_foot = np.array([0.0, 0.0, robot.mass * g / 4.0]) if weight_ff else np.zeros(3)
+        self._f_z = robot.mass * g / 4.0 if weight_ff else 0.0  # F_g = (0, 0, f_z) per foot
         self._feet = [int(f) for f in ix.frame_feet]
+        nv = robot.pin.nv
+        self._jz = np.zeros(4 * nv)  # row z of the four foot Jacobians, end to end
+        self._leg_cols = np.arange(4)[:, None] * nv + self._v  # (4, 3) leg i's joints in row i
         ctrlrange = robot.mj.actuator_ctrlrange[ix.leg_act.ravel()]
         self._limit = np.abs(ctrlrange).max(axis=1).reshape(4, 3)
         self._tau = np.zeros((4, 3))
 
     def compute(
-        self,
-        state: RobotState,
-        dyn: RobotDynamics,
-        ref: BaseReference,
-        out: FloatArray | None = None,
+        self, inp: ControlInput, ref: BaseReference, out: FloatArray | None = None
     ) -> FloatArray:
         """Posture springs and weight sharing (the base reference is ignored)."""
         del ref
         tau = self._tau if out is None else out
-        tau[:] = self._kp * (self._q0 - state.q[self._q]) - self._kd * state.v[self._v]
-        for leg, frame in enumerate(self._feet):
-            tau[leg] -= dyn.jacobian(frame)[:3, self._v[leg]].T @ self._f_foot  # eq. 5 stance
+        tau[:] = self._kp * (self._q0 - inp.q[self._q]) - self._kd * inp.v[self._v]
+        dyn = inp.dyn
+        np.concatenate([dyn.jacobian(frame)[2] for frame in self._feet], out=self._jz)
+        # eq. 5 stance with F_g = (0, 0, f_z): tau_l -= f_z (row z of J_l), the four legs at once
+        tau -= self._f_z * self._jz.take(self._leg_cols)
         np.clip(tau, -self._limit, self._limit, out=tau)
         return tau
 
@@ -129,7 +127,8 @@ class WholeBodyController:
         start = time.perf_counter()
         self.dyn.update(state.q, state.v)
         self.hf.update(self.dyn)
-        legs = self.legs.compute(state, self.dyn, refs.base, self._leg_tau)
+        inp = ControlInput(state, self.dyn, self.hf)
+        legs = self.legs.compute(inp, refs.base, self._leg_tau)
         self._cmd[self._legs] = legs
         self.arm.compute(state.q, state.v, self.dyn, self.hf, refs.arm, self._cmd[self._arm])
         self.gripper.compute(refs.gripper, self._cmd[self._grip])

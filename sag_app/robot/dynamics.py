@@ -1,7 +1,11 @@
 """Per-tick rigid-body quantities of the robot from pinocchio (the 1 kHz hot path).
 
-:meth:`RobotDynamics.update` runs the recursive algorithms once per tick
-(``computeAllTerms`` + ``updateFramePlacements``); every accessor afterwards only reads results.
+:meth:`RobotDynamics.update` runs, once per tick, only the recursive algorithms whose results
+the controller reads: ``crba`` (M), ``nonLinearEffects`` (h, and the joint velocities that frame
+velocities need), ``computeJointJacobians`` and ``updateFramePlacements``. ``computeAllTerms``
+would add the centroidal terms, the energies and ``g`` that no layer reads (measured 8.9 µs
+against 7.1 µs here); ``g`` is computed on first access instead. Every accessor afterwards only
+reads results: frame poses, M and h are views on pinocchio's buffers, made once.
 All quantities use pinocchio's conventions (see :mod:`sag_app.robot.model`): ``q`` (nq,) with
 the base quaternion xyzw, ``v`` (nv,) with the base twist in the base frame. Jacobians and frame
 velocities are ``LOCAL_WORLD_ALIGNED``: origin of the frame, axes of the world, linear rows first.
@@ -24,6 +28,7 @@ __all__ = ["RobotDynamics"]
 FloatArray = NDArray[np.float64]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_ROOT_JOINT = 1  # pinocchio joint id of the free flyer (0 is the universe)
 
 
 class RobotDynamics:
@@ -45,25 +50,39 @@ class RobotDynamics:
         self._m = np.zeros((nv, nv))
         self._lower = np.tril_indices(nv, -1)
         self._jacobians: dict[int, FloatArray] = {}
-        self._stamp = 0
         self._jac_stamp: dict[int, int] = {}
+        self._stamp = 0
+        self._g_stamp = -1
+        self._q = np.array(robot.q_home, dtype=np.float64)
         self._symmetrise = True
+        # views on pinocchio's own storage (written in place by every update)
+        self._nle: FloatArray = self.data.nle
+        self._poses: dict[int, tuple[FloatArray, FloatArray]] = {}
+        root = self.data.oMi[_ROOT_JOINT]
+        self._base = (root.translation, root.rotation)
         self.update(robot.q_home, np.zeros(nv))  # results are always valid
-        # some pinocchio versions fill only the upper triangle of M: detected once, here
+        # pinocchio's Python crba fills the whole of M; some versions fill only the upper
+        # triangle: detected once, here (then M is copied and mirrored every update)
         self._symmetrise = not np.array_equal(self.data.M, self.data.M.T)
+        if not self._symmetrise:
+            self._m = self.data.M
 
     def update(self, q: FloatArray, v: FloatArray) -> None:
-        """Compute every term at ``(q, v)`` once: M, h, g, joint Jacobians, frame placements.
+        """Compute the read terms at ``(q, v)`` once: M, h, joint Jacobians, frame placements.
 
         Args:
             q: configuration (nq,) [m, -, rad, m].
             v: generalised velocity (nv,) [m/s, rad/s].
         """
-        pin.computeAllTerms(self.model, self.data, q, v)
-        pin.updateFramePlacements(self.model, self.data)
-        np.copyto(self._m, self.data.M)
+        model, data = self.model, self.data
+        pin.crba(model, data, q)
+        pin.nonLinearEffects(model, data, q, v)
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
         if self._symmetrise:
+            np.copyto(self._m, data.M)
             self._m[self._lower] = self._m.T[self._lower]
+        np.copyto(self._q, q)  # for g, on demand
         self._stamp += 1
 
     @property
@@ -74,20 +93,41 @@ class RobotDynamics:
     @property
     def h(self) -> FloatArray:
         """Bias forces ``C(q, v) v + g(q)`` (nv,) [N, N m] (pinocchio ``nle``)."""
-        return self.data.nle
+        return self._nle
 
     @property
     def g(self) -> FloatArray:
-        """Generalised gravity ``g(q)`` (nv,) [N, N m]."""
+        """Generalised gravity ``g(q)`` (nv,) [N, N m], computed on the first access per update."""
+        if self._g_stamp != self._stamp:
+            pin.computeGeneralizedGravity(self.model, self.data, self._q)
+            self._g_stamp = self._stamp
         return self.data.g
+
+    @property
+    def base_position(self) -> FloatArray:
+        """Origin of the free-flyer (base) joint in the world ``p_wb`` (3,) [m]."""
+        return self._base[0]
+
+    @property
+    def base_rotation(self) -> FloatArray:
+        """Orientation ``R_wb`` (3, 3) of the free-flyer (base) joint in the world."""
+        return self._base[1]
 
     def frame_position(self, frame: int) -> FloatArray:
         """Origin of ``frame`` in the world (3,) [m]."""
-        return self.data.oMf[frame].translation
+        return self._pose(frame)[0]
 
     def frame_rotation(self, frame: int) -> FloatArray:
         """Orientation ``R_wf`` (3, 3) of ``frame`` in the world."""
-        return self.data.oMf[frame].rotation
+        return self._pose(frame)[1]
+
+    def _pose(self, frame: int) -> tuple[FloatArray, FloatArray]:
+        """Views on the translation and rotation of ``oMf[frame]``, made on first use."""
+        pose = self._poses.get(frame)
+        if pose is None:
+            placement = self.data.oMf[frame]
+            pose = self._poses[frame] = (placement.translation, placement.rotation)
+        return pose
 
     def jacobian(self, frame: int) -> FloatArray:
         """Frame Jacobian (6, nv), LOCAL_WORLD_ALIGNED, linear rows first.

@@ -11,6 +11,8 @@ from dataclasses import replace
 
 import numpy as np
 
+from sag_app.control.horizontal_frame import HorizontalFrame
+from sag_app.control.inputs import ControlInput
 from sag_app.control.locomotion import LocomotionController
 from sag_app.control.references import BaseReference, GaitMode, References
 from sag_app.robot.dynamics import RobotDynamics
@@ -84,6 +86,7 @@ class LocomotionTaskController:
 
     def __init__(self, ctx: TaskContext) -> None:
         self.dyn = RobotDynamics(ctx.robot)
+        self.hf = HorizontalFrame(ctx.robot.pin.nv)
         self.loco = LocomotionController(ctx.robot, ctx.scenario.locomotion)
         self.arm = ArmPosture(ctx, ctx.scenario.arm_motion)
         self._legs = np.array(CMD_LEGS)
@@ -94,7 +97,9 @@ class LocomotionTaskController:
     def compute(self, state: RobotState, refs: References) -> np.ndarray:
         """Whole command vector (21,)."""
         self.dyn.update(state.q, state.v)
-        self._cmd[self._legs] = self.loco.compute(state, self.dyn, refs.base)
+        self.hf.update(self.dyn)
+        inp = ControlInput(state, self.dyn, self.hf)
+        self._cmd[self._legs] = self.loco.compute(inp, refs.base)
         self._cmd[self._arm] = self.arm.compute(state, self.dyn)
         return self._cmd
 
