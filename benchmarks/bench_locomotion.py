@@ -3,7 +3,7 @@
 Usage: ``python benchmarks/bench_locomotion.py [--seconds 10]``
 
 One lockstep run of the robot trotting in place (arm held by a joint PD + bias compensation),
-timing each part of the tick separately, then bare ``mj_step`` on the same world with the torques
+timing each part of every tick, then bare ``mj_step`` on the same world with the torques
 recorded in the first run replayed open loop (same contacts for the first seconds), so both figures
 come from the same run on the same machine load.
 
@@ -14,6 +14,9 @@ and eqs. 3-4 + eq. 1), ``QP`` (eq. 2), ``swing`` (footholds and trajectories), `
 ``loco glue`` (the rest of :meth:`LocomotionController.compute`); ``arm + ctrl`` is the bench's
 own arm PD and the writes into ``data.ctrl``. The sub-parts are timed by wrapping the methods of
 the controller's layers, which adds ~0.1 us per wrapped call.
+
+Each part is reported as the mean and the median over the ticks: on a machine shared with other
+jobs the mean carries the ticks in which the process was descheduled, the median does not.
 """
 
 from __future__ import annotations
@@ -38,23 +41,25 @@ from sag_app.sim.snapshot import StateReader
 
 OUTER = ("state", "dynamics", "HF", "locomotion", "arm + ctrl", "mj_step")
 INNER = ("gait", "feet", "trunk wrench", "QP", "swing", "legs")
+PARTS = OUTER + INNER
+_COL = {part: i for i, part in enumerate(PARTS)}
 
 
-def _time_calls(obj: object, method: str, part: str, spent: dict[str, float]) -> None:
-    """Replace ``obj.method`` by a wrapper that adds its wall time to ``spent[part]``."""
+def _time_calls(obj: object, method: str, part: str, tick: list[float]) -> None:
+    """Replace ``obj.method`` by a wrapper that adds its wall time to ``tick[part's column]``."""
     inner: Callable[..., Any] = getattr(obj, method)
-    clock = time.perf_counter
+    col, clock = _COL[part], time.perf_counter
 
     def timed(*args: Any, **kwargs: Any) -> Any:
         start = clock()
         result = inner(*args, **kwargs)
-        spent[part] += clock() - start
+        tick[col] += clock() - start
         return result
 
     setattr(obj, method, timed)
 
 
-def _instrument(ctrl: LocomotionController, spent: dict[str, float]) -> None:
+def _instrument(ctrl: LocomotionController, tick: list[float]) -> None:
     for obj, method, part in (
         (ctrl.gait, "update", "gait"),
         (ctrl.gait, "stance_with_contact", "gait"),
@@ -66,15 +71,15 @@ def _instrument(ctrl: LocomotionController, spent: dict[str, float]) -> None:
         (ctrl.swing, "lift_off", "swing"),
         (ctrl.legs, "compute", "legs"),
     ):
-        _time_calls(obj, method, part, spent)
+        _time_calls(obj, method, part, tick)
 
 
-def closed_loop(seconds: float) -> tuple[dict[str, float], np.ndarray, float, float]:
+def closed_loop(seconds: float) -> tuple[np.ndarray, np.ndarray, float, float]:
     """Trot in place.
 
     Returns:
-        Wall seconds per part (OUTER and INNER), the applied controls (n, nu), simulated time
-        [s] and the CPU time of the loop [s] (unaffected by other processes taking the cores).
+        Wall seconds per tick and part (n, len(PARTS)), the applied controls (n, nu), simulated
+        time [s] and the CPU time of the loop [s].
     """
     model = mujoco.MjModel.from_xml_path(str(SCENE_XML))
     robot = load_robot(model)
@@ -83,13 +88,14 @@ def closed_loop(seconds: float) -> tuple[dict[str, float], np.ndarray, float, fl
     dyn, reader = RobotDynamics(robot), StateReader(robot)
     hf = HorizontalFrame(robot.pin.nv)
     ctrl = LocomotionController(robot, LocomotionParams())
-    spent = dict.fromkeys(OUTER + INNER, 0.0)
-    _instrument(ctrl, spent)
+    tick = [0.0] * len(PARTS)
+    _instrument(ctrl, tick)
     ix = robot.index
     arm_q, arm_v = np.asarray(ix.arm_q), np.asarray(ix.arm_v)
     q_arm = robot.q_home[arm_q]
     n = round(seconds / model.opt.timestep)
     ctrls = np.zeros((n, model.nu))
+    laps = np.zeros((n, len(PARTS)))
     stand, trot = BaseReference(gait=GaitMode.STAND), BaseReference(gait=GaitMode.TROT)
     clock = time.perf_counter
     cpu = time.process_time()
@@ -113,30 +119,35 @@ def closed_loop(seconds: float) -> tuple[dict[str, float], np.ndarray, float, fl
         t5 = clock()
         mujoco.mj_step(model, data)
         t6 = clock()
-        laps = (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t6 - t5)
-        for part, dt in zip(OUTER, laps, strict=True):
-            spent[part] += dt
+        tick[0:6] = (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t6 - t5)
+        laps[k] = tick
+        tick[6:] = [0.0] * len(INNER)
     cpu = time.process_time() - cpu
     if ctrl.qp.failures:
         print(f"warning: {ctrl.qp.failures} QP failures")
-    return spent, ctrls, n * model.opt.timestep, cpu
+    return laps, ctrls, n * model.opt.timestep, cpu
 
 
-def bare_mj_step(ctrls: np.ndarray) -> float:
-    """Wall seconds of plain ``mj_step`` with the recorded controls replayed."""
+def bare_mj_step(ctrls: np.ndarray) -> np.ndarray:
+    """Wall seconds of each plain ``mj_step`` (n,) with the recorded controls replayed."""
     model = mujoco.MjModel.from_xml_path(str(SCENE_XML))
     robot = load_robot(model)
     data = mujoco.MjData(model)
     robot.set_home(data)
-    start = time.perf_counter()
-    for row in ctrls:
+    laps = np.zeros(len(ctrls))
+    clock = time.perf_counter
+    for k, row in enumerate(ctrls):
         data.ctrl[:] = row
+        start = clock()
         mujoco.mj_step(model, data)
-    return time.perf_counter() - start
+        laps[k] = clock() - start
+    return laps
 
 
-def _row(name: str, seconds: float, n: int, bare: float) -> str:
-    return f"  {name:<16s} {seconds / n * 1e6:8.1f} us/tick  {seconds / bare:6.2f} x bare"
+def _row(name: str, per_tick: np.ndarray, bare: np.ndarray) -> str:
+    mean, median = per_tick.mean(), float(np.median(per_tick))
+    ratios = f"{mean / bare.mean():6.2f} {median / np.median(bare):6.2f}"
+    return f"  {name:<17s} {mean * 1e6:8.1f} {median * 1e6:8.1f}   {ratios}"
 
 
 def main() -> None:
@@ -145,25 +156,26 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=10.0, help="simulated seconds")
     args = parser.parse_args()
     load = os.getloadavg()[0]
-    spent, ctrls, sim_time, cpu = closed_loop(args.seconds)
+    laps, ctrls, sim_time, cpu = closed_loop(args.seconds)
     bare = bare_mj_step(ctrls)
-    n = len(ctrls)
-    total = sum(spent[p] for p in OUTER)
-    controller = spent["dynamics"] + spent["HF"] + spent["locomotion"]
-    print(f"trot in place, {sim_time:.1f} s simulated, {n} ticks, load average {load:.2f}")
+    col = laps.T
+    inner = sum(col[_COL[p]] for p in INNER)
+    print(f"trot in place, {sim_time:.1f} s simulated, {len(ctrls)} ticks, load {load:.2f}")
+    print(f"  {'part':<17s} {'mean':>8s} {'median':>8s}   x bare (mean, median) [us/tick]")
     for part in OUTER:
-        print(_row(part, spent[part], n, bare))
+        print(_row(part, col[_COL[part]], bare))
         if part == "locomotion":
             for sub in INNER:
-                print(_row("  " + sub, spent[sub], n, bare))
-            glue = spent["locomotion"] - sum(spent[s] for s in INNER)
-            print(_row("  loco glue", glue, n, bare))
-    print(_row("dyn + HF + loco", controller, n, bare))
-    print(_row("total", total, n, bare))
-    print(_row("bare mj_step", bare, n, bare))
-    print(f"real-time factor, closed loop : {sim_time / total:6.2f}")
-    print(f"  by CPU time (load-free)     : {sim_time / cpu:6.2f}")
-    print(f"real-time factor, bare mj_step: {sim_time / bare:6.2f}")
+                print(_row("  " + sub, col[_COL[sub]], bare))
+            print(_row("  loco glue", col[_COL["locomotion"]] - inner, bare))
+    controller = col[_COL["dynamics"]] + col[_COL["HF"]] + col[_COL["locomotion"]]
+    print(_row("dyn + HF + loco", controller, bare))
+    total = sum(col[_COL[p]] for p in OUTER)
+    print(_row("total", total, bare))
+    print(_row("bare mj_step", bare, bare))
+    print(f"real-time factor, closed loop : {sim_time / total.sum():6.2f}")
+    print(f"  by CPU time                 : {sim_time / cpu:6.2f}")
+    print(f"real-time factor, bare mj_step: {sim_time / bare.sum():6.2f}")
 
 
 if __name__ == "__main__":

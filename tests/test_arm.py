@@ -17,6 +17,7 @@ from sag_app.control.arm import ArmController, home_arm_reference
 from sag_app.control.arm_params import ArmMode, ArmParams, ShelbowParams
 from sag_app.control.gripper import GripperController
 from sag_app.control.horizontal_frame import HorizontalFrame
+from sag_app.control.inputs import ControlInput
 from sag_app.control.references import ArmReference, GripperReference, References, WristMode
 from sag_app.control.shelbow import ShelbowController
 from sag_app.control.whole_body import LegPostureHold, WholeBodyController
@@ -25,6 +26,7 @@ from sag_app.errors import ConfigError
 from sag_app.robot.dynamics import RobotDynamics
 from sag_app.robot.model import ROBOT_XML, RobotModel, load_robot
 from sag_app.robot.names import CMD_ARM, CMD_GRIPPER, N_COMMANDS
+from sag_app.robot.state import RobotState
 from sag_app.sim.loop import Handler, Simulation
 
 log = logging.getLogger(__name__)
@@ -180,7 +182,8 @@ def test_torques_respect_the_limits(world) -> None:
         dyn.update(q, v)
         hf.update(dyn)
         ref = ArmReference(p_wr_h=rng.uniform(-3, 3, 3), q_wr_d=rng.uniform(-3, 3, 3))
-        tau = arm.compute(q, v, dyn, hf, ref)
+        state = RobotState(0.0, q, v, np.zeros(N_COMMANDS), np.zeros(4, dtype=bool))
+        tau = arm.compute(ControlInput(state, dyn, hf), ref)
         assert np.all(np.abs(tau[:4]) <= 39.0) and np.all(np.abs(tau[4:]) <= 9.0)
     assert np.abs(tau).max() > 8.0  # the limits were actually reached
 
@@ -197,7 +200,8 @@ def test_null_space_posture_exerts_no_force_at_wr(world) -> None:
     v = np.zeros(robot.pin.nv)
     dyn.update(q, v)
     hf.update(dyn)
-    tau = shelbow.compute(q, v, dyn, hf, ArmReference(), np.zeros(4))
+    state = RobotState(0.0, q, v, np.zeros(N_COMMANDS), np.zeros(4, dtype=bool))
+    tau = shelbow.compute(ControlInput(state, dyn, hf), ArmReference(), np.zeros(4))
     tau_posture = tau - dyn.h[robot.index.shelbow_v]
     J_sh = hf.jacobian(robot.index.frame_wr)[:3, robot.index.shelbow_v]
     assert np.linalg.norm(tau_posture) > 1.0

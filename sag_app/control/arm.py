@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from sag_app.control.arm_params import ArmMode, ArmParams
 from sag_app.control.horizontal_frame import HorizontalFrame
+from sag_app.control.inputs import ControlInput
 from sag_app.control.references import ArmReference
 from sag_app.control.shelbow import ShelbowController
 from sag_app.control.wrist import WristController
@@ -100,22 +101,19 @@ class ArmController:
 
     def compute(
         self,
-        q: FloatArray,
-        v: FloatArray,
-        dyn: RobotDynamics,
-        hf: HorizontalFrame,
+        inp: ControlInput,
         ref: ArmReference,
         out: FloatArray | None = None,
     ) -> FloatArray:
         """Arm torques (7,) [N m].
 
         Args:
-            q: configuration (nq,); v: velocity (nv,) (pinocchio conventions).
-            dyn: dynamics updated at ``(q, v)``; hf: Horizontal Frame updated from ``dyn``.
+            inp: this tick's state, dynamics and Horizontal Frame.
             ref: the arm reference.
             out: optional (7,) output (defaults to :attr:`tau`).
         """
         tau = self.tau if out is None else out
+        q, v, dyn, hf = inp.q, inp.v, inp.dyn, inp.hf
         if self.params.mode is ArmMode.COUPLED:
             self._coupled(q, v, dyn, tau)
             self._measure_wr(v, hf)
@@ -123,10 +121,10 @@ class ArmController:
             self.wrist.compute(q, v, dyn, hf, ref, tau[4:])  # first: REACH plans its motion
             reach = self.wrist.reach
             if reach is None:
-                self.shelbow.compute(q, v, dyn, hf, ref, tau[:4])
+                self.shelbow.compute(inp, ref, tau[:4])
             else:  # the Shelbow follows the reach too: WR point and null-space posture
                 wr_ref = replace(ref, p_wr_h=reach.p_wr_h, v_wr_h=reach.v_wr_h)
-                self.shelbow.compute(q, v, dyn, hf, wr_ref, tau[:4], reach.q_d[:4], reach.qd_d[:4])
+                self.shelbow.compute(inp, wr_ref, tau[:4], reach.q_d[:4], reach.qd_d[:4])
                 tau += dyn.M[self._v_block] @ reach.qdd_d  # inertial feed-forward of the path
         np.clip(tau, -self._limit, self._limit, out=tau)
         if out is not None:

@@ -120,7 +120,9 @@ class ForceQP:
         self._A[0:3] = np.tile(np.eye(3), 4)
         self._A[6:] = np.sqrt(params.r_reg) * np.eye(_N)
         self._QA = np.zeros((6 + _N, _N))
-        self._w = np.zeros(6 + _N)
+        self._A6_T = self._A[:6].T  # a view: the wrench rows, transposed
+        self._neg_q6 = -self._q[:6, 0]
+        self._qw = np.zeros(6)
         self._vals = np.zeros(_SIGNS.size)
         self._H = aligned_zeros((_N, _N))
         self._g = aligned_zeros((_N,))
@@ -194,17 +196,16 @@ class ForceQP:
         if x is None:
             return self._fail(wrench, stance)
         self._F.ravel()[:] = x
-        self._F[~stance] = 0.0
+        self._F *= stance[:, None]  # exact zeros for the swing feet (their box is [0, 0])
         return self._F
 
     def _fill_cost(self, wrench: FloatArray, p_feet: FloatArray) -> None:
-        """H = Aᵀ Q A + R,  g = -Aᵀ Q W."""
+        """H = Aᵀ Q A + R,  g = -Aᵀ Q W (only the wrench rows of A meet W)."""
         wrench_map(p_feet, out=self._A[:6], scratch=self._vals)
         np.multiply(self._A, self._q, out=self._QA)
         np.matmul(self._A.T, self._QA, out=self._H)
-        self._w[:6] = wrench
-        np.matmul(self._QA.T, self._w, out=self._g)
-        np.negative(self._g, out=self._g)
+        np.multiply(wrench, self._neg_q6, out=self._qw)
+        np.matmul(self._A6_T, self._qw, out=self._g)
 
     def _result(self) -> FloatArray | None:
         """The last solution, or None when it did not converge or is not finite."""

@@ -85,5 +85,6 @@ class LegController:
             np.subtract(out, self._tmp, out=out, where=st)
         np.abs(out, out=self._tmp)
         np.greater(self._tmp, self._tau_max, out=self.saturated)
-        np.clip(out, self._neg_tau_max, self._tau_max, out=out)
+        np.minimum(out, self._tau_max, out=out)  # (np.clip costs twice this)
+        np.maximum(out, self._neg_tau_max, out=out)
         return out

@@ -86,7 +86,7 @@ class LocomotionController:
         self.swing = SwingPlanner(params.swing, nominal_feet_base(robot))
         self.legs = LegController(params.legs)
         _trunk_frame(robot)  # the base the trunk layer controls must exist
-        self._feet = [int(f) for f in robot.index.frame_feet]
+        self._feet = tuple(int(f) for f in robot.index.frame_feet)
         self._leg_v = np.asarray(robot.index.leg_v)
         self._leg_rows = _rows_of(self._leg_v)
         self._leg_j = self._leg_v - 6  # leg columns among the joints
@@ -161,7 +161,7 @@ class LocomotionController:
         """Foot positions, velocities and leg Jacobian blocks, world-aligned."""
         feet = self._feet
         np.concatenate([dyn.jacobian(frame)[0:3] for frame in feet], out=self._j_feet)
-        np.stack([dyn.frame_position(frame) for frame in feet], out=self.p_feet)
+        dyn.frame_positions(feet, self.p_feet)
         np.matmul(self._j_feet, v, out=self._v_feet.reshape(12))
         # (4, 3, 3) blocks: rows of leg i, columns of leg i's joints
         self._j_legs.reshape(36)[:] = self._j_feet.take(self._leg_block)

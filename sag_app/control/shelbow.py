@@ -25,9 +25,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sag_app.control.arm_params import ShelbowParams
-from sag_app.control.horizontal_frame import HorizontalFrame
+from sag_app.control.inputs import ControlInput
 from sag_app.control.references import ArmReference
-from sag_app.robot.dynamics import RobotDynamics
 from sag_app.robot.model import RobotModel
 
 __all__ = ["ShelbowController"]
@@ -67,10 +66,7 @@ class ShelbowController:
 
     def compute(
         self,
-        q: FloatArray,
-        v: FloatArray,
-        dyn: RobotDynamics,
-        hf: HorizontalFrame,
+        inp: ControlInput,
         ref: ArmReference,
         out: FloatArray,
         q_posture: FloatArray | None = None,
@@ -79,14 +75,15 @@ class ShelbowController:
         """Write τ_sh (4,) [N m] into ``out``.
 
         Args:
-            q: configuration (nq,); v: velocity (nv,) (pinocchio conventions).
-            dyn: dynamics updated at ``(q, v)``; hf: Horizontal Frame updated from ``dyn``.
+            inp: this tick's state (``q``, ``v``, pinocchio conventions), dynamics and Horizontal
+                Frame, all updated.
             ref: the arm reference (``p_wr_h``, ``v_wr_h``).
             out: (4,) output.
             q_posture: a moving null-space posture [rad] (4,) (REACH), tracked with the
                 ``*_null_reach`` gains; None = the configured posture and gains.
             qd_posture: its rate [rad/s] (4,) (with ``q_posture``).
         """
+        q, v, hf = inp.q, inp.v, inp.hf
         J_h = hf.jacobian(self.frame)
         np.copyto(self.x_h, hf.position(self.frame))
         np.matmul(J_h[:3], v, out=self.xd_h)
@@ -95,7 +92,7 @@ class ShelbowController:
         self.force_h[:] = self._kp * (ref.p_wr_h - self.x_h) + self._kd * (ref.v_wr_h - self.xd_h)
         self.force_h += ref.f_wr_h  # feed-forward (a carried payload's weight), zero by default
         np.matmul(J_sh.T, self.force_h, out=out)
-        out += dyn.h[self._v]
+        out += inp.dyn.h[self._v]
         p = self.params
         if q_posture is None:
             tau0 = p.kp_null * (self._q0 - q[self._q]) - p.kd_null * v[self._v]

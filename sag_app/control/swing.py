@@ -10,11 +10,15 @@ reference velocity and yaw rate. It is computed at lift-off and re-planned every
 
 Trajectory from the lift-off point ``p0`` to the foothold ``p1`` with swing phase ``s`` in [0, 1]:
 minimum-jerk blend ``b(s) = 10 s³ - 15 s⁴ + 6 s⁵`` in x, y, z plus a bump
-``h_step (1 - cos 2 pi s) / 2`` in z; zero velocity at both ends.
+``h_step (1 - cos 2 pi s) / 2`` in z; zero velocity at both ends. Position and velocity are
+linear in the basis ``phi(s) = (s², s³, s⁴, s⁵, cos 2 pi s, sin 2 pi s, 1)``, so the four legs'
+trajectories are two matrix products: ``[b, bump, T ḃ, T bump'] = phi(s) C`` and then, per leg,
+``[p - p0; v] = [[b, bump], [ḃ, bump']] [p1 - p0; e_z]``.
 """
 
 from __future__ import annotations
 
+import cmath
 import math
 
 import numpy as np
@@ -26,9 +30,20 @@ FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 GRAVITY = 9.81
 _POWERS = np.array([2.0, 3.0, 4.0, 5.0])
-#: columns: b(s) and T_sw db/ds of the minimum-jerk blend, on the powers (s², s³, s⁴, s⁵)
-_BLEND_COEFFS = np.array([[0.0, 30.0], [10.0, -60.0], [-15.0, 30.0], [6.0, 0.0]])
-_BUMP_SCALE = np.array([[-0.5], [math.pi]])  # -cos / 2 and pi sin
+
+
+def trajectory_coefficients(t_swing: float, step_height: float) -> FloatArray:
+    """``C`` (7, 4): the basis ``phi(s)`` (module doc) → ``(b, h bump, ḃ, h bump')``.
+
+    ``b = 10 s³ - 15 s⁴ + 6 s⁵``, ``ḃ = 30 (s² - 2 s³ + s⁴) / T``, ``h bump = h (1 - cos 2 pi s)
+    / 2`` and ``h bump' = h pi sin(2 pi s) / T`` with ``T = t_swing`` [s], ``h = step_height`` [m].
+    """
+    c = np.zeros((7, 4))
+    c[0:4, 0] = (0.0, 10.0, -15.0, 6.0)
+    c[0:4, 2] = np.array([30.0, -60.0, 30.0, 0.0]) / t_swing
+    c[4, 1], c[6, 1] = -0.5 * step_height, 0.5 * step_height
+    c[5, 3] = step_height * math.pi / t_swing
+    return c
 
 
 class SwingPlanner:
@@ -51,19 +66,27 @@ class SwingPlanner:
         self.nominal_xy[:, 1] += np.sign(self.nominal_xy[:, 1]) * params.foot_y_offset
         self.p_start = np.zeros((4, 3))
         self.p_target = np.zeros((4, 3))
-        self.p_des = np.zeros((4, 3))
-        self.v_des = np.zeros((4, 3))
+        self._pv = np.zeros((4, 2, 3))  # per leg: rows p_des - p_start (then p_des), v_des
+        self.p_des = self._pv[:, 0]
+        self.v_des = self._pv[:, 1]
         self._hip = np.zeros((4, 3))
+        self._hip_xy = self._hip[:, 0:2].view(np.complex128)[:, 0]  # x + i y, a view
         self._corr = np.zeros(2)
         # the nominal hip footprints as complex numbers x + i y: rotating them all by their own
         # angle is then one product with exp(i angle)
         self._nominal_c = self.nominal_xy[:, 0] + 1j * self.nominal_xy[:, 1]
         self._rot_c = np.zeros(4, dtype=np.complex128)
         self._t_rem = np.zeros(4)
-        self._powers = np.zeros((4, 4))
-        self._blend = np.zeros((4, 2))
-        self._bump = np.zeros((2, 4))
-        self._d = np.zeros((4, 3))
+        self._basis = np.zeros((4, 7))
+        self._basis[:, 6] = 1.0
+        self._basis_cols = (self._basis[:, 0:4], self._basis[:, 4], self._basis[:, 5])
+        self._blend = np.zeros((4, 2, 2))  # per leg [[b, h bump], [ḃ, h bump']]
+        self._blend_4x4 = self._blend.reshape(4, 4)
+        self._ends = np.zeros((4, 2, 3))  # per leg rows p_target - p_start, e_z
+        self._ends[:, 1, 2] = 1.0
+        self._delta = self._ends[:, 0]
+        self._coeffs = np.zeros((7, 4))
+        self._coeffs_for: tuple[float, float] | None = None
 
     def lift_off(self, legs: BoolArray, p_feet_w: FloatArray) -> None:
         """Record the lift-off point of the ``legs`` (4,) that start a swing."""
@@ -96,9 +119,10 @@ class SwingPlanner:
         p = self.params
         replan = swinging & (swing_phase <= p.replan_until)
         if replan.any():
-            self._footholds(swing_phase, replan, p_base, yaw, v_w, v_ref_w, yaw_rate_ref, t_swing)
+            self._footholds(swing_phase, replan, p_base, yaw, v_ref_w, yaw_rate_ref, t_swing)
             self._add_correction(replan, p_base, v_w, v_ref_w, t_stance)
-        self._trajectory(swing_phase, t_swing)
+        if swinging.any():  # stance legs do not read their trajectory
+            self._trajectory(swing_phase, t_swing)
 
     def _footholds(
         self,
@@ -106,27 +130,29 @@ class SwingPlanner:
         legs: BoolArray,
         p_base: FloatArray,
         yaw: float,
-        v_w: FloatArray,
         v_ref_w: FloatArray,
         yaw_rate: float,
         t_swing: float,
     ) -> None:
-        """Hip footprint predicted at touchdown (reference velocity and yaw rate), per leg."""
+        """Hip footprint predicted at touchdown (reference velocity and yaw rate), per leg.
+
+        In complex numbers ``x + i y``: ``hip = p_b + exp(i (yaw + yaw_rate t)) nominal + v_ref t``
+        with ``t = (1 - s) T_sw`` the swing time left.
+        """
         t_rem = self._t_rem
         np.subtract(1.0, s, out=t_rem)
-        t_rem *= t_swing  # (1 - s) T_sw
-        rot = self._rot_c  # exp(i (yaw + yaw_rate t_rem)) x_nominal
+        t_rem *= t_swing
+        rot = self._rot_c
         np.multiply(t_rem, 1j * yaw_rate, out=rot)
-        rot += 1j * yaw
         np.exp(rot, out=rot)
-        rot *= self._nominal_c
-        rot += complex(p_base[0], p_base[1])
-        hip = self._hip
-        np.multiply.outer(t_rem, v_ref_w[0:2], out=hip[:, 0:2])
-        hip[:, 0] += rot.real
-        hip[:, 1] += rot.imag
-        np.subtract(self.p_start[:, 2], self.params.touchdown_depth, out=hip[:, 2])
-        np.copyto(self.p_target, hip, where=legs[:, None])
+        rot *= cmath.exp(1j * yaw)
+        hip_xy = self._hip_xy
+        np.multiply(rot, self._nominal_c, out=hip_xy)
+        hip_xy += complex(p_base[0], p_base[1])
+        np.multiply(t_rem, complex(v_ref_w[0], v_ref_w[1]), out=rot)
+        hip_xy += rot
+        np.subtract(self.p_start[:, 2], self.params.touchdown_depth, out=self._hip[:, 2])
+        np.copyto(self.p_target, self._hip, where=legs[:, None])
 
     def _add_correction(
         self,
@@ -152,25 +178,17 @@ class SwingPlanner:
         np.add(self.p_target[:, 0:2], self._corr, out=self.p_target[:, 0:2], where=legs[:, None])
 
     def _trajectory(self, s: FloatArray, t_swing: float) -> None:
-        """Minimum-jerk blend in x, y, z plus the step-height bump in z (see module doc).
-
-        ``b(s) = 10 s³ - 15 s⁴ + 6 s⁵`` and ``T_sw ḃ = 30 (s² - 2 s³ + s⁴)`` as one product of
-        the powers ``(s², s³, s⁴, s⁵)`` with their coefficients.
-        """
-        np.power(s[:, None], _POWERS, out=self._powers)
-        np.matmul(self._powers, _BLEND_COEFFS, out=self._blend)  # columns b, T_sw ḃ
-        d = self._d
-        np.subtract(self.p_target, self.p_start, out=d)
-        np.multiply(d, self._blend[:, 0:1], out=self.p_des)
-        self.p_des += self.p_start
-        np.multiply(d, self._blend[:, 1:2], out=self.v_des)
-        self.v_des /= t_swing
-        bump = self._bump  # rows (1 - cos 2 pi s) / 2, pi sin(2 pi s) / T_sw
-        np.multiply(s, 2.0 * math.pi, out=bump[0])
-        np.sin(bump[0], out=bump[1])
-        np.cos(bump[0], out=bump[0])
-        bump *= _BUMP_SCALE
-        bump[0] += 0.5
+        """Minimum-jerk blend in x, y, z plus the step-height bump in z (see module doc)."""
         h = self.params.step_height
-        self.p_des[:, 2] += h * bump[0]
-        self.v_des[:, 2] += (h / t_swing) * bump[1]
+        if self._coeffs_for != (t_swing, h):
+            self._coeffs = trajectory_coefficients(t_swing, h)
+            self._coeffs_for = (t_swing, h)
+        powers, cos, sin = self._basis_cols
+        np.power(s[:, None], _POWERS, out=powers)
+        np.multiply(s, 2.0 * math.pi, out=cos)
+        np.sin(cos, out=sin)
+        np.cos(cos, out=cos)
+        np.matmul(self._basis, self._coeffs, out=self._blend_4x4)
+        np.subtract(self.p_target, self.p_start, out=self._delta)
+        np.matmul(self._blend, self._ends, out=self._pv)
+        self.p_des += self.p_start

@@ -130,7 +130,7 @@ class WholeBodyController:
         inp = ControlInput(state, self.dyn, self.hf)
         legs = self.legs.compute(inp, refs.base, self._leg_tau)
         self._cmd[self._legs] = legs
-        self.arm.compute(state.q, state.v, self.dyn, self.hf, refs.arm, self._cmd[self._arm])
+        self.arm.compute(inp, refs.arm, self._cmd[self._arm])
         self.gripper.compute(refs.gripper, self._cmd[self._grip])
         self.cost_s = time.perf_counter() - start
         self.cost_total_s += self.cost_s

@@ -58,6 +58,7 @@ class RobotDynamics:
         # views on pinocchio's own storage (written in place by every update)
         self._nle: FloatArray = self.data.nle
         self._poses: dict[int, tuple[FloatArray, FloatArray]] = {}
+        self._position_sets: dict[tuple[int, ...], list[FloatArray]] = {}
         root = self.data.oMi[_ROOT_JOINT]
         self._base = (root.translation, root.rotation)
         self.update(robot.q_home, np.zeros(nv))  # results are always valid
@@ -120,6 +121,14 @@ class RobotDynamics:
     def frame_rotation(self, frame: int) -> FloatArray:
         """Orientation ``R_wf`` (3, 3) of ``frame`` in the world."""
         return self._pose(frame)[1]
+
+    def frame_positions(self, frames: tuple[int, ...], out: FloatArray) -> FloatArray:
+        """Origins of several frames in the world, written into ``out`` (len(frames), 3) [m]."""
+        views = self._position_sets.get(frames)
+        if views is None:
+            views = self._position_sets[frames] = [self._pose(f)[0] for f in frames]
+        np.concatenate(views, out=out.reshape(-1))
+        return out
 
     def _pose(self, frame: int) -> tuple[FloatArray, FloatArray]:
         """Views on the translation and rotation of ``oMf[frame]``, made on first use."""
