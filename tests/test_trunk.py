@@ -107,12 +107,17 @@ def robot() -> RobotModel:
     return load_robot(mujoco.MjModel.from_xml_path(str(SCENE_XML)))
 
 
-def _input(robot: RobotModel, rot: np.ndarray, p: np.ndarray) -> ControlInput:
-    """The robot at rest at home joint angles, base at ``(p, rot)``: h_b is its weight only."""
+def _input(
+    robot: RobotModel, rot: np.ndarray, p: np.ndarray, v_b: np.ndarray | None = None
+) -> ControlInput:
+    """The robot at home joint angles, base at ``(p, rot)``, at rest or translating at ``v_b``
+    (base frame [m/s]): h_b is then its weight only."""
     q = robot.q_home.copy()
     q[0:3] = p
     q[3:7] = pin.Quaternion(rot).coeffs()  # xyzw
     v = np.zeros(robot.pin.nv)
+    if v_b is not None:
+        v[0:3] = v_b
     state = RobotState(t=0.0, q=q, v=v, tau=np.zeros(21), foot_contact=np.ones(4, dtype=bool))
     dyn = RobotDynamics(robot)
     dyn.update(q, v)
@@ -122,8 +127,7 @@ def _input(robot: RobotModel, rot: np.ndarray, p: np.ndarray) -> ControlInput:
 
 
 def _wrench(tc: TrunkController, inp: ControlInput) -> np.ndarray:
-    z3 = np.zeros(3)
-    return tc.compute_wrench(inp, z3, z3, 0.001)
+    return tc.compute_wrench(inp, 0.001)
 
 
 def test_wrench_at_reference_is_feed_forward_only(robot: RobotModel) -> None:
@@ -152,6 +156,22 @@ def test_position_and_orientation_gains_act_in_yaw_frame(robot: RobotModel) -> N
     tc.pitch_ref = 0.02
     w = _wrench(tc, _input(robot, rot, np.array([0.0, 0.0, 0.5]))) - ff
     np.testing.assert_allclose(w[3:], 200.0 * 0.02 * rot[:, 1], atol=1e-6)
+
+
+def test_damping_acts_on_the_world_velocity_in_the_yaw_frame(robot: RobotModel) -> None:
+    kd = (700.0, 500.0, 1200.0)
+    tc = _controller(kd_lin=kd)
+    yaw = -0.8
+    rot = rot_z(yaw)
+    tc.reset(np.zeros(3), yaw, 0.5, 0.0)
+    p = np.array([0.0, 0.0, 0.5])
+    ff = _wrench(tc, _input(robot, rot, p)).copy()
+    v_b = np.array([0.2, -0.1, 0.05])
+    w = _wrench(tc, _input(robot, rot, p, v_b)) - ff
+    np.testing.assert_allclose(tc.v_w, rot @ v_b, atol=1e-12)  # measured, world axes
+    np.testing.assert_allclose(tc.omega_w, 0.0, atol=1e-12)
+    np.testing.assert_allclose(w[:3], rot @ (-np.array(kd) * v_b), atol=1e-6)
+    np.testing.assert_allclose(w[3:], 0.0, atol=1e-6)
 
 
 def test_no_model_feed_forward_uses_weight(robot: RobotModel) -> None:

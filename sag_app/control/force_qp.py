@@ -129,6 +129,8 @@ class ForceQP:
         self._lo = aligned_zeros((_N,))
         self._hi = aligned_zeros((_N,))
         self._F = np.zeros((4, 3))
+        self._F_flat = self._F.reshape(_N)
+        self._A_T = self._A.T
         self._bounds_key = b""  # stance.tobytes() of the set the box bounds encode
         self._qp = self._make_solver()
 
@@ -195,7 +197,7 @@ class ForceQP:
             x = self._cold_retry(wrench, p_feet, stance)
         if x is None:
             return self._fail(wrench, stance)
-        self._F.ravel()[:] = x
+        np.copyto(self._F_flat, x)
         self._F *= stance[:, None]  # exact zeros for the swing feet (their box is [0, 0])
         return self._F
 
@@ -203,7 +205,7 @@ class ForceQP:
         """H = Aᵀ Q A + R,  g = -Aᵀ Q W (only the wrench rows of A meet W)."""
         wrench_map(p_feet, out=self._A[:6], scratch=self._vals)
         np.multiply(self._A, self._q, out=self._QA)
-        np.matmul(self._A.T, self._QA, out=self._H)
+        np.matmul(self._A_T, self._QA, out=self._H)
         np.multiply(wrench, self._neg_q6, out=self._qw)
         np.matmul(self._A6_T, self._qw, out=self._g)
 

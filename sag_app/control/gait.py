@@ -52,6 +52,7 @@ class GaitSchedule:
         self.touch_down = np.zeros(4, dtype=bool)
         self._prev_stance = np.ones(4, dtype=bool)
         self._phis = np.zeros(4)
+        self._late = np.zeros(4, dtype=bool)
         self._swing_share = 1.0 - params.duty
 
     @property
@@ -126,7 +127,9 @@ class GaitSchedule:
             ``out``: the legs to treat as stance this tick.
         """
         np.copyto(out, self.stance)
-        if self.params.early_touchdown and not out.all():
-            late = self.swing_phase > self.params.early_touchdown_phase
-            out |= late & contact
+        if self.params.early_touchdown and self.mode is GaitMode.TROT:  # standing: all down
+            late = self._late
+            np.greater(self.swing_phase, self.params.early_touchdown_phase, out=late)
+            late &= contact
+            out |= late
         return out

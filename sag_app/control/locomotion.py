@@ -103,8 +103,6 @@ class LocomotionController:
         self._p_rel = np.zeros((4, 3))
         self._p_err = np.zeros((4, 3))
         self._v_err = np.zeros((4, 3))
-        self._v_w = np.zeros(3)
-        self._w_w = np.zeros(3)
         self._tau = np.zeros((4, 3))
         self._t_prev: float | None = None
 
@@ -135,10 +133,8 @@ class LocomotionController:
             self.swing.lift_off(self.gait.lift_off, self.p_feet)
         trunk = self.trunk
         trunk.update_reference(ref, hf.p_wb, hf.yaw, dt)
-        np.matmul(hf.R_wb, v[0:3], out=self._v_w)
-        np.matmul(hf.R_wb, v[3:6], out=self._w_w)
         trunk.coupling_mask[self._leg_j] = ~self.stance[:, None]
-        wrench = trunk.compute_wrench(inp, self._v_w, self._w_w, dt)
+        wrench = trunk.compute_wrench(inp, dt)
         np.subtract(self.p_feet, hf.p_wb, out=self._p_rel)
         np.copyto(self.f_ground, self.qp.solve(wrench, self._p_rel, self.stance))
         self._swing_errors(hf.p_wb, hf.yaw)
@@ -173,7 +169,7 @@ class LocomotionController:
         gait, trunk = self.gait, self.trunk
         swinging = ~self.stance
         self.swing.plan(
-            gait.swing_phase, swinging, p_base, yaw, self._v_w, trunk.v_ref_w,
+            gait.swing_phase, swinging, p_base, yaw, trunk.v_w, trunk.v_ref_w,
             trunk.yaw_rate_ref, gait.swing_duration, gait.stance_duration,
         )  # fmt: skip
         np.subtract(self.swing.p_des, self.p_feet, out=self._p_err)

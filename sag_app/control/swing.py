@@ -69,6 +69,8 @@ class SwingPlanner:
         self._pv = np.zeros((4, 2, 3))  # per leg: rows p_des - p_start (then p_des), v_des
         self.p_des = self._pv[:, 0]
         self.v_des = self._pv[:, 1]
+        self._start_z = self.p_start[:, 2]
+        self._target_xy = self.p_target[:, 0:2]
         self._hip = np.zeros((4, 3))
         self._hip_xy = self._hip[:, 0:2].view(np.complex128)[:, 0]  # x + i y, a view
         self._corr = np.zeros(2)
@@ -151,7 +153,7 @@ class SwingPlanner:
         hip_xy += complex(p_base[0], p_base[1])
         np.multiply(t_rem, complex(v_ref_w[0], v_ref_w[1]), out=rot)
         hip_xy += rot
-        np.subtract(self.p_start[:, 2], self.params.touchdown_depth, out=self._hip[:, 2])
+        np.subtract(self._start_z, self.params.touchdown_depth, out=self._hip[:, 2])
         np.copyto(self.p_target, self._hip, where=legs[:, None])
 
     def _add_correction(
@@ -164,8 +166,8 @@ class SwingPlanner:
     ) -> None:
         """Raibert ``v T_st / 2`` plus the (v - v_ref) feedback, clipped to ``max_step``."""
         p = self.params
-        z_start = 0.25 * float(self.p_start[:, 2].sum())
-        height = max(0.05, float(p_base[2]) - z_start)
+        z0, z1, z2, z3 = self._start_z.tolist()
+        height = max(0.05, float(p_base[2]) - 0.25 * (z0 + z1 + z2 + z3))
         k = p.k_raibert + p.k_capture * math.sqrt(height / GRAVITY)
         vx, vy = v_w[0:2].tolist()
         rx, ry = v_ref_w[0:2].tolist()
@@ -175,7 +177,8 @@ class SwingPlanner:
         if n > p.max_step:
             cx, cy = cx * (p.max_step / n), cy * (p.max_step / n)
         self._corr[:] = (cx, cy)
-        np.add(self.p_target[:, 0:2], self._corr, out=self.p_target[:, 0:2], where=legs[:, None])
+        target_xy = self._target_xy
+        np.add(target_xy, self._corr, out=target_xy, where=legs[:, None])
 
     def _trajectory(self, s: FloatArray, t_swing: float) -> None:
         """Minimum-jerk blend in x, y, z plus the step-height bump in z (see module doc)."""

@@ -40,10 +40,10 @@ def rot_y(pitch: float) -> FloatArray:
 def rot_zy(yaw: float, pitch: float, out: FloatArray | None = None) -> FloatArray:
     """``rot_z(yaw) @ rot_y(pitch)`` (3, 3) in closed form (into ``out`` when given)."""
     cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
-    rows = ((cy * cp, -sy, cy * sp), (sy * cp, cy, sy * sp), (-sp, 0.0, cp))
+    flat = (cy * cp, -sy, cy * sp, sy * cp, cy, sy * sp, -sp, 0.0, cp)
     if out is None:
-        return np.array(rows)
-    out[...] = rows
+        return np.array(flat).reshape(3, 3)
+    out.reshape(9)[:] = flat
     return out
 
 
@@ -97,6 +97,8 @@ class TrunkController:
         yaw_ref: yaw reference [rad] (unwrapped).
         v_ref_h: (2,) forward/lateral velocity reference after the rate limit [m/s].
         v_ref_w: (3,) the same in world axes [m/s]; w_ref_w: (3,) angular velocity ref [rad/s].
+        v_w, omega_w: (3,) measured base linear [m/s] and angular [rad/s] velocity in world
+            axes at the last :meth:`compute_wrench`.
         yaw_rate_ref: yaw rate reference [rad/s].
         pitch_ref: pitch reference [rad].
         coupling_mask: (nv - 6,) 1 for the joints whose acceleration enters ``M_bj q̈_j`` (arm,
@@ -113,19 +115,22 @@ class TrunkController:
         """
         self.params = params
         self.mass = mass
-        # rows: p_ref, v_ref_w, (rotation: computed on SO(3)), w_ref_w; and the measured twins
+        # rows: p, (rotation: its error is computed on SO(3)), v, omega; references, measured
         self._ref = np.zeros((4, 3))
         self._meas = np.zeros((4, 3))
-        self.p_ref, self.v_ref_w, self.w_ref_w = self._ref[0], self._ref[1], self._ref[3]
+        self.p_ref, self.v_ref_w, self.w_ref_w = self._ref[0], self._ref[2], self._ref[3]
+        self.v_w, self.omega_w = self._meas[2], self._meas[3]
+        self._ref_p_v = self._ref[0::2]  # rows p_ref, v_ref_w
         self.yaw_ref = 0.0
         self.v_ref_h = np.zeros(2)
         self.yaw_rate_ref = 0.0
         self.pitch_ref = 0.0
         self.wrench = np.zeros(6)
         self._initialised = False
-        self._gains = np.array([params.kp_lin, params.kd_lin, params.kp_rot, params.kd_rot])
+        self._gains = np.array([params.kp_lin, params.kp_rot, params.kd_lin, params.kd_rot])
         self._err = np.zeros((4, 3))
         self._err_h = np.zeros((4, 3))
+        self._err_h_k, self._err_h_d = self._err_h[0:2], self._err_h[2:4]  # K e, D ė rows
         self._pd_h = np.zeros((2, 3))
         self._rot_d = np.eye(3)
         self._rot_err = np.eye(3)
@@ -181,7 +186,7 @@ class TrunkController:
         yaw_ref = self.yaw_ref + self.yaw_rate_ref * dt
         self.yaw_ref = yaw + min(p.max_yaw_err, max(-p.max_yaw_err, yaw_ref - yaw))
         self.pitch_ref = _step_towards(self.pitch_ref, ref.pitch, p.max_pitch_rate * dt)
-        self._ref[0:2] = ((px + dx, py + dy, z), (vwx, vwy, 0.0))
+        self._ref_p_v[:] = ((px + dx, py + dy, z), (vwx, vwy, 0.0))
         self.v_ref_h[:] = (vx, vy)
         self.w_ref_w[2] = self.yaw_rate_ref
 
@@ -195,37 +200,36 @@ class TrunkController:
             return min(p.max_yaw_rate, max(-p.max_yaw_rate, p.heading_gain * err))
         return ref.yaw_rate
 
-    def compute_wrench(
-        self, inp: ControlInput, v_w: FloatArray, omega_w: FloatArray, dt: float
-    ) -> FloatArray:
+    def compute_wrench(self, inp: ControlInput, dt: float) -> FloatArray:
         """Desired wrench W_b^d (6,) about the base origin, world-aligned (eqs. 3-4 + eq. 1).
 
         Args:
             inp: this tick's input: the base pose ``R_wb``, ``p_wb`` and the yaw frame
                 ``R_wh = Rz(ψ)`` from its Horizontal Frame; ``M_bj`` (base rows of the mass
                 matrix, joint columns, base-local convention) and ``h_b`` (base rows of the
-                nonlinear effects) from its dynamics; the joint rates from its ``v``.
-            v_w, omega_w: base linear [m/s] and angular [rad/s] velocity, world-aligned (3,).
+                nonlinear effects) from its dynamics; the base twist and joint rates from ``v``.
             dt: time since the last call [s].
 
         Returns:
-            The wrench (owned by the controller, overwritten next call).
+            The wrench (owned by the controller, overwritten next call). :attr:`v_w` and
+            :attr:`omega_w` then hold the measured base velocity in world axes.
         """
-        hf = inp.hf
+        hf, v = inp.hf, inp.v
         rot, r_yaw = hf.R_wb, hf.R_wh
-        meas = self._meas  # rows: p, v, (unused), omega (world-aligned)
-        meas[0], meas[1], meas[3] = hf.p_wb, v_w, omega_w
-        err = self._err  # rows: e_p, e_v, e_r, e_w (world-aligned)
+        meas = self._meas  # rows: p, (unused), v, omega (world-aligned)
+        np.copyto(meas[0], hf.p_wb)
+        np.matmul(v[0:6].reshape(2, 3), rot.T, out=meas[2:4])  # R_wb [v_b, omega_b]
+        err = self._err  # rows: e_p, e_r, e_v, e_w (world-aligned)
         np.subtract(self._ref, meas, out=err)
         np.matmul(rot_zy(self.yaw_ref, self.pitch_ref, self._rot_d), rot.T, out=self._rot_err)
-        so3_log(self._rot_err, out=err[2])
+        so3_log(self._rot_err, out=err[1])
         # eqs. 3-4 with diagonal gains in the yaw frame: rows e^T R_yaw = (R_yaw^T e)^T
         np.matmul(err, r_yaw, out=self._err_h)
         self._err_h *= self._gains
-        np.add(self._err_h[0::2], self._err_h[1::2], out=self._pd_h)  # K e + D ė, lin / rot
+        np.add(self._err_h_k, self._err_h_d, out=self._pd_h)  # K e + D ė, linear / angular
         np.matmul(self._pd_h, r_yaw.T, out=self._wrench_2x3)
         dyn = inp.dyn
-        self._add_feed_forward(rot, dyn.M[0:6, 6:], dyn.h[0:6], inp.v[6:], dt)
+        self._add_feed_forward(rot, dyn.M[0:6, 6:], dyn.h[0:6], v[6:], dt)
         return self.wrench
 
     def _add_feed_forward(
