@@ -50,6 +50,19 @@ def _trunk_frame(robot: RobotModel) -> int:
     return int(robot.pin.getFrameId(names.TRUNK_BODY))
 
 
+def trunk_mask_legs(trunk: TrunkController, leg_j: NDArray[np.intp]) -> FloatArray:
+    """The (4, 3) leg entries of ``trunk.coupling_mask`` as a writable view.
+
+    Raises:
+        ModelError: the leg joints are not one contiguous run of the joints (no view exists).
+    """
+    rows = _rows_of(leg_j)
+    if not isinstance(rows, slice):
+        raise ModelError(f"leg joints {leg_j.ravel().tolist()} are not contiguous")
+    view: FloatArray = trunk.coupling_mask[rows].reshape(4, 3)
+    return view
+
+
 def _rows_of(index: NDArray[np.intp]) -> slice | NDArray[np.intp]:
     """``index`` (4, 3) as a slice when it is one contiguous run (a view, no gather), else flat."""
     flat = index.ravel()
@@ -89,12 +102,15 @@ class LocomotionController:
         self._feet = tuple(int(f) for f in robot.index.frame_feet)
         self._leg_v = np.asarray(robot.index.leg_v)
         self._leg_rows = _rows_of(self._leg_v)
-        self._leg_j = self._leg_v - 6  # leg columns among the joints
+        # the coupling mask's leg entries (leg columns among the joints), as a (4, 3) view
+        self._mask_legs = trunk_mask_legs(self.trunk, self._leg_v - 6)
         self.stance = np.ones(4, dtype=bool)
         self.f_ground = np.zeros((4, 3))
         self.p_feet = np.zeros((4, 3))
         self._v_feet = np.zeros((4, 3))
+        self._v_feet_flat = self._v_feet.reshape(12)
         self._j_legs = np.zeros((4, 3, 3))
+        self._j_legs_flat = self._j_legs.reshape(36)
         self._j_feet = np.zeros((12, robot.pin.nv))
         rows = np.arange(12).reshape(4, 3, 1)
         cols = self._leg_v[:, None, :]
@@ -133,7 +149,7 @@ class LocomotionController:
             self.swing.lift_off(self.gait.lift_off, self.p_feet)
         trunk = self.trunk
         trunk.update_reference(ref, hf.p_wb, hf.yaw, dt)
-        trunk.coupling_mask[self._leg_j] = ~self.stance[:, None]
+        np.logical_not(self.stance[:, None], out=self._mask_legs)  # swing legs are coupled
         wrench = trunk.compute_wrench(inp, dt)
         np.subtract(self.p_feet, hf.p_wb, out=self._p_rel)
         np.copyto(self.f_ground, self.qp.solve(wrench, self._p_rel, self.stance))
@@ -158,9 +174,9 @@ class LocomotionController:
         feet = self._feet
         np.concatenate([dyn.jacobian(frame)[0:3] for frame in feet], out=self._j_feet)
         dyn.frame_positions(feet, self.p_feet)
-        np.matmul(self._j_feet, v, out=self._v_feet.reshape(12))
+        np.matmul(self._j_feet, v, out=self._v_feet_flat)
         # (4, 3, 3) blocks: rows of leg i, columns of leg i's joints
-        self._j_legs.reshape(36)[:] = self._j_feet.take(self._leg_block)
+        np.take(self._j_feet, self._leg_block, out=self._j_legs_flat)
         if not self._started:
             self.swing.lift_off(np.ones(4, dtype=bool), self.p_feet)
             self._started = True
@@ -172,5 +188,7 @@ class LocomotionController:
             gait.swing_phase, swinging, p_base, yaw, trunk.v_w, trunk.v_ref_w,
             trunk.yaw_rate_ref, gait.swing_duration, gait.stance_duration,
         )  # fmt: skip
+        if not swinging.any():  # the swing PD of eq. 5 acts on swing legs only
+            return
         np.subtract(self.swing.p_des, self.p_feet, out=self._p_err)
         np.subtract(self.swing.v_des, self._v_feet, out=self._v_err)
