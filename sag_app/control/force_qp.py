@@ -132,7 +132,13 @@ class ForceQP:
         self._F_flat = self._F.reshape(_N)
         self._A_T = self._A.T
         self._bounds_key = b""  # stance.tobytes() of the set the box bounds encode
-        self._qp = self._make_solver()
+        self._use_solver(self._make_solver())
+
+    def _use_solver(self, qp: object) -> None:
+        """Solve with ``qp`` from now on; its result buffers are read through held views."""
+        self._qp = qp
+        results = qp.results  # type: ignore[attr-defined]
+        self._info, self._x = results.info, results.x  # proxsuite updates them in place
 
     def _make_solver(self) -> object:
         qp = _PROXQP.dense.QP(_N, 0, _N_IN, True)
@@ -211,9 +217,8 @@ class ForceQP:
 
     def _result(self) -> FloatArray | None:
         """The last solution, or None when it did not converge or is not finite."""
-        res = self._qp.results  # type: ignore[attr-defined]
-        self.last_status = res.info.status
-        x: FloatArray = res.x
+        self.last_status = self._info.status
+        x: FloatArray = self._x
         if self.last_status != _PROXQP.PROXQP_SOLVED or not math.isfinite(x.sum()):
             return None
         return x
@@ -229,7 +234,8 @@ class ForceQP:
         retry both ran with no fallback (one cold retry each).
         """
         self.cold_retries += 1
-        self._qp = qp = self._make_solver()
+        qp = self._make_solver()
+        self._use_solver(qp)
         self._fill_cost(wrench, p_feet)
         self._set_bounds(stance)
         qp.settings.initial_guess = _PROXQP.InitialGuess.NO_INITIAL_GUESS  # type: ignore[attr-defined]
@@ -244,7 +250,7 @@ class ForceQP:
         if self.failures == 1 or self.failures % 1000 == 0:  # no log storm at 1 kHz
             _log.warning("force QP failed (%s, %d so far); even split of f_z",
                          self.last_status, self.failures)  # fmt: skip
-        self._qp = self._make_solver()  # drop the warm start that led here
+        self._use_solver(self._make_solver())  # drop the warm start that led here
         p = self.params
         fz_total = wrench[2] if np.isfinite(wrench[2]) else 0.0
         fz = float(np.clip(fz_total / np.count_nonzero(stance), p.f_min, p.f_max))
