@@ -50,7 +50,7 @@ def _trunk_frame(robot: RobotModel) -> int:
     return int(robot.pin.getFrameId(names.TRUNK_BODY))
 
 
-def trunk_mask_legs(trunk: TrunkController, leg_j: NDArray[np.intp]) -> FloatArray:
+def _trunk_mask_legs(trunk: TrunkController, leg_j: NDArray[np.intp]) -> FloatArray:
     """The (4, 3) leg entries of ``trunk.coupling_mask`` as a writable view.
 
     Raises:
@@ -98,12 +98,11 @@ class LocomotionController:
         self.qp = ForceQP(params.qp)
         self.swing = SwingPlanner(params.swing, nominal_feet_base(robot))
         self.legs = LegController(params.legs)
-        _trunk_frame(robot)  # the base the trunk layer controls must exist
         self._feet = tuple(int(f) for f in robot.index.frame_feet)
         self._leg_v = np.asarray(robot.index.leg_v)
         self._leg_rows = _rows_of(self._leg_v)
         # the coupling mask's leg entries (leg columns among the joints), as a (4, 3) view
-        self._mask_legs = trunk_mask_legs(self.trunk, self._leg_v - 6)
+        self._mask_legs = _trunk_mask_legs(self.trunk, self._leg_v - 6)
         self.stance = np.ones(4, dtype=bool)
         self.f_ground = np.zeros((4, 3))
         self.p_feet = np.zeros((4, 3))

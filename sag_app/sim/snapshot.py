@@ -33,5 +33,5 @@ class StateReader:
         touching = self._touching
         touching[:] = False
         if data.ncon:
-            touching[data.contact.geom[: data.ncon].ravel()] = True
+            touching[data.contact.geom] = True  # (ncon, 2) geom ids of the active contacts
         return touching[self._foot_geoms]
