@@ -272,3 +272,23 @@ def test_mass_matrix_positive_definite_and_gravity_is_bias_at_rest(robot: RobotM
     assert np.linalg.eigvalsh(dyn.M).min() > 0.0
     np.testing.assert_allclose(dyn.h, dyn.g, atol=1e-9)
     assert dyn.g[2] == pytest.approx(robot.mass * 9.81, rel=1e-6)  # base z row: weight [N]
+
+
+def test_batched_feet_terms_and_lazy_gravity_follow_update(robot: RobotModel) -> None:
+    dyn = RobotDynamics(robot)
+    feet = tuple(int(f) for f in robot.index.frame_feet)
+    q = robot.q_home.copy()
+    q[robot.index.leg_q.ravel()] += 0.2
+    q[3:7] = np.array([0.1, -0.2, 0.3, 1.0]) / np.linalg.norm([0.1, -0.2, 0.3, 1.0])
+    v = np.random.default_rng(5).normal(size=robot.pin.nv)
+    g_home = dyn.g.copy()
+    dyn.update(q, v)
+    jacs = dyn.linear_jacobians(feet, np.zeros((12, robot.pin.nv)))
+    np.testing.assert_array_equal(jacs, np.vstack([dyn.jacobian(f)[0:3] for f in feet]))
+    p = dyn.frame_positions(feet, np.zeros((4, 3)))
+    np.testing.assert_array_equal(p, np.array([dyn.frame_position(f) for f in feet]))
+    fresh = pin.computeGeneralizedGravity(robot.pin, robot.pin.createData(), q)
+    assert not np.allclose(dyn.g, g_home)
+    np.testing.assert_allclose(dyn.g, fresh, atol=1e-9)
+    np.testing.assert_allclose(dyn.base_position, q[0:3], atol=0.0)
+    np.testing.assert_allclose(dyn.base_rotation, pin.Quaternion(q[3:7]).matrix(), atol=1e-12)

@@ -1,16 +1,24 @@
-"""Swing trajectories and footholds, and the leg torque law (eq. 5)."""
+"""Swing trajectories and footholds, and the leg torque law (eq. 5, also its stand-in)."""
 
 from __future__ import annotations
 
 import dataclasses
 import math
 
+import mujoco
 import numpy as np
 import pytest
 
+from sag_app.control.horizontal_frame import HorizontalFrame
+from sag_app.control.inputs import ControlInput
 from sag_app.control.legs import LegController
 from sag_app.control.locomotion_params import LegParams, SwingParams
+from sag_app.control.references import BaseReference
 from sag_app.control.swing import SwingPlanner
+from sag_app.control.whole_body import LegPostureHold
+from sag_app.robot.dynamics import RobotDynamics
+from sag_app.robot.model import SCENE_XML, load_robot
+from sag_app.robot.state import RobotState
 
 NOMINAL = np.array(
     [[0.41, 0.264, -0.46], [0.41, -0.264, -0.46], [-0.39, 0.264, -0.46], [-0.39, -0.264, -0.46]]
@@ -151,3 +159,26 @@ def test_stance_damping(kd: float) -> None:
     out = np.zeros((4, 3))
     legs.compute(np.tile(np.eye(3), (4, 1, 1)), z, ALL, z, z, z, qd, out)
     np.testing.assert_allclose(out, -kd)
+
+
+def test_leg_posture_hold_is_eq5_stance_per_leg() -> None:
+    """The vectorised stand-in equals, leg by leg, PD - J_lᵀ (0, 0, m g / 4), clipped."""
+    robot = load_robot(mujoco.MjModel.from_xml_path(str(SCENE_XML)))
+    ix, rng = robot.index, np.random.default_rng(2)
+    q = robot.q_home.copy()
+    q[ix.leg_q.ravel()] += rng.uniform(-0.05, 0.05, 12)
+    v = rng.normal(scale=0.5, size=robot.pin.nv)
+    dyn, hf = RobotDynamics(robot), HorizontalFrame(robot.pin.nv)
+    dyn.update(q, v)
+    hf.update(dyn)
+    state = RobotState(0.0, q, v, np.zeros(21), np.ones(4, dtype=bool))
+    hold = LegPostureHold(robot, kp=600.0, kd=30.0)
+    tau = hold.compute(ControlInput(state, dyn, hf), BaseReference()).copy()
+    f_z = robot.mass * float(np.linalg.norm(robot.pin.gravity.linear)) / 4.0
+    limit = np.abs(robot.mj.actuator_ctrlrange[ix.leg_act.ravel()]).max(axis=1).reshape(4, 3)
+    for leg, frame in enumerate(ix.frame_feet):
+        cols = ix.leg_v[leg]
+        pd = 600.0 * (robot.q_home[ix.leg_q[leg]] - q[ix.leg_q[leg]]) - 30.0 * v[cols]
+        want = pd - dyn.jacobian(int(frame))[:3, cols].T @ np.array([0.0, 0.0, f_z])
+        np.testing.assert_allclose(tau[leg], np.clip(want, -limit[leg], limit[leg]), atol=1e-9)
+    assert np.abs(tau).max() > 10.0  # the weight term is there

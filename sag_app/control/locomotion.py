@@ -171,7 +171,7 @@ class LocomotionController:
     def _read_feet(self, dyn: RobotDynamics, v: FloatArray) -> None:
         """Foot positions, velocities and leg Jacobian blocks, world-aligned."""
         feet = self._feet
-        np.concatenate([dyn.jacobian(frame)[0:3] for frame in feet], out=self._j_feet)
+        dyn.linear_jacobians(feet, self._j_feet)
         dyn.frame_positions(feet, self.p_feet)
         np.matmul(self._j_feet, v, out=self._v_feet_flat)
         # (4, 3, 3) blocks: rows of leg i, columns of leg i's joints

@@ -149,6 +149,17 @@ class RobotDynamics:
             self._jac_stamp[frame] = self._stamp
         return self._jacobians[frame]
 
+    def linear_jacobians(self, frames: tuple[int, ...], out: FloatArray) -> FloatArray:
+        """The linear rows of several frame Jacobians, stacked into ``out`` (3 len(frames), nv).
+
+        Same rows as :meth:`jacobian` (LOCAL_WORLD_ALIGNED), computed directly: for frames that
+        only one layer reads (the feet), without the per-frame cache.
+        """
+        model, data = self.model, self.data
+        rows = [pin.getFrameJacobian(model, data, f, _LWA)[0:3] for f in frames]
+        np.concatenate(rows, out=out)
+        return out
+
     def frame_velocity(self, frame: int) -> FloatArray:
         """Twist of ``frame`` (6,), LOCAL_WORLD_ALIGNED: linear [m/s] then angular [rad/s]."""
         return pin.getFrameVelocity(self.model, self.data, frame, _LWA).vector
