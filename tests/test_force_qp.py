@@ -142,3 +142,10 @@ def test_warm_start_sequence_stays_solved() -> None:
         f = qp.solve(w, P_HOME + 0.01 * np.sin(k / 5), stance)
         _check_constraints(f, stance, qp.params)
     assert qp.failures == 0
+
+
+def test_the_solver_fills_the_wrench_map_of_its_feet() -> None:
+    qp = ForceQP(ForceQPParams())
+    p = np.random.default_rng(4).normal(size=(4, 3))
+    qp.solve(np.array([0.0, 0.0, WEIGHT, 0.0, 0.0, 0.0]), p, ALL)
+    np.testing.assert_array_equal(qp._A[:6], wrench_map(p))

@@ -45,6 +45,16 @@ _P_FLAT = np.repeat(np.arange(4) * 3, 6) + np.tile(_SKEW_K, 4)  # matching flat 
 _SIGNS = np.tile(_SKEW_S, 4)
 
 
+def _skew_rows_map() -> FloatArray:
+    """``T`` (36, 12): the torque rows of A, ``A[3:6].ravel() = T p.ravel()`` (signed selection)."""
+    t = np.zeros((3 * _N, _N))
+    t[_A_FLAT - 3 * _N, _P_FLAT] = _SIGNS
+    return t
+
+
+_SKEW_ROWS = _skew_rows_map()
+
+
 def aligned_zeros(shape: tuple[int, ...], alignment: int = 64) -> FloatArray:
     """A C-contiguous float64 array of zeros whose data starts on an ``alignment`` boundary.
 
@@ -123,7 +133,7 @@ class ForceQP:
         self._A6_T = self._A[:6].T  # a view: the wrench rows, transposed
         self._neg_q6 = -self._q[:6, 0]
         self._qw = np.zeros(6)
-        self._vals = np.zeros(_SIGNS.size)
+        self._torque_rows = self._A[3:6].reshape(3 * _N)  # a view: the [p_i]x blocks
         self._H = aligned_zeros((_N, _N))
         self._g = aligned_zeros((_N,))
         self._lo = aligned_zeros((_N,))
@@ -209,7 +219,7 @@ class ForceQP:
 
     def _fill_cost(self, wrench: FloatArray, p_feet: FloatArray) -> None:
         """H = Aᵀ Q A + R,  g = -Aᵀ Q W (only the wrench rows of A meet W)."""
-        wrench_map(p_feet, out=self._A[:6], scratch=self._vals)
+        np.matmul(_SKEW_ROWS, p_feet.reshape(_N), out=self._torque_rows)  # = wrench_map
         np.multiply(self._A, self._q, out=self._QA)
         np.matmul(self._A_T, self._QA, out=self._H)
         np.multiply(wrench, self._neg_q6, out=self._qw)
