@@ -12,8 +12,8 @@ Trajectory from the lift-off point ``p0`` to the foothold ``p1`` with swing phas
 minimum-jerk blend ``b(s) = 10 s³ - 15 s⁴ + 6 s⁵`` in x, y, z plus a bump
 ``h_step (1 - cos 2 pi s) / 2`` in z; zero velocity at both ends. Position and velocity are
 linear in the basis ``phi(s) = (s², s³, s⁴, s⁵, cos 2 pi s, sin 2 pi s, 1)``, so the four legs'
-trajectories are two matrix products: ``[b, bump, T ḃ, T bump'] = phi(s) C`` and then, per leg,
-``[p - p0; v] = [[b, bump], [ḃ, bump']] [p1 - p0; e_z]``.
+trajectories are two matrix products: ``[b, h bump, ḃ, h bump'] = phi(s) C`` (time derivatives,
+``h = h_step``) and then, per leg, ``[p - p0; v] = [[b, h bump], [ḃ, h bump']] [p1 - p0; e_z]``.
 """
 
 from __future__ import annotations
