@@ -70,10 +70,8 @@ class SwingPlanner:
         self.p_des = self._pv[:, 0]
         self.v_des = self._pv[:, 1]
         self._start_z = self.p_start[:, 2]
-        self._target_xy = self.p_target[:, 0:2]
         self._hip = np.zeros((4, 3))
         self._hip_xy = self._hip[:, 0:2].view(np.complex128)[:, 0]  # x + i y, a view
-        self._corr = np.zeros(2)
         # the nominal hip footprints as complex numbers x + i y: rotating them all by their own
         # angle is then one product with exp(i angle)
         self._nominal_c = self.nominal_xy[:, 0] + 1j * self.nominal_xy[:, 1]
@@ -121,8 +119,9 @@ class SwingPlanner:
         p = self.params
         replan = swinging & (swing_phase <= p.replan_until)
         if replan.any():
-            self._footholds(swing_phase, replan, p_base, yaw, v_ref_w, yaw_rate_ref, t_swing)
-            self._add_correction(replan, p_base, v_w, v_ref_w, t_stance)
+            corr = self._correction(p_base, v_w, v_ref_w, t_stance)
+            offset = complex(p_base[0], p_base[1]) + corr  # x + i y, common to all legs
+            self._footholds(swing_phase, replan, offset, yaw, v_ref_w, yaw_rate_ref, t_swing)
         if swinging.any():  # stance legs do not read their trajectory
             self._trajectory(swing_phase, t_swing)
 
@@ -130,16 +129,17 @@ class SwingPlanner:
         self,
         s: FloatArray,
         legs: BoolArray,
-        p_base: FloatArray,
+        offset: complex,
         yaw: float,
         v_ref_w: FloatArray,
         yaw_rate: float,
         t_swing: float,
     ) -> None:
-        """Hip footprint predicted at touchdown (reference velocity and yaw rate), per leg.
+        """Footholds of the ``legs``: hip footprint predicted at touchdown plus ``offset``.
 
-        In complex numbers ``x + i y``: ``hip = p_b + exp(i (yaw + yaw_rate t)) nominal + v_ref t``
-        with ``t = (1 - s) T_sw`` the swing time left.
+        In complex numbers ``x + i y``: ``p_td = offset + exp(i (yaw + yaw_rate t)) nominal +
+        v_ref t`` with ``t = (1 - s) T_sw`` the swing time left (reference velocity and yaw
+        rate) and ``offset`` the base position plus the correction (:meth:`_correction`).
         """
         t_rem = self._t_rem
         np.subtract(1.0, s, out=t_rem)
@@ -150,21 +150,17 @@ class SwingPlanner:
         rot *= cmath.exp(1j * yaw)
         hip_xy = self._hip_xy
         np.multiply(rot, self._nominal_c, out=hip_xy)
-        hip_xy += complex(p_base[0], p_base[1])
+        hip_xy += offset
         np.multiply(t_rem, complex(v_ref_w[0], v_ref_w[1]), out=rot)
         hip_xy += rot
         np.subtract(self._start_z, self.params.touchdown_depth, out=self._hip[:, 2])
         np.copyto(self.p_target, self._hip, where=legs[:, None])
 
-    def _add_correction(
-        self,
-        legs: BoolArray,
-        p_base: FloatArray,
-        v_w: FloatArray,
-        v_ref_w: FloatArray,
-        t_stance: float,
-    ) -> None:
-        """Raibert ``v T_st / 2`` plus the (v - v_ref) feedback, clipped to ``max_step``."""
+    def _correction(
+        self, p_base: FloatArray, v_w: FloatArray, v_ref_w: FloatArray, t_stance: float
+    ) -> complex:
+        """Raibert ``v T_st / 2`` plus the (v - v_ref) feedback, clipped to ``max_step``, as
+        ``x + i y`` [m]."""
         p = self.params
         z0, z1, z2, z3 = self._start_z.tolist()
         height = max(0.05, float(p_base[2]) - 0.25 * (z0 + z1 + z2 + z3))
@@ -176,9 +172,7 @@ class SwingPlanner:
         n = math.hypot(cx, cy)
         if n > p.max_step:
             cx, cy = cx * (p.max_step / n), cy * (p.max_step / n)
-        self._corr[:] = (cx, cy)
-        target_xy = self._target_xy
-        np.add(target_xy, self._corr, out=target_xy, where=legs[:, None])
+        return complex(cx, cy)
 
     def _trajectory(self, s: FloatArray, t_swing: float) -> None:
         """Minimum-jerk blend in x, y, z plus the step-height bump in z (see module doc)."""
