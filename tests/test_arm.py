@@ -200,7 +200,8 @@ def test_null_space_posture_exerts_no_force_at_wr(world) -> None:
     v = np.zeros(robot.pin.nv)
     dyn.update(q, v)
     hf.update(dyn)
-    tau = shelbow.compute(q, v, dyn, hf, ArmReference(), np.zeros(4))
+    state = RobotState(0.0, q, v, np.zeros(N_COMMANDS), np.zeros(4, dtype=bool))
+    tau = shelbow.compute(ControlInput(state, dyn, hf), ArmReference(), np.zeros(4))
     tau_posture = tau - dyn.h[robot.index.shelbow_v]
     J_sh = hf.jacobian(robot.index.frame_wr)[:3, robot.index.shelbow_v]
     assert np.linalg.norm(tau_posture) > 1.0

@@ -109,10 +109,10 @@ class ArmController:
             self.wrist.compute(inp, ref, servo, tau[4:])  # first: REACH plans its motion
             reach = self.wrist.reach
             if reach is None:
-                self.shelbow.compute(q, v, dyn, hf, ref, tau[:4])
+                self.shelbow.compute(inp, ref, tau[:4])
             else:  # the Shelbow follows the reach too: WR point and null-space posture
                 wr_ref = replace(ref, p_wr_h=reach.p_wr_h, v_wr_h=reach.v_wr_h)
-                self.shelbow.compute(q, v, dyn, hf, wr_ref, tau[:4], reach.q_d[:4], reach.qd_d[:4])
+                self.shelbow.compute(inp, wr_ref, tau[:4], reach.q_d[:4], reach.qd_d[:4])
                 tau += dyn.M[self._v_block] @ reach.qdd_d  # inertial feed-forward of the path
         np.clip(tau, -self._limit, self._limit, out=tau)
         if out is not None:

@@ -45,6 +45,16 @@ _P_FLAT = np.repeat(np.arange(4) * 3, 6) + np.tile(_SKEW_K, 4)  # matching flat 
 _SIGNS = np.tile(_SKEW_S, 4)
 
 
+def _skew_rows_map() -> FloatArray:
+    """``T`` (36, 12): the torque rows of A, ``A[3:6].ravel() = T p.ravel()`` (signed selection)."""
+    t = np.zeros((3 * _N, _N))
+    t[_A_FLAT - 3 * _N, _P_FLAT] = _SIGNS
+    return t
+
+
+_SKEW_ROWS = _skew_rows_map()
+
+
 def aligned_zeros(shape: tuple[int, ...], alignment: int = 64) -> FloatArray:
     """A C-contiguous float64 array of zeros whose data starts on an ``alignment`` boundary.
 
@@ -120,15 +130,25 @@ class ForceQP:
         self._A[0:3] = np.tile(np.eye(3), 4)
         self._A[6:] = np.sqrt(params.r_reg) * np.eye(_N)
         self._QA = np.zeros((6 + _N, _N))
-        self._w = np.zeros(6 + _N)
-        self._vals = np.zeros(_SIGNS.size)
+        self._A6_T = self._A[:6].T  # a view: the wrench rows, transposed
+        self._neg_q6 = -self._q[:6, 0]
+        self._qw = np.zeros(6)
+        self._torque_rows = self._A[3:6].reshape(3 * _N)  # a view: the [p_i]x blocks
         self._H = aligned_zeros((_N, _N))
         self._g = aligned_zeros((_N,))
         self._lo = aligned_zeros((_N,))
         self._hi = aligned_zeros((_N,))
         self._F = np.zeros((4, 3))
+        self._F_flat = self._F.reshape(_N)
+        self._A_T = self._A.T
         self._bounds_key = b""  # stance.tobytes() of the set the box bounds encode
-        self._qp = self._make_solver()
+        self._use_solver(self._make_solver())
+
+    def _use_solver(self, qp: object) -> None:
+        """Solve with ``qp`` from now on; its result buffers are read through held views."""
+        self._qp = qp
+        results = qp.results  # type: ignore[attr-defined]
+        self._info, self._x = results.info, results.x  # proxsuite updates them in place
 
     def _make_solver(self) -> object:
         qp = _PROXQP.dense.QP(_N, 0, _N_IN, True)
@@ -193,24 +213,22 @@ class ForceQP:
             x = self._cold_retry(wrench, p_feet, stance)
         if x is None:
             return self._fail(wrench, stance)
-        self._F.ravel()[:] = x
-        self._F[~stance] = 0.0
+        np.copyto(self._F_flat, x)
+        self._F *= stance[:, None]  # exact zeros for the swing feet (their box is [0, 0])
         return self._F
 
     def _fill_cost(self, wrench: FloatArray, p_feet: FloatArray) -> None:
-        """H = Aᵀ Q A + R,  g = -Aᵀ Q W."""
-        wrench_map(p_feet, out=self._A[:6], scratch=self._vals)
+        """H = Aᵀ Q A + R,  g = -Aᵀ Q W (only the wrench rows of A meet W)."""
+        np.matmul(_SKEW_ROWS, p_feet.reshape(_N), out=self._torque_rows)  # = wrench_map
         np.multiply(self._A, self._q, out=self._QA)
-        np.matmul(self._A.T, self._QA, out=self._H)
-        self._w[:6] = wrench
-        np.matmul(self._QA.T, self._w, out=self._g)
-        np.negative(self._g, out=self._g)
+        np.matmul(self._A_T, self._QA, out=self._H)
+        np.multiply(wrench, self._neg_q6, out=self._qw)
+        np.matmul(self._A6_T, self._qw, out=self._g)
 
     def _result(self) -> FloatArray | None:
         """The last solution, or None when it did not converge or is not finite."""
-        res = self._qp.results  # type: ignore[attr-defined]
-        self.last_status = res.info.status
-        x: FloatArray = res.x
+        self.last_status = self._info.status
+        x: FloatArray = self._x
         if self.last_status != _PROXQP.PROXQP_SOLVED or not math.isfinite(x.sum()):
             return None
         return x
@@ -226,7 +244,8 @@ class ForceQP:
         retry both ran with no fallback (one cold retry each).
         """
         self.cold_retries += 1
-        self._qp = qp = self._make_solver()
+        qp = self._make_solver()
+        self._use_solver(qp)
         self._fill_cost(wrench, p_feet)
         self._set_bounds(stance)
         qp.settings.initial_guess = _PROXQP.InitialGuess.NO_INITIAL_GUESS  # type: ignore[attr-defined]
@@ -241,7 +260,7 @@ class ForceQP:
         if self.failures == 1 or self.failures % 1000 == 0:  # no log storm at 1 kHz
             _log.warning("force QP failed (%s, %d so far); even split of f_z",
                          self.last_status, self.failures)  # fmt: skip
-        self._qp = self._make_solver()  # drop the warm start that led here
+        self._use_solver(self._make_solver())  # drop the warm start that led here
         p = self.params
         fz_total = wrench[2] if np.isfinite(wrench[2]) else 0.0
         fz = float(np.clip(fz_total / np.count_nonzero(stance), p.f_min, p.f_max))

@@ -210,7 +210,7 @@ class VisualServo:
             return
         dyn = inp.dyn
         R_wc = dyn.frame_rotation(self._camera) @ R_MJCAM_OPT
-        R_cb = dyn.data.oMi[1].rotation.T @ R_wc
+        R_cb = dyn.base_rotation.T @ R_wc
         e = ibvs.features(det, R_cb)  # eq. 11
         ibvs.stacked_interaction_matrix(det.x, det.y, det.depth, R_cb, out=self._L)  # eq. 10
         self._L_valid = True
@@ -239,7 +239,7 @@ class VisualServo:
         dyn = inp.dyn
         R_wc = dyn.frame_rotation(self._camera) @ R_MJCAM_OPT
         e, depth, R_cb = look_features(
-            target_w, dyn.frame_position(self._camera), R_wc, dyn.data.oMi[1].rotation
+            target_w, dyn.frame_position(self._camera), R_wc, dyn.base_rotation
         )
         L = ibvs.stacked_interaction_matrix(e[0], e[1], depth, R_cb)
         J = dyn.jacobian(self._camera)[:, self._servo_v]
@@ -266,7 +266,7 @@ class VisualServo:
         dyn, v, M, L = inp.dyn, inp.v, self._M, self._L
         J = dyn.jacobian(self._camera)
         R_cw = (dyn.frame_rotation(self._camera) @ R_MJCAM_OPT).T
-        R_wb = dyn.data.oMi[1].rotation
+        R_wb = dyn.base_rotation
         np.matmul(L[:, :3], R_cw, out=M[:, :3])
         np.matmul(L[:, 3:], R_cw, out=M[:, 3:])
         J_s = J[:, self._servo_v]
