@@ -11,7 +11,7 @@ import cv2
 import numpy as np
 import pytest
 
-from sag_app import outputs
+from sag_app import extra_outputs as outputs
 from sag_app.app import RunOptions, run_scenario
 from sag_app.cli import main
 from sag_app.mission.registry import build_registry
