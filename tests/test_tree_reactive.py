@@ -538,6 +538,11 @@ class Posture(enum.Enum):
     CARRY = "carry"
 
 
+class Loss(enum.Enum):
+    MISSED = "missed"
+    DROPPED = "dropped"
+
+
 def _target(direction: PortDirection = PortDirection.IN) -> Port:
     return Port("target", object, direction=direction)
 
@@ -558,6 +563,8 @@ SAG_LEAVES: dict[str, tuple[Port, ...]] = {
     "ComputeGraspPose": (_target(), Port("pose", object, direction=PortDirection.OUT)),
     "ReachGraspPose": (Port("pose", object),),
     "PitchBase": (Port("pitch_deg", float, low=-30.0, high=30.0),),
+    "BackOff": (_target(),),
+    "LookForObject": (_target(),),
 }
 
 
@@ -572,7 +579,18 @@ def _sag_stub_registry() -> Registry:
         (_target(PortDirection.OUT), Port("grace_msec", int, 0, low=0)),
         kind=LeafKind.CONDITION,
     )
+    registry.register(  # the hand always senses the object here (recovery: test_tree_recovery)
+        "GraspHeld",
+        _always_held,
+        (Port("on_loss", Loss, Loss.DROPPED),),
+        kind=LeafKind.CONDITION,
+    )
     return registry
+
+
+def _always_held(name: str, on_loss: Loss) -> py_trees.behaviour.Behaviour:
+    del on_loss
+    return py_trees.behaviours.Success(name=name)
 
 
 def _two_tick_action(name: str, **_ports: typing.Any) -> ScriptedLeaf:
@@ -600,10 +618,9 @@ def test_sag_tree_returns_to_search_when_the_object_is_lost_and_then_grasps() ->
     _set_flag("/visible", False)
     ticker.tick(0.0)
     _run_until(ticker, "scan_at_B")
-    assert ticker.active_path()[:5] == (
-        "sag",
-        "until_grasped",
-        "search_approach_grasp",
+    assert ticker.active_path()[:4] == (
+        "mission_attempts",
+        "search_approach_grasp_carry",
         "Search",
         "search",
     )
@@ -616,7 +633,10 @@ def test_sag_tree_returns_to_search_when_the_object_is_lost_and_then_grasps() ->
     _set_flag("/visible", False)  # lost during Approach
     ticker.tick(ticker.clock() + TICK_S)
     assert [nodes[n].status for n in ("object_in_view", "approach", "align_heading")] == [F, F, INV]
-    assert (nodes["search_approach_grasp"].status, nodes["until_grasped"].status) == (F, R)
+    assert (nodes["search_approach_grasp_carry"].status, nodes["mission_attempts"].status) == (
+        F,
+        R,
+    )
     ticker.tick(ticker.clock() + TICK_S)  # back to Search, from the arm's home posture
     assert ticker.active_path()[-2:] == ("scan", "arm_home")
     _set_flag("/visible", True)
@@ -627,7 +647,7 @@ def test_sag_tree_returns_to_search_when_the_object_is_lost_and_then_grasps() ->
         ticker.tick(ticker.clock() + TICK_S)
     assert ticker.status == S
     started = [event.leaf for event in journal if event.what == "initialise"]
-    assert started == ["close_gripper", "level_base", "carry_posture"]
+    assert started == ["close_gripper", "level_base", "carry_posture"]  # held: no recovery
 
 
 def test_sag_tree_grasp_phase_is_reactive_until_the_reach() -> None:
@@ -637,6 +657,7 @@ def test_sag_tree_grasp_phase_is_reactive_until_the_reach() -> None:
     ticker.tick(0.0)
     _run_until(ticker, "pitch_to_object")
     _set_flag("/visible", False)
-    ticker.tick(ticker.clock() + TICK_S)
-    ticker.tick(ticker.clock() + TICK_S)
+    # each of the 3 grasp attempts fails on its guard (a tick each, or all in one tick with
+    # BT.CPP's retry), then the mission starts over from Search
+    _run_until(ticker, "arm_home", limit=5)
     assert ticker.active_path()[-2:] == ("scan", "arm_home")

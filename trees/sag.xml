@@ -9,19 +9,26 @@
   Reactivity: Approach and Grasp (before the open-loop reach) are ReactiveSequences guarded by
   ObjectDetected with a short re-acquire grace; losing the object fails the phase, and the
   outer RetryUntilSuccessful starts over from Search.
+
+  Recovery: after closing, GraspHeld checks what the hand senses (finger positions, finger
+  actuator force, the camera: sag_app/mission/held.py). Nothing held: open, back the wrist off,
+  re-acquire the object with the look-at servo, and retry from the servoed part of the Grasp, at
+  most 3 attempts; then the Grasp fails and the mission starts over from Search. While carrying,
+  GraspHeld guards the posture: a slip or drop fails Carry, and the mission starts over (Search
+  succeeds at once if the object is in view: re-acquire, approach, grasp again). The root
+  succeeds only after Carry, with the object sensed in the hand; after 5 failed mission
+  attempts it fails (metrics.json "failure" says why: sag_app/mission/failure.py).
 -->
 <root BTCPP_format="4" main_tree_to_execute="SAG">
   <BehaviorTree ID="SAG">
-    <Sequence name="sag">
-      <RetryUntilSuccessful name="until_grasped" num_attempts="-1">
-        <Sequence name="search_approach_grasp">
-          <SubTree ID="Search" name="Search" target="{object}"/>
-          <SubTree ID="Approach" name="Approach" target="{object}"/>
-          <SubTree ID="Grasp" name="Grasp" target="{object}"/>
-        </Sequence>
-      </RetryUntilSuccessful>
-      <ArmPosture name="carry_posture" posture="carry"/>
-    </Sequence>
+    <RetryUntilSuccessful name="mission_attempts" num_attempts="5">
+      <Sequence name="search_approach_grasp_carry">
+        <SubTree ID="Search" name="Search" target="{object}"/>
+        <SubTree ID="Approach" name="Approach" target="{object}"/>
+        <SubTree ID="Grasp" name="Grasp" target="{object}"/>
+        <SubTree ID="Carry" name="Carry"/>
+      </Sequence>
+    </RetryUntilSuccessful>
   </BehaviorTree>
 
   <!-- III-A: arm home; wrist along its circle to A, end-effector backward scan; the same at B;
@@ -59,26 +66,51 @@
   </BehaviorTree>
 
   <!-- III-C: wrist at the object's height and closer in; walk the object into the workspace;
-       pitch the base (eq. 14); then, vision off, reach open loop, close, level the base. -->
+       pitch the base (eq. 14); then, vision off, reach open loop, close, level the base; check
+       the hand. A miss: open, back off, re-acquire, and the next attempt. -->
   <BehaviorTree ID="Grasp">
-    <Sequence name="grasp">
-      <ReactiveSequence name="grasp_servo">
-        <ObjectDetected name="object_still_in_view" target="{target}" grace_msec="500"/>
-        <Sequence name="grasp_prepare">
-          <Gripper name="open_gripper" opening_m="0.085"/>
-          <WristToObjectHeight name="wrist_to_object_height" target="{target}"/>
-          <WalkIntoWorkspace name="walk_into_workspace" target="{target}"/>
-          <PitchToObject name="pitch_to_object" target="{target}"/>
-          <ComputeGraspPose name="compute_grasp_pose" target="{target}" pose="{grasp_pose}"/>
-        </Sequence>
-      </ReactiveSequence>
-      <Timeout name="reach_time_limit" msec="5000">
-        <ReachGraspPose name="reach_open_loop" pose="{grasp_pose}"/>
-      </Timeout>
-      <Timeout name="close_time_limit" msec="2000">
-        <Gripper name="close_gripper" opening_m="0.0"/>
-      </Timeout>
-      <PitchBase name="level_base" pitch_deg="0"/>
-    </Sequence>
+    <RetryUntilSuccessful name="grasp_attempts" num_attempts="3">
+      <Sequence name="grasp_attempt">
+        <ReactiveSequence name="grasp_servo">
+          <ObjectDetected name="object_still_in_view" target="{target}" grace_msec="500"/>
+          <Sequence name="grasp_prepare">
+            <Gripper name="open_gripper" opening_m="0.085"/>
+            <WristToObjectHeight name="wrist_to_object_height" target="{target}"/>
+            <WalkIntoWorkspace name="walk_into_workspace" target="{target}"/>
+            <PitchToObject name="pitch_to_object" target="{target}"/>
+            <ComputeGraspPose name="compute_grasp_pose" target="{target}" pose="{grasp_pose}"/>
+          </Sequence>
+        </ReactiveSequence>
+        <Fallback name="grasp_or_recover">
+          <Sequence name="reach_and_close">
+            <Timeout name="reach_time_limit" msec="5000">
+              <ReachGraspPose name="reach_open_loop" pose="{grasp_pose}"/>
+            </Timeout>
+            <Timeout name="close_time_limit" msec="2000">
+              <Gripper name="close_gripper" opening_m="0.0"/>
+            </Timeout>
+            <PitchBase name="level_base" pitch_deg="0"/>
+            <GraspHeld name="grasp_held" on_loss="missed"/>
+          </Sequence>
+          <ForceFailure name="next_attempt">
+            <Sequence name="recover">
+              <Gripper name="release" opening_m="0.085"/>
+              <BackOff name="back_off" target="{target}"/>
+              <Timeout name="reacquire_time_limit" msec="4000">
+                <LookForObject name="reacquire" target="{target}"/>
+              </Timeout>
+            </Sequence>
+          </ForceFailure>
+        </Fallback>
+      </Sequence>
+    </RetryUntilSuccessful>
+  </BehaviorTree>
+
+  <!-- Lift and hold while the hand senses the object; a drop fails it (the mission retries). -->
+  <BehaviorTree ID="Carry">
+    <ReactiveSequence name="carry">
+      <GraspHeld name="still_held" on_loss="dropped"/>
+      <ArmPosture name="carry_posture" posture="carry"/>
+    </ReactiveSequence>
   </BehaviorTree>
 </root>

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from sag_app.mission.events import EventLog
 from sag_app.mission.geometry import SearchCircle, yaw_of_quat_xyzw
 from sag_app.mission.params import MissionParams
 from sag_app.mission.perception import ObjectTracker
@@ -26,16 +27,23 @@ class ArmGeometry:
     Attributes:
         shoulder_b: shoulder (J2 origin) in the base frame [m] (3,).
         wrist_q: indices of J5..J7 in the configuration vector (3,).
+        finger_q: indices of the finger slides (left, right) in the configuration vector (2,).
     """
 
     shoulder_b: FloatArray
     wrist_q: NDArray[np.intp]
+    finger_q: NDArray[np.intp] = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
 
     @classmethod
     def of(cls, robot: RobotModel) -> ArmGeometry:
         """From the model at home (where a fresh :class:`RobotDynamics` is evaluated)."""
         shoulder = RobotDynamics(robot).frame_position(robot.index.frame_shoulder)
-        return cls(shoulder - robot.q_home[0:3], np.asarray(robot.index.wrist_q, dtype=np.intp))
+        ix = robot.index
+        return cls(
+            shoulder - robot.q_home[0:3],
+            np.asarray(ix.wrist_q, dtype=np.intp),
+            np.asarray(ix.finger_q, dtype=np.intp),
+        )
 
 
 @dataclass
@@ -50,6 +58,7 @@ class MissionContext:
         p_wr_h, p_ee_h: measured wrist point and end-effector in H [m] (3,).
         servo_switch: turns the visual servo on/off (set by the task).
         look_switch: sets / clears the look-at target of the search (set by the task).
+        events: what the tree sensed about the grasp (held, missed, dropped), for metrics.
         camera_yaw: heading of the camera's optical axis in the world [rad] (the "heading of the
             end-effector" that the base follows while walking, paper Sec. III-B).
     """
@@ -57,6 +66,7 @@ class MissionContext:
     params: MissionParams
     arm: ArmGeometry
     tracker: ObjectTracker = field(default_factory=ObjectTracker)
+    events: EventLog = field(default_factory=EventLog)
     state: RobotState | None = None
     camera_yaw: float = 0.0
     p_wr_h: FloatArray = field(default_factory=lambda: np.zeros(3))

@@ -21,6 +21,8 @@ class ObjectTracker:
     Attributes:
         p_w: last estimated object position in the world [m] (3,), or None if never seen.
         last_seen_t: sim time of the last OK detection [s].
+        latest: the newest detection folded in, OK or not (a blob too close to locate still
+            tells :mod:`~sag_app.mission.held` that the object is between the fingers).
     """
 
     def __init__(self, smoothing: float = 0.5) -> None:
@@ -30,12 +32,14 @@ class ObjectTracker:
         self.p_w: FloatArray | None = None
         self.last_seen_t = -np.inf
         self._last_t = -np.inf  # time of the newest detection folded in, OK or not
+        self.latest: Detection | None = None
 
     def update(self, detection: Detection) -> None:
         """Fold in one detection (ignored unless newer than the last one)."""
         if detection.t <= self._last_t:
             return
         self._last_t = detection.t
+        self.latest = detection
         if detection.status is not DetectionStatus.OK or not np.isfinite(detection.p_w).all():
             return
         p = np.asarray(detection.p_w, dtype=np.float64)

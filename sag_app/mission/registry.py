@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from sag_app.mission.approach import AlignHeading, ObjectDetected, WalkToObject, WristToSearchCircle
+from sag_app.mission.events import GraspEvent
 from sag_app.mission.grasp import (
     ComputeGraspPose,
     Gripper,
@@ -12,6 +13,8 @@ from sag_app.mission.grasp import (
     WalkIntoWorkspace,
     WristToObjectHeight,
 )
+from sag_app.mission.held import GraspHeld
+from sag_app.mission.recover import BackOff, LookForObject
 from sag_app.mission.search import ArmPosture, EndEffectorScan, Posture, Side, TurnBase, WristArc
 from sag_app.tree.ports import Port, PortDirection
 from sag_app.tree.registry import LeafKind, Registry
@@ -53,4 +56,13 @@ def build_registry() -> Registry:
     )
     r.register("ReachGraspPose", ReachGraspPose, (Port("pose", object),))
     r.register("PitchBase", PitchBase, (Port("pitch_deg", float, low=-30.0, high=30.0),))
+    r.register(
+        "GraspHeld",
+        GraspHeld,
+        (Port("on_loss", GraspEvent, GraspEvent.DROPPED, description="missed | dropped"),),
+        kind=LeafKind.CONDITION,
+        description="the hand senses the object: fingers blocked, squeezing, seen in the hand",
+    )
+    r.register("BackOff", BackOff, (_target(),))
+    r.register("LookForObject", LookForObject, (_target(),))
     return r

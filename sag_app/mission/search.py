@@ -56,7 +56,7 @@ class ArmPosture(_ArmLeaf):
     HOME: the search-circle front, camera ahead and down.
     CARRY: the wrist point raised straight up by ``lift`` from where it is, wrist joints held,
     the expected payload's weight fed forward at WR (the gripper keeps its reference, so a
-    grasped object stays grasped).
+    grasped object stays grasped). SUCCESS once lifted (:meth:`_lifted`).
     """
 
     def __init__(self, name: str, posture: Posture) -> None:
@@ -84,8 +84,20 @@ class ArmPosture(_ArmLeaf):
         else:
             self.look(wr, 0.0, self.ctx.params.look_depression_deg)
         self.stand()
+        if self.posture is Posture.CARRY:
+            return Status.SUCCESS if self._lifted() else Status.RUNNING
         close = np.linalg.norm(self.ctx.p_wr_h - wr) < 0.05
         return Status.SUCCESS if close and self.elapsed > SETTLE_S else Status.RUNNING
+
+    def _lifted(self) -> bool:
+        """CARRY is reached once its rate-limited reference has arrived (``lift`` at
+        ``prepare_wr_speed``) and settled, and the wrist point rose at least half of ``lift``:
+        under a payload the soft Shelbow spring (eq. 6) leaves the wrist a few cm short of the
+        reference, so a 5 cm tolerance on the position alone might never be met."""
+        p = self.ctx.params
+        travel_s = p.lift / p.prepare_wr_speed
+        rise = self.ctx.p_wr_h[2] - (self._target[2] - p.lift)
+        return self.elapsed > travel_s + SETTLE_S and rise >= 0.5 * p.lift
 
 
 class WristArc(_ArmLeaf):

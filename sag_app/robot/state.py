@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -27,6 +27,9 @@ class RobotState:
         v: generalised velocity (nv,).
         tau: actuator commands applied in the previous tick, robot actuator order (nu,).
         foot_contact: (4,) bool, feet FL, FR, RL, RR touching anything.
+        finger_force: (2,) force the finger actuators exert, left, right [N] (MuJoCo's
+            ``actuator_force``: what a gripper reports from its motor current; negative
+            closing).
     """
 
     t: float
@@ -34,6 +37,7 @@ class RobotState:
     v: FloatArray
     tau: FloatArray
     foot_contact: NDArray[np.bool_]
+    finger_force: FloatArray = field(default_factory=lambda: np.zeros(2))
 
     @property
     def base_pos(self) -> FloatArray:

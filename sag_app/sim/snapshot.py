@@ -16,6 +16,7 @@ class StateReader:
     def __init__(self, robot: RobotModel) -> None:
         self._robot = robot
         self._foot_geoms = np.asarray(robot.index.foot_geoms, dtype=np.int64)
+        self._gripper_act = np.asarray(robot.index.gripper_act, dtype=np.int64)
         self._touching = np.zeros(robot.mj.ngeom, dtype=bool)
 
     def read(self, data: mujoco.MjData, tau: NDArray[np.float64]) -> RobotState:
@@ -27,6 +28,7 @@ class StateReader:
             v=v,
             tau=np.array(tau, dtype=np.float64),
             foot_contact=self._foot_contacts(data),
+            finger_force=data.actuator_force[self._gripper_act].copy(),
         )
 
     def _foot_contacts(self, data: mujoco.MjData) -> NDArray[np.bool_]:

@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from sag_app.mission.context import ArmGeometry, MissionContext
+from sag_app.mission.failure import classify_failure
 from sag_app.mission.look_at import LookAt
 from sag_app.sim.consumer import ConsumerPort
 from sag_app.sim.loop import Handler
@@ -39,9 +40,14 @@ def build(ctx: TaskContext) -> TaskParts:
 
     def score(common: Mapping[str, object]) -> dict[str, object]:
         out = monitor.metrics()
-        out["phases"] = driver.phases.as_list()
+        phases = driver.phases.as_list()
+        out["phases"] = phases
         out["tree_status"] = driver.ticker.status.name
         out["tree_snapshot"] = driver.ticker.snapshot()
+        out["grasp_events"] = mission.events.as_list()
+        fell = bool(common.get("fell", False))
+        failure = classify_failure(bool(out["success"]), fell, phases, mission.events.entries)
+        out["failure"] = None if failure is None else failure.value
         out["in_fov_fraction"] = servo.in_fov_fraction()
         if ctx.people is not None and ctx.people.flight is not None:
             t0, t1 = ctx.people.flight

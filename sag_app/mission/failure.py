@@ -1,0 +1,101 @@
+"""Why a mission run failed (``failure`` in metrics.json), from what the run logged.
+
+Inputs: the ground-truth outcome (``success`` of the grasp monitor, ``fell``), the phase log
+(``phases``: Search, Approach, Grasp, Finish in time order) and the grasp events the tree sensed
+(``grasp_events``: held, missed, dropped). The rules, first match wins:
+
+1. ``success`` → None.
+2. the robot fell → ``fell``.
+3. no phase after Search (the object was never seen long enough to approach) →
+   ``never_found``.
+4. the last *loss* decides, if nothing was held after it. Losses are the sensed ``missed``
+   (→ ``grasp_missed``) and ``dropped`` (→ ``dropped``), and every step back of the phase log
+   to an earlier phase: out of Approach → ``lost_in_approach``; out of Grasp →
+   ``grasp_missed`` if a miss was sensed in that Grasp, else ``lost_in_approach`` (the object
+   was lost while the servoed part of the Grasp walked and pitched towards it); out of Finish
+   (carrying) → ``dropped``.
+5. otherwise (no loss, or held at the end) the run ran out of time → ``timeout``.
+
+An exhausted mission (tree FAILURE) and one still running at the end are classified alike: by
+what went wrong last.
+"""
+
+from __future__ import annotations
+
+import enum
+import typing
+from collections.abc import Mapping, Sequence
+
+from sag_app.mission.events import EventEntry, GraspEvent
+
+#: the phases in mission order (``PhaseLog`` names; Finish is the carry)
+PHASE_ORDER = ("Search", "Approach", "Grasp", "Finish")
+
+
+class Failure(enum.Enum):
+    """The failure taxonomy of a mission run."""
+
+    NEVER_FOUND = "never_found"
+    LOST_IN_APPROACH = "lost_in_approach"
+    GRASP_MISSED = "grasp_missed"
+    DROPPED = "dropped"
+    TIMEOUT = "timeout"
+    FELL = "fell"
+
+
+Loss = tuple[float, Failure]
+
+
+def classify_failure(
+    success: bool,
+    fell: bool,
+    phases: Sequence[Mapping[str, object]],
+    events: Sequence[EventEntry],
+) -> Failure | None:
+    """The failure of a run, by the rules of this module (None on success)."""
+    if success:
+        return None
+    if fell:
+        return Failure.FELL
+    names = [str(p["name"]) for p in phases]
+    if not any(n != "Search" for n in names):
+        return Failure.NEVER_FOUND
+    losses = sorted(_phase_losses(phases, events) + _event_losses(events), key=lambda x: x[0])
+    held = [e.t for e in events if e.kind is GraspEvent.HELD]
+    if losses and (not held or losses[-1][0] >= held[-1]):
+        return losses[-1][1]
+    return Failure.TIMEOUT
+
+
+def _event_losses(events: Sequence[EventEntry]) -> list[Loss]:
+    kinds = {GraspEvent.MISSED: Failure.GRASP_MISSED, GraspEvent.DROPPED: Failure.DROPPED}
+    return [(e.t, kinds[e.kind]) for e in events if e.kind in kinds]
+
+
+def _phase_losses(
+    phases: Sequence[Mapping[str, object]], events: Sequence[EventEntry]
+) -> list[Loss]:
+    """A loss at every step back of the phase log to an earlier phase."""
+    out: list[Loss] = []
+    for prev, nxt in zip(phases, phases[1:], strict=False):
+        a, b = str(prev["name"]), str(nxt["name"])
+        if a not in PHASE_ORDER or b not in PHASE_ORDER:
+            continue
+        if PHASE_ORDER.index(b) >= PHASE_ORDER.index(a):
+            continue
+        t = _start(nxt)
+        out.append((t, _loss_in(a, _start(prev), t, events)))
+    return out
+
+
+def _start(phase: Mapping[str, object]) -> float:
+    return float(typing.cast(float, phase["t_start"]))
+
+
+def _loss_in(phase: str, t0: float, t1: float, events: Sequence[EventEntry]) -> Failure:
+    if phase == "Approach":
+        return Failure.LOST_IN_APPROACH
+    if phase == "Finish":
+        return Failure.DROPPED
+    missed = any(e.kind is GraspEvent.MISSED and t0 <= e.t <= t1 for e in events)
+    return Failure.GRASP_MISSED if missed else Failure.LOST_IN_APPROACH

@@ -1,0 +1,170 @@
+"""Sensing the grasp (sag_app.mission.held), its event log and the failure taxonomy."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from py_trees.common import Status
+
+from sag_app.mission.context import ArmGeometry, MissionContext
+from sag_app.mission.events import EventEntry, EventLog, GraspEvent
+from sag_app.mission.failure import Failure, classify_failure
+from sag_app.mission.held import GraspHeld, sense_grasp
+from sag_app.mission.params import MissionParams
+from sag_app.robot.state import RobotState
+from sag_app.vision.detector import Detection, DetectionStatus
+
+P = MissionParams()
+H, W = 480, 640
+HOLDING = np.array([0.0338, 0.0338])  # pad opening on the bottle's body, measured [m]
+SQUEEZE = np.array([-40.0, -40.0])  # the finger force limit [N]
+
+
+def blob(t: float, fraction: float, depth: float) -> Detection:
+    """A detection whose blob covers ``fraction`` of the image at ``depth`` [m]."""
+    mask = np.zeros((H, W), np.uint8)
+    mask.reshape(-1)[: int(fraction * H * W)] = 255
+    area = int(np.count_nonzero(mask))
+    status = DetectionStatus.TOO_CLOSE if depth < 0.15 else DetectionStatus.OK
+    return Detection(t, status, (0, 0, W - 1, H - 1), area, True, depth=depth, mask=mask)
+
+
+IN_HAND = blob(1.0, 0.56, 0.045)  # sag_bottle, the bottle between the pads
+
+
+def test_held_needs_blocked_fingers_squeezing_and_the_object_seen_in_the_hand() -> None:
+    assert sense_grasp(HOLDING, SQUEEZE, IN_HAND, 1.05, P).held
+    on_air = sense_grasp(np.zeros(2), np.zeros(2), IN_HAND, 1.05, P)
+    assert not on_air.fingers_blocked and not on_air.squeezing and not on_air.held
+    opened = sense_grasp(np.full(2, 0.0425), np.zeros(2), IN_HAND, 1.05, P)
+    assert not opened.fingers_blocked and not opened.held
+    weak = sense_grasp(HOLDING, np.array([-40.0, -5.0]), IN_HAND, 1.05, P)
+    assert weak.fingers_blocked and not weak.squeezing and not weak.held
+
+
+@pytest.mark.parametrize(
+    ("detection", "now"),
+    [
+        (None, 1.0),
+        (IN_HAND, 1.5),  # stale frame
+        (blob(1.0, 0.05, 0.045), 1.0),  # small: something else between the pads
+        (blob(1.0, 0.56, 0.60), 1.0),  # far: the bottle stayed behind, the hand lifted
+        (Detection(1.0, DetectionStatus.NO_BLOB), 1.0),
+    ],
+)
+def test_held_is_not_believed_without_the_camera(detection: Detection | None, now: float) -> None:
+    reading = sense_grasp(HOLDING, SQUEEZE, detection, now, P)
+    assert reading.fingers_blocked and reading.squeezing
+    assert not reading.seen_in_hand and not reading.held
+
+
+def context(opening: np.ndarray, force: np.ndarray, detection: Detection | None) -> MissionContext:
+    q = np.zeros(9)
+    q[6], q[7:9] = 1.0, opening
+    geometry = ArmGeometry(np.zeros(3), np.array([0, 1, 2]), np.array([7, 8]))
+    ctx = MissionContext(P, geometry)
+    ctx.state = RobotState(1.0, q, np.zeros(8), np.zeros(0), np.zeros(4, bool), force)
+    if detection is not None:
+        ctx.tracker.update(detection)
+    return ctx
+
+
+def test_grasp_held_leaf_reads_the_snapshot_and_logs_misses_holds_and_drops() -> None:
+    ctx = context(np.zeros(2), np.zeros(2), IN_HAND)
+    verify = GraspHeld("grasp_held", on_loss=GraspEvent.MISSED)
+    guard = GraspHeld("still_held")
+    for leaf in (verify, guard):
+        leaf.setup(mission=ctx)
+    assert verify.update() == Status.FAILURE
+    ctx.state = context(HOLDING, SQUEEZE, IN_HAND).state
+    assert verify.update() == Status.SUCCESS
+    assert guard.update() == Status.SUCCESS  # the same hold: one HELD event
+    ctx.state = context(np.zeros(2), np.zeros(2), IN_HAND).state
+    assert guard.update() == Status.FAILURE
+    kinds = [e.kind for e in ctx.events.entries]
+    assert kinds == [GraspEvent.MISSED, GraspEvent.HELD, GraspEvent.DROPPED]
+
+
+def test_a_drop_without_a_hold_is_a_miss() -> None:
+    ctx = context(np.zeros(2), np.zeros(2), None)
+    guard = GraspHeld("still_held")
+    guard.setup(mission=ctx)
+    assert guard.update() == Status.FAILURE
+    assert ctx.events.last is GraspEvent.MISSED
+
+
+def phases(*spec: tuple[str, float]) -> list[dict[str, object]]:
+    return [{"name": n, "t_start": t, "t_end": None} for n, t in spec]
+
+
+def events(*spec: tuple[float, GraspEvent]) -> list[EventEntry]:
+    log = EventLog()
+    for t, kind in spec:
+        log.record(t, kind)
+    return log.entries
+
+
+SAG = phases(("Search", 0.0), ("Approach", 6.0), ("Grasp", 18.0), ("Finish", 29.0))
+HELD, MISSED, DROPPED = GraspEvent.HELD, GraspEvent.MISSED, GraspEvent.DROPPED
+
+
+@pytest.mark.parametrize(
+    ("success", "fell", "log", "sensed", "want"),
+    [
+        (True, False, SAG, events((29.0, HELD)), None),
+        (False, True, SAG, events(), Failure.FELL),
+        (False, False, phases(("Search", 0.0)), events(), Failure.NEVER_FOUND),
+        (
+            False,
+            False,
+            phases(("Search", 0.0), ("Approach", 6.0), ("Search", 9.0)),
+            events(),
+            Failure.LOST_IN_APPROACH,
+        ),
+        (
+            False,
+            False,
+            phases(("Search", 0.0), ("Approach", 6.0), ("Grasp", 12.0)),
+            events((20.0, MISSED), (30.0, MISSED)),
+            Failure.GRASP_MISSED,
+        ),
+        (
+            False,
+            False,
+            [*SAG, *phases(("Search", 35.0))],
+            events((29.0, HELD), (34.0, DROPPED)),
+            Failure.DROPPED,
+        ),
+        (
+            False,
+            False,
+            [*SAG, *phases(("Approach", 35.0))],
+            events((29.0, HELD)),
+            Failure.DROPPED,  # carrying, then back to approaching: something was lost
+        ),
+        (  # the Grasp's servoed part lost the object, no close: lost while approaching it
+            False,
+            False,
+            [*SAG[:3], *phases(("Search", 20.0))],
+            events(),
+            Failure.LOST_IN_APPROACH,
+        ),
+        (False, False, SAG, events((29.0, HELD)), Failure.TIMEOUT),  # held, not 2 s yet
+        (False, False, SAG[:2], events(), Failure.TIMEOUT),  # still walking at the end
+        (  # a miss, then a hold that was cut short by the end of the run
+            False,
+            False,
+            SAG,
+            events((25.0, MISSED), (29.0, HELD)),
+            Failure.TIMEOUT,
+        ),
+    ],
+)
+def test_failure_taxonomy(
+    success: bool,
+    fell: bool,
+    log: list[dict[str, object]],
+    sensed: list[EventEntry],
+    want: Failure | None,
+) -> None:
+    assert classify_failure(success, fell, log, sensed) is want

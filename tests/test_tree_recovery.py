@@ -1,0 +1,259 @@
+"""The mission tree (trees/sag.xml) tick by tick with puppet leaves: every recovery transition.
+
+Each mission leaf ID is replaced by a :class:`Puppet` with the same ports whose statuses are
+scripted per ``update()`` call (py_trees' ``StatusQueue`` style), so the tree's own logic is
+tested without a simulator. Statuses are asserted after every tick, INVALID included.
+
+Retries: a RetryUntilSuccessful whose child fails either restarts it on the next tick (our
+decorator today) or in the same tick (BehaviorTree.CPP); :meth:`Harness.tick_through` ticks
+past a restart whichever it is, so the statuses asserted afterwards hold for both.
+"""
+
+from __future__ import annotations
+
+import typing
+from collections.abc import Callable
+from pathlib import Path
+
+import py_trees
+import pytest
+from py_trees.common import Status
+
+from sag_app.mission.registry import build_registry
+from sag_app.tree.clock import ManualClock
+from sag_app.tree.loader import load_tree
+from sag_app.tree.registry import Registry
+from sag_app.tree.scripted import Event, Journal, parse_script
+
+S, F, R, INV = Status.SUCCESS, Status.FAILURE, Status.RUNNING, Status.INVALID
+TREE = Path(__file__).parents[1] / "trees" / "sag.xml"
+GRASP_ATTEMPTS, MISSION_ATTEMPTS = 3, 5  # num_attempts in trees/sag.xml
+
+
+class Puppet(py_trees.behaviour.Behaviour):
+    """A stand-in for any mission leaf: the next status of its script on each ``update()``."""
+
+    def __init__(self, name: str, **ports: typing.Any) -> None:
+        super().__init__(name=name)
+        self.ports = ports
+        self.script: list[Status] = []
+        self.then = S
+        self.journal: Journal = []
+
+    def play(self, script: str, then: str = "S") -> None:
+        """Statuses for the next updates (``"R,R,F"``), then ``then`` forever."""
+        self.script = list(parse_script(script))
+        self.then = parse_script(then)[0]
+
+    def setup(self, **kwargs: typing.Any) -> None:
+        self.journal = kwargs["journal"]
+
+    def initialise(self) -> None:
+        self.journal.append(Event(self.name, "initialise"))
+
+    def update(self) -> Status:
+        status = self.script.pop(0) if self.script else self.then
+        self.journal.append(Event(self.name, "update", status))
+        return status
+
+    def terminate(self, new_status: Status) -> None:
+        self.journal.append(Event(self.name, "terminate", new_status))
+
+
+def puppet_registry() -> Registry:
+    """Every mission leaf ID with its real ports, built as a :class:`Puppet`."""
+    real, out = build_registry(), Registry()
+    for node_id in real.ids:
+        spec = real.spec(node_id)
+        out.register(node_id, Puppet, spec.ports.values(), kind=spec.kind)
+    return out
+
+
+class Harness:
+    """trees/sag.xml with puppets; ``tick()`` returns every node's status."""
+
+    def __init__(self) -> None:
+        self.root = load_tree(TREE, puppet_registry())
+        self.clock = ManualClock()
+        self.journal: Journal = []
+        self.tree = py_trees.trees.BehaviourTree(self.root)
+        self.tree.setup(journal=self.journal, clock=self.clock)
+        self.nodes = {node.name: node for node in self.root.iterate()}
+        self.history: Journal = []
+
+    def leaf(self, name: str) -> Puppet:
+        node = self.nodes[name]
+        assert isinstance(node, Puppet)
+        return node
+
+    def tick(self) -> dict[str, Status]:
+        self.journal.clear()
+        self.tree.tick()
+        self.history += self.journal
+        self.clock.advance(0.02)
+        return {name: node.status for name, node in self.nodes.items()}
+
+    def tick_through(self, retry: str) -> dict[str, Status]:
+        """Tick; if ``retry`` only counted a failure this tick, tick once more."""
+        statuses = self.tick()
+        node = self.nodes[retry]
+        if node.status == R and node.children[0].status in (F, INV):
+            statuses = self.tick()
+        return statuses
+
+    def tick_until(self, done: Callable[[], bool], limit: int = 50) -> int:
+        """Tick until ``done()``; the number of ticks."""
+        for n in range(1, limit + 1):
+            self.tick()
+            if done():
+                return n
+        raise AssertionError("the tree never got there")
+
+    def count(self, leaf: str, what: str) -> int:
+        return sum(1 for e in self.history if (e.leaf, e.what) == (leaf, what))
+
+
+def expect(statuses: dict[str, Status], **want: Status) -> None:
+    got = {name: statuses[name] for name in want}
+    assert got == want
+
+
+@pytest.fixture(autouse=True)
+def _clean_blackboard() -> typing.Iterator[None]:
+    py_trees.blackboard.Blackboard.clear()
+    yield
+    py_trees.blackboard.Blackboard.clear()
+
+
+def test_every_mission_leaf_is_a_puppet() -> None:
+    h = Harness()
+    leaves = [n for n in h.root.iterate() if not n.children]
+    assert leaves and all(isinstance(n, Puppet) for n in leaves)
+
+
+def test_grasp_missed_opens_backs_off_reacquires_and_retries_from_the_servoed_part() -> None:
+    h = Harness()
+    h.leaf("grasp_held").play("F")  # the first close senses nothing in the hand
+    h.leaf("back_off").play("R")
+    h.leaf("reacquire").play("R")
+    h.leaf("carry_posture").play("R")
+    expect(
+        h.tick(),
+        mission_attempts=R,
+        Search=S,
+        Approach=S,
+        Grasp=R,
+        grasp_attempts=R,
+        grasp_servo=S,
+        reach_and_close=F,
+        grasp_held=F,
+        next_attempt=R,
+        release=S,
+        back_off=R,
+        reacquire=INV,
+        Carry=INV,
+        still_held=INV,
+    )
+    # the memory Fallback resumes its running child; the failed one is only cleared
+    expect(
+        h.tick(),
+        back_off=S,
+        reacquire=R,
+        reacquire_time_limit=R,
+        reach_and_close=INV,
+        grasp_held=INV,
+        next_attempt=R,
+    )
+    assert ("open_gripper", "initialise") not in [(e.leaf, e.what) for e in h.journal]
+    h.history.clear()
+    statuses = h.tick_through("grasp_attempts")  # reacquired: the attempt fails, a new one
+    expect(
+        statuses,
+        mission_attempts=R,
+        Search=S,
+        Grasp=S,
+        grasp_attempts=S,
+        grasp_servo=S,
+        grasp_held=S,
+        reach_and_close=S,
+        next_attempt=INV,
+        back_off=INV,
+        reacquire=INV,
+        Carry=R,
+        still_held=S,
+        carry_posture=R,
+    )
+    assert h.count("open_gripper", "initialise") == 1  # from the servoed part of the Grasp
+    assert h.count("object_still_in_view", "update") == 1
+    assert h.count("object_found", "update") == 0  # not from Search
+    assert h.count("reacquire", "update") == 1
+
+
+def test_drop_while_carrying_fails_carry_and_the_mission_grasps_again() -> None:
+    h = Harness()
+    h.leaf("carry_posture").play("R,R")
+    h.leaf("still_held").play("S,F")  # held, then the hand senses nothing: a drop
+    h.leaf("wrist_toward_object").play("S,R")
+    carrying = h.tick()
+    expect(carrying, mission_attempts=R, Grasp=S, Carry=R, still_held=S, carry_posture=R)
+    statuses = h.tick_through("mission_attempts")
+    expect(
+        statuses,
+        mission_attempts=R,
+        Search=S,
+        Approach=R,
+        wrist_toward_object=R,
+        Grasp=INV,
+        Carry=INV,
+        still_held=INV,
+        carry_posture=INV,
+    )
+    assert h.count("carry_posture", "terminate") == 1
+    assert h.count("object_found", "update") == 2  # re-acquired by the Search's condition
+    h.leaf("still_held").play("S")
+    h.leaf("carry_posture").play("S")
+    expect(h.tick(), mission_attempts=S, Approach=S, Grasp=S, Carry=S, still_held=S)
+
+
+def test_grasp_attempts_exhausted_falls_back_to_search() -> None:
+    h = Harness()
+    h.leaf("grasp_held").play("F", then="F")  # every close misses
+    h.leaf("object_found").play("S", then="F")  # after the Grasp gives up, Search must scan
+    h.leaf("arm_home").play("R", then="R")
+    ticks = h.tick_until(lambda: h.nodes["arm_home"].status == R)
+    assert ticks <= GRASP_ATTEMPTS + 1
+    assert h.count("grasp_held", "update") == GRASP_ATTEMPTS
+    assert h.count("reacquire", "update") == GRASP_ATTEMPTS  # each miss recovers first
+    statuses = {name: node.status for name, node in h.nodes.items()}
+    expect(
+        statuses,
+        mission_attempts=R,
+        Search=R,
+        object_found=F,
+        scan_forever=R,
+        arm_home=R,
+        Approach=INV,
+        Grasp=INV,
+        grasp_attempts=INV,
+        grasp_held=INV,
+        Carry=INV,
+    )
+
+
+def test_mission_attempts_exhausted_ends_in_failure() -> None:
+    h = Harness()
+    h.leaf("grasp_held").play("F", then="F")
+    h.tick_until(lambda: h.root.status == F, limit=100)
+    assert h.count("grasp_held", "update") == GRASP_ATTEMPTS * MISSION_ATTEMPTS
+    assert h.count("still_held", "update") == 0  # never carried anything
+    statuses = {name: node.status for name, node in h.nodes.items()}
+    assert statuses["mission_attempts"] == F
+    assert R not in statuses.values()  # everything stopped
+
+
+def test_root_succeeds_only_after_carrying_with_the_object_sensed() -> None:
+    h = Harness()
+    h.leaf("still_held").play("S,S,S")
+    h.leaf("carry_posture").play("R,R,S")
+    assert [h.tick()["mission_attempts"] for _ in range(3)] == [R, R, S]
+    assert h.count("still_held", "update") == 3
