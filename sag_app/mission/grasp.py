@@ -74,15 +74,30 @@ class _PrepareLeaf(_TargetLeaf):
         return wr
 
 
+#: the prepared wrist point counts as reached within this distance [m] ...
+PREPARE_TOL_M = 0.05
+#: ... or, after PREPARE_PATIENCE_S [s], within this one [m]
+PREPARE_LOOSE_TOL_M = 0.10
+PREPARE_PATIENCE_S = 5.0
+
+
 class WristToObjectHeight(_PrepareLeaf):
-    """Wrist point down to the object's height and closer in; the base stands."""
+    """Wrist point down to the object's height and closer in; the base stands.
+
+    When the Approach stopped with the object a few cm closer than usual (straight ahead,
+    ~0.65 m from the shoulder), the elbow (J4) reaches its limit and the soft Shelbow spring
+    holds the wrist 5-7 cm short of the prepared point for good (measured in ``sag_behind``);
+    after :data:`PREPARE_PATIENCE_S` the looser tolerance accepts that, and the next leaves
+    (walk into the workspace, pitch) go on from there.
+    """
 
     def update(self) -> Status:
-        """SUCCESS once there."""
+        """SUCCESS once there (held for the settle time)."""
         wr = self.prepare_wrist()
         self.stand()
-        close = np.linalg.norm(self.ctx.p_wr_h - wr) < 0.05
-        return Status.SUCCESS if self.held_for(bool(close)) else Status.RUNNING
+        err = float(np.linalg.norm(self.ctx.p_wr_h - wr))
+        tol = PREPARE_LOOSE_TOL_M if self.elapsed > PREPARE_PATIENCE_S else PREPARE_TOL_M
+        return Status.SUCCESS if self.held_for(err < tol) else Status.RUNNING
 
 
 class WalkIntoWorkspace(_PrepareLeaf):

@@ -1,0 +1,28 @@
+"""A bottle straight behind the robot: neither the A nor the B scan sees it, the 180 deg turn
+of the base does (the Search's last branch); then Approach, Grasp and Carry as usual."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from sag_app.app import RunOptions, run_scenario
+from sag_app.scenario import load_scenario
+
+pytestmark = pytest.mark.slow  # full closed-loop scenarios: deselect with -m 'not slow'
+
+#: the scans at A and B end here in this scenario (measured from the tree's active path) [s]
+SCANS_END_S = 18.5
+
+
+def test_sag_behind_is_found_only_after_the_turn_and_grasped(tmp_path: Path) -> None:
+    m = run_scenario(load_scenario("sag_behind"), RunOptions(tmp_path, record=False))
+    assert m["fell"] is False and m["qp_failures"] == 0
+    assert m["success"] is True, m["phases"]
+    assert m["failure"] is None and m["tree_status"] == "SUCCESS"
+    phases = m["phases"]
+    assert [p["name"] for p in phases] == ["Search", "Approach", "Grasp", "Finish"]
+    # the Search outlasted both scans and the home posture after them: the turn found it
+    assert phases[0]["t_end"] > SCANS_END_S + 2.0
+    assert m["time_to_grasp_s"] < 120.0
