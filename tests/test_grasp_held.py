@@ -168,3 +168,35 @@ def test_failure_taxonomy(
     want: Failure | None,
 ) -> None:
     assert classify_failure(success, fell, log, sensed) is want
+
+
+def test_back_off_moves_the_wrist_away_from_the_object_and_up() -> None:
+    from sag_app.control.references import References, WristMode
+    from sag_app.mission.recover import BACKOFF_RISE_M, BackOff
+
+    ctx = context(HOLDING, SQUEEZE, IN_HAND)
+    ctx.p_wr_h = np.array([0.6, 0.0, 0.5])
+    target = np.array([2.0, 0.0, 0.3])  # a literal port value: straight ahead (world = H here)
+    leaf = BackOff("back_off", target)  # type: ignore[arg-type]
+    refs = References()
+    leaf.setup(mission=ctx, refs=refs)
+    leaf.initialise()
+    assert leaf.update() == Status.RUNNING
+    want = np.array([0.6 - P.backoff, 0.0, 0.5 + BACKOFF_RISE_M])
+    assert np.allclose(leaf._goal, want)
+    assert refs.arm.wrist_mode is WristMode.HOLD
+
+
+def test_look_for_object_succeeds_on_a_detection_newer_than_its_start() -> None:
+    from sag_app.control.references import References
+    from sag_app.mission.recover import LookForObject
+
+    ctx = context(np.full(2, 0.0425), np.zeros(2), None)
+    ctx.p_wr_h = np.array([0.6, 0.0, 0.5])
+    leaf = LookForObject("reacquire", np.array([2.0, 0.0, 0.3]))  # type: ignore[arg-type]
+    leaf.setup(mission=ctx, refs=References())
+    ctx.tracker.update(Detection(0.5, DetectionStatus.OK, p_w=np.array([2.0, 0.0, 0.3])))
+    leaf.initialise()  # at t = 1.0: the detection at 0.5 s is older
+    assert leaf.update() == Status.RUNNING
+    ctx.tracker.update(Detection(1.02, DetectionStatus.OK, p_w=np.array([2.0, 0.0, 0.3])))
+    assert leaf.update() == Status.SUCCESS

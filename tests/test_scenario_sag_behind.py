@@ -12,17 +12,25 @@ from sag_app.scenario import load_scenario
 
 pytestmark = pytest.mark.slow  # full closed-loop scenarios: deselect with -m 'not slow'
 
-#: the scans at A and B end here in this scenario (measured from the tree's active path) [s]
-SCANS_END_S = 18.5
+#: the Search's home posture after the B scan ends here, the turn starts (measured) [s]
+SCANS_END_S = 20.5
 
 
-def test_sag_behind_is_found_only_after_the_turn_and_grasped(tmp_path: Path) -> None:
+def test_sag_behind_is_found_only_after_the_turn(tmp_path: Path) -> None:
+    scenario = load_scenario("sag_behind", ["sim.duration_s=30"])
+    m = run_scenario(scenario, RunOptions(tmp_path, record=False))
+    assert m["fell"] is False
+    phases = m["phases"]
+    assert [p["name"] for p in phases] == ["Search", "Approach"], phases
+    # nothing was seen by the arc and the scans at A and B: the turn found it
+    assert phases[0]["t_end"] > SCANS_END_S + 1.0
+
+
+def test_sag_behind_is_grasped(tmp_path: Path) -> None:
     m = run_scenario(load_scenario("sag_behind"), RunOptions(tmp_path, record=False))
     assert m["fell"] is False and m["qp_failures"] == 0
     assert m["success"] is True, m["phases"]
     assert m["failure"] is None and m["tree_status"] == "SUCCESS"
-    phases = m["phases"]
-    assert [p["name"] for p in phases] == ["Search", "Approach", "Grasp", "Finish"]
-    # the Search outlasted both scans and the home posture after them: the turn found it
-    assert phases[0]["t_end"] > SCANS_END_S + 2.0
-    assert m["time_to_grasp_s"] < 120.0
+    assert [p["name"] for p in m["phases"]] == ["Search", "Approach", "Grasp", "Finish"]
+    assert m["phases"][0]["t_end"] > SCANS_END_S + 1.0  # found by the turn
+    assert m["max_lift_m"] >= 0.10 and m["time_to_grasp_s"] < 120.0

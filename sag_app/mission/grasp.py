@@ -166,6 +166,7 @@ class ReachGraspPose(MissionLeaf):
         super().__init__(name)
         self.pose = pose
         self._goal: tuple[np.ndarray, np.ndarray] | None = None
+        self._heading = 0.0
 
     def update(self) -> Status:
         """Pre-grasp for the first half of the time budget, then the grasp pose."""
@@ -179,13 +180,20 @@ class ReachGraspPose(MissionLeaf):
         wr, ee = self._goal
         self.write_arm(wr, WristMode.REACH, ee)
         self.stand()
+        self.write_base(heading=self._heading)
         on_target = np.linalg.norm(ctx.p_ee_h - ee) < p.reach_tol
         return Status.SUCCESS if on_target and self.elapsed > 1.0 else Status.RUNNING
 
     def initialise(self) -> None:
-        """Forget the previous goal."""
+        """Forget the previous goal; hold the base heading where it is now.
+
+        The goal is planned once, in H: a base still turning towards the heading the walk
+        left behind would carry it away from the object (measured in ``sag_behind``: 0.076 rad
+        of yaw during the reach, the pads 11 cm beside the bottle).
+        """
         super().initialise()
         self._goal = None
+        self._heading = self.ctx.base_pose()[1]
 
 
 class PitchBase(MissionLeaf):

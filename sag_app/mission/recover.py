@@ -9,6 +9,7 @@ from py_trees.common import Status
 from sag_app.control.references import WristMode
 from sag_app.mission.approach import _TargetLeaf
 from sag_app.mission.grasp import approach_direction
+from sag_app.tree.ports import BlackboardRef
 
 #: the backed-off wrist point also rises this much, clear of the support [m]
 BACKOFF_RISE_M = 0.05
@@ -20,6 +21,11 @@ class BackOff(_TargetLeaf):
     """Wrist point back by ``backoff`` [m] horizontally away from the object and up by
     :data:`BACKOFF_RISE_M`, the wrist joints held (vision still too close to servo); the base
     stands. SUCCESS once there (settled)."""
+
+    def __init__(self, name: str, target: BlackboardRef) -> None:
+        super().__init__(name, target)
+        self._goal = np.zeros(3)
+        self._q_wrist = np.zeros(3)
 
     def initialise(self) -> None:
         """Fix the backed-off wrist point and the wrist joints from where they are."""
@@ -41,6 +47,10 @@ class LookForObject(_TargetLeaf):
     """Re-acquire: the wrist point stays, the look-at servo points the camera at the last
     estimate ``target``; SUCCESS at the first detection made after this leaf started (the
     estimate is then fresh, taken by a still camera). Bound it with a ``Timeout``."""
+
+    def __init__(self, name: str, target: BlackboardRef) -> None:
+        super().__init__(name, target)
+        self._wr = np.zeros(3)
 
     def initialise(self) -> None:
         """Hold the wrist point where it is."""
