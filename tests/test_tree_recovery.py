@@ -257,3 +257,24 @@ def test_root_succeeds_only_after_carrying_with_the_object_sensed() -> None:
     h.leaf("carry_posture").play("R,R,S")
     assert [h.tick()["mission_attempts"] for _ in range(3)] == [R, R, S]
     assert h.count("still_held", "update") == 3
+
+
+def test_a_grasp_preparation_that_never_converges_fails_its_attempt_after_20_s() -> None:
+    h = Harness()
+    h.leaf("wrist_to_object_height").play("R", then="R")  # e.g. held off by a joint limit
+    h.tick_until(lambda: h.count("wrist_to_object_height", "initialise") == 2, limit=1100)
+    # halted by the first tick at t = 20 s; the next attempt starts then or one tick later
+    assert 20.0 < h.clock() <= 20.06
+    assert h.count("wrist_to_object_height", "terminate") >= 1
+    assert h.nodes["grasp_attempts"].status == R  # the next attempt, not a stuck Grasp
+    assert h.nodes["wrist_to_object_height"].status == R
+
+
+def test_a_back_off_that_cannot_get_there_still_reacquires() -> None:
+    h = Harness()
+    h.leaf("grasp_held").play("F")
+    h.leaf("back_off").play("R", then="R")
+    h.leaf("reacquire").play("R", then="R")
+    h.tick_until(lambda: h.nodes["reacquire"].status == R, limit=300)
+    assert h.nodes["back_off"].status == INV and h.nodes["backed_off"].status == S
+    assert h.clock() >= 4.0

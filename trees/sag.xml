@@ -13,7 +13,7 @@
   Recovery: after closing, GraspHeld checks what the hand senses (finger positions, finger
   actuator force, the camera: sag_app/mission/held.py). Nothing held: open, back the wrist off,
   re-acquire the object with the look-at servo, and retry from the servoed part of the Grasp, at
-  most 3 attempts; then the Grasp fails and the mission starts over from Search. While carrying,
+  most 3 attempts (a preparation that has not converged in 20 s also fails its attempt); then the Grasp fails and the mission starts over from Search. While carrying,
   GraspHeld guards the posture: a slip or drop fails Carry, and the mission starts over (Search
   succeeds at once if the object is in view: re-acquire, approach, grasp again). The root
   succeeds only after Carry, with the object sensed in the hand; after 5 failed mission
@@ -73,13 +73,15 @@
       <Sequence name="grasp_attempt">
         <ReactiveSequence name="grasp_servo">
           <ObjectDetected name="object_still_in_view" target="{target}" grace_msec="500"/>
-          <Sequence name="grasp_prepare">
-            <Gripper name="open_gripper" opening_m="0.085"/>
-            <WristToObjectHeight name="wrist_to_object_height" target="{target}"/>
-            <WalkIntoWorkspace name="walk_into_workspace" target="{target}"/>
-            <PitchToObject name="pitch_to_object" target="{target}"/>
-            <ComputeGraspPose name="compute_grasp_pose" target="{target}" pose="{grasp_pose}"/>
-          </Sequence>
+          <Timeout name="prepare_time_limit" msec="20000">
+            <Sequence name="grasp_prepare">
+              <Gripper name="open_gripper" opening_m="0.085"/>
+              <WristToObjectHeight name="wrist_to_object_height" target="{target}"/>
+              <WalkIntoWorkspace name="walk_into_workspace" target="{target}"/>
+              <PitchToObject name="pitch_to_object" target="{target}"/>
+              <ComputeGraspPose name="compute_grasp_pose" target="{target}" pose="{grasp_pose}"/>
+            </Sequence>
+          </Timeout>
         </ReactiveSequence>
         <Fallback name="grasp_or_recover">
           <Sequence name="reach_and_close">
@@ -95,7 +97,11 @@
           <ForceFailure name="next_attempt">
             <Sequence name="recover">
               <Gripper name="release" opening_m="0.085"/>
-              <BackOff name="back_off" target="{target}"/>
+              <ForceSuccess name="backed_off">
+                <Timeout name="back_off_time_limit" msec="4000">
+                  <BackOff name="back_off" target="{target}"/>
+                </Timeout>
+              </ForceSuccess>
               <Timeout name="reacquire_time_limit" msec="4000">
                 <LookForObject name="reacquire" target="{target}"/>
               </Timeout>
