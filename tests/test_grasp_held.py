@@ -200,3 +200,21 @@ def test_look_for_object_succeeds_on_a_detection_newer_than_its_start() -> None:
     assert leaf.update() == Status.RUNNING
     ctx.tracker.update(Detection(1.02, DetectionStatus.OK, p_w=np.array([2.0, 0.0, 0.3])))
     assert leaf.update() == Status.SUCCESS
+
+
+def test_a_reach_halted_by_its_time_limit_is_a_missed_grasp() -> None:
+    from sag_app.control.references import References
+    from sag_app.mission.grasp import ReachGraspPose
+
+    ctx = context(np.full(2, 0.0425), np.zeros(2), None)
+    reach = ReachGraspPose("reach_open_loop", np.array([1.0, 0.0, 0.3]))  # type: ignore[arg-type]
+    reach.setup(mission=ctx, refs=References())
+    reach.tick_once()
+    assert reach.status == Status.RUNNING
+    reach.stop(Status.INVALID)  # the Timeout halts it
+    assert ctx.events.last is GraspEvent.MISSED
+    done = ReachGraspPose("done", np.array([1.0, 0.0, 0.3]))  # type: ignore[arg-type]
+    done.setup(mission=context(np.full(2, 0.0425), np.zeros(2), None), refs=References())
+    done.status = Status.SUCCESS
+    done.stop(Status.INVALID)  # a finished reach reset on re-entry is no miss
+    assert done.ctx.events.last is None

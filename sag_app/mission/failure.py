@@ -9,11 +9,12 @@ Inputs: the ground-truth outcome (``success`` of the grasp monitor, ``fell``), t
 3. no phase after Search (the object was never seen long enough to approach) →
    ``never_found``.
 4. the last *loss* decides, if nothing was held after it. Losses are the sensed ``missed``
-   (→ ``grasp_missed``) and ``dropped`` (→ ``dropped``), and every step back of the phase log
-   to an earlier phase: out of Approach → ``lost_in_approach``; out of Grasp →
-   ``grasp_missed`` if a miss was sensed in that Grasp, else ``lost_in_approach`` (the object
-   was lost while the servoed part of the Grasp walked and pitched towards it); out of Finish
-   (carrying) → ``dropped``.
+   (→ ``grasp_missed``; also logged when the open-loop reach is halted by its time limit)
+   and ``dropped`` (→ ``dropped``), and every step back of the phase log to an earlier
+   phase: out of Approach → ``lost_in_approach``; out of Grasp → ``grasp_missed`` if a miss
+   was logged in that Grasp, else ``lost_in_approach`` (the object was lost while the
+   servoed part of the Grasp walked and pitched towards it); out of Finish (carrying) →
+   ``dropped``.
 5. otherwise (no loss, or held at the end) the run ran out of time → ``timeout``.
 
 An exhausted mission (tree FAILURE) and one still running at the end are classified alike: by

@@ -11,6 +11,7 @@ from py_trees.common import Status
 
 from sag_app.control.references import ArmReference, GripperReference, WristMode
 from sag_app.mission.approach import _TargetLeaf
+from sag_app.mission.events import GraspEvent
 from sag_app.mission.geometry import grasp_pitch, world_to_h
 from sag_app.mission.leaf import MissionLeaf
 from sag_app.tree.ports import BlackboardRef, read_port
@@ -194,6 +195,13 @@ class ReachGraspPose(MissionLeaf):
         super().initialise()
         self._goal = None
         self._heading = self.ctx.base_pose()[1]
+
+    def terminate(self, new_status: Status) -> None:
+        """A reach halted while running (by its time limit) never got to the object: log the
+        attempt as MISSED (GraspHeld logs the misses of reaches that got there)."""
+        if new_status == Status.INVALID and self.status == Status.RUNNING:
+            self.ctx.events.record(self.ctx.now, GraspEvent.MISSED)
+        super().terminate(new_status)
 
 
 class PitchBase(MissionLeaf):
