@@ -11,6 +11,7 @@ from py_trees.common import Status
 
 from sag_app.control.references import ArmReference, GripperReference, WristMode
 from sag_app.mission.approach import _TargetLeaf
+from sag_app.mission.events import GraspEvent
 from sag_app.mission.geometry import grasp_pitch, world_to_h
 from sag_app.mission.leaf import MissionLeaf
 from sag_app.tree.ports import BlackboardRef, read_port
@@ -74,15 +75,30 @@ class _PrepareLeaf(_TargetLeaf):
         return wr
 
 
+#: the prepared wrist point counts as reached within this distance [m] ...
+PREPARE_TOL_M = 0.05
+#: ... or, after PREPARE_PATIENCE_S [s], within this one [m]
+PREPARE_LOOSE_TOL_M = 0.10
+PREPARE_PATIENCE_S = 5.0
+
+
 class WristToObjectHeight(_PrepareLeaf):
-    """Wrist point down to the object's height and closer in; the base stands."""
+    """Wrist point down to the object's height and closer in; the base stands.
+
+    When the Approach stopped with the object a few cm closer than usual (straight ahead,
+    ~0.65 m from the shoulder), the elbow (J4) reaches its limit and the soft Shelbow spring
+    holds the wrist 5-7 cm short of the prepared point for good (measured in ``sag_behind``);
+    after :data:`PREPARE_PATIENCE_S` the looser tolerance accepts that, and the next leaves
+    (walk into the workspace, pitch) go on from there.
+    """
 
     def update(self) -> Status:
-        """SUCCESS once there."""
+        """SUCCESS once there (held for the settle time)."""
         wr = self.prepare_wrist()
         self.stand()
-        close = np.linalg.norm(self.ctx.p_wr_h - wr) < 0.05
-        return Status.SUCCESS if self.held_for(bool(close)) else Status.RUNNING
+        err = float(np.linalg.norm(self.ctx.p_wr_h - wr))
+        tol = PREPARE_LOOSE_TOL_M if self.elapsed > PREPARE_PATIENCE_S else PREPARE_TOL_M
+        return Status.SUCCESS if self.held_for(err < tol) else Status.RUNNING
 
 
 class WalkIntoWorkspace(_PrepareLeaf):
@@ -151,6 +167,7 @@ class ReachGraspPose(MissionLeaf):
         super().__init__(name)
         self.pose = pose
         self._goal: tuple[np.ndarray, np.ndarray] | None = None
+        self._heading = 0.0
 
     def update(self) -> Status:
         """Pre-grasp for the first half of the time budget, then the grasp pose."""
@@ -164,13 +181,27 @@ class ReachGraspPose(MissionLeaf):
         wr, ee = self._goal
         self.write_arm(wr, WristMode.REACH, ee)
         self.stand()
+        self.write_base(heading=self._heading)
         on_target = np.linalg.norm(ctx.p_ee_h - ee) < p.reach_tol
         return Status.SUCCESS if on_target and self.elapsed > 1.0 else Status.RUNNING
 
     def initialise(self) -> None:
-        """Forget the previous goal."""
+        """Forget the previous goal; hold the base heading where it is now.
+
+        The goal is planned once, in H: a base still turning towards the heading the walk
+        left behind would carry it away from the object (measured in ``sag_behind``: 0.076 rad
+        of yaw during the reach, the pads 11 cm beside the bottle).
+        """
         super().initialise()
         self._goal = None
+        self._heading = self.ctx.base_pose()[1]
+
+    def terminate(self, new_status: Status) -> None:
+        """A reach halted while running (by its time limit) never got to the object: log the
+        attempt as MISSED (GraspHeld logs the misses of reaches that got there)."""
+        if new_status == Status.INVALID and self.status == Status.RUNNING:
+            self.ctx.events.record(self.ctx.now, GraspEvent.MISSED)
+        super().terminate(new_status)
 
 
 class PitchBase(MissionLeaf):
