@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from sag_app.mission.approach import AlignHeading, ObjectDetected, WalkToObject, WristToSearchCircle
 from sag_app.mission.events import GraspEvent
+from sag_app.mission.front_scan import FrontScan
 from sag_app.mission.grasp import (
     ComputeGraspPose,
     Gripper,
@@ -35,6 +36,12 @@ def build_registry() -> Registry:
         description="the object was seen recently; publishes its position",
     )
     r.register("ArmPosture", ArmPosture, (Port("posture", Posture),))
+    r.register(
+        "FrontScan",
+        FrontScan,
+        (Port("half_width_deg", float, low=0.0, high=90.0),),
+        description="camera pan across the front, right first (ours, before the paper's arc)",
+    )
     r.register("WristArc", WristArc, (Port("to", Side),))
     r.register("EndEffectorScan", EndEffectorScan, (Port("at", Side),))
     r.register("TurnBase", TurnBase, (Port("angle_deg", float, low=-360.0, high=360.0),))

@@ -43,14 +43,14 @@ class Posture(enum.Enum):
 LOOK_DISTANCE_M = 2.5  # the virtual point the camera looks at while searching [m]
 
 
-class _ArmLeaf(MissionLeaf):
+class ArmLeaf(MissionLeaf):
     def look(self, wr: np.ndarray, azimuth: float, depression_deg: float) -> None:
         """Wrist point ``wr``; camera towards azimuth / depression (H), see :mod:`look_at`."""
         depression = math.radians(depression_deg)
         self.write_look(wr, pointing_target(wr, azimuth, depression, LOOK_DISTANCE_M))
 
 
-class ArmPosture(_ArmLeaf):
+class ArmPosture(ArmLeaf):
     """Arm to a named posture; the base stands still. SUCCESS once the wrist point is there.
 
     HOME: the search-circle front, camera ahead and down.
@@ -100,7 +100,7 @@ class ArmPosture(_ArmLeaf):
         return self.elapsed > travel_s + SETTLE_S and rise >= 0.5 * p.lift
 
 
-class WristArc(_ArmLeaf):
+class WristArc(ArmLeaf):
     """Wrist point along the circle from where it is to A or B, camera looking radially out."""
 
     def __init__(self, name: str, to: Side) -> None:
@@ -127,7 +127,7 @@ class WristArc(_ArmLeaf):
         return Status.SUCCESS if self.elapsed > duration + SETTLE_S else Status.RUNNING
 
 
-class EndEffectorScan(_ArmLeaf):
+class EndEffectorScan(ArmLeaf):
     """At A or B, the end-effector sweeps backwards around the wrist point and back again, once
     per depression angle (two circles), keeping the wrist point still."""
 
