@@ -1,0 +1,53 @@
+"""The front pan of the Search: right first, then left, at the home wrist point, bounded rate."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from py_trees.common import Status
+
+from sag_app.control.references import References, WristMode
+from sag_app.mission.context import ArmGeometry, MissionContext
+from sag_app.mission.front_scan import FrontScan
+from sag_app.mission.params import MissionParams
+from sag_app.robot.state import RobotState
+
+P = MissionParams()
+
+
+def _ctx(t: float) -> MissionContext:
+    q = np.zeros(9)
+    q[6] = 1.0  # identity base orientation: H = world
+    ctx = MissionContext(P, ArmGeometry(np.zeros(3), np.array([0, 1, 2]), np.array([7, 8])))
+    ctx.state = RobotState(t, q, np.zeros(8), np.zeros(0), np.zeros(4, bool))
+    return ctx
+
+
+def _azimuth(refs: References, ctx: MissionContext) -> float:
+    """Horizontal direction of the look target from the home wrist point [rad]."""
+    d = refs.arm.look_w - ctx.circle.point(0.0)
+    return math.atan2(d[1], d[0])
+
+
+def test_front_scan_pans_right_then_left_and_ends_ahead() -> None:
+    leaf, refs = FrontScan("scan_ahead", half_width_deg=25.0), References()
+    ctx = _ctx(0.0)
+    leaf.setup(mission=ctx, refs=refs)
+    leaf.initialise()
+    w = math.radians(25.0)
+    period = 2.0 * math.pi * w / P.scan_speed
+    azimuths, statuses = [], []
+    for k in range(int((period + 1.0) / 0.02)):
+        ctx.state = _ctx(k * 0.02).state
+        statuses.append(leaf.update())
+        azimuths.append(_azimuth(refs, ctx))
+        assert refs.arm.wrist_mode is WristMode.LOOK
+    a = np.array(azimuths)
+    quarter = int(period / 4 / 0.02)
+    assert abs(a.min() + w) < 1e-3 and abs(a[quarter] + w) < 0.01  # right (negative) first
+    assert abs(a[3 * quarter] - w) < 0.01  # then left
+    assert abs(a[-1]) < 1e-9  # ahead again
+    rate = np.abs(np.diff(a)) / 0.02
+    assert rate.max() <= P.scan_speed * 1.01  # the peak angular rate is scan_speed
+    assert statuses[-1] == Status.SUCCESS and Status.SUCCESS not in statuses[: int(period / 0.02)]
