@@ -12,12 +12,13 @@ from sag_app.scenario import load_scenario
 
 pytestmark = pytest.mark.slow  # full closed-loop scenarios: deselect with -m 'not slow'
 
-#: the Search's home posture after the B scan ends here, the turn starts (measured) [s]
-SCANS_END_S = 20.5
+#: the Search's home posture after the B scan ends here, the turn starts (measured before the
+#: front pan was added, 20.5 s, plus its 2π·25°/scan_speed + 0.6 s = 4.0 s) [s]
+SCANS_END_S = 24.5
 
 
 def test_sag_behind_is_found_only_after_the_turn(tmp_path: Path) -> None:
-    scenario = load_scenario("sag_behind", ["sim.duration_s=30"])
+    scenario = load_scenario("sag_behind", ["sim.duration_s=36"])
     m = run_scenario(scenario, RunOptions(tmp_path, record=False))
     assert m["fell"] is False
     phases = m["phases"]
@@ -31,6 +32,9 @@ def test_sag_behind_is_grasped(tmp_path: Path) -> None:
     assert m["fell"] is False and m["qp_failures"] == 0
     assert m["success"] is True, m["phases"]
     assert m["failure"] is None and m["tree_status"] == "SUCCESS"
-    assert [p["name"] for p in m["phases"]] == ["Search", "Approach", "Grasp", "Finish"]
+    names = [p["name"] for p in m["phases"]]
+    assert names[:3] == ["Search", "Approach", "Grasp"] and names[-1] == "Finish", names
     assert m["phases"][0]["t_end"] > SCANS_END_S + 1.0  # found by the turn
+    later_searches = [p for p in m["phases"][1:] if p["name"] == "Search"]
+    assert all(p["t_end"] - p["t_start"] < 2.0 for p in later_searches)  # re-acquired at once
     assert m["max_lift_m"] >= 0.10 and m["time_to_grasp_s"] < 120.0
