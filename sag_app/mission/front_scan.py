@@ -3,8 +3,10 @@
 The paper's Search (Sec. III-A) starts with the wrist arc from the front to A, on the left, and
 reaches the right side only on the way to B, after the backward scan at A: an object ahead on
 the right (a person holding the bottle before a throw) is seen some ten seconds late. The pan
-looks right, then left, from the home wrist point, so that anything within about ±(half width
-+ half the camera's field of view) of the heading is seen in the first seconds.
+looks right, then left, from the home wrist point and ``front_depression_deg`` below the horizon
+(10°: from 1.2 m out, a hand at shoulder height up to 5 m away and a low seat are in view), so
+that anything within about ±(half width + half the camera's field of view) of the heading is
+seen in the first seconds.
 """
 
 from __future__ import annotations
@@ -30,6 +32,6 @@ class FrontScan(ArmLeaf):
         period = 2.0 * math.pi * w / p.scan_speed
         phase = min(1.0, self.elapsed / period) if period > 0.0 else 1.0
         azimuth = -w * math.sin(2.0 * math.pi * phase)
-        self.look(self.ctx.circle.point(0.0), azimuth, p.look_depression_deg)
+        self.look(self.ctx.circle.point(0.0), azimuth, p.front_depression_deg)
         self.stand()
         return Status.SUCCESS if self.elapsed > period + SETTLE_S else Status.RUNNING

@@ -19,8 +19,9 @@ class MissionParams:
     search_height: float = param(0.82, lo=0.3, hi=1.2, doc="wrist point height in H [m]")
     search_limit_deg: float = param(125.0, lo=30.0, hi=170.0, doc="|angle| of A and B [deg]")
     arc_speed: float = param(0.6, lo=0.05, hi=3.0, doc="wrist angular speed on the arc [rad/s]")
-    look_depression_deg: float = param(
-        15.0, lo=-30.0, hi=80.0, doc="camera below horizon on the front arc [deg]"
+    look_depression_deg: float = param(30.0, lo=-30.0, hi=80.0, doc="camera below horizon [deg]")
+    front_depression_deg: float = param(
+        10.0, lo=-30.0, hi=80.0, doc="camera below horizon during the front pan [deg]"
     )
     scan_deg: float = param(55.0, lo=0.0, hi=120.0, doc="backward EE scan beyond A/B [deg]")
     scan_depressions_deg: tuple[float, float] = param((20.0, 40.0), lo=-30.0, hi=80.0)
