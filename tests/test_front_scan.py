@@ -13,13 +13,13 @@ from sag_app.mission.front_scan import FrontScan
 from sag_app.mission.params import MissionParams
 from sag_app.robot.state import RobotState
 
-P = MissionParams()
+P = MissionParams(front_pan_deg=25.0)
 
 
-def _ctx(t: float) -> MissionContext:
+def _ctx(t: float, params: MissionParams = P) -> MissionContext:
     q = np.zeros(9)
     q[6] = 1.0  # identity base orientation: H = world
-    ctx = MissionContext(P, ArmGeometry(np.zeros(3), np.array([0, 1, 2]), np.array([7, 8])))
+    ctx = MissionContext(params, ArmGeometry(np.zeros(3), np.array([0, 1, 2]), np.array([7, 8])))
     ctx.state = RobotState(t, q, np.zeros(8), np.zeros(0), np.zeros(4, bool))
     return ctx
 
@@ -31,7 +31,7 @@ def _azimuth(refs: References, ctx: MissionContext) -> float:
 
 
 def test_front_scan_pans_right_then_left_and_ends_ahead() -> None:
-    leaf, refs = FrontScan("scan_ahead", half_width_deg=25.0), References()
+    leaf, refs = FrontScan("scan_ahead"), References()
     ctx = _ctx(0.0)
     leaf.setup(mission=ctx, refs=refs)
     leaf.initialise()
@@ -51,3 +51,11 @@ def test_front_scan_pans_right_then_left_and_ends_ahead() -> None:
     rate = np.abs(np.diff(a)) / 0.02
     assert rate.max() <= P.scan_speed * 1.01  # the peak angular rate is scan_speed
     assert statuses[-1] == Status.SUCCESS and Status.SUCCESS not in statuses[: int(period / 0.02)]
+
+
+def test_front_scan_is_off_by_default_and_writes_nothing() -> None:
+    leaf, refs = FrontScan("scan_ahead"), References()
+    before = refs.arm
+    leaf.setup(mission=_ctx(0.0, MissionParams()), refs=refs)
+    leaf.initialise()
+    assert leaf.update() == Status.SUCCESS and refs.arm is before

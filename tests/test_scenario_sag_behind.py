@@ -12,9 +12,8 @@ from sag_app.scenario import load_scenario
 
 pytestmark = pytest.mark.slow  # full closed-loop scenarios: deselect with -m 'not slow'
 
-#: the Search's home posture after the B scan ends here, the turn starts (measured before the
-#: front pan was added, 20.5 s, plus its 2π·25°/scan_speed + 0.6 s = 4.0 s) [s]
-SCANS_END_S = 24.5
+#: the Search's home posture after the B scan ends here, the turn starts (measured) [s]
+SCANS_END_S = 20.5
 
 
 def test_sag_behind_is_found_only_after_the_turn(tmp_path: Path) -> None:

@@ -595,7 +595,7 @@ def _target(direction: PortDirection = PortDirection.IN) -> Port:
 #: the leaf contract of trees/sag.xml: ID -> ports (the mission registry must match it)
 SAG_LEAVES: dict[str, tuple[Port, ...]] = {
     "ArmPosture": (Port("posture", Posture),),
-    "FrontScan": (Port("half_width_deg", float, low=0.0, high=90.0),),
+    "FrontScan": (),
     "WristArc": (Port("to", Side),),
     "EndEffectorScan": (Port("at", Side),),
     "TurnBase": (Port("angle_deg", float, low=-360.0, high=360.0),),

@@ -40,7 +40,7 @@
         <ForceFailure name="scan_again">
           <Sequence name="scan">
             <ArmPosture name="arm_home" posture="home"/>
-            <FrontScan name="scan_ahead" half_width_deg="25"/>
+            <FrontScan name="scan_ahead"/>
             <WristArc name="wrist_to_A" to="A"/>
             <EndEffectorScan name="scan_at_A" at="A"/>
             <WristArc name="wrist_to_B" to="B"/>

@@ -1,4 +1,5 @@
-"""A pan of the camera across the front before the paper's search path (our addition).
+"""A pan of the camera across the front before the paper's search path (our addition, off by
+default: ``mission.front_pan_deg``).
 
 The paper's Search (Sec. III-A) starts with the wrist arc from the front to A, on the left, and
 reaches the right side only on the way to B, after the backward scan at A: an object ahead on
@@ -19,16 +20,21 @@ from sag_app.mission.search import SETTLE_S, ArmLeaf
 
 
 class FrontScan(ArmLeaf):
-    """Camera azimuth ``−w sin(2π t / T)`` (right first) at the home wrist point; the peak
-    angular rate is ``scan_speed``, so ``T = 2π w / scan_speed``. SUCCESS after one period."""
+    """Camera azimuth ``−w sin(2π t / T)`` (right first) at the home wrist point, with
+    ``w = front_pan_deg``; the peak angular rate is ``scan_speed``, so ``T = 2π w /
+    scan_speed``. SUCCESS after one period; at once, writing nothing, when ``w`` is 0.
 
-    def __init__(self, name: str, half_width_deg: float) -> None:
-        super().__init__(name)
-        self.half_width = math.radians(half_width_deg)
+    Off by default: in ``lost_object`` the pan sees the bottle in the hand of the person who is
+    carrying it away, and the Grasp that follows, begun on a moving object, did not converge
+    (measured: ``grasp_missed`` after 110 s, against success at 55.5 s without the pan). The
+    throw scenarios turn it on (25°)."""
 
     def update(self) -> Status:
         """Pan; SUCCESS once back at the front and settled."""
-        p, w = self.ctx.params, self.half_width
+        p = self.ctx.params
+        w = math.radians(p.front_pan_deg)
+        if w <= 0.0:
+            return Status.SUCCESS
         period = 2.0 * math.pi * w / p.scan_speed
         phase = min(1.0, self.elapsed / period) if period > 0.0 else 1.0
         azimuth = -w * math.sin(2.0 * math.pi * phase)

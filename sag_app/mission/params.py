@@ -20,6 +20,9 @@ class MissionParams:
     search_limit_deg: float = param(125.0, lo=30.0, hi=170.0, doc="|angle| of A and B [deg]")
     arc_speed: float = param(0.6, lo=0.05, hi=3.0, doc="wrist angular speed on the arc [rad/s]")
     look_depression_deg: float = param(30.0, lo=-30.0, hi=80.0, doc="camera below horizon [deg]")
+    front_pan_deg: float = param(
+        0.0, lo=0.0, hi=90.0, doc="camera pan across the front first, ±deg; 0 = off (the paper)"
+    )
     front_depression_deg: float = param(
         10.0, lo=-30.0, hi=80.0, doc="camera below horizon during the front pan [deg]"
     )

@@ -39,8 +39,8 @@ def build_registry() -> Registry:
     r.register(
         "FrontScan",
         FrontScan,
-        (Port("half_width_deg", float, low=0.0, high=90.0),),
-        description="camera pan across the front, right first (ours, before the paper's arc)",
+        (),
+        description="camera pan across the front, right first (ours; mission.front_pan_deg)",
     )
     r.register("WristArc", WristArc, (Port("to", Side),))
     r.register("EndEffectorScan", EndEffectorScan, (Port("at", Side),))
