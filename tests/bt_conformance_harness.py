@@ -20,6 +20,7 @@ import typing
 from dataclasses import dataclass, field
 
 import py_trees
+import pytest
 from py_trees.common import Status
 
 from sag_app.tree.btcpp import btcpp_document
@@ -176,3 +177,13 @@ def format_trace(trace: Trace) -> str:
     for k, (status, events) in enumerate(trace):
         lines.append(f"  tick {k + 1}: {status} | " + ", ".join(map(_event_text, events)))
     return "\n".join(lines)
+
+
+def require_btcpp() -> None:
+    """Skip the calling test module, saying why, where BehaviorTree.CPP cannot be loaded."""
+    pytest.importorskip(
+        "behaviortreepy",
+        reason="behaviortreepy (BehaviorTree.CPP 4 bindings) is not installed or does not load "
+        "(wheels: Linux x86_64 only); the conformance suite needs the real engine",
+        exc_type=ImportError,  # also a wheel that is installed but does not load
+    )

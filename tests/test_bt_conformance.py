@@ -16,15 +16,9 @@ in tick k, where ours halts).
 from __future__ import annotations
 
 import pytest
-from bt_conformance_harness import document, format_trace, run_btcpp, run_sag
+from bt_conformance_harness import document, format_trace, require_btcpp, run_btcpp, run_sag
 
-pytest.importorskip(
-    "behaviortreepy",
-    reason="behaviortreepy (BehaviorTree.CPP 4 bindings) is not installed or does not load "
-    "(wheels: Linux x86_64 only); "
-    "the conformance suite needs the real engine",
-    exc_type=ImportError,  # also a wheel that is installed but does not load
-)
+require_btcpp()
 
 #: tick period [s]: sim time of our tree; wall-clock pace of BT.CPP in the timed cases
 PERIOD_S = 0.1

@@ -13,8 +13,7 @@ import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import pytest
-from bt_conformance_harness import document, format_trace, run_btcpp, run_sag
+from bt_conformance_harness import document, format_trace, require_btcpp, run_btcpp, run_sag
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -23,13 +22,7 @@ from sag_app.tree.registry import Registry
 from sag_app.tree.render import default_registry
 from sag_app.tree.xml_parser import XmlElement, parse_xml_file
 
-pytest.importorskip(
-    "behaviortreepy",
-    reason="behaviortreepy (BehaviorTree.CPP 4 bindings) is not installed or does not load "
-    "(wheels: Linux x86_64 only); "
-    "the conformance suite needs the real engine",
-    exc_type=ImportError,  # also a wheel that is installed but does not load
-)
+require_btcpp()
 
 MAX_DEPTH = 5
 MAX_STEPS = 10
