@@ -177,10 +177,11 @@ class VisualServo:
             self._on_detection(inp, detection, servoing=mode is WristMode.IBVS)
         if mode is None:
             return None
-        if mode is WristMode.LOOK:
+        look = mode is WristMode.LOOK
+        if look:
             self._look(inp, ref.look_w)
-        self._integrate(inp, look=mode is WristMode.LOOK)
-        hold_rate = self.params.hold_rate_between_frames or mode is WristMode.LOOK
+        hold_rate = self.params.hold_rate_between_frames or look  # LOOK always holds the rate
+        self._integrate(inp, look, hold_rate)
         return self._target if hold_rate else self._held
 
     def in_fov_fraction(self) -> float:
@@ -246,9 +247,8 @@ class VisualServo:
         self._qdot_frame[:] = ibvs.wrist_joint_rates_from_features(e, L, J, R_wc, self.params.lam)
         self.look_error = e
 
-    def _integrate(self, inp: ControlInput, look: bool) -> None:
+    def _integrate(self, inp: ControlInput, look: bool, hold_rate: bool) -> None:
         """Rate hold: integrate every tick; else one frame-period step per frame, then hold."""
-        hold_rate = self.params.hold_rate_between_frames or look
         if not (hold_rate or self._step_pending):
             return
         np.copyto(self._qdot, self._qdot_frame)

@@ -12,7 +12,6 @@ machine's speed, with the worker on its own core or inline.
 
 from __future__ import annotations
 
-import logging
 from collections import deque
 
 from sag_app.scenario import CameraParams, VisionWorkerKind
@@ -26,8 +25,6 @@ from sag_app.vision.worker import (
     VisionWorker,
     WorldSnapshot,
 )
-
-log = logging.getLogger(__name__)
 
 
 class CameraSensor(Handler):
