@@ -41,11 +41,6 @@ Values = dict[str, float | list[float]]
 class Sampler(Protocol):
     """Something that draws one run's override and numeric values."""
 
-    @property
-    def key(self) -> str:
-        """The scenario key it sets."""
-        ...
-
     def sample(self, rng: np.random.Generator) -> tuple[str, Values]:
         """One ``key=value`` override and the values it sets (named columns)."""
         ...

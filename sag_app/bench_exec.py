@@ -19,13 +19,12 @@ from enum import Enum
 from pathlib import Path
 from typing import Any, Literal
 
+from sag_app.bench_stats import SUMMARISED
 from sag_app.errors import ConfigError, SagError
 
 log = logging.getLogger(__name__)
 
-KEPT = ("success", "failure", "interrupted", "fell", "qp_failures", "state_hash", "time_to_grasp_s",
-        "max_lift_m", "in_fov_fraction", "in_fov_fraction_flight", "feature_err_rms",
-        "sim_time_s", "wall_time_s")  # fmt: skip
+KEPT = ("success", "failure", "interrupted", "fell", "qp_failures", "state_hash", *SUMMARISED)
 
 
 class ExecutorKind(Enum):

@@ -36,7 +36,7 @@ class ObjectDetected(MissionLeaf):
         return Status.SUCCESS
 
 
-class _TargetLeaf(MissionLeaf):
+class TargetLeaf(MissionLeaf):
     """A leaf that acts on the object position of its ``target`` port."""
 
     def __init__(self, name: str, target: BlackboardRef) -> None:
@@ -78,7 +78,7 @@ class _TargetLeaf(MissionLeaf):
         self._since = None
 
 
-class WristToSearchCircle(_TargetLeaf):
+class WristToSearchCircle(TargetLeaf):
     """Wrist point to the circle's intersection with the line base → object (eq. 13 tracks)."""
 
     def update(self) -> Status:
@@ -90,7 +90,7 @@ class WristToSearchCircle(_TargetLeaf):
         return Status.SUCCESS if self.held_for(bool(close)) else Status.RUNNING
 
 
-class AlignHeading(_TargetLeaf):
+class AlignHeading(TargetLeaf):
     """Turn the base (trotting) until it faces the object; the wrist point follows the bearing."""
 
     def __init__(self, name: str, target: BlackboardRef, tolerance_deg: float = 5.0) -> None:
@@ -106,7 +106,7 @@ class AlignHeading(_TargetLeaf):
         return Status.SUCCESS if self.held_for(abs(bearing) < self.tolerance) else Status.RUNNING
 
 
-class WalkToObject(_TargetLeaf):
+class WalkToObject(TargetLeaf):
     """Walk forward, heading along the camera (the wrist 'acts as a helm'), until the object is
     ``distance_m`` from the shoulder; then stand."""
 

@@ -31,7 +31,7 @@ class ArmGeometry:
 
     shoulder_b: FloatArray
     wrist_q: NDArray[np.intp]
-    finger_q: NDArray[np.intp] = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    finger_q: NDArray[np.intp]
 
     @classmethod
     def of(cls, robot: RobotModel) -> ArmGeometry:

@@ -24,7 +24,6 @@ what went wrong last.
 from __future__ import annotations
 
 import enum
-import typing
 from collections.abc import Mapping, Sequence
 
 from sag_app.mission.events import EventEntry, GraspEvent
@@ -90,7 +89,7 @@ def _phase_losses(
 
 
 def _start(phase: Mapping[str, object]) -> float:
-    return float(typing.cast(float, phase["t_start"]))
+    return float(phase["t_start"])  # type: ignore[arg-type]
 
 
 def _loss_in(phase: str, t0: float, t1: float, events: Sequence[EventEntry]) -> Failure:

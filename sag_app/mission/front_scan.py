@@ -36,7 +36,7 @@ class FrontScan(ArmLeaf):
         if w <= 0.0:
             return Status.SUCCESS
         period = 2.0 * math.pi * w / p.scan_speed
-        phase = min(1.0, self.elapsed / period) if period > 0.0 else 1.0
+        phase = min(1.0, self.elapsed / period)
         azimuth = -w * math.sin(2.0 * math.pi * phase)
         self.look(self.ctx.circle.point(0.0), azimuth, p.front_depression_deg)
         self.stand()

@@ -10,7 +10,7 @@ import numpy as np
 from py_trees.common import Status
 
 from sag_app.control.references import ArmReference, GripperReference, WristMode
-from sag_app.mission.approach import _TargetLeaf
+from sag_app.mission.approach import TargetLeaf
 from sag_app.mission.events import GraspEvent
 from sag_app.mission.geometry import grasp_pitch, world_to_h
 from sag_app.mission.leaf import MissionLeaf
@@ -57,7 +57,7 @@ class Gripper(MissionLeaf):
         super().terminate(new_status)
 
 
-class _PrepareLeaf(_TargetLeaf):
+class _PrepareLeaf(TargetLeaf):
     def prepare_wrist(self) -> np.ndarray:
         """Wrist point on the grasp approach line, ``camera_standoff`` short of the grasp pose.
 
@@ -133,7 +133,7 @@ class PitchToObject(_PrepareLeaf):
         return Status.SUCCESS if self.held_for(reached) else Status.RUNNING
 
 
-class ComputeGraspPose(_TargetLeaf):
+class ComputeGraspPose(TargetLeaf):
     """Freeze the grasp target (object position in the world) into ``pose``; SUCCESS at once."""
 
     def __init__(self, name: str, target: BlackboardRef, pose: BlackboardRef) -> None:
@@ -180,8 +180,7 @@ class ReachGraspPose(MissionLeaf):
             self._goal = (obj - p.wr_to_ee * u, obj)
         wr, ee = self._goal
         self.write_arm(wr, WristMode.REACH, ee)
-        self.stand()
-        self.write_base(heading=self._heading)
+        self.write_base(v_forward=0.0, v_lateral=0.0, yaw_rate=0.0, heading=self._heading)
         on_target = np.linalg.norm(ctx.p_ee_h - ee) < p.reach_tol
         return Status.SUCCESS if on_target and self.elapsed > 1.0 else Status.RUNNING
 

@@ -31,14 +31,12 @@ class ObjectTracker:
         self.smoothing = smoothing
         self.p_w: FloatArray | None = None
         self.last_seen_t = -np.inf
-        self._last_t = -np.inf  # time of the newest detection folded in, OK or not
         self.latest: Detection | None = None
 
     def update(self, detection: Detection) -> None:
         """Fold in one detection (ignored unless newer than the last one)."""
-        if detection.t <= self._last_t:
+        if self.latest is not None and detection.t <= self.latest.t:
             return
-        self._last_t = detection.t
         self.latest = detection
         if detection.status is not DetectionStatus.OK or not np.isfinite(detection.p_w).all():
             return

@@ -7,7 +7,7 @@ import numpy as np
 from py_trees.common import Status
 
 from sag_app.control.references import WristMode
-from sag_app.mission.approach import _TargetLeaf
+from sag_app.mission.approach import TargetLeaf
 from sag_app.mission.grasp import approach_direction
 from sag_app.tree.ports import BlackboardRef
 
@@ -17,7 +17,7 @@ BACKOFF_RISE_M = 0.05
 BACKOFF_TOL_M = 0.04
 
 
-class BackOff(_TargetLeaf):
+class BackOff(TargetLeaf):
     """Wrist point back by ``backoff`` [m] horizontally away from the object and up by
     :data:`BACKOFF_RISE_M`, the wrist joints held (vision still too close to servo); the base
     stands. SUCCESS once there (settled)."""
@@ -43,7 +43,7 @@ class BackOff(_TargetLeaf):
         return Status.SUCCESS if self.held_for(bool(close)) else Status.RUNNING
 
 
-class LookForObject(_TargetLeaf):
+class LookForObject(TargetLeaf):
     """Re-acquire: the wrist point stays, the look-at servo points the camera at the last
     estimate ``target``; SUCCESS at the first detection made after this leaf started (the
     estimate is then fresh, taken by a still camera). Bound it with a ``Timeout``."""

@@ -45,7 +45,8 @@ LOOK_DISTANCE_M = 2.5  # the virtual point the camera looks at while searching [
 
 class ArmLeaf(MissionLeaf):
     def look(self, wr: np.ndarray, azimuth: float, depression_deg: float) -> None:
-        """Wrist point ``wr``; camera towards azimuth / depression (H), see :mod:`look_at`."""
+        """Wrist point ``wr``; camera towards azimuth / depression (H), see
+        :mod:`sag_app.control.look_at`."""
         depression = math.radians(depression_deg)
         self.write_look(wr, pointing_target(wr, azimuth, depression, LOOK_DISTANCE_M))
 

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pinocchio as pin
 from py_trees.common import Status
 
@@ -21,11 +19,6 @@ from sag_app.tree.ticker import TreeTicker
 PHASES = ("Search", "Approach", "Grasp")  # the SubTree node names of trees/sag.xml
 
 
-def tree_path(name: str) -> Path:
-    """A tree file, relative to the shipped data (``trees/sag.xml``) unless absolute."""
-    return data_path(name)
-
-
 class TreeDriver:
     """The tree consumer: refresh the mission context from the snapshot, tick the tree."""
 
@@ -35,7 +28,7 @@ class TreeDriver:
         # when the tree is served, and belong to the sim thread in realtime mode)
         self._data = robot.pin.createData()
         registry = build_registry()
-        self.ticker = TreeTicker(load_tree(tree_path(ctx.params.tree), registry))
+        self.ticker = TreeTicker(load_tree(data_path(ctx.params.tree), registry))
         self.phases = PhaseLog(PHASES)
         last = [n for n in self.ticker.root.iterate() if n.name == PHASES[-1]]
         self._last_phase = last[0] if last else None

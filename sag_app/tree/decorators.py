@@ -88,13 +88,10 @@ class RetryUntilSuccessful(_RestartingDecorator):
     Args:
         name: node name.
         child: decorated behaviour.
-        num_attempts: attempts allowed, -1 for unlimited.
+        limit: attempts allowed (the ``num_attempts`` port), -1 for unlimited.
     """
 
     again = Status.FAILURE
-
-    def __init__(self, name: str, child: py_trees.behaviour.Behaviour, num_attempts: int) -> None:
-        super().__init__(name, child, num_attempts)
 
     @property
     def num_attempts(self) -> int:
@@ -121,18 +118,10 @@ class Repeat(_RestartingDecorator):
     Args:
         name: node name.
         child: decorated behaviour.
-        num_cycles: cycles, -1 for unlimited.
+        limit: cycles (the ``num_cycles`` port), -1 for unlimited.
     """
 
     again = Status.SUCCESS
-
-    def __init__(self, name: str, child: py_trees.behaviour.Behaviour, num_cycles: int) -> None:
-        super().__init__(name, child, num_cycles)
-
-    @property
-    def num_cycles(self) -> int:
-        """Cycles to run, -1 for unlimited."""
-        return self.limit
 
     def _message(self, exhausted: bool) -> str:
         if exhausted:
