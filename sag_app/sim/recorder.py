@@ -55,6 +55,10 @@ def recording_id(name: str, seed: int, config: str) -> str:
     return f"{name}-s{seed}-{digest}"
 
 
+#: the leg entries of the command vector, FL..RR x (HAA, HFE, KFE)
+LEG_COMMANDS = [i for leg in CMD_LEGS for i in leg]
+
+
 class StateHasher(Handler):
     """sha256 of the whole ``qpos``/``qvel`` trajectory, updated after every step.
 
@@ -120,9 +124,11 @@ class RerunRecorder(Handler):
         self._path_pts: list[np.ndarray] = []
         self._next_path_t = 0.0
         self._pinhole_logged = False
+        self._feet: frozenset[int] = frozenset()
 
     def open(self, sim: Simulation) -> None:
         """Open the file (and the viewer) and log the static scene."""
+        self._feet = frozenset(int(g) for g in sim.robot.index.foot_geoms)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         if self.spawn:
             self.rec.spawn(connect=False)  # launches the viewer process only
@@ -190,7 +196,7 @@ class RerunRecorder(Handler):
         assert self._poses is not None
         self._poses.sample(sim.time, sim.data)
         cmd = sim.command
-        self.rec.log(TORQUE_LEGS, rr.Scalars(cmd[[i for leg in CMD_LEGS for i in leg]]))
+        self.rec.log(TORQUE_LEGS, rr.Scalars(cmd[LEG_COMMANDS]))
         self.rec.log(TORQUE_ARM, rr.Scalars(cmd[list(CMD_ARM)]))
         self.rec.log("base/height_m", rr.Scalars(sim.state.base_pos[2]))
         if sim.time >= self._next_path_t:
@@ -198,7 +204,7 @@ class RerunRecorder(Handler):
             self._log_path(sim.state.base_pos)
 
     def _log_contacts(self, sim: Simulation) -> None:
-        feet = set(int(g) for g in sim.robot.index.foot_geoms)
+        feet = self._feet
         pts, forces = [], []
         for i in range(sim.data.ncon):
             g1, g2 = (int(g) for g in sim.data.contact.geom[i])

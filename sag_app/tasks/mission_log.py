@@ -54,8 +54,16 @@ class MissionLog(ServoSignals):
     def after_step(self, sim: Simulation) -> None:
         """Log what changed."""
         super().after_step(sim)
-        self.rec.set_time("sim_time", duration=sim.time)
         phase = self.driver.phases.current
+        due = (
+            (phase != self._last_phase and phase is not None)
+            or sim.time >= self._next_status_t
+            or sim.time >= self._next_geometry_t
+            or sim.time >= self._next_tree_t
+        )
+        if not due:  # most ticks: nothing to log
+            return
+        self.rec.set_time("sim_time", duration=sim.time)
         if phase != self._last_phase and phase is not None:
             self._last_phase = phase
             self.rec.log(PHASE, rr.StateChange(state=phase))
