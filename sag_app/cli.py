@@ -17,7 +17,6 @@ import math
 import os
 import signal
 import sys
-import threading
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from types import FrameType
@@ -25,6 +24,7 @@ from typing import TYPE_CHECKING, Any
 
 import sag_app
 from sag_app.errors import ConfigError, SagError, SimulationError
+from sag_app.signals import handled
 
 if TYPE_CHECKING:
     from sag_app.app import ExtraHandler
@@ -43,17 +43,7 @@ def _parser() -> argparse.ArgumentParser:
     sub.add_parser("list", help="list the scenarios with a one-line description")
     common = argparse.ArgumentParser(add_help=False)  # the scenario options of run
     common.add_argument("scenario", help="a name from scenarios/ or a path to a TOML file")
-    common.add_argument(
-        "--duration", type=_finite_float, help="simulated seconds (overrides sim.duration_s)"
-    )
-    common.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario key, e.g. --set sim.duration_s=3 (repeatable)",
-    )
+    _add_overrides(common)
     run = sub.add_parser(
         "run", parents=[common], help="run a scenario headless (lockstep) or in real time"
     )
@@ -89,21 +79,28 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _add_overrides(parser: argparse.ArgumentParser) -> None:
+    """``--duration`` and ``--set``: the scenario keys a run (or each run of a bench) overrides."""
+    parser.add_argument(
+        "--duration", type=_finite_float, help="simulated seconds (overrides sim.duration_s)"
+    )
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario key, e.g. --set sim.duration_s=3 (repeatable)",
+    )
+
+
 def _add_bench_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     bench = sub.add_parser("bench", help="Monte-Carlo runs of a scenario over seeds and values")
     bench.add_argument(
         "scenario", nargs="?", help="a scenario name or TOML path (default: the sweep's)"
     )
     bench.add_argument("--sweep", type=Path, help="a sweep file (benchmarks/sweeps/NAME.toml)")
-    bench.add_argument("--duration", type=float, help="simulated seconds per run")
-    bench.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scenario key (repeatable)",
-    )
+    _add_overrides(bench)
     bench.add_argument("--runs", type=int, help="number of runs (default: the sweep's, else 8)")
     bench.add_argument("--seed0", type=int, help="seed of run 0 and of the sampling (default 0)")
     bench.add_argument(
@@ -185,19 +182,13 @@ def main(argv: Sequence[str] | None = None) -> int:
 @contextlib.contextmanager
 def _sigterm_unwinds() -> Iterator[None]:
     """SIGTERM raises :class:`_Terminated` (so staging directories are removed on the way)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
 
     def terminate(signum: int, frame: FrameType | None) -> None:
         del signum, frame
         raise _Terminated
 
-    previous = signal.signal(signal.SIGTERM, terminate)
-    try:
+    with handled((signal.SIGTERM,), terminate):
         yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
 
 
 def _quiet_broken_pipe() -> int:

@@ -13,13 +13,14 @@ wrong type or an out-of-range value.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import enum
 import math
 import tomllib
 import types
 import typing
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -185,21 +186,32 @@ def load_toml(path: Path) -> dict[str, Any]:
     Raises:
         ConfigError: unreadable, not UTF-8, a syntax error (with its line), or nested too deep.
     """
-    try:
+    with read_errors(path, tomllib.TOMLDecodeError):
         with path.open("rb") as fh:
             data = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: {exc}") from None
+    check_depth(data, str(path))
+    return data
+
+
+@contextlib.contextmanager
+def read_errors(path: Path, syntax: type[ValueError], what: str = "") -> Iterator[None]:
+    """Turn the errors of reading and parsing ``path`` in the block into :class:`ConfigError`.
+
+    Args:
+        syntax: the parser's syntax error (its message names the line), said after ``what``.
+    """
+    try:
+        yield
+    except syntax as exc:
+        raise ConfigError(f"{path}: {what}{exc}") from None
     except UnicodeDecodeError as exc:  # before ValueError: it is one
         raise ConfigError(f"{path}: not a UTF-8 text file (byte {exc.start})") from None
-    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+    except ValueError as exc:  # an integer of more than 4300 digits; NaN in a strict file
         raise ConfigError(f"{path}: {exc}") from None
     except RecursionError:
         raise ConfigError(f"{path}: nested deeper than {MAX_DEPTH} levels") from None
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
-    check_depth(data, str(path))
-    return data
 
 
 def check_depth(value: Any, source: str, limit: int = MAX_DEPTH) -> None:

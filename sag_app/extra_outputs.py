@@ -8,12 +8,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from sag_app.outputs import VIDEO
 from sag_app.sim.live_viewer import LiveViewer
 from sag_app.sim.loop import Handler
 from sag_app.sim.video import VideoRecorder
 from sag_app.tasks.base import TaskContext, TaskParts
 
-VIDEO, SNAPSHOTS = "video.mp4", "snapshots.png"
+SNAPSHOTS = "snapshots.png"
 
 
 def video_writer(ctx: TaskContext, parts: TaskParts) -> Handler:

@@ -16,18 +16,18 @@ import logging
 import shutil
 import signal
 import tempfile
-import threading
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 from sag_app.errors import ConfigError
-from sag_app.sim.runner import STOP_SIGNALS
+from sag_app.signals import STOP_SIGNALS, handled
 
 log = logging.getLogger(__name__)
 
 #: what a run writes; the last is the commit point (it carries the state hash)
-RUN_FILES = ("replay.json", "run.rrd", "metrics.json")
+VIDEO = "video.mp4"  # with --video (its snapshots.png is one of the plots)
+RUN_FILES = ("replay.json", "run.rrd", VIDEO, "metrics.json")
 PLOT_GLOB = "*.png"  # a task's plots
 
 
@@ -88,17 +88,11 @@ def publish(staging: Path, out: Path) -> list[str]:
 @contextlib.contextmanager
 def _signals_deferred() -> Iterator[None]:
     """Hold SIGINT and SIGTERM back while files move; re-raise the first when the block ends."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
     caught: list[int] = []
-    previous = {s: signal.signal(s, lambda n, _f: caught.append(n)) for s in STOP_SIGNALS}
     try:
-        yield
+        with handled(STOP_SIGNALS, lambda n, _f: caught.append(n)):
+            yield
     finally:
-        for sig, old in previous.items():
-            if old is not None:
-                signal.signal(sig, old)
         if caught:
             signal.raise_signal(caught[0])
 

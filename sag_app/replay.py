@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from sag_app.app import ExtraHandler, RunOptions, run_scenario, software_versions
-from sag_app.config import build, check_depth
+from sag_app.config import build, check_depth, read_errors
 from sag_app.errors import ConfigError
 from sag_app.fingerprints import verify
 from sag_app.scenario import Scenario
@@ -30,21 +30,11 @@ def read_json(path: Path, *, strict: bool = False) -> Any:
     Raises:
         ConfigError: missing, unreadable, not UTF-8, not JSON or nested too deep.
     """
-    try:
+    if not path.exists():
+        raise ConfigError(f"{path.parent}: not a run directory ({path.name} missing)")
+    with read_errors(path, json.JSONDecodeError, "corrupt run file: "):
         text = path.read_text(encoding="utf-8")
         data = json.loads(text, parse_constant=_refuse_constant) if strict else json.loads(text)
-    except FileNotFoundError:
-        raise ConfigError(f"{path.parent}: not a run directory ({path.name} missing)") from None
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{path}: not a UTF-8 text file (byte {exc.start})") from None
-    except json.JSONDecodeError as exc:
-        raise ConfigError(f"{path}: corrupt run file: {exc}") from None
-    except ValueError as exc:  # a NaN / Infinity constant in a strict file
-        raise ConfigError(f"{path}: {exc}") from None
-    except RecursionError:
-        raise ConfigError(f"{path}: nested too deep") from None
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
     check_depth(data, str(path))
     return data
 

@@ -9,19 +9,16 @@ from typing import Any
 from sag_app.errors import ConfigError
 from sag_app.report import Bench, Bin, parameter_columns, success_bins, time_to_grasp
 from sag_app.report_text import TTG
+from sag_app.tasks.plots import pyplot, save_figure
 
 
 def _pyplot() -> Any:
-    try:
-        import matplotlib
-    except ImportError:
+    plt = pyplot(warn=False)
+    if plt is None:
         raise ConfigError(
             "sag report: plots need matplotlib, an optional extra: pip install -e '.[plots]' "
             "(or pass --no-plots for the Markdown only)"
-        ) from None
-    matplotlib.use("Agg")  # files only, no display
-    import matplotlib.pyplot as plt
-
+        )
     return plt
 
 
@@ -57,7 +54,7 @@ def _success_plot(plt: Any, name: str, bins: list[Bin], overall: float, path: Pa
     ax.set_ylabel("success rate (95 % Wilson)")
     ax.legend(loc="lower right", fontsize=8)
     ax.grid(alpha=0.3)
-    return _save(plt, fig, path)
+    return save_figure(fig, path, dpi=100)
 
 
 def _histogram(plt: Any, values: list[float], path: Path) -> Path:
@@ -66,15 +63,7 @@ def _histogram(plt: Any, values: list[float], path: Path) -> Path:
     ax.set_xlabel("time to grasp [s]")
     ax.set_ylabel("successful runs")
     ax.grid(alpha=0.3)
-    return _save(plt, fig, path)
-
-
-def _save(plt: Any, fig: Any, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=100)
 
 
 def _slug(name: str) -> str:

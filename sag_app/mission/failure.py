@@ -27,9 +27,7 @@ import enum
 from collections.abc import Mapping, Sequence
 
 from sag_app.mission.events import EventEntry, GraspEvent
-
-#: the phases in mission order (``PhaseLog`` names; Finish is the carry)
-PHASE_ORDER = ("Search", "Approach", "Grasp", "Finish")
+from sag_app.mission.phases import PHASE_ORDER
 
 
 class Failure(enum.Enum):

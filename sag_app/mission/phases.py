@@ -4,6 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+PHASES = ("Search", "Approach", "Grasp")  # the SubTree node names of trees/sag.xml
+FINISH = "Finish"  # after the last phase: the carry
+PHASE_ORDER = (*PHASES, FINISH)  # the phases in mission order
+
 
 class PhaseLog:
     """Turns the tree's running path into ``[{name, t_start, t_end}, ...]``.
@@ -14,7 +18,7 @@ class PhaseLog:
     the last phase finished: then the phase is "Finish" (the final carry posture).
     """
 
-    def __init__(self, names: Sequence[str], other: str = "Finish") -> None:
+    def __init__(self, names: Sequence[str], other: str = FINISH) -> None:
         self.names = tuple(names)
         self.other = other
         self.entries: list[dict[str, object]] = []

@@ -11,22 +11,21 @@ interpreter's exit. An exception in the sim thread is re-raised in the main thre
 
 from __future__ import annotations
 
-import contextlib
 import logging
 import signal
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
 from types import FrameType
 
 from sag_app.errors import SimulationError
+from sag_app.signals import STOP_SIGNALS, handled
 from sag_app.sim.loop import Simulation
 
 log = logging.getLogger(__name__)
 
 ProgressFn = Callable[[float, float], None]  # (sim time [s], wall time [s])
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 @dataclass(frozen=True)
@@ -72,7 +71,7 @@ class SimRunner:
         """Run to the end (or a stop signal) and return the timing; re-raise sim-thread errors."""
         thread = threading.Thread(target=self._thread_main, name="sim", daemon=True)
         start = time.perf_counter()
-        with _signals_stop(self._on_signal):
+        with handled(STOP_SIGNALS, self._on_signal):
             thread.start()
             try:
                 while thread.is_alive():
@@ -126,18 +125,3 @@ class SimRunner:
                 ahead = (sim.time - t0) - (time.perf_counter() - start)
                 if ahead > dt:
                     time.sleep(ahead)
-
-
-@contextlib.contextmanager
-def _signals_stop(handler: Callable[[int, FrameType | None], None]) -> Iterator[None]:
-    """Route SIGINT and SIGTERM to ``handler`` inside the block (main thread only), then restore."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = {s: signal.signal(s, handler) for s in STOP_SIGNALS}
-    try:
-        yield
-    finally:
-        for sig, old in previous.items():
-            if old is not None:  # None: a handler set from C, which Python cannot restore
-                signal.signal(sig, old)

@@ -30,15 +30,16 @@ PHASE_COLOURS = {"Search": "#f0c419", "Approach": "#3b82c4", "Grasp": "#2e9e4f",
 MISSING = "plots skipped: matplotlib is not installed (pip install 'sag-app[plots]')"
 
 
-def pyplot() -> Any | None:
-    """matplotlib's pyplot on the Agg backend (no display), or None (warned) when missing."""
+def pyplot(*, warn: bool = True) -> Any | None:
+    """matplotlib's pyplot on the Agg backend (no display), or None when missing (warned)."""
     try:
         import matplotlib
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
-        log.warning(MISSING)
+        if warn:
+            log.warning(MISSING)
         return None
     return plt
 
@@ -76,7 +77,7 @@ def write_plot(
     ax.set(title=heading, xlabel="time [s]", ylabel=unit, xlim=(float(t[0]), float(t[-1])))
     ax.grid(alpha=0.3)
     ax.legend(loc="upper right", fontsize="small")
-    _save(fig, path)
+    save_figure(fig, path)
     return True
 
 
@@ -111,7 +112,7 @@ def write_mission_figure(path: Path, fig_data: MissionFigure) -> bool:
     )
     _top_view(top, fig_data)
     _timeline(timeline, fig_data.phases, fig_data.t_end)
-    _save(fig, path)
+    save_figure(fig, path)
     return True
 
 
@@ -143,11 +144,12 @@ def _timeline(ax: Any, phases: list[dict[str, object]], t_end: float) -> None:
     ax.set(title="phases", xlabel="time [s]", yticks=[], xlim=(0.0, max(t_end, 1e-3)))
 
 
-def _save(fig: Any, path: Path) -> None:
+def save_figure(fig: Any, path: Path, dpi: int = DPI) -> Path:
+    """Lay ``fig`` out, write it to ``path`` (parents made) and free it."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    fig.clf()
+    fig.savefig(path, dpi=dpi)
     import matplotlib.pyplot as plt
 
     plt.close(fig)
+    return path

@@ -7,7 +7,7 @@ from py_trees.common import Status
 
 from sag_app.mission.context import MissionContext
 from sag_app.mission.geometry import camera_yaw, world_to_h, yaw_of_quat_xyzw
-from sag_app.mission.phases import PhaseLog
+from sag_app.mission.phases import PHASES, PhaseLog
 from sag_app.mission.registry import build_registry
 from sag_app.resources import data_path
 from sag_app.robot.model import RobotModel
@@ -15,8 +15,6 @@ from sag_app.robot.state import RobotState
 from sag_app.sim.camera import CameraSensor
 from sag_app.tree.loader import load_tree
 from sag_app.tree.ticker import TreeTicker
-
-PHASES = ("Search", "Approach", "Grasp")  # the SubTree node names of trees/sag.xml
 
 
 class TreeDriver:

@@ -225,7 +225,7 @@ class _TreeBuilder:
             return self.registry.build(node_id, name, params)
         except PortError as exc:
             raise located(element, exc, node_id) from None
-        except (TypeError, ValueError) as exc:  # e.g. a {key} where the leaf needs a literal
+        except ValueError as exc:  # the leaf refused a value (the signature is checked already)
             raise element.error(f"{node_id} cannot take these ports: {exc}") from None
 
     def subtree(
