@@ -52,6 +52,7 @@ def test_a_new_run_replaces_every_file_of_the_old_one(tmp_path: Path) -> None:
     out = tmp_path / "run"
     assert main(["run", "settle", *FAST, "--out", str(out)]) == 0
     (out / "features.png").write_bytes(b"an old plot")
+    (out / "video.mp4").write_bytes(b"an old --video run")
     (out / "notes.txt").write_text("mine")
     assert _run(out, "--seed", "7") == 0
     assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "notes.txt", "replay.json"]
