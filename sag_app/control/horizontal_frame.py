@@ -51,6 +51,9 @@ class HorizontalFrame:
         self._jac_stamp: dict[int, int] = {}
         self._stamp = 0
         self._p_rel = np.zeros(3)
+        self._work = np.zeros((6, nv))  # J_w with the base-column terms of J_h applied
+        self._corr = np.zeros((6, 3))  # those terms in the base angular columns
+        self._yaw_w = (0.0, 0.0, 0.0)  # ∂ψ/∂ω_b, the non-zero entries of yaw_row
         self._dyn: RobotDynamics | None = None
 
     def update(self, dyn: RobotDynamics) -> None:
@@ -69,6 +72,9 @@ class HorizontalFrame:
         r[0, 0], r[0, 1], r[1, 0], r[1, 1] = c, -s, s, c
         self._row_w[0], self._row_w[1] = -a2 * a0 / n2, -a2 * a1 / n2
         np.matmul(self._row_w, self._R_wb, out=self.yaw_row[3:6])
+        y0, y1, y2 = self.yaw_row[3:6].tolist()
+        self._yaw_w = (y0, y1, y2)
+        self._corr[5] = (-y0, -y1, -y2)  # ω_h: −e_z ∂ψ/∂v, the same for every frame
         self._dyn = dyn
         self._stamp += 1
 
@@ -93,6 +99,13 @@ class HorizontalFrame:
         out: FloatArray = self.R_wh.T @ (dyn.frame_position(frame) - self.p_wb)
         return out
 
+    def position_into(self, frame: int, out: FloatArray) -> FloatArray:
+        """:meth:`position` written into ``out`` (3,) (no allocation)."""
+        dyn = self._require()
+        np.subtract(dyn.frame_position(frame), self.p_wb, out=self._p_rel)
+        np.matmul(self.R_wh.T, self._p_rel, out=out)
+        return out
+
     def rotation(self, frame: int) -> FloatArray:
         """Orientation ``R_hf = R_whᵀ R_wf`` (3, 3)."""
         dyn = self._require()
@@ -108,15 +121,21 @@ class HorizontalFrame:
         J_h = self._jac.get(frame)
         if J_h is None:
             J_h = self._jac[frame] = np.empty_like(J_w)
-        np.subtract(dyn.frame_position(frame), self.p_wb, out=self._p_rel)
-        lin = J_w[:3].copy()
-        lin[:, 0:3] -= self._R_wb  # base origin velocity R_wb v_b
-        lin[0] += self._p_rel[1] * self.yaw_row  # -[e_z]x p_rel ∂ψ/∂v
-        lin[1] -= self._p_rel[0] * self.yaw_row
-        np.matmul(self.R_wh.T, lin, out=J_h[:3])
-        ang = J_w[3:].copy()
-        ang[2] -= self.yaw_row
-        np.matmul(self.R_wh.T, ang, out=J_h[3:])
+        # J_h = blockdiag(R_whᵀ, R_whᵀ) (J_w − base terms); the base terms live in the six base
+        # columns only (∂ψ/∂v is zero elsewhere), so they are applied to that block
+        work, corr = self._work, self._corr
+        np.copyto(work, J_w)
+        np.subtract(work[:3, 0:3], self._R_wb, out=work[:3, 0:3])  # base origin velocity R_wb v_b
+        px, py, _ = (dyn.frame_position(frame) - self.p_wb).tolist()
+        y0, y1, y2 = self._yaw_w
+        corr[0:2] = (
+            (py * y0, py * y1, py * y2),
+            (-px * y0, -px * y1, -px * y2),
+        )  # -[e_z]x p_rel ∂ψ/∂v
+        work[:, 3:6] += corr
+        r_t = self.R_wh.T
+        np.matmul(r_t, work[:3], out=J_h[:3])
+        np.matmul(r_t, work[3:], out=J_h[3:])
         self._jac_stamp[frame] = self._stamp
         return J_h
 

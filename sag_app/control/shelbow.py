@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sag_app.control.arm_params import ShelbowParams
+from sag_app.control.fastmath import as_slice, solve3_sym
 from sag_app.control.inputs import ControlInput
 from sag_app.control.references import ArmReference
 from sag_app.robot.model import RobotModel
@@ -51,18 +52,20 @@ class ShelbowController:
         ix = robot.index
         self.params = params
         self.frame = ix.frame_wr  # pinocchio frame of WR
-        self._v = np.asarray(ix.shelbow_v)
-        self._q = np.asarray(ix.shelbow_q)
+        self._v = as_slice(ix.shelbow_v)  # contiguous: views on q, v, h and the Jacobian
+        self._q = as_slice(ix.shelbow_q)
         posture = params.q_posture
         self._q0 = np.array(robot.q_home[self._q] if posture is None else posture, dtype=float)
-        self._kp = np.array(params.kp)
-        self._kd = np.array(params.kd)
+        self._kp = tuple(float(k) for k in params.kp)
+        self._kd = tuple(float(k) for k in params.kd)
         self.x_h = np.zeros(3)
         self.xd_h = np.zeros(3)
         self.force_h = np.zeros(3)
-        self._eye = np.eye(4)
-        self._reg = 1e-8 * np.eye(3)
         self._zero = np.zeros(4)
+        self._tau0 = np.zeros(4)
+        self._tmp4 = np.zeros(4)
+        self._y = np.zeros(3)
+        self._jjt = np.zeros((3, 3))
 
     def compute(
         self,
@@ -85,30 +88,55 @@ class ShelbowController:
         """
         q, v, hf = inp.q, inp.v, inp.hf
         J_h = hf.jacobian(self.frame)
-        np.copyto(self.x_h, hf.position(self.frame))
+        hf.position_into(self.frame, self.x_h)
         np.matmul(J_h[:3], v, out=self.xd_h)
-        J_sh = J_h[:3, self._v]
-        # eq. 6: spring-damper at WR in H, mapped through J_shᵀ, plus h_sh
-        self.force_h[:] = self._kp * (ref.p_wr_h - self.x_h) + self._kd * (ref.v_wr_h - self.xd_h)
-        self.force_h += ref.f_wr_h  # feed-forward (a carried payload's weight), zero by default
-        np.matmul(J_sh.T, self.force_h, out=out)
+        J_sh = J_h[:3, self._v]  # a view (contiguous columns)
+        # eq. 6: spring-damper at WR in H, mapped through J_shᵀ, plus h_sh (scalar maths on the
+        # three components: a handful of floats, cheaper than numpy's per-call cost)
+        (kx, ky, kz), (dx, dy, dz) = self._kp, self._kd
+        (px, py, pz), (vx, vy, vz) = ref.p_wr_h.tolist(), ref.v_wr_h.tolist()
+        (xx, xy, xz), (ux, uy, uz) = self.x_h.tolist(), self.xd_h.tolist()
+        fx, fy, fz = ref.f_wr_h.tolist()  # feed-forward (a carried payload's weight), or zero
+        self.force_h[:] = (
+            kx * (px - xx) + dx * (vx - ux) + fx,
+            ky * (py - xy) + dy * (vy - uy) + fy,
+            kz * (pz - xz) + dz * (vz - uz) + fz,
+        )
+        np.matmul(self.force_h, J_sh, out=out)  # J_shᵀ F
         out += inp.dyn.h[self._v]
         p = self.params
+        tau0, tmp = self._tau0, self._tmp4
         if q_posture is None:
-            tau0 = p.kp_null * (self._q0 - q[self._q]) - p.kd_null * v[self._v]
+            np.subtract(self._q0, q[self._q], out=tau0)
+            tau0 *= p.kp_null
+            np.multiply(v[self._v], p.kd_null, out=tmp)
+            tau0 -= tmp
         else:
             qd_p = self._zero if qd_posture is None else qd_posture
-            tau0 = p.kp_null_reach * (q_posture - q[self._q]) + p.kd_null_reach * (
-                qd_p - v[self._v]
-            )
-        out += self._null_space(J_sh, tau0)
+            np.subtract(q_posture, q[self._q], out=tau0)
+            tau0 *= p.kp_null_reach
+            np.subtract(qd_p, v[self._v], out=tmp)
+            tmp *= p.kd_null_reach
+            tau0 += tmp
+        self._add_null_space(J_sh, tau0, out)
         return out
 
-    def _null_space(self, J_sh: FloatArray, tau0: FloatArray) -> FloatArray:
-        """``N τ_0`` (4,): the posture torque, invisible at WR statically."""
-        if not np.any(tau0):
-            return tau0
-        # μ² = 1e-8 m² keeps the solve finite at a stretched-arm singularity (no effect elsewhere)
-        projector = self._eye - J_sh.T @ np.linalg.solve(J_sh @ J_sh.T + self._reg, J_sh)
-        out: FloatArray = projector @ tau0
-        return out
+    def _add_null_space(self, J_sh: FloatArray, tau0: FloatArray, out: FloatArray) -> None:
+        """``out += N τ_0`` (4,): the posture torque, invisible at WR statically.
+
+        ``N τ_0 = τ_0 − J_shᵀ (J_sh J_shᵀ + μ² I)⁻¹ J_sh τ_0``: the projector applied without
+        forming it; μ² = 1e-8 m² keeps the solve finite at a stretched-arm singularity (no
+        effect elsewhere).
+        """
+        if not tau0.any():
+            return
+        jjt = self._jjt
+        np.matmul(J_sh, J_sh.T, out=jjt)
+        np.matmul(J_sh, tau0, out=self._y)
+        (a, d, e), (_, b, f), (_, _, c) = jjt.tolist()
+        y0, y1, y2 = self._y.tolist()
+        reg = 1e-8
+        self._y[:] = solve3_sym(a + reg, d, e, b + reg, f, c + reg, y0, y1, y2)
+        out += tau0
+        np.matmul(self._y, J_sh, out=self._tmp4)
+        out -= self._tmp4

@@ -1,0 +1,52 @@
+"""Small helpers of the 1 kHz hot path: index views, 3 × 3 solves and clipping without overhead.
+
+A numpy call on a 3- or 4-vector costs about a microsecond of dispatch whatever it computes, and
+the ``np.linalg`` and ``np.clip`` wrappers several; at 1 kHz with a hundred such calls per tick
+that overhead is the controller's cost. These helpers keep the arithmetic and drop the overhead:
+contiguous joint indices become slices (views, no gather), a symmetric 3 × 3 solve is done on
+Python floats, and clipping is two ufuncs into a preallocated output.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["as_slice", "clip_into", "solve3_sym"]
+
+FloatArray = NDArray[np.float64]
+
+
+def as_slice(index: NDArray[np.intp] | list[int] | tuple[int, ...]) -> slice | NDArray[np.intp]:
+    """``index`` as a slice when it is one ascending contiguous run (indexing then gives a view,
+    with the same values as the gather), else as a flat integer array."""
+    flat = np.asarray(index, dtype=np.intp).ravel()
+    if flat.size and np.array_equal(flat, np.arange(flat[0], flat[0] + flat.size)):
+        return slice(int(flat[0]), int(flat[0]) + flat.size)
+    return flat
+
+
+def solve3_sym(
+    a: float, d: float, e: float, b: float, f: float, c: float, r0: float, r1: float, r2: float
+) -> tuple[float, float, float]:
+    """``A⁻¹ r`` for the symmetric ``A = [[a, d, e], [d, b, f], [e, f, c]]`` by its adjugate.
+
+    Python floats in and out: at this size the adjugate on scalars costs a fraction of one
+    ``np.linalg.solve`` call (whose wrapper dominates). ``A`` must be well conditioned (the
+    callers add a regularisation to the diagonal).
+    """
+    c00, c01, c02 = b * c - f * f, e * f - d * c, d * f - e * b
+    c11, c12, c22 = a * c - e * e, d * e - a * f, a * b - d * d
+    inv_det = 1.0 / (a * c00 + d * c01 + e * c02)
+    return (
+        (c00 * r0 + c01 * r1 + c02 * r2) * inv_det,
+        (c01 * r0 + c11 * r1 + c12 * r2) * inv_det,
+        (c02 * r0 + c12 * r1 + c22 * r2) * inv_det,
+    )
+
+
+def clip_into(x: FloatArray, lo: FloatArray, hi: FloatArray) -> FloatArray:
+    """``x`` clipped to ``[lo, hi]`` in place (same result as ``np.clip``, a third of its cost)."""
+    np.minimum(x, hi, out=x)
+    np.maximum(x, lo, out=x)
+    return x
