@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sag_app.control.arm_params import ArmMode, ArmParams
+from sag_app.control.fastmath import clip_into
 from sag_app.control.horizontal_frame import HorizontalFrame
 from sag_app.control.inputs import ControlInput
 from sag_app.control.references import ArmReference
@@ -75,6 +76,7 @@ class ArmController:
         self._v = np.asarray(ix.arm_v)
         self._v_block = np.ix_(self._v, self._v)
         self._limit = np.array([params.shelbow.tau_max] * 4 + [params.wrist.tau_max] * 3)
+        self._neg_limit = -self._limit
         c = params.coupled
         self._kp_c = np.array([c.kp_shelbow] * 4 + [c.kp_wrist] * 3)
         self._kd_c = np.array([c.kd_shelbow] * 4 + [c.kd_wrist] * 3)
@@ -114,7 +116,7 @@ class ArmController:
                 wr_ref = replace(ref, p_wr_h=reach.p_wr_h, v_wr_h=reach.v_wr_h)
                 self.shelbow.compute(inp, wr_ref, tau[:4], reach.q_d[:4], reach.qd_d[:4])
                 tau += dyn.M[self._v_block] @ reach.qdd_d  # inertial feed-forward of the path
-        np.clip(tau, -self._limit, self._limit, out=tau)
+        clip_into(tau, self._neg_limit, self._limit)
         if out is not None:
             np.copyto(self.tau, tau)
         return tau

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from sag_app.control.fastmath import clip_into
 from sag_app.control.references import GripperReference
 from sag_app.robot.model import RobotModel
 
@@ -34,5 +35,4 @@ class GripperController:
     def compute(self, ref: GripperReference, out: FloatArray) -> FloatArray:
         """Write both finger targets into ``out`` (2,) [m]."""
         out.fill(0.5 * ref.opening)
-        np.clip(out, self._lo, self._hi, out=out)
-        return out
+        return clip_into(out, self._lo, self._hi)

@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sag_app.control.arm_params import ArmMode, IbvsLaw, IbvsParams
+from sag_app.control.fastmath import as_slice, solve3_sym
 from sag_app.control.inputs import ControlInput
 from sag_app.control.look_at import look_features
 from sag_app.control.references import ArmReference, WristMode
@@ -52,6 +53,7 @@ FloatArray = NDArray[np.float64]
 
 LOOK_RATE_HZ = 100.0  # the look-at law is evaluated this often (its rate is held in between)
 _SERVOED = (WristMode.IBVS, WristMode.LOOK)
+_OPT_SIGNS = np.diag(R_MJCAM_OPT).copy()  # R_MJCAM_OPT is diagonal: a column sign flip
 
 
 def solve3(A: FloatArray, b: FloatArray, reg: float) -> FloatArray:
@@ -136,17 +138,22 @@ class VisualServo:
         ix = robot.index
         self.params, self.mode = params, mode
         coupled = mode is ArmMode.COUPLED
-        self._servo_v = np.asarray(ix.arm_v if coupled else ix.wrist_v)
-        self._servo_q = np.asarray(ix.arm_q if coupled else ix.wrist_q)
+        self._servo_v = as_slice(ix.arm_v if coupled else ix.wrist_v)
+        self._servo_q = as_slice(ix.arm_q if coupled else ix.wrist_q)
         lo = robot.pin.lowerPositionLimit[self._servo_q]
         hi = robot.pin.upperPositionLimit[self._servo_q]
         limits = WristLimits(tuple(lo), tuple(hi), params.limit_margin, params.max_rate)
         self.integrator = WristReferenceIntegrator(limits, robot.q_home[self._servo_q])
         self._camera = ix.frame_camera
-        n = len(self._servo_v)
+        n = len(robot.q_home[self._servo_q])
         self._qdot_frame, self._qdot, self._zero = np.zeros(n), np.zeros(n), np.zeros(n)
         self._L = np.zeros((3, 6))
         self._M = np.zeros((3, 6))  # L blockdiag(R_cw, R_cw), the compensation's scratch
+        self._R_wc = np.zeros((3, 3))  # the camera's optical frame in the world
+        self._w6, self._w6s = np.zeros(6), np.zeros(6)
+        self._w3, self._w3b, self._e_dot = np.zeros(3), np.zeros(3), np.zeros(3)
+        self._A = np.zeros((3, n))
+        self._comp = np.zeros(n)
         self._L_valid = False
         self._step_pending = False
         self._active: WristMode | None = None
@@ -251,9 +258,10 @@ class VisualServo:
         """Rate hold: integrate every tick; else one frame-period step per frame, then hold."""
         if not (hold_rate or self._step_pending):
             return
-        np.copyto(self._qdot, self._qdot_frame)
         if not look and self.params.compensate_camera_motion and self._L_valid:
-            self._qdot += self._compensation(inp)
+            np.add(self._qdot_frame, self._compensation(inp), out=self._qdot)
+        else:
+            np.copyto(self._qdot, self._qdot_frame)
         self.integrator.step(self._qdot, self._dt if hold_rate else self._frame_period)
         self._step_pending = False
 
@@ -262,19 +270,49 @@ class VisualServo:
 
         With ``M = L blockdiag(R_wcᵀ, R_wcᵀ)``: ``ė_o = M (J v − J_s v_s)`` and the servo joints'
         feature Jacobian is ``M J_s``; the roll row counts rotation relative to the base.
+        Preallocated buffers; the 3 × 3 least squares on floats (decoupled mode).
         """
         dyn, v, M, L = inp.dyn, inp.v, self._M, self._L
         J = dyn.jacobian(self._camera)
-        R_cw = (dyn.frame_rotation(self._camera) @ R_MJCAM_OPT).T
-        R_wb = dyn.base_rotation
+        # R_wc = R_wf R_MJCAM_OPT: the frame's columns with signs flipped (exact)
+        np.multiply(dyn.frame_rotation(self._camera), _OPT_SIGNS, out=self._R_wc)
+        R_cw = self._R_wc.T
         np.matmul(L[:, :3], R_cw, out=M[:, :3])
         np.matmul(L[:, 3:], R_cw, out=M[:, 3:])
         J_s = J[:, self._servo_v]
-        e_dot = M @ (J @ v - J_s @ v[self._servo_v])
-        e_dot[2] -= L[2, 3:] @ (R_cw @ (R_wb @ v[3:6]))
-        A = M @ J_s
-        out: FloatArray = -A.T @ solve3(A @ A.T, e_dot, 1e-8)
-        return out
+        w6, w6s, e_dot = self._w6, self._w6s, self._e_dot
+        np.matmul(J, v, out=w6)
+        np.matmul(J_s, v[self._servo_v], out=w6s)
+        w6 -= w6s
+        np.matmul(M, w6, out=e_dot)
+        np.matmul(dyn.base_rotation, v[3:6], out=self._w3)  # ω_b in the world
+        np.matmul(R_cw, self._w3, out=self._w3b)
+        e_dot[2] -= L[2, 3:] @ self._w3b
+        A = self._A
+        np.matmul(M, J_s, out=A)
+        if A.shape[1] != 3:  # coupled: 7 joints
+            out: FloatArray = -A.T @ solve3(A @ A.T, e_dot, 1e-8)
+            return out
+        # −Aᵀ (A Aᵀ + μ² I)⁻¹ ė_o on the nine entries of A
+        (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = A.tolist()
+        e0, e1, e2 = e_dot.tolist()
+        reg = 1e-8
+        y0, y1, y2 = solve3_sym(
+            a00 * a00 + a01 * a01 + a02 * a02 + reg,
+            a00 * a10 + a01 * a11 + a02 * a12,
+            a00 * a20 + a01 * a21 + a02 * a22,
+            a10 * a10 + a11 * a11 + a12 * a12 + reg,
+            a10 * a20 + a11 * a21 + a12 * a22,
+            a20 * a20 + a21 * a21 + a22 * a22 + reg,
+            e0, e1, e2,
+        )  # fmt: skip
+        comp = self._comp
+        comp[:] = (
+            -(a00 * y0 + a10 * y1 + a20 * y2),
+            -(a01 * y0 + a11 * y1 + a21 * y2),
+            -(a02 * y0 + a12 * y1 + a22 * y2),
+        )
+        return comp
 
     def _record(self, det: Detection, qdot: FloatArray) -> None:
         e = self.last_features.copy()

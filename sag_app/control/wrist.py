@@ -22,6 +22,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from sag_app.control.arm_params import WristParams
+from sag_app.control.fastmath import as_slice
 from sag_app.control.horizontal_frame import HorizontalFrame
 from sag_app.control.inputs import ControlInput
 from sag_app.control.references import ArmReference, WristMode
@@ -91,8 +92,9 @@ class WristController:
         ix = robot.index
         self.robot = robot
         self.params = params
-        self._v = np.asarray(ix.wrist_v)
-        self._q = np.asarray(ix.wrist_q)
+        self._v = as_slice(ix.wrist_v)  # contiguous: views on q, v and h
+        self._q = as_slice(ix.wrist_q)
+        self._tmp = np.zeros(3)
         self._arm_q = np.asarray(ix.arm_q)
         self._arm_v = np.asarray(ix.arm_v)
         self._q_path = robot.q_home.copy()
@@ -155,8 +157,12 @@ class WristController:
         self, q: FloatArray, v: FloatArray, q_d: FloatArray, qd_d: FloatArray, out: FloatArray
     ) -> None:
         """Eq. 8 without h."""
-        p = self.params
-        out[:] = p.kp * (q_d - q[self._q]) + p.kd * (qd_d - v[self._v])
+        p, tmp = self.params, self._tmp
+        np.subtract(q_d, q[self._q], out=out)
+        out *= p.kp
+        np.subtract(qd_d, v[self._v], out=tmp)
+        tmp *= p.kd
+        out += tmp
 
     def _cartesian(
         self, q: FloatArray, v: FloatArray, hf: HorizontalFrame, ref: ArmReference, out: FloatArray

@@ -97,7 +97,7 @@ class WristReferenceIntegrator:
         Raises:
             IbvsError: non-finite rate or non-positive ``dt`` (the reference is left unchanged).
         """
-        if not (dt > 0.0 and math.isfinite(float(np.sum(qdot)))):  # sum is NaN/inf if any is
+        if not (dt > 0.0 and math.isfinite(qdot.sum())):  # the sum is NaN/inf if any entry is
             raise IbvsError(f"bad wrist rate step: dt={dt}, qdot={qdot}")
         rate = self.limits.max_rate
         np.copyto(self._prev, self._q)
