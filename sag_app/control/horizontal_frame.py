@@ -68,9 +68,8 @@ class HorizontalFrame:
         n2 = a0 * a0 + a1 * a1
         self.yaw = math.atan2(a1, a0)
         c, s = math.cos(self.yaw), math.sin(self.yaw)
-        r = self.R_wh
-        r[0, 0], r[0, 1], r[1, 0], r[1, 1] = c, -s, s, c
-        self._row_w[0], self._row_w[1] = -a2 * a0 / n2, -a2 * a1 / n2
+        self.R_wh[0:2, 0:2] = ((c, -s), (s, c))
+        self._row_w[0:2] = (-a2 * a0 / n2, -a2 * a1 / n2)
         np.matmul(self._row_w, self._R_wb, out=self.yaw_row[3:6])
         y0, y1, y2 = self.yaw_row[3:6].tolist()
         self._yaw_w = (y0, y1, y2)

@@ -71,18 +71,25 @@ class LegController:
             ``out``.
         """
         f = self.f_foot
-        np.multiply(self._kp, p_err, out=f)
-        np.multiply(self._kd, v_err, out=self._tmp)
-        f += self._tmp  # swing PD force
+        all_stance = bool(stance.all())  # standing, double support: no swing PD to evaluate
         st = stance[:, None]
-        np.negative(f_ground, out=f, where=st)
+        if all_stance:
+            np.negative(f_ground, out=f)
+        else:
+            np.multiply(self._kp, p_err, out=f)
+            np.multiply(self._kd, v_err, out=self._tmp)
+            f += self._tmp  # swing PD force
+            np.negative(f_ground, out=f, where=st)
         # tau = J^T f for each leg: (4, 3, 3)^T @ (4, 3, 1)
         np.matmul(f[:, None, :], j_legs, out=out[:, None, :])
         if self.params.gravity_comp:
             out += h_legs
         if self.params.kd_stance > 0.0:
             np.multiply(qd_legs, self.params.kd_stance, out=self._tmp)
-            np.subtract(out, self._tmp, out=out, where=st)
+            if all_stance:
+                out -= self._tmp
+            else:
+                np.subtract(out, self._tmp, out=out, where=st)
         np.abs(out, out=self._tmp)
         np.greater(self._tmp, self._tau_max, out=self.saturated)
         np.minimum(out, self._tau_max, out=out)  # (np.clip costs twice this)

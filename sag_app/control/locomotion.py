@@ -181,6 +181,8 @@ class LocomotionController:
             self._started = True
 
     def _swing_errors(self, p_base: FloatArray, yaw: float) -> None:
+        if self.stance.all():  # no swing leg: nothing to plan, and eq. 5's PD is not used
+            return
         gait, trunk = self.gait, self.trunk
         swinging = ~self.stance
         self.swing.plan(
