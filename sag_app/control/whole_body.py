@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sag_app.control.arm import ArmController
+from sag_app.control.fastmath import as_slice
 from sag_app.control.gripper import GripperController
 from sag_app.control.horizontal_frame import HorizontalFrame
 from sag_app.control.inputs import ControlInput
@@ -124,9 +125,14 @@ class WholeBodyController:
         self.hf = HorizontalFrame(robot.pin.nv)
         self._cmd = np.zeros(N_COMMANDS)
         self._legs = np.array(CMD_LEGS)
+        legs_slice = as_slice(self._legs)  # (4, 3) row-major run: the legs write in place
+        self._leg_tau = (
+            self._cmd[legs_slice].reshape(4, 3)
+            if isinstance(legs_slice, slice)
+            else np.zeros((4, 3))
+        )
         self._arm = slice(CMD_ARM[0], CMD_ARM[-1] + 1)
         self._grip = slice(CMD_GRIPPER[0], CMD_GRIPPER[-1] + 1)
-        self._leg_tau = np.zeros((4, 3))
         self.cost_s = 0.0
         self.cost_total_s = 0.0
         self.n_ticks = 0
@@ -138,7 +144,8 @@ class WholeBodyController:
         self.hf.update(self.dyn)
         inp = ControlInput(state, self.dyn, self.hf)
         legs = self.legs.compute(inp, refs.base, self._leg_tau)
-        self._cmd[self._legs] = legs
+        if legs is not self._leg_tau or not np.shares_memory(legs, self._cmd):
+            self._cmd[self._legs] = legs
         arm_ref = refs.arm  # one read: a consistent reference for the whole tick
         target = None
         if self.servo is not None:

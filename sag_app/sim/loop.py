@@ -76,6 +76,12 @@ class Simulation:
         self.tick = 0
         self.finished = False  # a handler sets it when the task is over: the runner then stops
         self._act = np.asarray(robot.index.actuators, dtype=np.intp)
+        # the robot's actuators as one run of ctrl (a slice assignment) when they are
+        flat = self._act.ravel()
+        contiguous = flat.size > 0 and np.array_equal(flat, np.arange(flat[0], flat[0] + flat.size))
+        self._ctrl_index: slice | NDArray[np.intp] = (
+            slice(int(flat[0]), int(flat[0]) + flat.size) if contiguous else self._act
+        )
         self.command: FloatArray = np.zeros(len(self._act))
         self.state: RobotState = self.reader.read(data, self.command)
 
@@ -103,7 +109,7 @@ class Simulation:
             if self.tick % consumer.period_ticks == 0:
                 consumer.serve(self.state)
         self.command = np.asarray(self.controller.compute(self.state, self.refs))
-        self.data.ctrl[self._act] = self.command
+        self.data.ctrl[self._ctrl_index] = self.command
         for handler in self.handlers:
             handler.before_step(self)
         mujoco.mj_step(self.model, self.data)

@@ -37,6 +37,8 @@ class FallMonitor(Handler):
         self.min_height_m = math.inf
         self._cos_fall_tilt = math.cos(FALL_TILT_RAD)
         self._warnings = [int(w) for w in DIVERGENCE_WARNINGS]
+        self._stats: list[mujoco.MjWarningStat] = []  # live views on those warnings' counters
+        self._stats_of: mujoco.MjData | None = None
         self._last_time_s = 0.0
 
     def after_step(self, sim: Simulation) -> None:
@@ -55,7 +57,10 @@ class FallMonitor(Handler):
 
     def _diverging(self, sim: Simulation) -> bool:
         data = sim.data
-        bad = any(data.warning[w].number > 0 for w in self._warnings)
+        if self._stats_of is not data:
+            self._stats = [data.warning[w] for w in self._warnings]
+            self._stats_of = data
+        bad = any(stat.number > 0 for stat in self._stats)
         return bad or sim.time < self._last_time_s or not math.isfinite(float(data.qacc.sum()))
 
     def _diverge(self, sim: Simulation) -> None:
