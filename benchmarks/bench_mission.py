@@ -3,19 +3,24 @@
 Usage: ``python benchmarks/bench_mission.py [--seconds 15] [--scenario sag_bottle]
 [--worker process|inline]``
 
+Each part is timed twice: wall time (what the RTF is made of; on a shared machine it includes
+the time other processes held the core) and this thread's CPU time (``time.thread_time``: the
+work itself, steadier under load). The load average is printed with the table.
+
 One lockstep run of the scenario's whole pipeline (tree, camera worker, detector, servo,
 locomotion, arm; no recording), each part timed by a thin wrapper around its call; then, in the
 same process, bare ``mj_step`` on the same world replaying the run's recorded controls. Parts:
 
   state       the frozen RobotState snapshot (StateReader.read)
+  tree        serving the behaviour tree (lockstep: its whole tick, 50 Hz)
+  controller  WholeBodyController.compute, glue included; inside it:
   dynamics    RobotDynamics.update + HorizontalFrame.update (once per tick)
   locomotion  the leg layer (trunk wrench, force QP, legs, swing, gait)
   servo       the visual-servo layer (IBVS / look-at, integration, compensation)
   arm         Shelbow + wrist + clipping
-  tree        serving the behaviour tree (lockstep: its whole tick, 50 Hz)
   camera      the camera handler on the sim thread: snapshot, hand-over, waiting for results
   handlers    every other handler (monitors, hash, people, disturbances)
-  mj_step     the loop's remainder: mj_step and the loop's own glue
+  rest        the loop's remainder: mj_step and the loop's own glue
   render, detect  inside the vision worker, per tick of sim time (with the process worker
               they run on another core, in parallel with the sim thread)
 """
@@ -45,71 +50,88 @@ from sag_app.sim.world import build_world  # noqa: E402
 Buckets = defaultdict[str, float]
 
 
-def timed(obj: Any, name: str, bucket: str, buckets: Buckets) -> None:
-    """Replace ``obj.name`` by a wrapper that adds its wall time to ``buckets[bucket]``."""
+def timed(obj: Any, name: str, bucket: str, buckets: Buckets, cpu: Buckets | None = None) -> None:
+    """Replace ``obj.name`` by a wrapper that adds its wall time to ``buckets[bucket]`` (and its
+    CPU time, this thread's, to ``cpu[bucket]``)."""
     inner: Callable[..., Any] = getattr(obj, name)
+    cpu_buckets: Buckets = defaultdict(float) if cpu is None else cpu
+    clock, cpu_clock = time.perf_counter, time.thread_time
 
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        start = time.perf_counter()
+        start, cpu_start = clock(), cpu_clock()
         try:
             return inner(*args, **kwargs)
         finally:
-            buckets[bucket] += time.perf_counter() - start
+            buckets[bucket] += clock() - start
+            cpu_buckets[bucket] += cpu_clock() - cpu_start
 
     setattr(obj, name, wrapper)
 
 
-def instrument(run: Any, buckets: Buckets) -> None:
+def instrument(run: Any, buckets: Buckets, cpu: Buckets) -> None:
     """Wrap every part of the assembled run."""
     sim, wbc = run.sim, run.sim.controller
-    timed(sim.reader, "read", "state", buckets)
-    timed(wbc.dyn, "update", "dynamics", buckets)
-    timed(wbc.hf, "update", "dynamics", buckets)
-    timed(wbc.legs, "compute", "locomotion", buckets)
-    timed(wbc.arm, "compute", "arm", buckets)
+    timed(sim.reader, "read", "state", buckets, cpu)
+    timed(wbc.dyn, "update", "dynamics", buckets, cpu)
+    timed(wbc.hf, "update", "dynamics", buckets, cpu)
+    timed(wbc.legs, "compute", "locomotion", buckets, cpu)
+    timed(wbc.arm, "compute", "arm", buckets, cpu)
     if wbc.servo is not None:
-        timed(wbc.servo, "compute", "servo", buckets)
+        timed(wbc.servo, "compute", "servo", buckets, cpu)
+    timed(wbc, "compute", "wbc", buckets, cpu)  # the whole controller, glue included
     for consumer in sim.consumers:
-        timed(consumer, "serve", "tree", buckets)
+        timed(consumer, "serve", "tree", buckets, cpu)
     for handler in sim.handlers:
         bucket = "camera" if isinstance(handler, CameraSensor) else "handlers"
-        timed(handler, "after_step", bucket, buckets)
-        timed(handler, "before_step", bucket, buckets)
+        timed(handler, "after_step", bucket, buckets, cpu)
+        timed(handler, "before_step", bucket, buckets, cpu)
 
 
-def mission_run(scenario_name: str, seconds: float, worker: str) -> tuple[Buckets, float, Any]:
-    """Time the pipeline; returns the buckets [s], the loop's wall time [s] and the run."""
+def mission_run(
+    scenario_name: str, seconds: float, worker: str
+) -> tuple[Buckets, Buckets, float, float, Any]:
+    """Time the pipeline; returns the wall and CPU buckets [s], the loop's wall and CPU time [s]
+    and the run."""
     overrides = [f"sim.duration_s={seconds}", f"camera.worker={worker}"]
     scenario = load_scenario(scenario_name, overrides)
     buckets: Buckets = defaultdict(float)
+    cpu: Buckets = defaultdict(float)
     with tempfile.TemporaryDirectory() as tmp:
         run = assemble(scenario, RunOptions(Path(tmp), record=False))
-        instrument(run, buckets)
+        instrument(run, buckets, cpu)
         sim = run.sim
         controls = np.zeros((round(seconds / sim.dt), sim.model.nu))
         sim.open()
         try:
-            start = time.perf_counter()
+            start, cpu_start = time.perf_counter(), time.thread_time()
             for k in range(len(controls)):
                 sim.step()
                 controls[k] = sim.data.ctrl
             wall = time.perf_counter() - start
+            cpu_total = time.thread_time() - cpu_start
         finally:
             sim.close()
     run.controls = controls
-    return buckets, wall, run
+    return buckets, cpu, wall, cpu_total, run
 
 
-def bare_replay(scenario_name: str, controls: np.ndarray) -> float:
-    """Wall time [s] of plain mj_step on the same world with the recorded controls."""
+def bare_replay(scenario_name: str, controls: np.ndarray) -> tuple[float, float]:
+    """Wall and CPU time [s] of plain mj_step on the same world with the recorded controls."""
     scenario = load_scenario(scenario_name)
     model = build_world(scenario.world, scenario.sim.timestep_s)
     data = initial_data(model, load_robot(model), scenario)
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.thread_time()
     for ctrl in controls:
         data.ctrl[:] = ctrl
         mujoco.mj_step(model, data)
-    return time.perf_counter() - start
+    return time.perf_counter() - start, time.thread_time() - cpu_start
+
+
+#: the sim thread's parts, in loop order; "controller" is the whole-body controller's call with
+#: its glue (the layers' input, the gripper, the command vector), "rest" is what is left of the
+#: loop: mj_step and the loop's own glue
+SIM_PARTS = ("state", "tree", "controller", "camera", "handlers", "rest")
+CONTROLLER_PARTS = ("dynamics", "locomotion", "servo", "arm")
 
 
 def main() -> None:
@@ -119,27 +141,35 @@ def main() -> None:
     parser.add_argument("--scenario", default="sag_bottle")
     parser.add_argument("--worker", choices=("process", "inline"), default="process")
     args = parser.parse_args()
-    buckets, wall, run = mission_run(args.scenario, args.seconds, args.worker)
+    buckets, cpu, wall, cpu_total, run = mission_run(args.scenario, args.seconds, args.worker)
     n = len(run.controls)
-    bare = bare_replay(args.scenario, run.controls)
+    bare, bare_cpu = bare_replay(args.scenario, run.controls)
     camera = run.camera
-    buckets["mj_step"] = wall - sum(buckets.values())
+    for b, total in ((buckets, wall), (cpu, cpu_total)):
+        b["controller"] = b.pop("wbc", 0.0)
+        b["rest"] = total - sum(b[p] for p in SIM_PARTS if p != "rest")
     us = {k: 1e6 * v / n for k, v in buckets.items()}
+    us_cpu = {k: 1e6 * v / n for k, v in cpu.items()}
     print(f"scenario {args.scenario}, {args.seconds:.1f} s of sim ({n} ticks)", end="")
-    print(f", vision worker: {args.worker}")
-    print(f"{'part':12} {'µs/tick':>9} {'share':>7}")
-    order = ("state", "dynamics", "locomotion", "servo", "arm", "tree", "camera", "handlers")
-    for part in (*order, "mj_step"):
-        print(f"{part:12} {us.get(part, 0.0):9.1f} {us.get(part, 0.0) / (1e6 * wall / n):7.1%}")
-    wbc = sum(us.get(p, 0.0) for p in ("dynamics", "locomotion", "servo", "arm"))
-    print(f"{'controller':12} {wbc:9.1f}   (dynamics + locomotion + servo + arm)")
+    print(f", vision worker: {args.worker}, load average {os.getloadavg()[0]:.2f}")
+    print(f"{'part':14} {'wall µs/tick':>12} {'share':>7} {'CPU µs/tick':>12}")
+
+    def row(part: str, indent: str = "") -> None:
+        w, c = us.get(part, 0.0), us_cpu.get(part, 0.0)
+        print(f"{indent + part:14} {w:12.1f} {w / (1e6 * wall / n):7.1%} {c:12.1f}")
+
+    for part in SIM_PARTS:
+        row(part)
+        if part == "controller":
+            for sub in CONTROLLER_PARTS:
+                row(sub, "  ")
     if camera is not None:
-        print(f"{'render':12} {1e6 * camera.render_s / n:9.1f}   (vision worker)")
-        print(f"{'detect':12} {1e6 * camera.detect_s / n:9.1f}   (vision worker)")
-    total = 1e6 * wall / n
-    print(f"{'total':12} {total:9.1f}")
-    print(f"{'bare mj_step':12} {1e6 * bare / n:9.1f}")
-    print(f"RTF {args.seconds / wall:.2f}   x bare mj_step {wall / bare:.1f}")
+        print(f"{'render':14} {1e6 * camera.render_s / n:12.1f}   (vision worker, its own core)")
+        print(f"{'detect':14} {1e6 * camera.detect_s / n:12.1f}   (vision worker, its own core)")
+    print(f"{'total':14} {1e6 * wall / n:12.1f} {'':7} {1e6 * cpu_total / n:12.1f}")
+    print(f"{'bare mj_step':14} {1e6 * bare / n:12.1f} {'':7} {1e6 * bare_cpu / n:12.1f}")
+    print(f"RTF {args.seconds / wall:.2f}   x bare mj_step {wall / bare:.1f}", end="")
+    print(f"   (CPU: RTF {args.seconds / cpu_total:.2f}, x bare {cpu_total / bare_cpu:.1f})")
 
 
 if __name__ == "__main__":

@@ -126,10 +126,9 @@ class WholeBodyController:
         self._cmd = np.zeros(N_COMMANDS)
         self._legs = np.array(CMD_LEGS)
         legs_slice = as_slice(self._legs)  # (4, 3) row-major run: the legs write in place
+        self._legs_in_place = isinstance(legs_slice, slice)
         self._leg_tau = (
-            self._cmd[legs_slice].reshape(4, 3)
-            if isinstance(legs_slice, slice)
-            else np.zeros((4, 3))
+            self._cmd[legs_slice].reshape(4, 3) if self._legs_in_place else np.zeros((4, 3))
         )
         self._arm = slice(CMD_ARM[0], CMD_ARM[-1] + 1)
         self._grip = slice(CMD_GRIPPER[0], CMD_GRIPPER[-1] + 1)
@@ -144,7 +143,7 @@ class WholeBodyController:
         self.hf.update(self.dyn)
         inp = ControlInput(state, self.dyn, self.hf)
         legs = self.legs.compute(inp, refs.base, self._leg_tau)
-        if legs is not self._leg_tau or not np.shares_memory(legs, self._cmd):
+        if legs is not self._leg_tau or not self._legs_in_place:
             self._cmd[self._legs] = legs
         arm_ref = refs.arm  # one read: a consistent reference for the whole tick
         target = None
