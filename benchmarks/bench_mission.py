@@ -4,8 +4,9 @@ Usage: ``python benchmarks/bench_mission.py [--seconds 15] [--scenario sag_bottl
 [--worker process|inline]``
 
 Each part is timed twice: wall time (what the RTF is made of; on a shared machine it includes
-the time other processes held the core) and this thread's CPU time (``time.thread_time``: the
-work itself, steadier under load). The load average is printed with the table.
+the time other processes held the core) and CPU time (``time.thread_time`` of the thread doing
+the work: the sim thread's, and for the tree its consumer thread's; steadier under load). The
+load average is printed with the table.
 
 One lockstep run of the scenario's whole pipeline (tree, camera worker, detector, servo,
 locomotion, arm; no recording), each part timed by a thin wrapper around its call; then, in the
@@ -81,6 +82,9 @@ def instrument(run: Any, buckets: Buckets, cpu: Buckets) -> None:
     timed(wbc, "compute", "wbc", buckets, cpu)  # the whole controller, glue included
     for consumer in sim.consumers:
         timed(consumer, "serve", "tree", buckets, cpu)
+        # the tree works on its consumer thread (the sim thread waits in serve): its CPU time
+        # is that thread's, counted into cpu["tree"] and cpu["consumer threads"]
+        timed(consumer, "_fn", "consumer threads", defaultdict(float), cpu)
     for handler in sim.handlers:
         bucket = "camera" if isinstance(handler, CameraSensor) else "handlers"
         timed(handler, "after_step", bucket, buckets, cpu)
@@ -145,6 +149,9 @@ def main() -> None:
     n = len(run.controls)
     bare, bare_cpu = bare_replay(args.scenario, run.controls)
     camera = run.camera
+    threads_cpu = cpu.pop("consumer threads", 0.0)
+    cpu["tree"] += threads_cpu
+    cpu_total += threads_cpu  # the sim thread's CPU plus the tree's on its thread
     for b, total in ((buckets, wall), (cpu, cpu_total)):
         b["controller"] = b.pop("wbc", 0.0)
         b["rest"] = total - sum(b[p] for p in SIM_PARTS if p != "rest")
