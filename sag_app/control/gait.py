@@ -54,6 +54,7 @@ class GaitSchedule:
         self._phis = np.zeros(4)
         self._late = np.zeros(4, dtype=bool)
         self._swing_share = 1.0 - params.duty
+        self._settled = False  # see _update_legs
 
     @property
     def period(self) -> float:
@@ -72,6 +73,8 @@ class GaitSchedule:
 
     def update(self, dt: float, requested: GaitMode) -> None:
         """Advance the schedule by ``dt`` [s] towards the ``requested`` gait."""
+        if self.mode is GaitMode.STAND and requested is not GaitMode.TROT and self._settled:
+            return  # standing, and the last update stood too: every flag is already what it is
         np.copyto(self._prev_stance, self.stance)
         if self.mode is GaitMode.STAND:
             if requested is GaitMode.TROT:
@@ -115,6 +118,9 @@ class GaitSchedule:
             self.swing_phase[:] = 0.0
         np.greater(self._prev_stance, self.stance, out=self.lift_off)
         np.greater(self.stance, self._prev_stance, out=self.touch_down)
+        # standing with all four feet down before and after: the next standing update would
+        # reproduce these flags (stance all set, no swing, no lift-off, no touch-down)
+        self._settled = self.mode is GaitMode.STAND and bool(self._prev_stance.all())
 
     def stance_with_contact(self, contact: BoolArray, out: BoolArray) -> BoolArray:
         """Scheduled stance, plus swing legs already in contact late in their swing.
