@@ -66,6 +66,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--rerun", action="store_true", help="stream to a spawned rerun viewer")
     _add_bench_parser(sub)
     _add_report_parser(sub)
+    _add_ablation_parser(sub)
     replay = sub.add_parser("replay", help="re-run a recorded run and verify its state hash")
     replay.add_argument("run_dir", type=Path, help="directory written by 'sag run'")
     replay.add_argument("--out", type=Path, help="where to write the replay's outputs")
@@ -123,6 +124,43 @@ def _add_bench_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
     )
     bench.add_argument("--address", help="Ray cluster address (default: start a local Ray)")
     bench.add_argument("--resume", action="store_true", help="keep the runs OUT already has")
+
+
+def _add_ablation_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    ablation = sub.add_parser(
+        "ablation", help="the paper's laws against our additions: runs, then docs/ablation.md"
+    )
+    ablation.add_argument(
+        "--out",
+        type=Path,
+        default=Path("runs/ablation"),
+        help="the cells' bench directories (default runs/ablation)",
+    )
+    ablation.add_argument("--doc", type=Path, help="the Markdown (default OUT/ablation.md)")
+    ablation.add_argument("--quick", action="store_true", help="one or two runs per cell")
+    ablation.add_argument("--doc-only", action="store_true", help="write the doc, run nothing")
+    ablation.add_argument(
+        "--experiment", action="append", metavar="NAME", help="only these experiments (repeatable)"
+    )
+    ablation.add_argument(
+        "--config",
+        action="append",
+        metavar="KEY",
+        help="only these configurations: a, b, c, d, a_damped, ... (repeatable)",
+    )
+    ablation.add_argument(
+        "--no-diagnosis",
+        action="store_true",
+        help="skip the one-key changes of (a) in servo_disturbance",
+    )
+    ablation.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel runs")
+    ablation.add_argument(
+        "--executor",
+        choices=["pool", "ray"],
+        default="pool",
+        help="local process pool, or Ray (pip install -e '.[ray]')",
+    )
+    ablation.add_argument("--address", help="Ray cluster address (default: start a local Ray)")
 
 
 def _add_report_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -218,6 +256,8 @@ def _dispatch(args: argparse.Namespace) -> int:
         return _cmd_bench(args)
     if args.command == "report":
         return _cmd_report(args)
+    if args.command == "ablation":
+        return _cmd_ablation(args)
     return _cmd_tree(args)
 
 
@@ -232,8 +272,10 @@ def _overrides(args: argparse.Namespace) -> list[str]:
 def _cmd_list() -> int:
     from sag_app.scenario import load_scenario, scenario_names
 
-    for name in scenario_names():
-        print(f"{name:<20} {load_scenario(name).description}")
+    names = scenario_names()
+    width = max((len(n) for n in names), default=0)
+    for name in names:
+        print(f"{name:<{width}} {load_scenario(name).description}")
     return 0
 
 
@@ -350,6 +392,31 @@ def _cmd_report(args: argparse.Namespace) -> int:
     path = write_report(args.bench_dirs, args.out, plots=not args.no_plots)
     print(path.read_text(), end="")
     print(f"report in {path}")
+    return 0
+
+
+def _cmd_ablation(args: argparse.Namespace) -> int:
+    from sag_app.ablation import plan_cells, run_ablation
+    from sag_app.ablation_doc import ablation_markdown
+    from sag_app.bench_exec import ExecutorKind
+
+    cells = plan_cells(args.out, args.quick, args.experiment, args.config, not args.no_diagnosis)
+    if not args.doc_only:
+
+        def line(cell: Any, row: dict[str, Any]) -> None:
+            name = f"{cell.experiment.name}/{cell.config.key}"
+            print(f"{name:<32} {_bench_row_line(row, len(cell.config.overrides))}", flush=True)
+
+        try:
+            run_ablation(cells, args.jobs, executor=ExecutorKind(args.executor),
+                         address=args.address, report=line)  # fmt: skip
+        except KeyboardInterrupt:
+            print(f"interrupted: the finished runs are in {args.out}; run again to go on")
+            return 130
+    doc = args.doc or args.out / "ablation.md"
+    doc.parent.mkdir(parents=True, exist_ok=True)
+    doc.write_text(ablation_markdown(cells, str(args.out)))
+    print(f"ablation written to {doc}")
     return 0
 
 

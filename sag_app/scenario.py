@@ -11,9 +11,10 @@ from __future__ import annotations
 import enum
 import functools
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 from xml.etree import ElementTree
 
 from sag_app.config import apply_overrides, build, load_toml, param
@@ -372,10 +373,58 @@ def resolve_path(name_or_path: str, directory: Path = SCENARIO_DIR) -> Path:
     raise ConfigError(f"unknown scenario '{name_or_path}'; valid names: {valid}")
 
 
-def load_scenario(name_or_path: str, overrides: Sequence[str] = ()) -> Scenario:
-    """Load, override (``dotted.key=value``) and validate a scenario."""
-    path = resolve_path(name_or_path)
+#: how many ``extends`` links a scenario may follow (a longer chain is surely a mistake)
+MAX_EXTENDS = 8
+
+
+def merge_tables(base: Mapping[str, Any], top: Mapping[str, Any]) -> dict[str, Any]:
+    """``top`` over ``base``: tables merge key by key, everything else (numbers, strings,
+    arrays, arrays of tables such as ``disturbances``) is replaced whole."""
+    out = dict(base)
+    for key, value in top.items():
+        below = out.get(key)
+        if isinstance(value, dict) and isinstance(below, dict):
+            out[key] = merge_tables(below, value)
+        else:
+            out[key] = value
+    return out
+
+
+def load_scenario_data(path: Path) -> dict[str, Any]:
+    """A scenario file's table with its ``extends`` chain resolved.
+
+    ``extends = "NAME"`` (a scenario beside this file, or a path to a TOML file) starts
+    from that scenario's table and lays this file's keys over it (:func:`merge_tables`); the
+    base's ``description`` and ``name`` are not inherited. A missing base, a cycle or a chain
+    longer than :data:`MAX_EXTENDS` is a :class:`ConfigError` naming the file.
+    """
+    chain: list[Path] = []
     data = load_toml(path)
+    layers = [data]
+    while "extends" in data:
+        base_name = data["extends"]
+        if not isinstance(base_name, str):
+            raise ConfigError(f"{path}: key 'extends': expected a scenario name, got {base_name!r}")
+        chain.append(path.resolve())
+        try:
+            path = resolve_path(base_name, path.parent)
+        except ConfigError as exc:
+            raise ConfigError(f"{chain[-1]}: key 'extends': {exc}") from None
+        if path.resolve() in chain or len(chain) > MAX_EXTENDS:
+            raise ConfigError(f"{chain[0]}: key 'extends': a cycle or a chain over {MAX_EXTENDS}")
+        data = load_toml(path)
+        layers.append({k: v for k, v in data.items() if k not in ("name", "description")})
+    merged: dict[str, Any] = {}
+    for layer in reversed(layers):
+        merged = merge_tables(merged, layer)
+    merged.pop("extends", None)
+    return merged
+
+
+def load_scenario(name_or_path: str, overrides: Sequence[str] = ()) -> Scenario:
+    """Load (resolving ``extends``), override (``dotted.key=value``) and validate a scenario."""
+    path = resolve_path(name_or_path)
+    data = load_scenario_data(path)
     data.setdefault("name", path.stem)
     source = str(path) if not overrides else f"{path} (with --set {' '.join(overrides)})"
     return build(Scenario, apply_overrides(data, overrides), source)

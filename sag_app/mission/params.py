@@ -2,9 +2,17 @@
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass
 
 from sag_app.config import param
+
+
+class SearchLaw(enum.Enum):
+    """How the Search steers the camera along its path (``mission.search_law``)."""
+
+    LOOK_AT = "look_at"  # the look-at law on the wrist joints (control/look_at.py), shipped
+    EQ7 = "eq7"  # the paper: end-effector Cartesian impedance (eq. 7) to the pointing target
 
 
 @dataclass(frozen=True)
@@ -20,6 +28,9 @@ class MissionParams:
     search_limit_deg: float = param(125.0, lo=30.0, hi=170.0, doc="|angle| of A and B [deg]")
     arc_speed: float = param(0.6, lo=0.05, hi=3.0, doc="wrist angular speed on the arc [rad/s]")
     look_depression_deg: float = param(30.0, lo=-30.0, hi=80.0, doc="camera below horizon [deg]")
+    search_law: SearchLaw = param(
+        SearchLaw.LOOK_AT, doc="camera steering of the Search: look_at, or eq7 (the paper)"
+    )
     front_pan_deg: float = param(
         0.0, lo=0.0, hi=90.0, doc="camera pan across the front first, ±deg; 0 = off (the paper)"
     )

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import enum
 import math
+from dataclasses import replace
 
 import numpy as np
 from py_trees.common import Status
@@ -16,6 +17,7 @@ from py_trees.common import Status
 from sag_app.control.references import WristMode
 from sag_app.mission.geometry import pointing_target, wrap_angle
 from sag_app.mission.leaf import MissionLeaf
+from sag_app.mission.params import SearchLaw
 from sag_app.tree.reference_owner import ReferencePart
 
 SETTLE_S = 0.6  # hold the end point this long before succeeding [s]
@@ -44,10 +46,33 @@ LOOK_DISTANCE_M = 2.5  # the virtual point the camera looks at while searching [
 
 
 class ArmLeaf(MissionLeaf):
+    """A Search leaf that steers the camera (``mission.search_law``).
+
+    ``look_at`` (shipped): the look-at law on the wrist joints, see
+    :mod:`sag_app.control.look_at`. ``eq7`` (the paper, Sec. III-A): the end-effector Cartesian
+    impedance of eq. 7 to the point ``wr_to_ee`` from the (rate-limited) wrist-point reference
+    along the azimuth and depression; J7, which does not move the end-effector, is held by the
+    null-space spring at its angle when the leaf started.
+    """
+
+    def __init__(self, name: str) -> None:
+        super().__init__(name)
+        self._q_null = np.zeros(3)
+
+    def initialise(self) -> None:
+        """Latch the wrist joints (eq. 7's null-space posture)."""
+        super().initialise()
+        self._q_null = self.ctx.q_wrist()
+
     def look(self, wr: np.ndarray, azimuth: float, depression_deg: float) -> None:
-        """Wrist point ``wr``; camera towards azimuth / depression (H), see
-        :mod:`sag_app.control.look_at`."""
+        """Wrist point ``wr``; camera towards azimuth / depression (H)."""
         depression = math.radians(depression_deg)
+        if self.ctx.params.search_law is SearchLaw.EQ7:
+            self.write_arm(wr, WristMode.CARTESIAN, q_wr_d=self._q_null)
+            arm = self.owner.read(ReferencePart.ARM)
+            p_ee = pointing_target(arm.p_wr_h, azimuth, depression, self.ctx.params.wr_to_ee)
+            self.owner.write(ReferencePart.ARM, replace(arm, p_ee_h=p_ee, v_ee_h=np.zeros(3)))
+            return
         self.write_look(wr, pointing_target(wr, azimuth, depression, LOOK_DISTANCE_M))
 
 

@@ -9,19 +9,29 @@ handler (it publishes the detections the servo and the tree read), the tree as a
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
+import numpy as np
+
+from sag_app.control.visual_servo import ServoSample
 from sag_app.mission.context import ArmGeometry, MissionContext
 from sag_app.mission.failure import classify_failure
 from sag_app.sim.consumer import ConsumerPort
 from sag_app.sim.loop import Handler
 from sag_app.tasks.base import TaskContext, TaskParts
 from sag_app.tasks.grasp_monitor import GraspMonitor
+from sag_app.tasks.interaction import ArmContactPeak
 from sag_app.tasks.mission_figures import MissionFigures
 from sag_app.tasks.mission_log import MissionLog
 from sag_app.tasks.servo_signals import ServoFeed
 from sag_app.tasks.stack import build_servo_stack
 from sag_app.tasks.tree_driver import TreeDriver
+
+
+def visible_feature_rms(samples: Sequence[ServoSample]) -> float | None:
+    """RMS of ‖(x, y)‖ over the frames with the object in view (None: never seen)."""
+    err = [float(np.hypot(s.e[0], s.e[1])) for s in samples if s.visible]
+    return float(np.sqrt(np.mean(np.square(err)))) if err else None
 
 
 def build(ctx: TaskContext) -> TaskParts:
@@ -36,6 +46,7 @@ def build(ctx: TaskContext) -> TaskParts:
     tree = ConsumerPort("tree", driver, period, lockstep=not scenario.sim.realtime)
     end_after = scenario.mission.end_after_success_s
     monitor = GraspMonitor(ctx.model, robot, ctx.people_holding, end_after)
+    contacts = ArmContactPeak(ctx.model, robot)
 
     def score(common: Mapping[str, object]) -> dict[str, object]:
         out = monitor.metrics()
@@ -53,10 +64,12 @@ def build(ctx: TaskContext) -> TaskParts:
             during = [s.visible for s in servo.samples if t0 <= s.t <= (t1 if t1 else t0 + 1.0)]
             out["in_fov_fraction_flight"] = sum(during) / len(during) if during else None
         out["ibvs_frames"] = len(servo.samples)
+        out["feature_err_rms"] = visible_feature_rms(servo.samples)
+        out.update(contacts.metrics())
         out.update(legs.metrics)
         return out
 
-    handlers: list[Handler] = [monitor]
+    handlers: list[Handler] = [monitor, contacts]
     if ctx.recorder is not None:
         handlers.append(MissionLog(ctx.recorder, ServoFeed.of(servo, stack.camera), driver))
     if ctx.out_dir is not None:

@@ -6,7 +6,9 @@ the camera (the Approach of Sec. III-B under the IV-A disturbances).
 
 Metrics: ``in_fov_fraction``, ``feature_err_rms``, per push ``recovery_s`` (end of the push
 until ‖(x, y)‖ < 0.02 for good) and ``wrist_displacement_m`` (largest WR excursion from where it
-was before the push), ``fell``; when walking ``walked_m``, ``final_distance_m`` and
+was before the push), ``push_point_displacement_m`` and ``push_stiffness_n_per_m`` (the
+pushed point's yield along the force and ``|F| / d``), ``peak_contact_force_n`` (arm against
+the world), ``fell``; when walking ``walked_m``, ``final_distance_m`` and
 ``time_to_reach_s``. ``success``: no fall, the object in view ≥ 90 % of the frames, every push
 recovered and, when walking, the stop distance reached. Beside the run: ``features.png`` (paper
 Fig. 3) and ``wrist_velocity.png`` (Fig. 4).
@@ -38,6 +40,7 @@ from sag_app.scenario import Scenario
 from sag_app.sim.camera import CameraSensor
 from sag_app.sim.loop import Handler, Simulation
 from sag_app.tasks.base import TaskContext, TaskParts
+from sag_app.tasks.interaction import ArmContactPeak, PushedPoints, apparent_stiffness
 from sag_app.tasks.locomotion import BaseSchedule
 from sag_app.tasks.plots import write_plot
 from sag_app.tasks.servo_signals import ServoFeed, ServoSignals
@@ -191,6 +194,14 @@ def push_metrics(
     return recovery, displacement
 
 
+def push_point_metrics(ctx: TaskContext, pushed: PushedPoints) -> dict[str, object]:
+    """Per push (the scenario's order): ``push_point_displacement_m``, the pushed point's
+    displacement along the force, and ``push_stiffness_n_per_m``, the arm's apparent stiffness
+    there, ``|F| / d`` (:func:`~sag_app.tasks.interaction.apparent_stiffness`)."""
+    disp, stiff = apparent_stiffness(ctx.model, ctx.scenario.disturbances, pushed)
+    return {"push_point_displacement_m": disp, "push_stiffness_n_per_m": stiff}
+
+
 def build(ctx: TaskContext) -> TaskParts:
     """The servo-under-disturbance task."""
     scenario, robot = ctx.scenario, ctx.robot
@@ -198,6 +209,8 @@ def build(ctx: TaskContext) -> TaskParts:
     arm, legs, servo = stack.arm, stack.legs, stack.servo
     schedule = ServoSchedule(robot, scenario, ctx.refs, stack.camera)
     trace = WristTrace(arm)
+    pushed = PushedPoints(ctx.model, robot, scenario.disturbances)
+    contacts = ArmContactPeak(ctx.model, robot)
     windows = sorted((w.t_start_s, w.t_start_s + w.duration_s) for w in scenario.disturbances)
 
     def score(common: Mapping[str, object]) -> dict[str, object]:
@@ -216,6 +229,8 @@ def build(ctx: TaskContext) -> TaskParts:
             "recovery_s": recovery,
             "wrist_displacement_m": displacement,
             "push_force_n": [list(w.force_n) for w in scenario.disturbances],
+            **push_point_metrics(ctx, pushed),
+            **contacts.metrics(),
             **legs.metrics,
         }
         out.update(schedule.metrics())
@@ -232,7 +247,7 @@ def build(ctx: TaskContext) -> TaskParts:
                        "vz": v_wr[:, 2]}, "wrist point velocity in H [m/s]", windows)  # fmt: skip
         return out
 
-    handlers: list[Handler] = [schedule, trace]
+    handlers: list[Handler] = [schedule, trace, pushed, contacts]
     if ctx.recorder is not None:
         handlers.append(ServoSignals(ctx.recorder, ServoFeed.of(servo, stack.camera), windows))
     return TaskParts(stack.controller, handlers=handlers, score=score)
