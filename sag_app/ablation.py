@@ -114,7 +114,7 @@ EXPERIMENTS = (
     Experiment("servo_disturbance", "IV-A", "IBVS while trotting in place, four 10 N forearm "
                "pushes", 2, 1, (_NOISE, _FRICTION)),
     Experiment("walking_servo", "IV-A (walking)", "IBVS while walking 2.3 m towards the "
-               "bottle, four 10 N forearm pushes", 4, 1, (_NOISE, _FRICTION)),
+               "bottle, four 10 N forearm pushes", 2, 1, (_NOISE, _FRICTION)),
     Experiment("sag_bottle", "IV-B", "Search-Approach-Grasp of the bottle on a stool behind "
                "the robot, the stool within ±0.13 m and ±6° of the paper's placement, seat "
                "0.5-0.6 m, heading ±0.1 rad", 20, 2, (
@@ -219,7 +219,7 @@ def run_ablation(
         for run in cell.plan:
             if run.index in kept[c]:
                 continue
-            order = (int(cell.experiment.mission), run.index, c)
+            order = (run.index, int(cell.experiment.mission), c)
             task = Task(len(todo), cell.scenario, run.overrides,
                         str((cell.out_dir / f"run_{run.index:03d}").resolve()))  # fmt: skip
             todo.append((order, task, cell, records[c][run.index]))
