@@ -135,6 +135,26 @@ def mission_table(cells: Sequence[Cell]) -> list[str]:
     return lines
 
 
+def identical_lines(cells: Sequence[Cell]) -> list[str]:
+    """A note for configurations whose runs were bit-identical (same ``state_hash`` in every
+    run): they are one configuration in that experiment (e.g. the shipped servo scenarios are
+    (a) plus the feed-forward, i.e. (b))."""
+    hashes = {}
+    for cell in cells:
+        rows = cell.rows()
+        if rows and all("state_hash" in r for r in rows):
+            hashes[cell.config.key] = tuple((r["run"], r["state_hash"]) for r in rows)
+    notes = []
+    keys = list(hashes)
+    for i, a in enumerate(keys):
+        for b in keys[i + 1 :]:
+            if hashes[a] == hashes[b]:
+                notes.append(f"({a}) and ({b}) ran bit-identical trajectories (the same "
+                             f"`state_hash` in all {len(hashes[a])} runs): here they are one "
+                             "configuration.")  # fmt: skip
+    return [*notes, ""] if notes else []
+
+
 def diagnosis_lines(cells: Sequence[Cell]) -> list[str]:
     """Configuration (a) against its one-key changes in IV-A, and which change helps most."""
     base = [c for c in cells if c.config.key == "a" and c.experiment.name == "servo_disturbance"]
@@ -205,6 +225,7 @@ def ablation_markdown(cells: Sequence[Cell], out_dir: str) -> str:
         lines += [f"## {exp.section}: `{exp.name}`", "", f"{exp.what}.", ""]
         lines += mission_table(exp_cells) if exp.mission else servo_table(exp_cells)
         lines.append("")
+        lines += identical_lines(exp_cells)
     lines += diagnosis_lines(cells)
     return "\n".join(lines) + "\n"
 

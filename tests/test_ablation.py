@@ -107,18 +107,23 @@ def _write_rows(cell: Cell, rows: list[dict[str, object]]) -> None:
     (cell.out_dir / "runs.jsonl").write_text("".join(lines))
 
 
-def _servo_row(recovery: list[float | None], stiffness: float, success: bool) -> dict[str, object]:
+def _servo_row(
+    recovery: list[float | None], stiffness: float, success: bool, state_hash: str = "h0"
+) -> dict[str, object]:
     return {"success": success, "in_fov_fraction": 1.0, "feature_err_rms": 0.1,
             "recovery_s": recovery, "push_stiffness_n_per_m": [stiffness] * 4,
-            "peak_contact_force_n": 0.0}  # fmt: skip
+            "peak_contact_force_n": 0.0, "state_hash": state_hash}  # fmt: skip
 
 
 def test_the_document_holds_what_the_rows_say(tmp_path: Path) -> None:
     cells = plan_cells(tmp_path, quick=True)
     by = {(c.experiment.name, c.config.key): c for c in cells}
+    # (c) and (d) with the same trajectory (state hash), (a) another
     _write_rows(by["servo_disturbance", "a"], [_servo_row([3.4, 3.4, None, 4.4], 75.0, False)])
-    _write_rows(by["servo_disturbance", "c"], [_servo_row([0.0, 0.0, 0.0, 0.0], 80.0, True)])
-    _write_rows(by["servo_disturbance", "a_damped"], [_servo_row([2.5, 2.5, 2.25, 1.75], 82, True)])
+    _write_rows(by["servo_disturbance", "c"], [_servo_row([0.0, 0.0, 0.0, 0.0], 80.0, True, "h")])
+    _write_rows(by["servo_disturbance", "d"], [_servo_row([0.0, 0.0, 0.0, 0.0], 80.0, True, "h")])
+    _write_rows(by["servo_disturbance", "a_damped"],
+                [_servo_row([2.5, 2.5, 2.25, 1.75], 82, True, "h2")])  # fmt: skip
     _write_rows(by["sag_bottle", "c"], [
         {"success": True, "failure": None, "time_to_grasp_s": 30.0, "in_fov_fraction": 0.5,
          "feature_err_rms": 0.05, "peak_contact_force_n": 12.5},
@@ -142,6 +147,7 @@ def test_the_document_holds_what_the_rows_say(tmp_path: Path) -> None:
     assert "| 0.400 (0.300–0.500) |" in bottle and "| 30.0 |" in bottle  # ttg: successes only
     assert "| 21.2 (12.5–30.0) |" in bottle  # the peak contact force, mean and range
     assert "**Partial run.**" in doc
+    assert "(c) and (d) ran bit-identical trajectories" in doc and "(a) and (c) ran" not in doc
     # the diagnosis names the change that re-centres most pushes, fastest
     assert "- (a): 3 of 4 pushes, mean 3.73 s" in doc
     assert "**(a_damped)**" in doc and "4 of 4 pushes, mean 2.25 s, 1 within 2 s" in doc
