@@ -198,9 +198,11 @@ def ablation_markdown(cells: Sequence[Cell], out_dir: str) -> str:
              "runs already done, with `--doc-only`.", ""]  # fmt: skip
     partial = [c for c in cells if len(c.rows()) < len(c.plan)]
     if partial:
-        lines += ["**Partial run.** Some cells hold fewer runs than planned (the `runs` "
-                  "column, done/planned). The same command resumes them and completes the plan.",
-                  ""]  # fmt: skip
+        done, planned = sum(len(c.rows()) for c in cells), sum(len(c.plan) for c in cells)
+        lines += [f"**Partial run: {done} of the {planned} planned runs.** {len(partial)} of "
+                  f"the {len(cells)} cells hold fewer runs than planned (the `runs` column, "
+                  "done/planned); the rates below are of the runs done. The same command "
+                  "resumes them and completes the plan.", ""]  # fmt: skip
     lines += ["Configurations:", ""]
     lines += [f"- **({c.key})** {c.title}" + (f": `{' '.join(c.overrides)}`" if c.overrides
               else "") for c in CONFIGURATIONS]  # fmt: skip
