@@ -125,7 +125,7 @@ EXPERIMENTS = (
                                   (_PAPER_STOOL_R - 0.13, _PAPER_STOOL_R + 0.13),
                                   (_PAPER_STOOL_B - 0.1, _PAPER_STOOL_B + 0.1)),
                ), mission=True),
-    Experiment("thrown_bottle", "IV-C", "bottle thrown between two people, tracked in flight, "
+    Experiment("thrown_bottle", "IV-C", "The bottle thrown between two people, tracked in flight, "
                "taken from the catcher's hand; throw at 3.5-4.5 s, flight 0.65-0.85 s, heading "
                "±0.1 rad", 10, 2, (
                    Variation("world.throw.t_s", (3.5,), (4.5,), False),

@@ -118,9 +118,9 @@ def servo_table(cells: Sequence[Cell]) -> list[str]:
 def mission_table(cells: Sequence[Cell]) -> list[str]:
     """The IV-B / IV-C table: success, failures, in view, feature RMS, time to grasp, contact."""
     lines = [
-        "| configuration | runs | success (95 % CI) | failures | in view | feature RMS | "
-        "time to grasp [s] | peak arm contact [N] |",
-        "| --- | ---: | --- | --- | ---: | ---: | ---: | ---: |",
+        "| configuration | runs | success (95 % CI) | failures | in view | in view in flight | "
+        "feature RMS | time to grasp [s] | peak arm contact [N] |",
+        "| --- | ---: | --- | --- | ---: | ---: | ---: | ---: | ---: |",
     ]
     for cell in cells:
         rows = cell.rows()
@@ -128,6 +128,7 @@ def mission_table(cells: Sequence[Cell]) -> list[str]:
             f"| ({cell.config.key}) {cell.config.title} | {_size(cell, rows)} | "
             f"{success_cell(rows)} | {failures_cell(rows)} | "
             f"{mean_cell(rows, 'in_fov_fraction', '.3f')} | "
+            f"{mean_cell(rows, 'in_fov_fraction_flight', '.3f')} | "
             f"{mean_cell(rows, 'feature_err_rms', '.3f')} | "
             f"{mean_cell([r for r in rows if r.get('success')], 'time_to_grasp_s', '.1f')} | "
             f"{mean_cell(rows, 'peak_contact_force_n', '.1f')} |"

@@ -144,7 +144,8 @@ def test_the_document_holds_what_the_rows_say(tmp_path: Path) -> None:
     assert "| 0/1 |" in row("## IV-A: `servo_disturbance`", "b")  # nothing run yet
     bottle = row("## IV-B: `sag_bottle`", "c")
     assert "1/2 (9 %–91 %)" in bottle and "grasp_missed ×1" in bottle
-    assert "| 0.400 (0.300–0.500) |" in bottle and "| 30.0 |" in bottle  # ttg: successes only
+    assert "| 0.400 (0.300–0.500) | – |" in bottle  # in view; in flight: no throw here
+    assert "| 30.0 |" in bottle  # the time to grasp of the successes only
     assert "| 21.2 (12.5–30.0) |" in bottle  # the peak contact force, mean and range
     assert f"**Partial run: 6 of the {sum(len(c.plan) for c in cells)} planned runs.**" in doc
     assert "(c) and (d) ran bit-identical trajectories" in doc and "(a) and (c) ran" not in doc
