@@ -166,7 +166,7 @@ def diagnosis_lines(cells: Sequence[Cell]) -> list[str]:
              "`servo_disturbance` under (a), and (a) with one key changed. A push counts as "
              f"re-centred when ‖(x, y)‖ < 0.02 for good before the next push; the paper shows "
              f"re-centring within about {PAPER_RECOVERY_S:.0f} s.", "",
-             *servo_table(base + diag), ""]  # fmt: skip
+             *servo_table(base + diag), "", *identical_lines(base + diag)]  # fmt: skip
     summary = []
     for cell in base + diag:
         k, n, times = recovered(cell.rows())
