@@ -215,6 +215,59 @@ def test_drop_while_carrying_fails_carry_and_the_mission_grasps_again() -> None:
     expect(h.tick(), mission_attempts=S, Approach=S, Grasp=S, Carry=S, still_held=S)
 
 
+def test_a_loss_while_carrying_opens_and_backs_off_before_the_mission_starts_over() -> None:
+    h = Harness()
+    h.leaf("carry_posture").play("R,R")
+    h.leaf("still_held").play("S,F")  # held, then the hand senses nothing
+    h.leaf("open_after_loss").play("R")
+    h.leaf("back_off_after_loss").play("R")
+    expect(h.tick(), Carry=R, carry=R, still_held=S, carry_posture=R, carry_lost=INV)
+    # the loss: the posture is halted, the gripper opens; nothing else runs yet
+    expect(
+        h.tick(),
+        mission_attempts=R,
+        Grasp=S,
+        Carry=R,
+        carry=F,
+        still_held=F,
+        carry_posture=INV,
+        carry_lost=R,
+        open_after_loss=R,
+        back_off_after_loss=INV,
+        Search=S,
+        Approach=S,
+    )
+    assert h.count("object_found", "update") == 1  # the Search has not started over
+    expect(h.tick(), open_after_loss=S, back_off_after_loss=R, Carry=R, carry=INV)
+    h.leaf("wrist_toward_object").play("R")
+    statuses = h.tick_through("mission_attempts")  # backed off: Carry fails, a new attempt
+    expect(
+        statuses,
+        mission_attempts=R,
+        Search=S,
+        Approach=R,
+        wrist_toward_object=R,
+        Carry=INV,
+        carry_lost=INV,
+        back_off_after_loss=INV,
+    )
+    assert h.count("open_after_loss", "initialise") == 1
+    assert h.count("back_off_after_loss", "update") == 2
+    assert h.count("object_found", "update") == 2  # re-acquired by the Search's condition
+
+
+def test_a_back_off_after_a_loss_that_cannot_get_there_is_bounded() -> None:
+    h = Harness()
+    h.leaf("still_held").play("S,F")
+    h.leaf("carry_posture").play("R")
+    h.leaf("back_off_after_loss").play("R", then="R")
+    h.leaf("wrist_toward_object").play("S", then="R")
+    h.tick_until(lambda: h.count("wrist_toward_object", "initialise") == 2, limit=300)
+    assert 4.0 <= h.clock() <= 4.2  # the time limit, then the next attempt's Approach
+    assert h.nodes["back_off_after_loss"].status == INV
+    assert h.count("back_off_after_loss", "terminate") >= 1
+
+
 def test_grasp_attempts_exhausted_falls_back_to_search() -> None:
     h = Harness()
     h.leaf("grasp_held").play("F", then="F")  # every close misses

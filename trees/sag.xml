@@ -12,9 +12,11 @@
 
   Recovery: after closing, GraspHeld checks what the hand senses (finger positions, finger
   actuator force, the camera: sag_app/mission/held.py). Nothing held: open, back the wrist off,
-  re-acquire the object with the look-at servo, and retry from the servoed part of the Grasp, at
+  re-acquire the object (the wrist back to its posture at the last centred sighting, then the
+  look-at servo), and retry from the servoed part of the Grasp, at
   most 3 attempts (a preparation that has not converged in 20 s also fails its attempt); then the Grasp fails and the mission starts over from Search. While carrying,
-  GraspHeld guards the posture: a slip or drop fails Carry, and the mission starts over (Search
+  GraspHeld guards the posture: a slip or drop opens the gripper, backs the wrist off and fails
+  Carry, and the mission starts over (Search
   succeeds at once if the object is in view: re-acquire, approach, grasp again). The root
   succeeds only after Carry, with the object sensed in the hand; after 5 failed mission
   attempts it fails (metrics.json "failure" says why: sag_app/mission/failure.py).
@@ -26,7 +28,7 @@
         <SubTree ID="Search" name="Search" target="{object}"/>
         <SubTree ID="Approach" name="Approach" target="{object}"/>
         <SubTree ID="Grasp" name="Grasp" target="{object}"/>
-        <SubTree ID="Carry" name="Carry"/>
+        <SubTree ID="Carry" name="Carry" target="{object}"/>
       </Sequence>
     </RetryUntilSuccessful>
   </BehaviorTree>
@@ -103,7 +105,7 @@
                   <BackOff name="back_off" target="{target}"/>
                 </Timeout>
               </ForceSuccess>
-              <Timeout name="reacquire_time_limit" msec="4000">
+              <Timeout name="reacquire_time_limit" msec="8000">
                 <LookForObject name="reacquire" target="{target}"/>
               </Timeout>
             </Sequence>
@@ -113,11 +115,26 @@
     </RetryUntilSuccessful>
   </BehaviorTree>
 
-  <!-- Lift and hold while the hand senses the object; a drop fails it (the mission retries). -->
+  <!-- Lift and hold while the hand senses the object. A loss (drop, slip, or a hold the hand no
+       longer senses) fails it: open the gripper and back the wrist off first, so that nothing
+       still between the pads is carried off by the next Approach's arm motion; then the
+       mission retries. -->
   <BehaviorTree ID="Carry">
-    <ReactiveSequence name="carry">
-      <GraspHeld name="still_held" on_loss="dropped"/>
-      <ArmPosture name="carry_posture" posture="carry"/>
-    </ReactiveSequence>
+    <Fallback name="carry_or_let_go">
+      <ReactiveSequence name="carry">
+        <GraspHeld name="still_held" on_loss="dropped"/>
+        <ArmPosture name="carry_posture" posture="carry"/>
+      </ReactiveSequence>
+      <ForceFailure name="carry_lost">
+        <Sequence name="let_go">
+          <Gripper name="open_after_loss" opening_m="0.085"/>
+          <ForceSuccess name="backed_off_after_loss">
+            <Timeout name="back_off_after_loss_time_limit" msec="4000">
+              <BackOff name="back_off_after_loss" target="{target}"/>
+            </Timeout>
+          </ForceSuccess>
+        </Sequence>
+      </ForceFailure>
+    </Fallback>
   </BehaviorTree>
 </root>

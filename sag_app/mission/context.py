@@ -27,22 +27,49 @@ class ArmGeometry:
         shoulder_b: shoulder (J2 origin) in the base frame [m] (3,).
         wrist_q: indices of J5..J7 in the configuration vector (3,).
         finger_q: indices of the finger slides (left, right) in the configuration vector (2,).
+        wrist_continuous: which of J5..J7 have no position limits (their angles may be
+            unwound by whole turns).
     """
 
     shoulder_b: FloatArray
     wrist_q: NDArray[np.intp]
     finger_q: NDArray[np.intp]
+    wrist_continuous: tuple[bool, ...] = (True, False, True)
 
     @classmethod
     def of(cls, robot: RobotModel) -> ArmGeometry:
         """From the model at home (where a fresh :class:`RobotDynamics` is evaluated)."""
         shoulder = RobotDynamics(robot).frame_position(robot.index.frame_shoulder)
         ix = robot.index
+        wrist_q = np.asarray(ix.wrist_q, dtype=np.intp)
+        lo, hi = robot.pin.lowerPositionLimit[wrist_q], robot.pin.upperPositionLimit[wrist_q]
+        continuous = tuple(bool(c) for c in ~(np.isfinite(lo) & np.isfinite(hi)))
         return cls(
             shoulder - robot.q_home[0:3],
-            np.asarray(ix.wrist_q, dtype=np.intp),
+            wrist_q,
             np.asarray(ix.finger_q, dtype=np.intp),
+            continuous,
         )
+
+
+#: a detection this close to the image centre (|x|, |y| normalised) records a sighting
+SIGHTING_CENTRE = 0.25
+
+
+@dataclass(frozen=True)
+class Sighting:
+    """Where the arm was when the camera last saw the object near the image centre: the
+    posture a re-acquire returns to before it looks again (sensed data only: joints, camera).
+
+    Attributes:
+        t: time of the detection [s].
+        q_wr: measured wrist joints J5..J7 then [rad] (3,).
+        p_wr_h: measured wrist point then, in H [m] (3,).
+    """
+
+    t: float
+    q_wr: FloatArray
+    p_wr_h: FloatArray
 
 
 @dataclass
@@ -58,6 +85,7 @@ class MissionContext:
         events: what the tree sensed about the grasp (held, missed, dropped), for metrics.
         camera_yaw: heading of the camera's optical axis in the world [rad] (the "heading of the
             end-effector" that the base follows while walking, paper Sec. III-B).
+        sighting: the arm's posture at the last well-centred detection (:meth:`note_sighting`).
     """
 
     params: MissionParams
@@ -68,6 +96,7 @@ class MissionContext:
     camera_yaw: float = 0.0
     p_wr_h: FloatArray = field(default_factory=lambda: np.zeros(3))
     p_ee_h: FloatArray = field(default_factory=lambda: np.zeros(3))
+    sighting: Sighting | None = None
     _wr_cmd: FloatArray | None = None
     _wr_t: float | None = None
 
@@ -89,6 +118,18 @@ class MissionContext:
         limit = (self.params.wr_speed if speed is None else speed) * dt
         self._wr_cmd = self._wr_cmd + (step if dist <= limit else step * (limit / dist))
         return self._wr_cmd.copy()
+
+    def note_sighting(self) -> None:
+        """Record the arm's posture if the tracker's newest detection is OK, new and near the
+        image centre (call after the tracker and ``p_wr_h`` were refreshed)."""
+        det = self.tracker.latest
+        if det is None or not det.visible or det.t != self.tracker.last_seen_t:
+            return
+        if self.sighting is not None and det.t <= self.sighting.t:
+            return
+        if max(abs(det.x), abs(det.y)) > SIGHTING_CENTRE:
+            return
+        self.sighting = Sighting(det.t, self.q_wrist(), self.p_wr_h.copy())
 
     def reset_wr_shaper(self) -> None:
         """Restart the wrist-point shaping from the measured wrist point at the next call."""

@@ -43,23 +43,91 @@ class BackOff(TargetLeaf):
         return Status.SUCCESS if self.held_for(bool(close)) else Status.RUNNING
 
 
+#: the wrist joints return to the last sighting's posture at most this fast [rad/s]
+RETURN_RATE = 1.0
+#: ... and count as back there within this [rad] (max over J5..J7)
+RETURN_TOL_RAD = 0.1
+#: ... or once the reference has been there this long [s]
+RETURN_SETTLE_S = 0.5
+#: a sighting older than this is not returned to [s]
+SIGHTING_MAX_AGE_S = 30.0
+
+
 class LookForObject(TargetLeaf):
-    """Re-acquire: the wrist point stays, the look-at servo points the camera at the last
-    estimate ``target``; SUCCESS at the first detection made after this leaf started (the
-    estimate is then fresh, taken by a still camera). Bound it with a ``Timeout``."""
+    """Re-acquire. First, return: the wrist point and the wrist joints go back, rate-limited
+    (joint impedance, eq. 8), to where they were when the camera last saw the object near the
+    image centre (:class:`~sag_app.mission.context.Sighting`; continuous joints by the nearest
+    equivalent angle). Then look: the look-at servo points the camera at the last estimate
+    ``target`` from there. The return matters after a reach: the open-loop reach may leave the
+    wrist at its J6 limit with the camera turned away, where the look-at law alone is stuck
+    (measured in ``sag_behind``: J6 at -2.09 rad, the camera 150 deg off the object for the
+    whole 4 s re-acquire). Without a recent sighting it only looks, from where it is.
+
+    SUCCESS at the first detection made after this leaf started (the estimate is then fresh).
+    Bound it with a ``Timeout``.
+    """
 
     def __init__(self, name: str, target: BlackboardRef) -> None:
         super().__init__(name, target)
         self._wr = np.zeros(3)
+        self._q_goal: np.ndarray | None = None
+        self._q_cmd = np.zeros(3)
+        self._t_cmd = 0.0
+        self._arrived_t: float | None = None
 
     def initialise(self) -> None:
-        """Hold the wrist point where it is."""
+        """Plan the return to the last sighting, or hold the wrist point where it is."""
         super().initialise()
-        self._wr = self.ctx.p_wr_h.copy()
+        ctx = self.ctx
+        self._wr = ctx.p_wr_h.copy()
+        self._q_goal, self._arrived_t = None, None
+        s = ctx.sighting
+        if s is None or ctx.now - s.t > SIGHTING_MAX_AGE_S:
+            return
+        q = ctx.q_wrist()
+        goal = np.array(s.q_wr, dtype=float)
+        turns = np.asarray(ctx.arm.wrist_continuous, dtype=bool)
+        goal[turns] = q[turns] + wrap_angle_array(goal[turns] - q[turns])
+        self._wr, self._q_goal = np.array(s.p_wr_h, dtype=float), goal
+        self._q_cmd, self._t_cmd = q, ctx.now
 
     def update(self) -> Status:
-        """Look; SUCCESS once seen again."""
-        self.write_look(self._wr, self.object_h())
+        """Return, then look; SUCCESS once seen again."""
+        if self._returning():
+            self.write_arm(self._wr, WristMode.HOLD, q_wr_d=self._step_q())
+        else:
+            self.write_look(self._wr, self.object_h())
         self.stand()
         seen = self.ctx.tracker.last_seen_t > self.t_start
         return Status.SUCCESS if seen else Status.RUNNING
+
+    def _returning(self) -> bool:
+        """Still on the way back to the sighting's posture; it ends for good once the joints
+        are there, or :data:`RETURN_SETTLE_S` after the reference arrived (a joint held off)."""
+        if self._q_goal is None:
+            return False
+        err = float(np.max(np.abs(self.ctx.q_wrist() - self._q_goal)))
+        arrived = bool(np.array_equal(self._q_cmd, self._q_goal))
+        if arrived and self._arrived_t is None:
+            self._arrived_t = self.ctx.now
+        late = self._arrived_t is not None and self.ctx.now - self._arrived_t > RETURN_SETTLE_S
+        if err < RETURN_TOL_RAD or late:
+            self._q_goal = None
+            return False
+        return True
+
+    def _step_q(self) -> np.ndarray:
+        """The joint reference moved towards the goal at :data:`RETURN_RATE`."""
+        assert self._q_goal is not None
+        dt, self._t_cmd = max(0.0, self.ctx.now - self._t_cmd), self.ctx.now
+        step = self._q_goal - self._q_cmd
+        largest = float(np.max(np.abs(step)))
+        if largest > RETURN_RATE * dt:
+            step *= RETURN_RATE * dt / largest
+        self._q_cmd = self._q_cmd + step
+        return self._q_cmd.copy()
+
+
+def wrap_angle_array(a: np.ndarray) -> np.ndarray:
+    """Angles wrapped into [-pi, pi) [rad]."""
+    return (a + np.pi) % (2.0 * np.pi) - np.pi

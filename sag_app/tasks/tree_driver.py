@@ -57,3 +57,4 @@ class TreeDriver:
         ctx.p_wr_h = world_to_h(oMf[ix.frame_wr].translation, p_base, yaw)
         ctx.p_ee_h = world_to_h(oMf[ix.frame_ee].translation, p_base, yaw)
         ctx.camera_yaw = camera_yaw(oMf[ix.frame_camera].rotation)
+        ctx.note_sighting()
