@@ -11,7 +11,7 @@
   outer RetryUntilSuccessful starts over from Search.
 
   Recovery: after closing, GraspHeld checks what the hand senses (finger positions, finger
-  actuator force, the camera: sag_app/mission/held.py). Nothing held: open, back the wrist off,
+  actuator force, the camera: sag_app/mission/held.py). Nothing held: hold the arm still (no feed-forward), open, back the wrist off,
   re-acquire the object (the wrist back to its posture at the last centred sighting, then the
   look-at servo), and retry from the servoed part of the Grasp, at
   most 3 attempts (a preparation that has not converged in 20 s also fails its attempt); then the Grasp fails and the mission starts over from Search. While carrying,
@@ -99,6 +99,7 @@
           </Sequence>
           <ForceFailure name="next_attempt">
             <Sequence name="recover">
+              <ArmPosture name="hold_still" posture="hold"/>
               <Gripper name="release" opening_m="0.085"/>
               <ForceSuccess name="backed_off">
                 <Timeout name="back_off_time_limit" msec="4000">
@@ -116,7 +117,8 @@
   </BehaviorTree>
 
   <!-- Lift and hold while the hand senses the object. A loss (drop, slip, or a hold the hand no
-       longer senses) fails it: open the gripper and back the wrist off first, so that nothing
+       longer senses) fails it: hold the arm still without feed-forward, open the gripper and
+       back the wrist off first, so that nothing
        still between the pads is carried off by the next Approach's arm motion; then the
        mission retries. -->
   <BehaviorTree ID="Carry">
@@ -127,6 +129,7 @@
       </ReactiveSequence>
       <ForceFailure name="carry_lost">
         <Sequence name="let_go">
+          <ArmPosture name="hold_after_loss" posture="hold"/>
           <Gripper name="open_after_loss" opening_m="0.085"/>
           <ForceSuccess name="backed_off_after_loss">
             <Timeout name="back_off_after_loss_time_limit" msec="4000">

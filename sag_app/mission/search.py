@@ -38,6 +38,7 @@ class Posture(enum.Enum):
 
     HOME = "home"  # wrist point at the front of the search circle, camera ahead and down
     CARRY = "carry"  # object lifted, held close above the trunk front
+    HOLD = "hold"  # stay where the arm is, no payload feed-forward (before letting go)
 
 
 LOOK_DISTANCE_M = 2.5  # the virtual point the camera looks at while searching [m]
@@ -58,6 +59,11 @@ class ArmPosture(ArmLeaf):
     CARRY: the wrist point raised straight up by ``lift`` from where it is, wrist joints held,
     the expected payload's weight fed forward at WR (the gripper keeps its reference, so a
     grasped object stays grasped). SUCCESS once lifted (:meth:`_lifted`).
+    HOLD: the wrist point and the wrist joints held where they are, the reference shaping
+    restarted from the measured wrist point and no feed-forward, so that opening the gripper
+    next does not release a Shelbow spring stretched towards a lift or a payload's weight
+    (measured: the hand sprang 0.35 m up and threw the bottle off the stool). SUCCESS after
+    the settle time.
     """
 
     def __init__(self, name: str, posture: Posture) -> None:
@@ -72,6 +78,10 @@ class ArmPosture(ArmLeaf):
         if self.posture is Posture.CARRY:
             self._target = self.ctx.p_wr_h + np.array([0.0, 0.0, self.ctx.params.lift])
             self._q_wrist = self.ctx.q_wrist()
+        elif self.posture is Posture.HOLD:
+            self.ctx.reset_wr_shaper()
+            self._target = self.ctx.p_wr_h.copy()
+            self._q_wrist = self.ctx.q_wrist()
         else:
             self._target = self.ctx.circle.point(0.0)
 
@@ -82,11 +92,15 @@ class ArmPosture(ArmLeaf):
             weight = np.array([0.0, 0.0, 9.81 * self.ctx.params.payload_kg])
             speed = self.ctx.params.prepare_wr_speed
             self.write_arm(wr, WristMode.HOLD, q_wr_d=self._q_wrist, speed=speed, f_wr_h=weight)
+        elif self.posture is Posture.HOLD:
+            self.write_arm(wr, WristMode.HOLD, q_wr_d=self._q_wrist)
         else:
             self.look(wr, 0.0, self.ctx.params.look_depression_deg)
         self.stand()
         if self.posture is Posture.CARRY:
             return Status.SUCCESS if self._lifted() else Status.RUNNING
+        if self.posture is Posture.HOLD:
+            return Status.SUCCESS if self.elapsed > SETTLE_S else Status.RUNNING
         close = np.linalg.norm(self.ctx.p_wr_h - wr) < 0.05
         return Status.SUCCESS if close and self.elapsed > SETTLE_S else Status.RUNNING
 
