@@ -91,6 +91,19 @@ def test_reacquire_returns_to_the_sighting_at_a_bounded_rate_then_looks() -> Non
     assert leaf.update() == Status.SUCCESS
 
 
+def test_reacquire_with_the_return_switched_off_only_looks() -> None:
+    ctx = context()
+    ctx.state, ctx.p_wr_h = state(40.0, np.zeros(3)), np.array([0.55, 0.0, 0.6])
+    ctx.tracker.update(seen(40.0, 0.0, 0.0))
+    ctx.note_sighting()
+    ctx.state = state(41.0, np.array([1.0, -2.0, 1.0]))
+    leaf, refs = LookForObject("reacquire", OBJECT_W, return_to_sighting=False), References()
+    leaf.setup(mission=ctx, refs=refs)
+    leaf.initialise()
+    assert leaf.update() == Status.RUNNING
+    assert refs.arm.wrist_mode is WristMode.LOOK
+
+
 def test_reacquire_without_a_sighting_looks_from_where_it_is() -> None:
     ctx = context()
     ctx.state, ctx.p_wr_h = state(5.0, np.zeros(3)), np.array([0.6, 0.0, 0.7])

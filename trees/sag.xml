@@ -107,7 +107,7 @@
                 </Timeout>
               </ForceSuccess>
               <Timeout name="reacquire_time_limit" msec="8000">
-                <LookForObject name="reacquire" target="{target}"/>
+                <LookForObject name="reacquire" target="{target}" return_to_sighting="true"/>
               </Timeout>
             </Sequence>
           </ForceFailure>

@@ -61,14 +61,16 @@ class LookForObject(TargetLeaf):
     ``target`` from there. The return matters after a reach: the open-loop reach may leave the
     wrist at its J6 limit with the camera turned away, where the look-at law alone is stuck
     (measured in ``sag_behind``: J6 at -2.09 rad, the camera 150 deg off the object for the
-    whole 4 s re-acquire). Without a recent sighting it only looks, from where it is.
+    whole 4 s re-acquire). Without a recent sighting, or with ``return_to_sighting`` false
+    (the look-at alone, as before), it only looks, from where it is.
 
     SUCCESS at the first detection made after this leaf started (the estimate is then fresh).
     Bound it with a ``Timeout``.
     """
 
-    def __init__(self, name: str, target: BlackboardRef) -> None:
+    def __init__(self, name: str, target: BlackboardRef, return_to_sighting: bool = True) -> None:
         super().__init__(name, target)
+        self.return_to_sighting = return_to_sighting
         self._wr = np.zeros(3)
         self._q_goal: np.ndarray | None = None
         self._q_cmd = np.zeros(3)
@@ -82,7 +84,7 @@ class LookForObject(TargetLeaf):
         self._wr = ctx.p_wr_h.copy()
         self._q_goal, self._arrived_t = None, None
         s = ctx.sighting
-        if s is None or ctx.now - s.t > SIGHTING_MAX_AGE_S:
+        if not self.return_to_sighting or s is None or ctx.now - s.t > SIGHTING_MAX_AGE_S:
             return
         q = ctx.q_wrist()
         goal = np.array(s.q_wr, dtype=float)

@@ -71,5 +71,17 @@ def build_registry() -> Registry:
         description="the hand senses the object: fingers blocked, squeezing, seen in the hand",
     )
     r.register("BackOff", BackOff, (_target(),))
-    r.register("LookForObject", LookForObject, (_target(),))
+    r.register(
+        "LookForObject",
+        LookForObject,
+        (
+            _target(),
+            Port(
+                "return_to_sighting",
+                bool,
+                True,
+                description="first return the wrist to its posture at the last centred sighting",
+            ),
+        ),
+    )
     return r
