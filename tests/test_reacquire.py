@@ -87,7 +87,9 @@ def test_reacquire_returns_to_the_sighting_at_a_bounded_rate_then_looks() -> Non
     assert t - 50.0 < 2.5 / RETURN_RATE + 0.1  # ... at the rate bound (J7 turns 2.5 rad)
     assert refs.arm.wrist_mode is WristMode.LOOK  # then: look at the estimate
     np.testing.assert_allclose(refs.arm.look_w, OBJECT_W)
-    ctx.tracker.update(seen(t, 0.3, 0.2))
+    ctx.tracker.update(seen(t, 0.42, 0.2))  # seen at the image edge: keep looking
+    assert leaf.update() == Status.RUNNING
+    ctx.tracker.update(seen(t + 0.033, 0.1, 0.05))
     assert leaf.update() == Status.SUCCESS
 
 

@@ -8,6 +8,8 @@ from py_trees.common import Status
 
 from sag_app.control.references import WristMode
 from sag_app.mission.approach import TargetLeaf
+from sag_app.mission.context import SIGHTING_CENTRE
+from sag_app.mission.geometry import world_to_h
 from sag_app.mission.grasp import approach_direction
 from sag_app.tree.ports import BlackboardRef
 
@@ -64,8 +66,9 @@ class LookForObject(TargetLeaf):
     whole 4 s re-acquire). Without a recent sighting, or with ``return_to_sighting`` false
     (the look-at alone, as before), it only looks, from where it is.
 
-    SUCCESS at the first detection made after this leaf started (the estimate is then fresh).
-    Bound it with a ``Timeout``.
+    The look-at follows the tracker's newest estimate. SUCCESS at the first detection made
+    after this leaf started near the image centre (the estimate is then fresh). Bound it with a
+    ``Timeout``.
     """
 
     def __init__(self, name: str, target: BlackboardRef, return_to_sighting: bool = True) -> None:
@@ -94,14 +97,33 @@ class LookForObject(TargetLeaf):
         self._q_cmd, self._t_cmd = q, ctx.now
 
     def update(self) -> Status:
-        """Return, then look; SUCCESS once seen again."""
+        """Return, then look; SUCCESS once seen again near the image centre."""
         if self._returning():
             self.write_arm(self._wr, WristMode.HOLD, q_wr_d=self._step_q())
         else:
-            self.write_look(self._wr, self.object_h())
+            self.write_look(self._wr, self._estimate_h())
         self.stand()
-        seen = self.ctx.tracker.last_seen_t > self.t_start
-        return Status.SUCCESS if seen else Status.RUNNING
+        return Status.SUCCESS if self._seen_centred() else Status.RUNNING
+
+    def _estimate_h(self) -> np.ndarray:
+        """The newest estimate in H: the tracker's (fed by the detections made while looking),
+        else the ``target`` port's."""
+        p_w = self.ctx.tracker.p_w
+        if p_w is None:
+            return self.object_h()
+        p_base, yaw = self.ctx.base_pose()
+        return world_to_h(p_w, p_base, yaw)
+
+    def _seen_centred(self) -> bool:
+        """A detection made after this leaf started, within :data:`SIGHTING_CENTRE` of the
+        image centre: the Grasp's servo then starts with the object well in view (measured in
+        ``sag_behind``: succeeding at a first detection at the image edge, x = 0.42, the next
+        preparation lost the object within a second)."""
+        tracker = self.ctx.tracker
+        det = tracker.latest
+        if det is None or tracker.last_seen_t <= self.t_start or det.t != tracker.last_seen_t:
+            return False
+        return max(abs(det.x), abs(det.y)) <= SIGHTING_CENTRE
 
     def _returning(self) -> bool:
         """Still on the way back to the sighting's posture; it ends for good once the joints
