@@ -198,7 +198,8 @@ def test_look_for_object_succeeds_on_a_detection_newer_than_its_start() -> None:
     ctx.tracker.update(Detection(0.5, DetectionStatus.OK, p_w=np.array([2.0, 0.0, 0.3])))
     leaf.initialise()  # at t = 1.0: the detection at 0.5 s is older
     assert leaf.update() == Status.RUNNING
-    ctx.tracker.update(Detection(1.02, DetectionStatus.OK, p_w=np.array([2.0, 0.0, 0.3])))
+    centred = {"x": 0.0, "y": 0.0, "p_w": np.array([2.0, 0.0, 0.3])}
+    ctx.tracker.update(Detection(1.02, DetectionStatus.OK, **centred))  # type: ignore[arg-type]
     assert leaf.update() == Status.SUCCESS
 
 

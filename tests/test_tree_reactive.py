@@ -581,6 +581,7 @@ class Side(enum.Enum):
 class Posture(enum.Enum):
     HOME = "home"
     CARRY = "carry"
+    HOLD = "hold"
 
 
 class Loss(enum.Enum):
@@ -610,7 +611,7 @@ SAG_LEAVES: dict[str, tuple[Port, ...]] = {
     "ReachGraspPose": (Port("pose", object),),
     "PitchBase": (Port("pitch_deg", float, low=-30.0, high=30.0),),
     "BackOff": (_target(),),
-    "LookForObject": (_target(),),
+    "LookForObject": (_target(), Port("return_to_sighting", bool, True)),
 }
 
 
