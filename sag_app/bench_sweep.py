@@ -19,8 +19,16 @@ A sweep file is TOML::
     radius = [1.2, 4.0]         # distance, uniform in [LO, HI] [m]
     bearing = [-3.14159, 3.14159]   # [rad] from the world x axis, default all around
 
+    [throw]                     # two people placed for a throw (sag_app/bench_throw.py)
+    thrower = "alice"           # holds the bottle (world.bottle.held_by)
+    catcher = "bob"             # world.throw.to
+    radius = [2.0, 5.0]         # thrower's distance from the robot's start [m]
+    bearing = [-0.7854, 0.7854] # thrower's bearing from the world x axis [rad]
+    spacing = [2.4, 3.2]        # distance between the two people [m]
+    hand_height = [1.05, 1.05]  # [m], default 1.05
+
 Keys may be quoted (``"world.robot_yaw"``) or dotted TOML tables; the samplers draw in the
-order ``[vary]`` then ``[polar]`` then the command line's ``--vary``.
+order ``[vary]`` then ``[polar]`` then ``[throw]`` then the command line's ``--vary``.
 """
 
 from __future__ import annotations
@@ -34,11 +42,13 @@ from pathlib import Path
 from typing import Any
 
 from sag_app.bench import PolarVariation, Sampler, make_variation
+from sag_app.bench_throw import ThrowLayout
 from sag_app.config import load_toml
 from sag_app.errors import ConfigError
 
-TOP_KEYS = ("scenario", "runs", "seed0", "description", "set", "vary", "polar")
+TOP_KEYS = ("scenario", "runs", "seed0", "description", "set", "vary", "polar", "throw")
 POLAR_KEYS = ("centre", "radius", "bearing")
+THROW_KEYS = ("thrower", "catcher", "radius", "bearing", "spacing", "hand_height")
 
 
 @dataclass(frozen=True)
@@ -71,6 +81,10 @@ def load_sweep(path: Path) -> Sweep:
     polar = _table(path, data, "polar")
     samplers += [_polar(path, text, key, spec) for key, spec in _leaves(polar, polar=True)]
     overrides = tuple(f"{k}={_toml(v)}" for k, v in _leaves(_table(path, data, "set")))
+    if "throw" in data:
+        layout = _throw(path, text, _table(path, data, "throw"))
+        samplers.append(layout)
+        overrides = (*layout.overrides(), *overrides)
     return Sweep(
         scenario=_typed(path, data, "scenario", str, None),
         runs=_typed(path, data, "runs", int, 8),
@@ -135,6 +149,35 @@ def _polar(path: Path, text: str, key: str, spec: Any) -> PolarVariation:
     }
     try:
         return PolarVariation(key, pairs["centre"], pairs["radius"], pairs["bearing"])
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+
+
+def _throw(path: Path, text: str, spec: Mapping[str, Any]) -> ThrowLayout:
+    where = _where(path, text, "throw")
+    unknown = sorted(set(spec) - set(THROW_KEYS))
+    if unknown:
+        raise ConfigError(f"{where}: unknown throw key(s) {unknown}; valid: {list(THROW_KEYS)}")
+    names = {}
+    for name in ("thrower", "catcher"):
+        value = spec.get(name)
+        if not isinstance(value, str):
+            raise ConfigError(f"{where}: {name} must be a person's name (a string), got {value!r}")
+        names[name] = value
+    missing = [k for k in ("radius", "spacing") if k not in spec]
+    if missing:
+        raise ConfigError(f"{where}: required key(s) {missing} missing")
+    pairs = {
+        name: _pair(where, name, spec.get(name, default))
+        for name, default in (
+            ("radius", None),
+            ("bearing", [-math.pi / 4.0, math.pi / 4.0]),
+            ("spacing", None),
+            ("hand_height", [1.05, 1.05]),
+        )  # fmt: skip
+    }
+    try:
+        return ThrowLayout(names["thrower"], names["catcher"], **pairs)
     except ConfigError as exc:
         raise ConfigError(f"{where}: {exc}") from None
 
