@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from py_trees.common import Status
 
 from sag_app.control.references import References, WristMode
@@ -36,7 +37,7 @@ def test_front_scan_pans_right_then_left_and_ends_ahead() -> None:
     leaf.setup(mission=ctx, refs=refs)
     leaf.initialise()
     w = math.radians(25.0)
-    period = 2.0 * math.pi * w / P.scan_speed
+    period = 4.0 * w / P.scan_speed  # a constant-rate pan: ahead, right, left, ahead
     azimuths, statuses = [], []
     for k in range(int((period + 1.0) / 0.02)):
         ctx.state = _ctx(k * 0.02).state
@@ -45,11 +46,13 @@ def test_front_scan_pans_right_then_left_and_ends_ahead() -> None:
         assert refs.arm.wrist_mode is WristMode.LOOK
     a = np.array(azimuths)
     quarter = int(period / 4 / 0.02)
-    assert abs(a.min() + w) < 1e-3 and abs(a[quarter] + w) < 0.01  # right (negative) first
-    assert abs(a[3 * quarter] - w) < 0.01  # then left
+    tip = P.scan_speed * 0.02  # a sample may miss the sharp turn by up to one tick's travel
+    assert abs(a.min() + w) < tip and abs(a[quarter] + w) < tip  # right (negative) first
+    assert abs(a.max() - w) < tip and abs(a[3 * quarter] - w) < tip  # then left
     assert abs(a[-1]) < 1e-9  # ahead again
     rate = np.abs(np.diff(a)) / 0.02
-    assert rate.max() <= P.scan_speed * 1.01  # the peak angular rate is scan_speed
+    assert rate.max() <= P.scan_speed * 1.01  # the angular rate is scan_speed throughout
+    assert np.median(rate[: int(period / 0.02)]) == pytest.approx(P.scan_speed, rel=0.01)
     assert statuses[-1] == Status.SUCCESS and Status.SUCCESS not in statuses[: int(period / 0.02)]
 
 

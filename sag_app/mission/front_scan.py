@@ -19,10 +19,23 @@ from py_trees.common import Status
 from sag_app.mission.search import SETTLE_S, ArmLeaf
 
 
+def pan_azimuth(w: float, rate: float, t: float) -> float:
+    """Azimuth [rad] at ``t`` [s] of a pan at the constant rate ``rate`` [rad/s] from ahead to
+    ``-w`` (right), across to ``+w`` (left) and back ahead: a triangle of period ``4 w / rate``.
+    """
+    s = min(rate * t, 4.0 * w)  # angle travelled
+    if s <= w:
+        return -s
+    if s <= 3.0 * w:
+        return s - 2.0 * w
+    return 4.0 * w - s
+
+
 class FrontScan(ArmLeaf):
-    """Camera azimuth ``−w sin(2π t / T)`` (right first) at the home wrist point, with
-    ``w = front_pan_deg``; the peak angular rate is ``scan_speed``, so ``T = 2π w /
-    scan_speed``. SUCCESS after one period; at once, writing nothing, when ``w`` is 0.
+    """Camera azimuth :func:`pan_azimuth` (right first, then left, at the constant rate
+    ``scan_speed``) at the home wrist point, with ``w = front_pan_deg``: one period is ``T = 4 w
+    / scan_speed``. SUCCESS after one period and a settle; at once, writing nothing, when ``w`` is
+    0. A constant rate covers ``±w`` in 2/π of the time of a sine of the same peak rate.
 
     Off by default: in ``lost_object`` the pan sees the bottle in the hand of the person who is
     carrying it away, and the Grasp that follows, begun on a moving object, did not converge
@@ -35,9 +48,8 @@ class FrontScan(ArmLeaf):
         w = math.radians(p.front_pan_deg)
         if w <= 0.0:
             return Status.SUCCESS
-        period = 2.0 * math.pi * w / p.scan_speed
-        phase = min(1.0, self.elapsed / period)
-        azimuth = -w * math.sin(2.0 * math.pi * phase)
+        period = 4.0 * w / p.scan_speed
+        azimuth = pan_azimuth(w, p.scan_speed, self.elapsed)
         self.look(self.ctx.circle.point(0.0), azimuth, p.front_depression_deg)
         self.stand()
         return Status.SUCCESS if self.elapsed > period + SETTLE_S else Status.RUNNING
