@@ -39,8 +39,11 @@ class FrontScan(ArmLeaf):
 
     Off by default: in ``lost_object`` the pan sees the bottle in the hand of the person who is
     carrying it away, and the Grasp that follows, begun on a moving object, did not converge
-    (measured: ``grasp_missed`` after 110 s, against success at 55.5 s without the pan). The
-    throw scenarios turn it on (25°)."""
+    (measured with the ±45° constant-rate pan on: Search again at 12.04 s, the bottle seen in
+    the moving hand at 15.46 s, Grasp from 17.56 s to 77.56 s without a hold, ``timeout`` at
+    110 s; without the pan, held from 55.48 s). ``sag_bottle`` with it on still succeeds (held
+    from 37.30 s instead of 32.68 s: the pan costs ~4.5 s when nothing is ahead). The throw
+    scenarios turn it on at ±45°, the sector a thrower may stand in."""
 
     def update(self) -> Status:
         """Pan; SUCCESS once back at the front and settled."""
