@@ -19,7 +19,9 @@ P = MissionParams(front_pan_deg=25.0)
 def _ctx(t: float, params: MissionParams = P) -> MissionContext:
     q = np.zeros(9)
     q[6] = 1.0  # identity base orientation: H = world
-    ctx = MissionContext(params, ArmGeometry(np.zeros(3), np.array([0, 1, 2]), np.array([7, 8])))
+    ctx = MissionContext(
+        params, ArmGeometry(np.zeros(3), np.array([0, 1, 2]), np.array([7, 8]), np.arange(6, 13))
+    )
     ctx.state = RobotState(t, q, np.zeros(8), np.zeros(0), np.zeros(4, bool))
     return ctx
 

@@ -61,7 +61,7 @@ def test_held_is_not_believed_without_the_camera(detection: Detection | None, no
 def context(opening: np.ndarray, force: np.ndarray, detection: Detection | None) -> MissionContext:
     q = np.zeros(9)
     q[6], q[7:9] = 1.0, opening
-    geometry = ArmGeometry(np.zeros(3), np.array([0, 1, 2]), np.array([7, 8]))
+    geometry = ArmGeometry(np.zeros(3), np.array([0, 1, 2]), np.array([7, 8]), np.arange(6, 13))
     ctx = MissionContext(P, geometry)
     ctx.state = RobotState(1.0, q, np.zeros(8), np.zeros(0), np.zeros(4, bool), force)
     if detection is not None:

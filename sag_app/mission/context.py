@@ -27,11 +27,13 @@ class ArmGeometry:
         shoulder_b: shoulder (J2 origin) in the base frame [m] (3,).
         wrist_q: indices of J5..J7 in the configuration vector (3,).
         finger_q: indices of the finger slides (left, right) in the configuration vector (2,).
+        arm_v: indices of J1..J7 in the velocity vector (7,) (is the camera still?).
     """
 
     shoulder_b: FloatArray
     wrist_q: NDArray[np.intp]
     finger_q: NDArray[np.intp]
+    arm_v: NDArray[np.intp]
 
     @classmethod
     def of(cls, robot: RobotModel) -> ArmGeometry:
@@ -42,6 +44,7 @@ class ArmGeometry:
             shoulder - robot.q_home[0:3],
             np.asarray(ix.wrist_q, dtype=np.intp),
             np.asarray(ix.finger_q, dtype=np.intp),
+            np.asarray(ix.arm_v, dtype=np.intp),
         )
 
 
@@ -116,6 +119,19 @@ class MissionContext:
         """Base position in the world [m] and heading [rad]."""
         assert self.state is not None, "the tree ticked before the first snapshot"
         return self.state.base_pos, yaw_of_quat_xyzw(self.state.base_quat_xyzw)
+
+    def camera_still(self) -> bool:
+        """Is the eye-in-hand camera still, by what the robot senses (base twist, arm joint
+        rates)? Below ``still_*`` of the parameters."""
+        assert self.state is not None
+        p, v = self.params, self.state.v
+        arm = np.abs(v[self.arm.arm_v])
+        return bool(
+            float(np.linalg.norm(v[0:3])) < p.still_base_speed
+            and float(np.linalg.norm(v[3:6])) < p.still_base_rate
+            and float(arm[:4].max()) < p.still_arm_rate
+            and float(arm[4:].max()) < p.still_wrist_rate
+        )
 
     def q_wrist(self) -> FloatArray:
         """Measured wrist joint angles J5..J7 [rad] (3,)."""

@@ -108,12 +108,139 @@ def pointing_target(
 
 
 def grasp_pitch(p_obj_shoulder: FloatArray, gain: float, limit: float) -> float:
-    """Base pitch of eq. 14, θ = atan(z_so / x_so), scaled by ``gain`` and clamped.
+    """Base pitch of eq. 14, θ = atan(z_so / x_so), scaled by ``gain`` and clamped to ``limit``.
 
-    ``p_obj_shoulder`` is the object relative to the shoulder in the base frame. The sign is
-    that of :class:`~sag_app.control.references.BaseReference` (positive nose down): an
-    object below the shoulder gives a positive (lean down) pitch.
+    ``p_obj_shoulder`` is the object relative to the shoulder in the (level) base frame. The
+    sign is that of :class:`~sag_app.control.references.BaseReference` (positive nose down): an
+    object below the shoulder gives a positive (lean down) pitch. ``gain`` = 1 is the paper's law;
+    ``limit`` [rad] is what the standing legs allow (``mission.pitch_limit``).
     """
     x_so, z_so = float(p_obj_shoulder[0]), float(p_obj_shoulder[2])
     theta = -math.atan2(z_so, max(x_so, 1e-6))
     return max(-limit, min(limit, gain * theta))
+
+
+# --- the grasp's reach in a pitched base (paper Sec. III-C) -----------------------------------
+#: The wrist point is clear of the trunk in front of this base-frame x [m] (collision box front
+#: face 0.58 m, the mesh 0.655 m, plus the forearm's ~0.05 m radius) ...
+TRUNK_CLEAR_X = 0.70
+#: ... or above this base-frame z [m] (box top 0.21 m plus the arm's links).
+TRUNK_CLEAR_Z = 0.30
+#: Largest shoulder-WR distance planned [m]: the Shelbow's links give 0.734 m stretched, where
+#: the arm is singular and the soft 50 N/m spring can no longer hold the point.
+ARM_REACH_M = 0.68
+#: Smallest shoulder-WR distance planned [m]: the elbow limit (J4 ±2.57 rad) allows 0.232 m.
+ARM_FOLD_M = 0.30
+#: Steps of the grasp approach's dip below the horizontal when the object's height is not
+#: reachable [rad] (:func:`grasp_dip`).
+DIP_STEP = math.radians(5.0)
+
+
+def rot_y_t(p: FloatArray, pitch: float) -> FloatArray:
+    """A Horizontal-Frame vector in the base frame of a base pitched ``pitch`` (nose down +)."""
+    c, s = math.cos(pitch), math.sin(pitch)
+    return np.array([c * p[0] - s * p[2], p[1], s * p[0] + c * p[2]])
+
+
+def rot_y_v(p: FloatArray, pitch: float) -> FloatArray:
+    """A base-frame vector in the Horizontal Frame (the inverse of :func:`rot_y_t`)."""
+    c, s = math.cos(pitch), math.sin(pitch)
+    return np.array([c * p[0] + s * p[2], p[1], -s * p[0] + c * p[2]])
+
+
+def clear_of_trunk(p_h: FloatArray, pitch: float) -> bool:
+    """Is a wrist point (in H) in front of or above the trunk of a base pitched ``pitch``?"""
+    x_b, _, z_b = rot_y_t(p_h, pitch)
+    return bool(x_b >= TRUNK_CLEAR_X or z_b >= TRUNK_CLEAR_Z)
+
+
+def lift_clear(p_h: FloatArray, pitch: float) -> FloatArray:
+    """The wrist point raised (in H) just enough to pass over the trunk, if it must be."""
+    if clear_of_trunk(p_h, pitch):
+        return np.asarray(p_h, dtype=float).copy()
+    c, s = math.cos(pitch), math.sin(pitch)
+    out = np.asarray(p_h, dtype=float).copy()
+    out[2] = (TRUNK_CLEAR_Z - s * out[0]) / c  # base-frame z = TRUNK_CLEAR_Z
+    return out
+
+
+def approach_unit(shoulder_h: FloatArray, obj_h: FloatArray, dip: float) -> FloatArray:
+    """Unit approach direction (3,) in H: horizontally from the shoulder towards the object,
+    tilted ``dip`` below the horizontal [rad]."""
+    rel = obj_h[:2] - shoulder_h[:2]
+    u = rel / max(float(np.linalg.norm(rel)), 1e-6)
+    return np.array([math.cos(dip) * u[0], math.cos(dip) * u[1], -math.sin(dip)])
+
+
+def grasp_dip(
+    obj_h: FloatArray,
+    shoulder_h: FloatArray,
+    pitch: float,
+    wr_to_ee: float,
+    dip_min: float,
+    dip_max: float,
+) -> float:
+    """The smallest dip [rad] in [dip_min, dip_max] (steps of :data:`DIP_STEP`) for which the
+    grasp's wrist point ``obj_h - wr_to_ee u(dip)`` is clear of the trunk and within the arm's
+    reach from the shoulder; ``dip_max`` if none is.
+
+    ``dip_min`` = 0 is the paper's grasp: the wrist point at the object's height. Where that
+    point is inside the trunk or out of reach (a low seat with the base at its pitch limit),
+    tilting the approach down is the nearest grasp that works.
+    """
+    n = max(0, int(math.floor((dip_max - dip_min) / DIP_STEP + 1e-9)))
+    for k in range(n + 1):
+        dip = dip_min + k * DIP_STEP
+        wr = obj_h - wr_to_ee * approach_unit(shoulder_h, obj_h, dip)
+        reach = float(np.linalg.norm(wr - shoulder_h))
+        if clear_of_trunk(wr, pitch) and ARM_FOLD_M <= reach <= ARM_REACH_M:
+            return dip
+    return dip_max
+
+
+def grasp_distance(
+    shoulder_b: FloatArray, z_obj: float, wr_to_ee: float, r_wr: float, gain: float, limit: float
+) -> float:
+    """Horizontal shoulder-object distance [m] (level base) to walk to before pitching.
+
+    The base pitch of eq. 14 moves the shoulder forward and down (0.13 m and 0.12 m at 0.3 rad
+    here); the distance is chosen so that, at the pitch eq. 14 then gives, the grasp's wrist
+    point at the object's height ``z_obj`` (in H) lies ``r_wr`` from the shoulder, ``wr_to_ee``
+    behind the object. A fixed point of ``d -> pitch(d) -> d``, a few iterations. Where
+    ``r_wr`` does not reach down to the object's height, the wrist point goes under the
+    shoulder (the reach's dip does the rest, :func:`grasp_dip`).
+    """
+    d = wr_to_ee + r_wr
+    for _ in range(8):
+        pitch = grasp_pitch(np.array([d, 0.0, z_obj - shoulder_b[2]]), gain, limit)
+        sh = rot_y_v(shoulder_b, pitch)
+        dz = z_obj - sh[2]
+        horizontal = math.sqrt(max(r_wr * r_wr - dz * dz, 0.0))
+        d = (sh[0] - shoulder_b[0]) + wr_to_ee + horizontal
+    return d
+
+
+def prepare_point(
+    obj_h: FloatArray,
+    shoulder_h: FloatArray,
+    pitch: float,
+    wr_to_ee: float,
+    standoff: float,
+    min_standoff: float,
+) -> FloatArray:
+    """Wrist point (3,) in H to watch the object from while preparing the grasp.
+
+    On the horizontal line from the shoulder through the grasp point ``obj_h``, at its height
+    (paper III-C), ``wr_to_ee`` plus a camera standoff behind it: the largest standoff in
+    [``min_standoff``, ``standoff``] whose point is clear of the trunk and off the folded
+    arm (:data:`ARM_FOLD_M` + 5 cm from the shoulder). Where none is (a low object, the base
+    not yet pitched), the point at ``min_standoff`` lifted over the trunk: the camera looks
+    down at the object from there, and the forearm, down from the elbow, keeps J6 bent.
+    """
+    u = approach_unit(shoulder_h, obj_h, 0.0)
+    for k in range(6):
+        s = standoff - (standoff - min_standoff) * k / 5.0
+        wr = obj_h - (wr_to_ee + s) * u
+        if clear_of_trunk(wr, pitch) and np.linalg.norm(wr - shoulder_h) >= ARM_FOLD_M + 0.05:
+            return wr
+    return lift_clear(obj_h - (wr_to_ee + min_standoff) * u, pitch)

@@ -1,5 +1,12 @@
 """Grasp (paper Sec. III-C): wrist at the object's height and closer, walk the object into the
-workspace, pitch the base (eq. 14); then, vision off, reach open loop and close the gripper."""
+workspace, pitch the base (eq. 14, in full within the legs' limit); then, from a fresh
+still-camera detection, vision off, reach open loop and close the gripper.
+
+Where the paper's geometry cannot reach (a low seat: the wrist point at the object's height is
+inside the trunk or beyond the arm's reach even with the base at its pitch limit), the wrist
+point is lifted over the trunk while preparing and the final approach dips just as much as it
+must (:func:`~sag_app.mission.geometry.grasp_dip`); the README's "Departures from the paper"
+gives the numbers."""
 
 from __future__ import annotations
 
@@ -12,21 +19,21 @@ from py_trees.common import Status
 from sag_app.control.references import ArmReference, GripperReference, WristMode
 from sag_app.mission.approach import TargetLeaf
 from sag_app.mission.events import GraspEvent
-from sag_app.mission.geometry import grasp_pitch, world_to_h
+from sag_app.mission.geometry import (
+    approach_unit,
+    grasp_dip,
+    grasp_distance,
+    grasp_pitch,
+    prepare_point,
+    rot_y_v,
+    world_to_h,
+)
 from sag_app.mission.leaf import MissionLeaf
 from sag_app.tree.ports import BlackboardRef, read_port
 from sag_app.tree.reference_owner import ReferencePart
+from sag_app.vision.detector import DetectionStatus
 
-#: lowest wrist point over the trunk while preparing [m in H] (trunk top at 0.21 m)
-MIN_PREPARE_Z = 0.30
-
-
-def approach_direction(shoulder_h: np.ndarray, obj_h: np.ndarray, dip: float) -> np.ndarray:
-    """Unit approach direction (3,) in H: horizontally from the shoulder towards the object,
-    tilted ``dip`` below the horizontal [rad]."""
-    rel = obj_h[:2] - shoulder_h[:2]
-    u = rel / max(float(np.linalg.norm(rel)), 1e-6)
-    return np.array([math.cos(dip) * u[0], math.cos(dip) * u[1], -math.sin(dip)])
+approach_direction = approach_unit  # the name recover.py imports
 
 
 class Gripper(MissionLeaf):
@@ -58,21 +65,32 @@ class Gripper(MissionLeaf):
 
 
 class _PrepareLeaf(TargetLeaf):
-    def prepare_wrist(self) -> np.ndarray:
-        """Wrist point on the grasp approach line, ``camera_standoff`` short of the grasp pose.
+    def shoulder_h(self) -> np.ndarray:
+        """The shoulder in H with the base at its measured pitch [m] (3,)."""
+        return rot_y_v(self.ctx.arm.shoulder_b, self.ctx.base_pitch())
 
-        The paper lowers the wrist point to the object's height. Our arm sits on top of the
-        trunk and a bottle on a stool is below the trunk top, so the wrist point would have to
-        go into the trunk; instead it goes to where the final reach will put it, on the line
-        through the object tilted ``grasp_dip_deg`` down, backed off so the camera keeps the
-        object at a distance it can still see (IBVS stays on)."""
-        p = self.ctx.params
+    def prepare_goal(self) -> np.ndarray:
+        """Wrist point at the object's height, ``camera_standoff`` behind the grasp's wrist point
+        on the horizontal line from the shoulder (paper III-C), lifted over the trunk where that
+        point is inside it (low seats before the base has pitched; the camera then looks down at
+        the object, and the forearm, pointing down from the elbow, stays off J6 = 0)."""
+        p, pitch = self.ctx.params, self.ctx.base_pitch()
         obj = self.object_h()
-        u = approach_direction(self.ctx.arm.shoulder_b, obj, math.radians(p.grasp_dip_deg))
-        wr = obj - (p.wr_to_ee + p.camera_standoff) * u
-        wr[2] = max(wr[2], MIN_PREPARE_Z)
-        self.write_arm(wr, WristMode.IBVS, speed=p.prepare_wr_speed)
+        obj[2] -= p.grasp_below_centre
+        return prepare_point(
+            obj, self.shoulder_h(), pitch, p.wr_to_ee, p.camera_standoff, p.min_standoff
+        )
+
+    def prepare_wrist(self) -> np.ndarray:
+        """Write the prepared wrist point (IBVS keeps the object in view); return the goal."""
+        wr = self.prepare_goal()
+        self.write_arm(wr, WristMode.IBVS, speed=self.ctx.params.prepare_wr_speed)
         return wr
+
+    def at_prepared(self, wr: np.ndarray) -> bool:
+        """The wrist point is at ``wr`` (the looser tolerance after the patience time)."""
+        err = float(np.linalg.norm(self.ctx.p_wr_h - wr))
+        return err < (PREPARE_LOOSE_TOL_M if self.elapsed > PREPARE_PATIENCE_S else PREPARE_TOL_M)
 
 
 #: the prepared wrist point counts as reached within this distance [m] ...
@@ -80,6 +98,8 @@ PREPARE_TOL_M = 0.05
 #: ... or, after PREPARE_PATIENCE_S [s], within this one [m]
 PREPARE_LOOSE_TOL_M = 0.10
 PREPARE_PATIENCE_S = 5.0
+#: the walk into the workspace ends within this distance of its goal [m]
+WALK_TOL_M = 0.03
 
 
 class WristToObjectHeight(_PrepareLeaf):
@@ -96,87 +116,145 @@ class WristToObjectHeight(_PrepareLeaf):
         """SUCCESS once there (held for the settle time)."""
         wr = self.prepare_wrist()
         self.stand()
-        err = float(np.linalg.norm(self.ctx.p_wr_h - wr))
-        tol = PREPARE_LOOSE_TOL_M if self.elapsed > PREPARE_PATIENCE_S else PREPARE_TOL_M
-        return Status.SUCCESS if self.held_for(err < tol) else Status.RUNNING
+        return Status.SUCCESS if self.held_for(self.at_prepared(wr)) else Status.RUNNING
 
 
 class WalkIntoWorkspace(_PrepareLeaf):
-    """Walk slowly towards the object until it is ``grasp_reach`` from the shoulder."""
+    """Walk slowly (forward or back) until the object is where the pitch of eq. 14 will bring
+    the grasp's wrist point ``grasp_wr_reach`` from the shoulder
+    (:func:`~sag_app.mission.geometry.grasp_distance`)."""
 
     def update(self) -> Status:
-        """SUCCESS once the object is in reach."""
+        """SUCCESS once the object is at that distance (within 3 cm)."""
         self.prepare_wrist()
-        remaining = self.shoulder_distance() - self.ctx.params.grasp_reach
-        if remaining <= 0.0:
+        p = self.ctx.params
+        z_obj = float(self.object_h()[2]) - p.grasp_below_centre
+        goal = grasp_distance(
+            self.ctx.arm.shoulder_b,
+            z_obj,
+            p.wr_to_ee,
+            p.grasp_wr_reach,
+            p.pitch_gain,
+            p.pitch_limit,
+        )
+        remaining = self.shoulder_distance() - goal
+        if abs(remaining) <= WALK_TOL_M:
             self.stand()
             return Status.SUCCESS
         yaw = self.ctx.base_pose()[1]
-        speed = float(np.clip(remaining, 0.05, 0.15))
+        speed = math.copysign(float(np.clip(abs(remaining), 0.05, 0.15)), remaining)
         self.trot(v_forward=speed, v_lateral=0.0, heading=yaw + self.bearing())
         return Status.RUNNING
 
 
 class PitchToObject(_PrepareLeaf):
-    """Pitch the base towards the object, θ = atan(z_so / x_so) (eq. 14, scaled and capped)."""
+    """Pitch the base towards the object, θ = atan(z_so / x_so) (eq. 14), within the legs'
+    limit; the wrist point follows down to the object's height as the trunk leans out of its
+    way."""
 
     def update(self) -> Status:
-        """SUCCESS once the pitch is reached."""
-        self.prepare_wrist()
+        """SUCCESS once the pitch is reached and the wrist point is there."""
+        wr = self.prepare_wrist()
         p = self.ctx.params
         rel = self.object_h() - self.ctx.arm.shoulder_b
         x_so = float(np.hypot(rel[0], rel[1]))
         pitch = grasp_pitch(np.array([x_so, 0.0, rel[2]]), p.pitch_gain, p.pitch_limit)
         self.stand()
         self.write_base(pitch=pitch)
-        reached = abs(self.ctx.base_pitch() - pitch) < 0.03
+        reached = abs(self.ctx.base_pitch() - pitch) < 0.03 and self.at_prepared(wr)
         return Status.SUCCESS if self.held_for(reached) else Status.RUNNING
 
 
-class ComputeGraspPose(TargetLeaf):
-    """Freeze the grasp target (object position in the world) into ``pose``; SUCCESS at once."""
+class ComputeGraspPose(_PrepareLeaf):
+    """Fuse fresh still-camera detections into the grasp pose ``pose`` (world [m] (3,)).
+
+    The open-loop reach must not start from a stale estimate, or one taken while the camera
+    moved (the tracker's filtered position lags a moving camera, and a frame taken while the
+    wrist turns is located with the pose of its time, the camera's motion blurring nothing but
+    adding the latency's error). Only detections whose frames were taken after this leaf
+    started, while the base and the arm have been still (:meth:`MissionContext.camera_still`),
+    located with depth (status OK) and not clipped by the image border count; the mean of
+    ``grasp_fuse_frames`` of them is the pose. RUNNING until then (the prepare's time limit
+    bounds the wait); the base stands and the wrist point holds its prepared goal meanwhile.
+    """
 
     def __init__(self, name: str, target: BlackboardRef, pose: BlackboardRef) -> None:
         super().__init__(name, target)
         self.pose = pose
+        self._samples: list[np.ndarray] = []
+        self._still_since: float | None = None
+        self._last_t = -math.inf
+
+    def initialise(self) -> None:
+        """Start a new fusion."""
+        super().initialise()
+        self._samples, self._still_since, self._last_t = [], None, -math.inf
 
     def update(self) -> Status:
-        """Write the pose: the detected point moved onto the object's axis.
+        """Collect; write the pose and SUCCESS once enough still frames are in."""
+        ctx = self.ctx
+        self.prepare_wrist()
+        self.stand()
+        if not ctx.camera_still():
+            self._still_since, self._samples = None, []
+            return Status.RUNNING
+        if self._still_since is None:
+            self._still_since = ctx.now
+        det = ctx.tracker.latest
+        if det is not None and det.t > self._last_t:
+            self._last_t = det.t
+            usable = det.status is DetectionStatus.OK and not det.touches_border
+            if usable and det.t >= self._still_since and np.isfinite(det.p_w).all():
+                self._samples.append(np.asarray(det.p_w, dtype=float))
+        if len(self._samples) < ctx.params.grasp_fuse_frames:
+            return Status.RUNNING
+        self.pose.set(self._on_axis(np.mean(self._samples, axis=0)))
+        return Status.SUCCESS
+
+    def _on_axis(self, target: np.ndarray) -> np.ndarray:
+        """The detected point moved onto the object's axis.
 
         The detector's 3D point lies on the visible surface (median depth under the mask), about
         ``(sqrt(3)/2) r`` in front of a cylinder's axis; the grasp centres the pads on the axis,
         so the point is pushed ``surface_to_axis`` further along the horizontal line of sight.
         """
-        target = np.asarray(read_port(self.target), dtype=float).copy()
         p_base, _ = self.ctx.base_pose()
         sight = target[:2] - p_base[:2]
+        target = target.copy()
         target[:2] += (
             self.ctx.params.surface_to_axis * sight / max(float(np.linalg.norm(sight)), 1e-6)
         )
-        self.pose.set(target)
-        return Status.SUCCESS
+        return target
 
 
 class ReachGraspPose(MissionLeaf):
-    """Open-loop reach (vision off) to the grasp pose: end-effector on the object, approaching
-    along the line from the shoulder side tilted ``grasp_dip_deg`` down. The pose is computed
-    once, from the object position frozen by ComputeGraspPose; the arm's REACH mode solves the
-    arm joints for it once and follows a smooth path (vision is off: too close to see)."""
+    """Open-loop reach (vision off) to the grasp pose: end-effector on the object, the wrist
+    point at the object's height behind it on the horizontal line from the shoulder (paper
+    III-C), or, where that point is out of reach or inside the trunk, on the least dipped line
+    that works (:func:`~sag_app.mission.geometry.grasp_dip`). The pose is computed once, from
+    the object position fused by ComputeGraspPose, with the base at its measured pitch; the
+    arm's REACH mode solves the arm joints for it once and follows a smooth path (vision is
+    off: too close to see)."""
 
     def __init__(self, name: str, pose: BlackboardRef) -> None:
         super().__init__(name)
         self.pose = pose
         self._goal: tuple[np.ndarray, np.ndarray] | None = None
         self._heading = 0.0
+        self.dip = 0.0  # the planned approach's dip below the horizontal [rad]
 
     def update(self) -> Status:
         """Pre-grasp for the first half of the time budget, then the grasp pose."""
         ctx, p = self.ctx, self.ctx.params
         p_base, yaw = ctx.base_pose()
-        obj = world_to_h(np.asarray(read_port(self.pose)), p_base, yaw)
-        obj[2] -= p.grasp_below_centre
-        u = approach_direction(ctx.arm.shoulder_b, obj, math.radians(p.grasp_dip_deg))
         if self._goal is None:  # the pose is planned once (the arm's REACH mode plans the path)
+            obj = world_to_h(np.asarray(read_port(self.pose)), p_base, yaw)
+            obj[2] -= p.grasp_below_centre
+            pitch = ctx.base_pitch()
+            shoulder = rot_y_v(ctx.arm.shoulder_b, pitch)
+            lo, hi = math.radians(p.grasp_dip_deg), math.radians(p.grasp_dip_max_deg)
+            self.dip = grasp_dip(obj, shoulder, pitch, p.wr_to_ee, lo, max(lo, hi))
+            u = approach_unit(shoulder, obj, self.dip)
             self._goal = (obj - p.wr_to_ee * u, obj)
         wr, ee = self._goal
         self.write_arm(wr, WristMode.REACH, ee)

@@ -34,13 +34,30 @@ class MissionParams:
     wr_to_ee: float = param(0.288, lo=0.05, hi=0.5, doc="wrist point to end-effector [m]")
     seen_max_age_s: float = param(0.6, lo=0.05, hi=5.0, doc="object counts as visible [s]")
     walk_speed: float = param(0.3, lo=0.05, hi=0.8, doc="approach walking speed [m/s]")
-    grasp_reach: float = param(0.62, lo=0.3, hi=0.9, doc="shoulder-object distance to grasp [m]")
-    pitch_gain: float = param(0.5, lo=0.0, hi=1.0, doc="fraction of eq. 14 applied")
-    pitch_limit: float = param(0.18, lo=0.0, hi=0.4, doc="|base pitch| cap [rad]")
-    grasp_dip_deg: float = param(35.0, lo=0.0, hi=80.0, doc="approach below horizontal [deg]")
+    grasp_wr_reach: float = param(
+        0.55, lo=0.3, hi=0.68, doc="shoulder-WR distance planned for the grasp [m]"
+    )
+    min_standoff: float = param(0.10, lo=0.0, hi=0.5, doc="least EE-object, preparing [m]")
+    pitch_gain: float = param(1.0, lo=0.0, hi=1.0, doc="fraction of eq. 14 applied (1 = paper)")
+    pitch_limit: float = param(
+        0.30, lo=0.0, hi=0.4, doc="|base pitch| the standing legs allow [rad] (rear HFE limit)"
+    )
+    grasp_dip_deg: float = param(
+        0.0, lo=0.0, hi=80.0, doc="least dip of the grasp approach [deg]; 0 = WR at object height"
+    )
+    grasp_dip_max_deg: float = param(
+        45.0, lo=0.0, hi=80.0, doc="most dip, where the object's height is out of reach [deg]"
+    )
     camera_standoff: float = param(0.30, lo=0.15, hi=1.0, doc="EE-object while preparing [m]")
     surface_to_axis: float = param(0.0, lo=0.0, hi=0.2, doc="detected point to object axis [m]")
     grasp_below_centre: float = param(0.02, lo=-0.1, hi=0.1, doc="grasp below the estimate [m]")
+    grasp_fuse_frames: int = param(
+        3, lo=1, hi=30, doc="still-camera detections averaged into the grasp pose"
+    )
+    still_base_speed: float = param(0.03, lo=0.001, hi=1.0, doc="camera still: base below [m/s]")
+    still_base_rate: float = param(0.05, lo=0.001, hi=2.0, doc="... base below [rad/s]")
+    still_arm_rate: float = param(0.08, lo=0.001, hi=2.0, doc="... Shelbow joints below [rad/s]")
+    still_wrist_rate: float = param(0.2, lo=0.001, hi=5.0, doc="... wrist joints below [rad/s]")
     reach_tol: float = param(0.025, lo=0.002, hi=0.2, doc="reach position tolerance [m]")
     payload_kg: float = param(0.52, lo=0.0, hi=4.0, doc="expected object mass to carry [kg]")
     lift: float = param(0.25, lo=0.0, hi=0.5, doc="lift the object by this much [m]")

@@ -1,0 +1,141 @@
+"""The grasp's geometry (paper III-C) over the seat range, and the still-camera grasp pose."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from py_trees.common import Status
+
+from sag_app.control.references import References
+from sag_app.mission.context import ArmGeometry, MissionContext
+from sag_app.mission.geometry import (
+    ARM_FOLD_M,
+    ARM_REACH_M,
+    approach_unit,
+    clear_of_trunk,
+    grasp_dip,
+    grasp_distance,
+    grasp_pitch,
+    prepare_point,
+    rot_y_t,
+    rot_y_v,
+)
+from sag_app.mission.grasp import ComputeGraspPose
+from sag_app.mission.params import MissionParams
+from sag_app.robot.state import RobotState
+from sag_app.tree.ports import BlackboardRef
+from sag_app.vision.detector import Detection, DetectionStatus
+
+P = MissionParams()
+SHOULDER_B = np.array([0.35, 0.0, 0.495])  # J2 in the base frame of models/robot.xml [m]
+BASE_HEIGHT = 0.5
+
+
+def grasp_z_h(seat: float) -> float:
+    """Grasp height in H for a bottle on a seat: the detected centre (~seat + 0.11 m) less
+    ``grasp_below_centre``."""
+    return seat + 0.11 - P.grasp_below_centre - BASE_HEIGHT
+
+
+def test_pitch_rotations_are_inverse_and_nose_down_is_positive() -> None:
+    p = np.array([0.4, 0.1, 0.2])
+    np.testing.assert_allclose(rot_y_v(rot_y_t(p, 0.3), 0.3), p)
+    nose = rot_y_v(np.array([1.0, 0.0, 0.0]), 0.3)  # the base's x axis in H
+    assert nose[2] == pytest.approx(-math.sin(0.3))
+
+
+@pytest.mark.parametrize("seat", [0.3, 0.35, 0.45, 0.55, 0.7, 0.9])
+def test_the_paper_grasp_reaches_every_seat_height_within_the_pitch_limit(seat: float) -> None:
+    """Walk to grasp_distance, pitch by eq. 14 (clamped), wrist point at the object's height:
+    clear of the trunk, within the arm's reach, no dip needed from 0.3 to 0.9 m."""
+    z = grasp_z_h(seat)
+    d = grasp_distance(SHOULDER_B, z, P.wr_to_ee, P.grasp_wr_reach, 1.0, P.pitch_limit)
+    pitch = grasp_pitch(np.array([d, 0.0, z - SHOULDER_B[2]]), 1.0, P.pitch_limit)
+    assert 0.0 <= pitch <= P.pitch_limit
+    shoulder = rot_y_v(SHOULDER_B, pitch)
+    obj = np.array([SHOULDER_B[0] + d, 0.0, z])
+    assert grasp_dip(obj, shoulder, pitch, P.wr_to_ee, 0.0, math.radians(45)) == 0.0
+    wr = obj - P.wr_to_ee * approach_unit(shoulder, obj, 0.0)
+    assert wr[2] == pytest.approx(z)  # the wrist point at the object's height
+    assert clear_of_trunk(wr, pitch)
+    assert np.linalg.norm(wr - shoulder) == pytest.approx(P.grasp_wr_reach, abs=0.01)
+    watch = prepare_point(obj, shoulder, pitch, P.wr_to_ee, P.camera_standoff, P.min_standoff)
+    assert clear_of_trunk(watch, pitch)
+    assert np.linalg.norm(watch - shoulder) >= ARM_FOLD_M
+
+
+def test_a_low_seat_level_base_cannot_take_the_paper_grasp_and_dips() -> None:
+    """Seat 0.3 m, base level, object 0.62 m from the shoulder: the wrist point at the object's
+    height is 0.69 m from the shoulder, inside the trunk's front; the least dip that works."""
+    z = grasp_z_h(0.3)
+    obj = np.array([SHOULDER_B[0] + 0.62, 0.0, z])
+    wr = obj - P.wr_to_ee * approach_unit(SHOULDER_B, obj, 0.0)
+    assert not clear_of_trunk(wr, 0.0) or np.linalg.norm(wr - SHOULDER_B) > ARM_REACH_M
+    dip = grasp_dip(obj, SHOULDER_B, 0.0, P.wr_to_ee, 0.0, math.radians(45))
+    assert 0.0 < dip < math.radians(45)
+    wr = obj - P.wr_to_ee * approach_unit(SHOULDER_B, obj, dip)
+    assert clear_of_trunk(wr, 0.0) and np.linalg.norm(wr - SHOULDER_B) <= ARM_REACH_M
+    shallower = obj - P.wr_to_ee * approach_unit(SHOULDER_B, obj, dip - math.radians(5))
+    assert not (
+        clear_of_trunk(shallower, 0.0)
+        and ARM_FOLD_M <= np.linalg.norm(shallower - SHOULDER_B) <= ARM_REACH_M
+    )
+
+
+def test_preparing_over_a_low_object_lifts_the_wrist_over_the_trunk() -> None:
+    obj = np.array([SHOULDER_B[0] + 0.7, 0.0, grasp_z_h(0.3)])
+    watch = prepare_point(obj, SHOULDER_B, 0.0, P.wr_to_ee, P.camera_standoff, P.min_standoff)
+    assert watch[2] > obj[2] + 0.2 and clear_of_trunk(watch, 0.0)
+
+
+# --- the grasp pose from a fresh, still camera ---------------------------------------------
+def seen(t: float, p_w: tuple[float, float, float], ok: bool = True) -> Detection:
+    status = DetectionStatus.OK if ok else DetectionStatus.NO_BLOB
+    return Detection(t, status, area_px=900, depth=0.5, p_w=np.array(p_w))
+
+
+def state(t: float, moving: bool) -> RobotState:
+    q = np.zeros(14)
+    q[6] = 1.0  # unit quaternion (x, y, z, w)
+    v = np.zeros(13)
+    v[6:13] = 0.3 if moving else 0.0  # arm joint rates [rad/s]
+    return RobotState(t, q, v, np.zeros(0), np.zeros(4, bool))
+
+
+class Port(BlackboardRef):
+    def __init__(self, value: object = None) -> None:
+        self.value = value
+
+    def get(self, default: object = None) -> object:
+        return self.value
+
+    def set(self, value: object) -> None:
+        self.value = value
+
+
+def test_grasp_pose_fuses_only_fresh_detections_taken_while_the_camera_is_still() -> None:
+    geometry = ArmGeometry(SHOULDER_B, np.array([11, 12, 13]), np.array([7, 8]), np.arange(6, 13))
+    ctx = MissionContext(P, geometry)
+    ctx.state = state(0.0, moving=False)
+    ctx.tracker.update(seen(-0.5, (9.0, 9.0, 9.0)))  # stale: before the leaf started
+    target, pose = np.array([1.0, 0.0, 0.6]), Port()
+    leaf = ComputeGraspPose("compute_grasp_pose", target, pose)  # type: ignore[arg-type]
+    leaf.setup(mission=ctx, refs=References())
+    leaf.initialise()
+    script = [  # (t, moving, detection)
+        (0.02, True, seen(0.01, (5.0, 5.0, 5.0))),  # the arm moves: dropped
+        (0.06, False, seen(0.05, (1.0, 0.0, 0.6))),  # taken before the stillness was sensed
+        (0.10, False, seen(0.09, (1.0, 0.0, 0.6), ok=False)),  # not located
+        (0.14, False, seen(0.13, (1.02, 0.0, 0.6))),
+        (0.18, False, seen(0.17, (1.04, 0.0, 0.6))),
+    ]
+    for t, moving, det in script:
+        ctx.state = state(t, moving)
+        ctx.tracker.update(det)
+        assert leaf.update() == Status.RUNNING
+    ctx.state = state(0.22, False)
+    ctx.tracker.update(seen(0.21, (1.06, 0.0, 0.6)))
+    assert leaf.update() == Status.SUCCESS
+    np.testing.assert_allclose(pose.value, [1.04, 0.0, 0.6])  # the mean of the three
