@@ -16,7 +16,7 @@ import math
 import numpy as np
 from py_trees.common import Status
 
-from sag_app.control.references import ArmReference, GripperReference, WristMode
+from sag_app.control.references import ArmReference, GaitMode, GripperReference, WristMode
 from sag_app.mission.approach import TargetLeaf
 from sag_app.mission.events import GraspEvent
 from sag_app.mission.geometry import (
@@ -159,8 +159,7 @@ class PitchToObject(_PrepareLeaf):
         rel = self.object_h() - self.ctx.arm.shoulder_b
         x_so = float(np.hypot(rel[0], rel[1]))
         pitch = grasp_pitch(np.array([x_so, 0.0, rel[2]]), p.pitch_gain, p.pitch_limit)
-        self.stand()
-        self.write_base(pitch=pitch)
+        self.write_base(gait=GaitMode.STAND, v_forward=0.0, v_lateral=0.0, pitch=pitch)
         reached = abs(self.ctx.base_pitch() - pitch) < 0.03 and self.at_prepared(wr)
         return Status.SUCCESS if self.held_for(reached) else Status.RUNNING
 
@@ -172,8 +171,10 @@ class ComputeGraspPose(_PrepareLeaf):
     moved (the tracker's filtered position lags a moving camera, and a frame taken while the
     wrist turns is located with the pose of its time, the camera's motion blurring nothing but
     adding the latency's error). Only detections whose frames were taken after this leaf
-    started, while the base and the arm have been still (:meth:`MissionContext.camera_still`),
-    located with depth (status OK) and not clipped by the image border count; the mean of
+    started, while the base (standing: the gait stops trotting in place) and the arm have been
+    still (:meth:`MissionContext.camera_still`),
+    located with depth (status OK) count (a blob clipped by the image border too: at the
+    prepared standoff the bottle fills the image's height); the mean of
     ``grasp_fuse_frames`` of them is the pose. RUNNING until then (the prepare's time limit
     bounds the wait); the base stands and the wrist point holds its prepared goal meanwhile.
     """
@@ -194,7 +195,7 @@ class ComputeGraspPose(_PrepareLeaf):
         """Collect; write the pose and SUCCESS once enough still frames are in."""
         ctx = self.ctx
         self.prepare_wrist()
-        self.stand()
+        self.write_base(gait=GaitMode.STAND, v_forward=0.0, v_lateral=0.0, yaw_rate=0.0)
         if not ctx.camera_still():
             self._still_since, self._samples = None, []
             return Status.RUNNING
@@ -203,8 +204,8 @@ class ComputeGraspPose(_PrepareLeaf):
         det = ctx.tracker.latest
         if det is not None and det.t > self._last_t:
             self._last_t = det.t
-            usable = det.status is DetectionStatus.OK and not det.touches_border
-            if usable and det.t >= self._still_since and np.isfinite(det.p_w).all():
+            usable = det.status is DetectionStatus.OK and np.isfinite(det.p_w).all()
+            if usable and det.t >= self._still_since:
                 self._samples.append(np.asarray(det.p_w, dtype=float))
         if len(self._samples) < ctx.params.grasp_fuse_frames:
             return Status.RUNNING

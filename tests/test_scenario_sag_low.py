@@ -1,0 +1,46 @@
+"""A bottle on a low stool (seat 0.35 m, issue 9 item 2): the paper's Grasp with eq. 14's base
+pitch in full (at the legs' limit) and the wrist point at the object's height reaches it.
+One run, shared by the tests through a module fixture."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from sag_app.app import RunOptions, run_scenario
+from sag_app.scenario import load_scenario
+
+pytestmark = pytest.mark.slow  # full closed-loop scenarios: deselect with -m 'not slow'
+
+
+@pytest.fixture(scope="module")
+def metrics(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
+    out: Path = tmp_path_factory.mktemp("sag_low")
+    return run_scenario(load_scenario("sag_low"), RunOptions(out, record=False))
+
+
+def test_sag_low_scenario_is_the_low_seat() -> None:
+    scenario = load_scenario("sag_low")
+    assert scenario.world.stool.height == pytest.approx(0.35)
+    assert scenario.world.bottle.on_stool
+
+
+def test_sag_low_grasps_and_lifts_the_bottle(metrics: dict[str, Any]) -> None:
+    m = metrics
+    assert m["fell"] is False and m["qp_failures"] == 0
+    assert m["success"] is True, (m["phases"], m["grasp_events"])
+    assert m["failure"] is None and m["tree_status"] == "SUCCESS"
+    assert m["max_lift_m"] >= 0.10
+    assert m["time_to_grasp_s"] < 120.0
+    # the run ends mission.end_after_success_s (3 s) after the 2 s hold completed
+    assert m["sim_time_s"] == pytest.approx(m["time_to_grasp_s"] + 2.0 + 3.0, abs=0.01)
+
+
+def test_sag_low_goes_through_the_phases_in_order(metrics: dict[str, Any]) -> None:
+    names = [p["name"] for p in metrics["phases"]]
+    assert names == ["Search", "Approach", "Grasp", "Finish"], metrics["phases"]
+    starts = [p["t_start"] for p in metrics["phases"]]
+    assert starts == sorted(starts)
+    assert [e["event"] for e in metrics["grasp_events"]] == ["held"]  # the first grasp held
