@@ -39,6 +39,36 @@ def grasp_z_h(seat: float) -> float:
     return seat + 0.11 - P.grasp_below_centre - BASE_HEIGHT
 
 
+# --- the legs' pitch limit (HR2-XML numbers, shared/robot_facts.md 1.3, 1.5, 1.6) ----------
+THIGH, SHANK, FOOT_R, HIP_X = 0.363, 0.38, 0.032, 0.4042
+HFE_RANGE, KFE_RANGE = (0.261799, 2.181662), (-2.770012, -0.669857)
+FOOT_X = {"front": 0.4175, "rear": -0.3909}  # the standing feet, base at the origin [m]
+
+
+def leg_angles(height: float, pitch: float, leg: str) -> tuple[float, float]:
+    """HFE, KFE [rad] of a standing leg (foot fixed on the floor) under a pitched base."""
+    sx = HIP_X if leg == "front" else -HIP_X
+    hip = np.array([sx * math.cos(pitch), 0.0, height - sx * math.sin(pitch)])
+    foot_b = rot_y_t(np.array([FOOT_X[leg], 0.0, FOOT_R]) - hip, pitch)
+    length = math.hypot(foot_b[0], foot_b[2])
+    kfe = -math.acos((length**2 - THIGH**2 - SHANK**2) / (2 * THIGH * SHANK))
+    beta = math.acos((THIGH**2 + length**2 - SHANK**2) / (2 * THIGH * length))
+    return math.atan2(-foot_b[0], -foot_b[2]) + beta, kfe
+
+
+def within(q: tuple[float, float]) -> bool:
+    return HFE_RANGE[0] <= q[0] <= HFE_RANGE[1] and KFE_RANGE[0] <= q[1] <= KFE_RANGE[1]
+
+
+def test_the_pitch_limit_is_what_the_standing_legs_allow() -> None:
+    home = leg_angles(BASE_HEIGHT, 0.0, "front")
+    assert home == pytest.approx((0.9, -1.8), abs=0.03)  # home stance (0.494 m there)
+    for leg in ("front", "rear"):
+        assert within(leg_angles(BASE_HEIGHT, P.pitch_limit, leg))
+    assert leg_angles(BASE_HEIGHT, P.pitch_limit, "rear")[0] > HFE_RANGE[0] + 0.1  # margin
+    assert not within(leg_angles(BASE_HEIGHT, 0.44, "rear"))  # the rear HFE's limit
+
+
 def test_pitch_rotations_are_inverse_and_nose_down_is_positive() -> None:
     p = np.array([0.4, 0.1, 0.2])
     np.testing.assert_allclose(rot_y_v(rot_y_t(p, 0.3), 0.3), p)
