@@ -49,7 +49,9 @@ class MissionParams:
         45.0, lo=0.0, hi=80.0, doc="most dip, where the object's height is out of reach [deg]"
     )
     camera_standoff: float = param(0.30, lo=0.15, hi=1.0, doc="EE-object while preparing [m]")
-    surface_to_axis: float = param(0.0, lo=0.0, hi=0.2, doc="detected point to object axis [m]")
+    surface_to_axis: float = param(
+        0.03, lo=0.0, hi=0.2, doc="detected point to object axis, horizontally [m]"
+    )
     grasp_below_centre: float = param(0.02, lo=-0.1, hi=0.1, doc="grasp below the estimate [m]")
     grasp_fuse_frames: int = param(
         3, lo=1, hi=30, doc="still-camera detections averaged into the grasp pose"
