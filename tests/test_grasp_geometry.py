@@ -168,4 +168,5 @@ def test_grasp_pose_fuses_only_fresh_detections_taken_while_the_camera_is_still(
     ctx.state = state(0.22, False)
     ctx.tracker.update(seen(0.21, (1.06, 0.0, 0.6)))
     assert leaf.update() == Status.SUCCESS
-    np.testing.assert_allclose(pose.value, [1.04, 0.0, 0.6])  # the mean of the three
+    # the mean of the three, moved surface_to_axis further along the line of sight (base at 0)
+    np.testing.assert_allclose(pose.value, [1.04 + P.surface_to_axis, 0.0, 0.6])
