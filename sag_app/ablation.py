@@ -4,7 +4,7 @@ Four experiments (the paper's IV-A trotting, IV-A walking, IV-B, IV-C) run under
 configurations:
 
 * ``a`` — the paper: the ``_paper`` scenario (eqs. 12-13, no camera-motion feed-forward, eq. 7
-  search, eq. 14 unscaled);
+  search, eq. 14 in full);
 * ``b`` — ``a`` plus the camera-motion feed-forward;
 * ``c`` — the shipped scenario;
 * ``d`` — the shipped scenario on the coupled, stiff 7-joint arm (``arm.mode = coupled``).
@@ -64,7 +64,7 @@ class Configuration:
 
 
 CONFIGURATIONS = (
-    Configuration("a", "the paper: eqs. 12-13, no feed-forward, eq. 7 search, eq. 14 unscaled",
+    Configuration("a", "the paper: eqs. 12-13, no feed-forward, eq. 7 search, eq. 14 in full",
                   True),
     Configuration("b", "(a) + camera-motion feed-forward", True,
                   ("arm.ibvs.compensate_camera_motion=true",)),

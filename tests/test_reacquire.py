@@ -29,7 +29,7 @@ def state(t: float, q_wr: np.ndarray) -> RobotState:
 
 
 def context() -> MissionContext:
-    geometry = ArmGeometry(np.zeros(3), np.array([9, 10, 11]), np.array([7, 8]))
+    geometry = ArmGeometry(np.zeros(3), np.array([9, 10, 11]), np.array([7, 8]), np.arange(6, 13))
     return MissionContext(MissionParams(), geometry)
 
 

@@ -39,7 +39,7 @@ def test_paper_variant_is_its_scenario_with_the_papers_laws(name: str) -> None:
     if shipped.task.value == "mission":
         assert paper.mission.search_law is SearchLaw.EQ7
         assert shipped.mission.search_law is SearchLaw.LOOK_AT
-        assert paper.mission.pitch_gain == 1.0 and paper.mission.pitch_limit == 0.4
+        assert paper.mission.pitch_gain == 1.0 and paper.mission.pitch_limit == 0.30
     # everything else is inherited
     same = {k: v for k, v in to_dict(paper).items() if k not in ("name", "description", "arm",
                                                                    "mission")}  # fmt: skip
@@ -77,7 +77,8 @@ def test_eq7_search_points_the_end_effector_along_the_path() -> None:
     q = np.zeros(9)
     q[6] = 1.0  # identity base orientation: H = world
     q[0:3] = (0.1, -0.2, 0.3)  # the wrist joints (indices 0-2 below)
-    ctx = MissionContext(params, ArmGeometry(np.zeros(3), np.array([0, 1, 2]), np.array([7, 8])))
+    geometry = ArmGeometry(np.zeros(3), np.array([0, 1, 2]), np.array([7, 8]), np.arange(6, 13))
+    ctx = MissionContext(params, geometry)
     ctx.state = RobotState(0.0, q, np.zeros(8), np.zeros(0), np.zeros(4, bool))
     leaf, refs = FrontScan("scan_ahead"), References()
     leaf.setup(mission=ctx, refs=refs)
