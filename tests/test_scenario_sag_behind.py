@@ -26,13 +26,6 @@ def test_sag_behind_is_found_only_after_the_turn(tmp_path: Path) -> None:
     assert phases[0]["t_end"] > SCANS_END_S + 1.0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known failure (issue 9): found after the turn at 27.64 s, the first grasp misses at "
-    "49.22 s; the re-acquire now finds and centres the bottle (~55.9 s, no new Search), but every "
-    "later preparation leaves the wrist point ~10 cm short of its goal and times out after 20 s "
-    "(the robot 0.99 m from the bottle); not held within 120 s (measured)",
-)
 def test_sag_behind_is_grasped(tmp_path: Path) -> None:
     m = run_scenario(load_scenario("sag_behind"), RunOptions(tmp_path, record=False))
     assert m["fell"] is False and m["qp_failures"] == 0
