@@ -111,16 +111,21 @@ def _add_bench_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
         metavar="KEY=LO:HI",
         help="draw a key uniformly per run, e.g. world.robot_yaw=-0.5:0.5 (repeatable)",
     )
-    bench.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel runs")
     bench.add_argument("--out", type=Path, help="output directory (default runs/bench_<scenario>)")
-    bench.add_argument(
+    _add_executor(bench)
+    bench.add_argument("--resume", action="store_true", help="keep the runs OUT already has")
+
+
+def _add_executor(parser: argparse.ArgumentParser) -> None:
+    """``--jobs``, ``--executor`` and ``--address``: where the runs of a bench or ablation go."""
+    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel runs")
+    parser.add_argument(
         "--executor",
         choices=["pool", "ray"],
         default="pool",
         help="local process pool, or Ray (pip install -e '.[ray]')",
     )
-    bench.add_argument("--address", help="Ray cluster address (default: start a local Ray)")
-    bench.add_argument("--resume", action="store_true", help="keep the runs OUT already has")
+    parser.add_argument("--address", help="Ray cluster address (default: start a local Ray)")
 
 
 def _add_ablation_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -150,14 +155,7 @@ def _add_ablation_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser
         action="store_true",
         help="skip the one-key changes of (a) in servo_disturbance",
     )
-    ablation.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel runs")
-    ablation.add_argument(
-        "--executor",
-        choices=["pool", "ray"],
-        default="pool",
-        help="local process pool, or Ray (pip install -e '.[ray]')",
-    )
-    ablation.add_argument("--address", help="Ray cluster address (default: start a local Ray)")
+    _add_executor(ablation)
 
 
 def _add_report_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
