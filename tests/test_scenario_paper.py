@@ -12,7 +12,7 @@ from sag_app.config import to_dict
 from sag_app.control.references import References, WristMode
 from sag_app.errors import ConfigError
 from sag_app.mission.context import ArmGeometry, MissionContext
-from sag_app.mission.front_scan import FrontScan
+from sag_app.mission.front_scan import FrontScan, pan_azimuth
 from sag_app.mission.params import MissionParams, SearchLaw
 from sag_app.robot.state import RobotState
 from sag_app.scenario import load_scenario, merge_tables
@@ -84,7 +84,7 @@ def test_eq7_search_points_the_end_effector_along_the_path() -> None:
     leaf.setup(mission=ctx, refs=refs)
     leaf.initialise()
     w, depression = math.radians(25.0), math.radians(params.front_depression_deg)
-    period = 2.0 * math.pi * w / params.scan_speed
+    period = 4.0 * w / params.scan_speed  # the constant-rate pan's triangle
     for k in range(1, int(period / 0.02)):
         t = k * 0.02
         ctx.state = RobotState(t, q, np.zeros(8), np.zeros(0), np.zeros(4, bool))
@@ -93,7 +93,7 @@ def test_eq7_search_points_the_end_effector_along_the_path() -> None:
         assert arm.wrist_mode is WristMode.CARTESIAN
         d = arm.p_ee_h - arm.p_wr_h
         assert np.linalg.norm(d) == pytest.approx(params.wr_to_ee)
-        azimuth = -w * math.sin(2.0 * math.pi * t / period)
+        azimuth = pan_azimuth(w, params.scan_speed, t)
         assert math.atan2(d[1], d[0]) == pytest.approx(azimuth, abs=1e-9)
         assert math.asin(-d[2] / params.wr_to_ee) == pytest.approx(depression)
         assert arm.q_wr_d == pytest.approx([0.1, -0.2, 0.3])
