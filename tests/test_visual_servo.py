@@ -18,8 +18,9 @@ import pytest
 
 from sag_app.control.arm import ArmController, home_arm_reference
 from sag_app.control.arm_params import ArmMode, ArmParams, IbvsLaw, IbvsParams
+from sag_app.control.fastmath import solve3
 from sag_app.control.references import References, WristMode
-from sag_app.control.visual_servo import VisualServo, solve3
+from sag_app.control.visual_servo import VisualServo
 from sag_app.control.whole_body import LegPostureHold, WholeBodyController
 from sag_app.robot.model import RobotModel, load_robot
 from sag_app.scenario import (

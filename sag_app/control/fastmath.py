@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["as_slice", "clip_into", "solve3_sym"]
+__all__ = ["as_slice", "clip_into", "solve3", "solve3_sym"]
 
 FloatArray = NDArray[np.float64]
 
@@ -43,6 +43,14 @@ def solve3_sym(
         (c01 * r0 + c11 * r1 + c12 * r2) * inv_det,
         (c02 * r0 + c12 * r1 + c22 * r2) * inv_det,
     )
+
+
+def solve3(A: FloatArray, b: FloatArray, reg: float) -> FloatArray:
+    """``(A + reg I)⁻¹ b`` (3,) for a symmetric 3 × 3 array ``A``: :func:`solve3_sym` on its
+    upper triangle."""
+    (a, d, e), (_, b_, f), (_, _, c) = A.tolist()
+    r0, r1, r2 = b.tolist()
+    return np.array(solve3_sym(a + reg, d, e, b_ + reg, f, c + reg, r0, r1, r2))
 
 
 def clip_into(x: FloatArray, lo: FloatArray, hi: FloatArray) -> FloatArray:

@@ -13,6 +13,7 @@ The height reference is the base z in the world (flat ground at z = 0).
 from __future__ import annotations
 
 import math
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -52,8 +53,11 @@ def yaw_of(rot: FloatArray) -> float:
     return math.atan2(rot[1, 0], rot[0, 0])
 
 
-def wrap_angle(a: float) -> float:
-    """Angle wrapped to [-pi, pi)."""
+_Angle = TypeVar("_Angle", float, FloatArray)
+
+
+def wrap_angle(a: _Angle) -> _Angle:
+    """Angle (or an array of angles) wrapped to [-pi, pi)."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 

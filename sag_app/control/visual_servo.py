@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sag_app.control.arm_params import ArmMode, IbvsLaw, IbvsParams
-from sag_app.control.fastmath import as_slice, solve3_sym
+from sag_app.control.fastmath import as_slice, solve3, solve3_sym
 from sag_app.control.inputs import ControlInput
 from sag_app.control.look_at import look_features
 from sag_app.control.references import ArmReference, WristMode
@@ -54,23 +54,6 @@ FloatArray = NDArray[np.float64]
 LOOK_RATE_HZ = 100.0  # the look-at law is evaluated this often (its rate is held in between)
 _SERVOED = (WristMode.IBVS, WristMode.LOOK)
 _OPT_SIGNS = np.diag(R_MJCAM_OPT).copy()  # R_MJCAM_OPT is diagonal: a column sign flip
-
-
-def solve3(A: FloatArray, b: FloatArray, reg: float) -> FloatArray:
-    """``(A + reg I)⁻¹ b`` for a symmetric 3 × 3 ``A`` by its adjugate (no LAPACK call: this
-    runs every tick, where ``np.linalg.solve``'s overhead is most of its cost)."""
-    (a, d, e), (_, b_, f), (_, _, c) = A.tolist()
-    a, b_, c = a + reg, b_ + reg, c + reg
-    adj = np.array(
-        [
-            [b_ * c - f * f, e * f - d * c, d * f - e * b_],
-            [e * f - d * c, a * c - e * e, d * e - a * f],
-            [d * f - e * b_, d * e - a * f, a * b_ - d * d],
-        ]
-    )
-    det = a * adj[0, 0] + d * adj[0, 1] + e * adj[0, 2]
-    out: FloatArray = adj @ b / det
-    return out
 
 
 class DetectionSource(Protocol):

@@ -9,7 +9,7 @@ from py_trees.common import Status
 from sag_app.control.references import WristMode
 from sag_app.mission.approach import TargetLeaf
 from sag_app.mission.context import SIGHTING_CENTRE
-from sag_app.mission.geometry import world_to_h
+from sag_app.mission.geometry import world_to_h, wrap_angle
 from sag_app.mission.grasp import approach_direction
 from sag_app.tree.ports import BlackboardRef
 
@@ -92,7 +92,7 @@ class LookForObject(TargetLeaf):
         q = ctx.q_wrist()
         goal = np.array(s.q_wr, dtype=float)
         turns = np.asarray(ctx.arm.wrist_continuous, dtype=bool)
-        goal[turns] = q[turns] + wrap_angle_array(goal[turns] - q[turns])
+        goal[turns] = q[turns] + wrap_angle(goal[turns] - q[turns])
         self._wr, self._q_goal = np.array(s.p_wr_h, dtype=float), goal
         self._q_cmd, self._t_cmd = q, ctx.now
 
@@ -150,8 +150,3 @@ class LookForObject(TargetLeaf):
             step *= RETURN_RATE * dt / largest
         self._q_cmd = self._q_cmd + step
         return self._q_cmd.copy()
-
-
-def wrap_angle_array(a: np.ndarray) -> np.ndarray:
-    """Angles wrapped into [-pi, pi) [rad]."""
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
