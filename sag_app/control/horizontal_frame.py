@@ -125,7 +125,8 @@ class HorizontalFrame:
         work, corr = self._work, self._corr
         np.copyto(work, J_w)
         np.subtract(work[:3, 0:3], self._R_wb, out=work[:3, 0:3])  # base origin velocity R_wb v_b
-        px, py, _ = (dyn.frame_position(frame) - self.p_wb).tolist()
+        np.subtract(dyn.frame_position(frame), self.p_wb, out=self._p_rel)
+        px, py, _ = self._p_rel.tolist()
         y0, y1, y2 = self._yaw_w
         corr[0:2] = (
             (py * y0, py * y1, py * y2),

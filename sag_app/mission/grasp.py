@@ -33,8 +33,6 @@ from sag_app.tree.ports import BlackboardRef, read_port
 from sag_app.tree.reference_owner import ReferencePart
 from sag_app.vision.detector import DetectionStatus
 
-approach_direction = approach_unit  # the name recover.py imports
-
 
 class Gripper(MissionLeaf):
     """Command the pad opening; SUCCESS after ``close_time_s`` (the fingers are position

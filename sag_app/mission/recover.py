@@ -9,8 +9,7 @@ from py_trees.common import Status
 from sag_app.control.references import WristMode
 from sag_app.mission.approach import TargetLeaf
 from sag_app.mission.context import SIGHTING_CENTRE
-from sag_app.mission.geometry import world_to_h, wrap_angle
-from sag_app.mission.grasp import approach_direction
+from sag_app.mission.geometry import approach_unit, world_to_h, wrap_angle
 from sag_app.tree.ports import BlackboardRef
 
 #: the backed-off wrist point also rises this much, clear of the support [m]
@@ -32,7 +31,7 @@ class BackOff(TargetLeaf):
     def initialise(self) -> None:
         """Fix the backed-off wrist point and the wrist joints from where they are."""
         super().initialise()
-        u = approach_direction(self.ctx.arm.shoulder_b, self.object_h(), 0.0)
+        u = approach_unit(self.ctx.arm.shoulder_b, self.object_h(), 0.0)
         self._goal = self.ctx.p_wr_h - self.ctx.params.backoff * u
         self._goal[2] += BACKOFF_RISE_M
         self._q_wrist = self.ctx.q_wrist()
