@@ -18,6 +18,13 @@ PROPS_DIR = SCENE_XML.parent / "props"
 STOOL_SEAT_HALF = 0.015  # half thickness of the seat [m]
 BOTTLE_GRIP_HEIGHT = 0.17  # a held bottle hangs this far below the hand (body frame) [m]
 SECOND_STOOL = "stool2"  # body name of ``world.second_stool``
+#: the camera views' clipping planes [m], whatever the world's size. MuJoCo scales
+#: ``<visual><map znear zfar>`` by ``stat.extent``, which grows with the props' spread: with
+#: two people 5 m away the near plane moved from 2.9 cm (sag_bottle) to 7.1 cm and clipped the
+#: front of a bottle held between the pads (4-5 cm from the camera), so the grasp check saw
+#: only its two edges and let a held bottle go.
+CAMERA_NEAR_M = 0.01
+CAMERA_FAR_M = 50.0
 
 
 def build_world(world: WorldParams, timestep_s: float) -> mujoco.MjModel:
@@ -41,7 +48,10 @@ def build_world(world: WorldParams, timestep_s: float) -> mujoco.MjModel:
         _attach(spec, PROPS_DIR / "bottle.xml", "bottle", bottle_start(world))
         for person in world.people:
             _add_grip(spec, person.name, active=world.bottle.held_by == person.name)
-    return spec.compile()
+    model = spec.compile()
+    model.vis.map.znear = CAMERA_NEAR_M / model.stat.extent
+    model.vis.map.zfar = CAMERA_FAR_M / model.stat.extent
+    return model
 
 
 def bottle_start(world: WorldParams) -> tuple[float, float, float]:
