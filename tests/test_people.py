@@ -4,12 +4,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 
 from sag_app.app import RunOptions, assemble
 from sag_app.errors import ConfigError
 from sag_app.scenario import load_scenario
+from sag_app.sim.people import FlightSight
 
 PEOPLE = [
     "world.stool.enabled=false",
@@ -93,3 +95,26 @@ def test_relocation_needs_a_second_stool_and_a_known_person() -> None:
         load_scenario("settle", ["world.people=[{name='carol'}]", "world.relocate.enabled=true"])
     with pytest.raises(ConfigError, match="relocate.by 'dave'"):
         load_scenario("settle", [*RELOCATE, "world.relocate={enabled=true, by='dave'}"])
+
+
+@pytest.mark.parametrize(
+    ("distance", "sweep_deg", "rate_lo", "rate_hi"),
+    [(1.0, 90.0, 2.1, 2.3), (3.0, 36.87, 0.30, 0.36), (10.0, 11.42, 0.0, 0.0)],
+)
+def test_flight_sight_needs_a_faster_camera_for_a_nearer_flight(
+    distance: float, sweep_deg: float, rate_lo: float, rate_hi: float
+) -> None:
+    """A bottle crossing 2 m in front of the camera in 0.5 s: the line of sight sweeps
+    2 atan(1 / d); beyond the ±27.5° half field of view a camera must turn: at 1 m, 2.19 rad/s
+    (a direct computation of max_t (theta(t) - 27.5°) / t), beyond the wrist's 1.22 rad/s."""
+    camera = '<camera name="c" fovy="42.5" resolution="640 480"/>'
+    model = mujoco.MjModel.from_xml_string(f"<mujoco><worldbody>{camera}</worldbody></mujoco>")
+    data = mujoco.MjData(model)
+    sight = FlightSight(model, 0)
+    assert np.degrees(sight.hfov) == pytest.approx(27.5, abs=0.1)
+    ts = np.linspace(0.0, 0.5, 501)
+    sight.start(data, np.array([distance, -1.0, 0.0]), 0.0)
+    for t in ts[1:]:
+        sight.update(data, np.array([distance, -1.0 + 4.0 * t, 0.0]), float(t))
+    assert np.degrees(sight.sweep) == pytest.approx(sweep_deg, abs=0.05)
+    assert rate_lo <= sight.required_rate <= rate_hi

@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from sag_app.robot.model import RobotModel
+from sag_app.robot.names import CAMERA
 from sag_app.scenario import RelocateParams, StoolParams, WorldParams
 from sag_app.sim.contacts import TouchProbe
 from sag_app.sim.loop import Handler, Simulation
@@ -118,6 +119,48 @@ class Relocation:
         self._people.log(t, f"{self.params.by} puts the bottle on the second stool")
 
 
+class FlightSight:
+    """Ground truth for the metrics only: how fast a camera must turn to keep the flying bottle
+    in view. The line of sight camera -> bottle centre turns by ``theta(t)`` from where it was at
+    the release; a camera centred on the bottle at the release keeps it within its horizontal
+    half field of view ``hfov`` up to ``t`` only if it has turned by at least ``theta(t) - hfov``
+    since, so no camera slower than ``required_rate = max_t (theta(t) - hfov) / (t - t0)`` keeps
+    it in view for the whole flight (a bound that ignores the bottle's size and that the motion
+    also has a vertical part, where the half field of view is smaller).
+
+    Attributes:
+        required_rate: that rate [rad/s], 0 while the bottle never left the half field of view.
+        sweep: ``theta`` at the catch [rad].
+    """
+
+    def __init__(self, model: mujoco.MjModel, camera: int) -> None:
+        self._camera = camera
+        fovy = np.radians(float(model.cam_fovy[camera]))
+        width, height = (int(v) for v in model.cam_resolution[camera])
+        self.hfov = float(np.arctan(np.tan(fovy / 2.0) * width / max(height, 1)))
+        self._t0 = 0.0
+        self._u0 = np.zeros(3)
+        self.required_rate = 0.0
+        self.sweep = 0.0
+
+    def start(self, data: mujoco.MjData, bottle: np.ndarray, t: float) -> None:
+        """At the release: the line of sight then."""
+        self._t0, self._u0 = t, self._unit(data, bottle)
+        self.required_rate, self.sweep = 0.0, 0.0
+
+    def update(self, data: mujoco.MjData, bottle: np.ndarray, t: float) -> None:
+        """One step of the flight."""
+        cos = float(np.clip(self._u0 @ self._unit(data, bottle), -1.0, 1.0))
+        self.sweep = float(np.arccos(cos))
+        if t > self._t0 and self.sweep > self.hfov:
+            rate = (self.sweep - self.hfov) / (t - self._t0)
+            self.required_rate = max(self.required_rate, rate)
+
+    def _unit(self, data: mujoco.MjData, bottle: np.ndarray) -> np.ndarray:
+        r = bottle - data.cam_xpos[self._camera]
+        return r / max(float(np.linalg.norm(r)), 1e-9)
+
+
 class People(Handler):
     """Throw, catch and hand-over events of the people holding the bottle.
 
@@ -145,6 +188,8 @@ class People(Handler):
         self.events: list[tuple[float, str]] = []
         self.flight: tuple[float, float | None] | None = None
         self._squeeze_since: float | None = None
+        self._centre = _id(model, mujoco.mjtObj.mjOBJ_SITE, "bottle_centre")
+        self.sight = FlightSight(model, _id(model, mujoco.mjtObj.mjOBJ_CAMERA, CAMERA))
         self.relocation: Relocation | None = None
         if world.relocate.enabled:
             self.relocation = Relocation(self, world.relocate, world.second_stool)
@@ -155,6 +200,7 @@ class People(Handler):
         if self._throw.enabled and self.flight is None and t >= self._throw.t_s and self.holder:
             self._release_throw(sim.data, t)
         elif self.flight is not None and self.flight[1] is None:
+            self.sight.update(sim.data, sim.data.site_xpos[self._centre], t)
             self._try_catch(sim.model, sim.data, t)
         elif self.holder is not None and self._world.handover.enabled:
             self._try_handover(sim.data, t)
@@ -191,6 +237,8 @@ class People(Handler):
         out: dict[str, object] = {"people_events": [[round(t, 3), e] for t, e in self.events]}
         if self.flight is not None:
             out["flight_s"] = None if self.flight[1] is None else self.flight[1] - self.flight[0]
+            out["flight_sweep_deg"] = round(float(np.degrees(self.sight.sweep)), 2)
+            out["flight_required_rate"] = round(self.sight.required_rate, 3)
         if self.relocation is not None:
             r = self.relocation
             out["relocate_start_s"] = r.started_t
@@ -209,6 +257,7 @@ class People(Handler):
         data.qvel[self._bottle_qvel + 3 : self._bottle_qvel + 6] = 0.0
         self.holder = None
         self.flight = (t, None)
+        self.sight.start(data, data.site_xpos[self._centre], t)
         self.log(t, f"{thrower} throws to {catcher} at {np.linalg.norm(v0):.2f} m/s")
 
     def _try_catch(self, model: mujoco.MjModel, data: mujoco.MjData, t: float) -> None:
