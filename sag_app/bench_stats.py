@@ -21,6 +21,7 @@ SUMMARISED = (
     "max_lift_m",
     "in_fov_fraction",
     "in_fov_fraction_flight",
+    "flight_required_rate",
     "feature_err_rms",
     "sim_time_s",
     "wall_time_s",
