@@ -44,11 +44,14 @@ class HorizontalFrame:
         self.R_wh = np.eye(3)
         self.p_wb = np.zeros(3)
         self.yaw = 0.0
+        self.cos_yaw, self.sin_yaw = 1.0, 0.0  # of :attr:`yaw`, as Python floats
         self.yaw_row = np.zeros(nv)  # ∂ψ/∂v (nv,)
         self._R_wb = np.eye(3)
         self._row_w = np.array([0.0, 0.0, 1.0])  # ∂ψ/∂ω_w
         self._jac: dict[int, FloatArray] = {}
         self._jac_stamp: dict[int, int] = {}
+        self._lin: dict[int, FloatArray] = {}
+        self._lin_stamp: dict[int, int] = {}
         self._stamp = 0
         self._p_rel = np.zeros(3)
         self._work = np.zeros((6, nv))  # J_w with the base-column terms of J_h applied
@@ -62,12 +65,14 @@ class HorizontalFrame:
         The one yaw computation of the tick: the locomotion layers read :attr:`yaw` and
         :attr:`R_wh` from here.
         """
-        np.copyto(self._R_wb, dyn.base_rotation)
-        np.copyto(self.p_wb, dyn.base_position)
+        # views on the dynamics' base pose (updated in place by every dynamics update)
+        self._R_wb = dyn.base_rotation
+        self.p_wb = dyn.base_position
         a0, a1, a2 = self._R_wb[:, 0].tolist()  # a = R_wb e_x, as Python floats
         n2 = a0 * a0 + a1 * a1
         self.yaw = math.atan2(a1, a0)
         c, s = math.cos(self.yaw), math.sin(self.yaw)
+        self.cos_yaw, self.sin_yaw = c, s
         self.R_wh[0:2, 0:2] = ((c, -s), (s, c))
         self._row_w[0:2] = (-a2 * a0 / n2, -a2 * a1 / n2)
         np.matmul(self._row_w, self._R_wb, out=self.yaw_row[3:6])
@@ -99,10 +104,13 @@ class HorizontalFrame:
         return out
 
     def position_into(self, frame: int, out: FloatArray) -> FloatArray:
-        """:meth:`position` written into ``out`` (3,) (no allocation)."""
+        """:meth:`position` written into ``out`` (3,) (no allocation; scalar maths)."""
         dyn = self._require()
-        np.subtract(dyn.frame_position(frame), self.p_wb, out=self._p_rel)
-        np.matmul(self.R_wh.T, self._p_rel, out=out)
+        fx, fy, fz = dyn.frame_position(frame).tolist()
+        bx, by, bz = self.p_wb.tolist()
+        dx, dy = fx - bx, fy - by
+        c, s = self.cos_yaw, self.sin_yaw
+        out[:] = (c * dx + s * dy, c * dy - s * dx, fz - bz)  # R_whᵀ (p_wf − p_wb), R_wh = Rz(ψ)
         return out
 
     def rotation(self, frame: int) -> FloatArray:
@@ -137,6 +145,28 @@ class HorizontalFrame:
         np.matmul(r_t, work[:3], out=J_h[:3])
         np.matmul(r_t, work[3:], out=J_h[3:])
         self._jac_stamp[frame] = self._stamp
+        return J_h
+
+    def linear_jacobian(self, frame: int) -> FloatArray:
+        """The linear rows (3, nv) of :meth:`jacobian` (``ṗ_h = J v``), cached per update: what
+        the arm layers read, without the angular rows."""
+        dyn = self._require()
+        if self._lin_stamp.get(frame) == self._stamp:
+            return self._lin[frame]
+        J_w = dyn.jacobian(frame)
+        J_h = self._lin.get(frame)
+        if J_h is None:
+            J_h = self._lin[frame] = np.empty((3, J_w.shape[1]))
+        work = self._work[:3]
+        np.copyto(work, J_w[:3])
+        np.subtract(work[:, 0:3], self._R_wb, out=work[:, 0:3])  # base origin velocity R_wb v_b
+        fx, fy, _ = dyn.frame_position(frame).tolist()
+        bx, by, _ = self.p_wb.tolist()
+        px, py = fx - bx, fy - by
+        y0, y1, y2 = self._yaw_w
+        work[0:2, 3:6] += ((py * y0, py * y1, py * y2), (-px * y0, -px * y1, -px * y2))
+        np.matmul(self.R_wh.T, work, out=J_h)
+        self._lin_stamp[frame] = self._stamp
         return J_h
 
     def _require(self) -> RobotDynamics:

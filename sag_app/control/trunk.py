@@ -64,29 +64,36 @@ def wrap_angle(a: _Angle) -> _Angle:
 def so3_log(rot: FloatArray, out: FloatArray | None = None) -> FloatArray:
     """Rotation vector (3,) of a rotation matrix: ``exp([w]x) = rot``, ``|w| <= pi``.
 
-    Uses the antisymmetric part away from pi and the symmetric part near pi. Scalar maths on
-    the nine entries (no temporary arrays); written into ``out`` when given.
+    Uses the antisymmetric part away from pi and the symmetric part near pi (see
+    :func:`so3_log_floats`); written into ``out`` when given.
     """
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot.ravel().tolist()
+    res = np.empty(3) if out is None else out
+    res[:] = so3_log_floats(*rot.ravel().tolist())
+    return res
+
+
+def so3_log_floats(
+    r00: float, r01: float, r02: float, r10: float, r11: float, r12: float,
+    r20: float, r21: float, r22: float,
+) -> tuple[float, float, float]:  # fmt: skip
+    """:func:`so3_log` of the rotation given by its nine entries (row-major), on Python floats."""
     cos_t = min(1.0, max(-1.0, 0.5 * (r00 + r11 + r22 - 1.0)))
     vee = (r21 - r12, r02 - r20, r10 - r01)
     theta = math.acos(cos_t)
     if theta < math.pi - 1e-3:
         k = 0.5 if theta < 1e-6 else 0.5 * theta / math.sin(theta)
-        res = np.empty(3) if out is None else out
-        res[:] = (vee[0] * k, vee[1] * k, vee[2] * k)
-        return res
+        return (vee[0] * k, vee[1] * k, vee[2] * k)
     # near pi: sym(rot) = cos(t) I + (1 - cos(t)) a a^T; its largest diagonal entry gives the
     # best-conditioned column a a_k; the sign comes from vee = 2 sin(t) a
+    rot = np.array([[r00, r01, r02], [r10, r11, r12], [r20, r21, r22]])
     sym = 0.5 * (rot + rot.T)
     k_col = int(np.argmax(np.diag(sym)))
     axis = sym[:, k_col] - cos_t * np.eye(3)[k_col]
     axis /= np.linalg.norm(axis)
     if axis @ np.array(vee) < 0.0:
         axis = -axis
-    res = np.empty(3) if out is None else out
-    np.multiply(axis, theta, out=res)
-    return res
+    w0, w1, w2 = (axis * theta).tolist()
+    return (w0, w1, w2)
 
 
 def _step_towards(value: float, target: float, max_step: float) -> float:
@@ -131,19 +138,14 @@ class TrunkController:
         self.pitch_ref = 0.0
         self.wrench = np.zeros(6)
         self._initialised = False
-        self._gains = np.array([params.kp_lin, params.kp_rot, params.kd_lin, params.kd_rot])
-        self._err = np.zeros((4, 3))
-        self._err_h = np.zeros((4, 3))
-        self._err_h_k, self._err_h_d = self._err_h[0:2], self._err_h[2:4]  # K e, D ė rows
-        self._pd_h = np.zeros((2, 3))
-        self._rot_d = np.eye(3)
-        self._rot_err = np.eye(3)
+        self._gains_f = tuple(
+            (float(x), float(y), float(z))
+            for x, y, z in (params.kp_lin, params.kp_rot, params.kd_lin, params.kd_rot)
+        )
         self._qdd = np.zeros(n_joints)
         self.coupling_mask = np.ones(n_joints)
         self._qdd_masked = np.zeros(n_joints)
         self._ff = np.zeros(6)
-        self._ff_w = np.zeros((2, 3))
-        self._wrench_2x3 = self.wrench.reshape(2, 3)
         self._v_prev = np.zeros(n_joints)
 
     def reset(self, p_base: FloatArray, yaw: float, height: float, pitch: float) -> None:
@@ -218,31 +220,68 @@ class TrunkController:
             The wrench (owned by the controller, overwritten next call). :attr:`v_w` and
             :attr:`omega_w` then hold the measured base velocity in world axes.
         """
-        hf, v = inp.hf, inp.v
-        rot, r_yaw = hf.R_wb, hf.R_wh
-        meas = self._meas  # rows: p, (unused), v, omega (world-aligned)
-        np.copyto(meas[0], hf.p_wb)
-        np.matmul(v[0:6].reshape(2, 3), rot.T, out=meas[2:4])  # R_wb [v_b, omega_b]
-        err = self._err  # rows: e_p, e_r, e_v, e_w (world-aligned)
-        np.subtract(self._ref, meas, out=err)
-        np.matmul(rot_zy(self.yaw_ref, self.pitch_ref, self._rot_d), rot.T, out=self._rot_err)
-        so3_log(self._rot_err, out=err[1])
-        # eqs. 3-4 with diagonal gains in the yaw frame: rows e^T R_yaw = (R_yaw^T e)^T
-        np.matmul(err, r_yaw, out=self._err_h)
-        self._err_h *= self._gains
-        np.add(self._err_h_k, self._err_h_d, out=self._pd_h)  # K e + D ė, linear / angular
-        np.matmul(self._pd_h, r_yaw.T, out=self._wrench_2x3)
+        hf = inp.hf
+        # scalar maths on the 3-vectors and 3 x 3 rotations (a numpy call on three numbers
+        # costs more than the arithmetic)
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = hf.R_wb.ravel().tolist()
+        vb0, vb1, vb2, wb0, wb1, wb2 = inp.v[0:6].tolist()
+        px, py, pz = hf.p_wb.tolist()
+        # R_wb [v_b, omega_b]: the measured base velocity in world axes
+        vx, vy, vz = r00 * vb0 + r01 * vb1 + r02 * vb2, r10 * vb0 + r11 * vb1 + r12 * vb2, \
+            r20 * vb0 + r21 * vb1 + r22 * vb2  # fmt: skip
+        wx, wy, wz = r00 * wb0 + r01 * wb1 + r02 * wb2, r10 * wb0 + r11 * wb1 + r12 * wb2, \
+            r20 * wb0 + r21 * wb1 + r22 * wb2  # fmt: skip
+        self._meas[:] = ((px, py, pz), (0.0, 0.0, 0.0), (vx, vy, vz), (wx, wy, wz))
+        (rpx, rpy, rpz), _, (rvx, rvy, rvz), (rwx, rwy, rwz) = self._ref.tolist()
+        # the rotation error on SO(3): log(R_d R_wbᵀ), R_d = Rz(yaw_ref) Ry(pitch_ref)
+        cy, sy = math.cos(self.yaw_ref), math.sin(self.yaw_ref)
+        cp, sp = math.cos(self.pitch_ref), math.sin(self.pitch_ref)
+        d00, d01, d02, d10, d11, d12 = cy * cp, -sy, cy * sp, sy * cp, cy, sy * sp
+        d20, d22 = -sp, cp
+        erx, ery, erz = so3_log_floats(
+            d00 * r00 + d01 * r01 + d02 * r02, d00 * r10 + d01 * r11 + d02 * r12,
+            d00 * r20 + d01 * r21 + d02 * r22,
+            d10 * r00 + d11 * r01 + d12 * r02, d10 * r10 + d11 * r11 + d12 * r12,
+            d10 * r20 + d11 * r21 + d12 * r22,
+            d20 * r00 + d22 * r02, d20 * r10 + d22 * r12, d20 * r20 + d22 * r22,
+        )  # fmt: skip
+        # eqs. 3-4 with diagonal gains in the yaw frame R_wh = Rz(ψ): K R_whᵀ e + D R_whᵀ ė,
+        # mapped back by R_wh
+        c, s = hf.cos_yaw, hf.sin_yaw
+        (kpx, kpy, kpz), (krx, kry, krz), (kvx, kvy, kvz), (kwx, kwy, kwz) = self._gains_f
+        epx, epy, epz = rpx - px, rpy - py, rpz - pz
+        evx, evy, evz = rvx - vx, rvy - vy, rvz - vz
+        ewx, ewy, ewz = rwx - wx, rwy - wy, rwz - wz
+        fx = kpx * (c * epx + s * epy) + kvx * (c * evx + s * evy)
+        fy = kpy * (c * epy - s * epx) + kvy * (c * evy - s * evx)
+        tx = krx * (c * erx + s * ery) + kwx * (c * ewx + s * ewy)
+        ty = kry * (c * ery - s * erx) + kwy * (c * ewy - s * ewx)
         dyn = inp.dyn
-        self._add_feed_forward(rot, dyn.M[0:6, 6:], dyn.h[0:6], v[6:], dt)
+        ff = self._feed_forward(dyn.M[0:6, 6:], dyn.h[0:6], inp.v[6:], dt)
+        if ff is None:  # no model feed-forward: the weight only
+            self.wrench[:] = (c * fx - s * fy, s * fx + c * fy,
+                              kpz * epz + kvz * evz + self.mass * GRAVITY,
+                              c * tx - s * ty, s * tx + c * ty, krz * erz + kwz * ewz)  # fmt: skip
+            return self.wrench
+        f0, f1, f2, f3, f4, f5 = ff
+        # plus the feed-forward in world axes, R_wb [f_b; t_b]
+        self.wrench[:] = (
+            c * fx - s * fy + (r00 * f0 + r01 * f1 + r02 * f2),
+            s * fx + c * fy + (r10 * f0 + r11 * f1 + r12 * f2),
+            kpz * epz + kvz * evz + (r20 * f0 + r21 * f1 + r22 * f2),
+            c * tx - s * ty + (r00 * f3 + r01 * f4 + r02 * f5),
+            s * tx + c * ty + (r10 * f3 + r11 * f4 + r12 * f5),
+            krz * erz + kwz * ewz + (r20 * f3 + r21 * f4 + r22 * f5),
+        )
         return self.wrench
 
-    def _add_feed_forward(
-        self, rot: FloatArray, m_bj: FloatArray, h_b: FloatArray, v_joints: FloatArray, dt: float
-    ) -> None:
-        """Whole-body coupling on the base (eq. 1, base rows): h_b + M_bj q̈_j, world-aligned."""
+    def _feed_forward(
+        self, m_bj: FloatArray, h_b: FloatArray, v_joints: FloatArray, dt: float
+    ) -> list[float] | None:
+        """Whole-body coupling on the base (eq. 1, base rows): h_b + M_bj q̈_j, base axes
+        (None when ``coupling_comp`` is off)."""
         if not self.params.coupling_comp:
-            self.wrench[2] += self.mass * GRAVITY
-            return
+            return None
         ff = self._ff
         if self.params.accel_filter_hz > 0.0 and dt > 0.0:
             # first-order low-pass of the finite-difference joint accelerations
@@ -258,5 +297,5 @@ class TrunkController:
         else:
             np.copyto(ff, h_b)
         np.copyto(self._v_prev, v_joints)
-        np.matmul(ff.reshape(2, 3), rot.T, out=self._ff_w)
-        self._wrench_2x3 += self._ff_w
+        out: list[float] = ff.tolist()
+        return out
