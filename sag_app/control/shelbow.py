@@ -35,6 +35,10 @@ __all__ = ["ShelbowController"]
 FloatArray = NDArray[np.float64]
 
 
+def _dot4(a: list[float], b: list[float]) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
+
+
 class ShelbowController:
     """Torques of J1-J4 from eq. 6 (unclipped; the arm controller clips).
 
@@ -56,16 +60,12 @@ class ShelbowController:
         self._q = as_slice(ix.shelbow_q)
         posture = params.q_posture
         self._q0 = np.array(robot.q_home[self._q] if posture is None else posture, dtype=float)
+        self._q0_f = tuple(self._q0.tolist())
         self._kp = tuple(float(k) for k in params.kp)
         self._kd = tuple(float(k) for k in params.kd)
         self.x_h = np.zeros(3)
         self.xd_h = np.zeros(3)
         self.force_h = np.zeros(3)
-        self._zero = np.zeros(4)
-        self._tau0 = np.zeros(4)
-        self._tmp4 = np.zeros(4)
-        self._y = np.zeros(3)
-        self._jjt = np.zeros((3, 3))
 
     def compute(
         self,
@@ -87,56 +87,54 @@ class ShelbowController:
             qd_posture: its rate [rad/s] (4,) (with ``q_posture``).
         """
         q, v, hf = inp.q, inp.v, inp.hf
-        J_h = hf.jacobian(self.frame)
+        J_h = hf.linear_jacobian(self.frame)
         hf.position_into(self.frame, self.x_h)
-        np.matmul(J_h[:3], v, out=self.xd_h)
-        J_sh = J_h[:3, self._v]  # a view (contiguous columns)
-        # eq. 6: spring-damper at WR in H, mapped through J_shᵀ, plus h_sh (scalar maths on the
-        # three components: a handful of floats, cheaper than numpy's per-call cost)
+        np.matmul(J_h, v, out=self.xd_h)
+        # eq. 6 on Python floats (three forces, four joints: a numpy call costs more than the
+        # arithmetic): spring-damper at WR in H, mapped through J_shᵀ, plus h_sh
         (kx, ky, kz), (dx, dy, dz) = self._kp, self._kd
         (px, py, pz), (vx, vy, vz) = ref.p_wr_h.tolist(), ref.v_wr_h.tolist()
         (xx, xy, xz), (ux, uy, uz) = self.x_h.tolist(), self.xd_h.tolist()
-        fx, fy, fz = ref.f_wr_h.tolist()  # feed-forward (a carried payload's weight), or zero
-        self.force_h[:] = (
-            kx * (px - xx) + dx * (vx - ux) + fx,
-            ky * (py - xy) + dy * (vy - uy) + fy,
-            kz * (pz - xz) + dz * (vz - uz) + fz,
-        )
-        np.matmul(self.force_h, J_sh, out=out)  # J_shᵀ F
-        out += inp.dyn.h[self._v]
+        gx, gy, gz = ref.f_wr_h.tolist()  # feed-forward (a carried payload's weight), or zero
+        fx = kx * (px - xx) + dx * (vx - ux) + gx
+        fy = ky * (py - xy) + dy * (vy - uy) + gy
+        fz = kz * (pz - xz) + dz * (vz - uz) + gz
+        self.force_h[:] = (fx, fy, fz)
+        J_sh = J_h[:, self._v].tolist()  # (3, 4): translational rows, Shelbow columns
+        j0, j1, j2 = J_sh
+        h = inp.dyn.h[self._v].tolist()
+        tau = [j0[k] * fx + j1[k] * fy + j2[k] * fz + h[k] for k in range(4)]  # J_shᵀ F + h_sh
         p = self.params
-        tau0, tmp = self._tau0, self._tmp4
+        qs, vs = q[self._q].tolist(), v[self._v].tolist()
         if q_posture is None:
-            np.subtract(self._q0, q[self._q], out=tau0)
-            tau0 *= p.kp_null
-            np.multiply(v[self._v], p.kd_null, out=tmp)
-            tau0 -= tmp
+            kp, kd = p.kp_null, p.kd_null
+            tau0 = [(q0 - qk) * kp - vk * kd for q0, qk, vk in zip(self._q0_f, qs, vs, strict=True)]
         else:
-            qd_p = self._zero if qd_posture is None else qd_posture
-            np.subtract(q_posture, q[self._q], out=tau0)
-            tau0 *= p.kp_null_reach
-            np.subtract(qd_p, v[self._v], out=tmp)
-            tmp *= p.kd_null_reach
-            tau0 += tmp
-        self._add_null_space(J_sh, tau0, out)
+            kp, kd = p.kp_null_reach, p.kd_null_reach
+            qd_p = (0.0,) * 4 if qd_posture is None else qd_posture.tolist()
+            tau0 = [
+                (q0 - qk) * kp + (qd0 - vk) * kd
+                for q0, qk, qd0, vk in zip(q_posture.tolist(), qs, qd_p, vs, strict=True)
+            ]
+        out[:] = self._add_null_space(J_sh, tau0, tau)
         return out
 
-    def _add_null_space(self, J_sh: FloatArray, tau0: FloatArray, out: FloatArray) -> None:
-        """``out += N τ_0`` (4,): the posture torque, invisible at WR statically.
+    def _add_null_space(
+        self, J_sh: list[list[float]], tau0: list[float], tau: list[float]
+    ) -> list[float]:
+        """``tau + N τ_0`` (4,): the posture torque, invisible at WR statically.
 
         ``N τ_0 = τ_0 − J_shᵀ (J_sh J_shᵀ + μ² I)⁻¹ J_sh τ_0``: the projector applied without
         forming it; μ² = 1e-8 m² keeps the solve finite at a stretched-arm singularity (no
-        effect elsewhere).
+        effect elsewhere). ``J_sh`` (3, 4) as rows of floats.
         """
-        if not tau0.any():
-            return
-        jjt = self._jjt
-        np.matmul(J_sh, J_sh.T, out=jjt)
-        np.matmul(J_sh, tau0, out=self._y)
-        (a, d, e), (_, b, f), (_, _, c) = jjt.tolist()
-        y0, y1, y2 = self._y.tolist()
+        if not any(tau0):
+            return tau
+        j0, j1, j2 = J_sh
+        dot = _dot4
         reg = 1e-8
-        self._y[:] = solve3_sym(a + reg, d, e, b + reg, f, c + reg, y0, y1, y2)
-        out += tau0
-        np.matmul(self._y, J_sh, out=self._tmp4)
-        out -= self._tmp4
+        y0, y1, y2 = solve3_sym(
+            dot(j0, j0) + reg, dot(j0, j1), dot(j0, j2), dot(j1, j1) + reg, dot(j1, j2),
+            dot(j2, j2) + reg, dot(j0, tau0), dot(j1, tau0), dot(j2, tau0),
+        )  # fmt: skip
+        return [tau[k] + tau0[k] - (y0 * j0[k] + y1 * j1[k] + y2 * j2[k]) for k in range(4)]

@@ -95,6 +95,7 @@ class WristController:
         self._v = as_slice(ix.wrist_v)  # contiguous: views on q, v and h
         self._q = as_slice(ix.wrist_q)
         self._tmp = np.zeros(3)
+        self._kp_kd = (float(params.kp), float(params.kd))
         self._arm_q = np.asarray(ix.arm_q)
         self._arm_v = np.asarray(ix.arm_v)
         self._q_path = robot.q_home.copy()
@@ -132,9 +133,11 @@ class WristController:
             self._reach_wr_point(q, hf, self.reach)
             self._joint(q, v, self.reach.q_d[4:], self.reach.qd_d[4:], out)
         elif servo is not None:  # IBVS, LOOK
-            self._joint(q, v, servo.q_d, servo.qd_d, out)
+            self._joint_h(q, v, dyn.h, servo.q_d, servo.qd_d, out)
+            return out
         else:  # HOLD
-            self._joint(q, v, ref.q_wr_d, ref.qd_wr_d, out)
+            self._joint_h(q, v, dyn.h, ref.q_wr_d, ref.qd_wr_d, out)
+            return out
         out += dyn.h[self._v]
         return out
 
@@ -152,6 +155,25 @@ class WristController:
         p_w = pin.updateFramePlacement(model, data, self._frame_wr).translation
         reach.p_wr_h[:] = hf.rotate_in(p_w - hf.p_wb)
         reach.v_wr_h[:] = hf.rotate_in(J[:3, self._arm_v] @ reach.qd_d)
+
+    def _joint_h(
+        self,
+        q: FloatArray,
+        v: FloatArray,
+        h: FloatArray,
+        q_d: FloatArray,
+        qd_d: FloatArray,
+        out: FloatArray,
+    ) -> None:
+        """Eq. 8 with h, on Python floats (three joints)."""
+        kp, kd = self._kp_kd
+        out[:] = [
+            (qd - qk) * kp + (vd - vk) * kd + hk
+            for qd, qk, vd, vk, hk in zip(
+                q_d.tolist(), q[self._q].tolist(), qd_d.tolist(), v[self._v].tolist(),
+                h[self._v].tolist(), strict=True,
+            )
+        ]  # fmt: skip
 
     def _joint(
         self, q: FloatArray, v: FloatArray, q_d: FloatArray, qd_d: FloatArray, out: FloatArray
