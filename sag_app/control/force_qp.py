@@ -29,9 +29,11 @@ BoolArray = NDArray[np.bool_]
 
 _log = logging.getLogger(__name__)
 _PROXQP = proxsuite.proxqp
+_SOLVED = _PROXQP.PROXQP_SOLVED
 _N = 12  # 4 feet x 3 force components
 _N_IN = 16  # 4 feet x 4 pyramid faces
 _NO_STANCE = np.zeros(4, dtype=bool).tobytes()
+_ALL_STANCE = np.ones(4, dtype=bool).tobytes()
 
 # entries of the 3x3 skew matrix [p]x: (row, col, component of p, sign)
 _SKEW_R = np.array([0, 0, 1, 1, 2, 2])
@@ -214,7 +216,8 @@ class ForceQP:
         if x is None:
             return self._fail(wrench, stance)
         np.copyto(self._F_flat, x)
-        self._F *= stance[:, None]  # exact zeros for the swing feet (their box is [0, 0])
+        if key != _ALL_STANCE:
+            self._F *= stance[:, None]  # exact zeros for the swing feet (their box is [0, 0])
         return self._F
 
     def _fill_cost(self, wrench: FloatArray, p_feet: FloatArray) -> None:
@@ -229,7 +232,7 @@ class ForceQP:
         """The last solution, or None when it did not converge or is not finite."""
         self.last_status = self._info.status
         x: FloatArray = self._x
-        if self.last_status != _PROXQP.PROXQP_SOLVED or not math.isfinite(x.sum()):
+        if self.last_status != _SOLVED or not math.isfinite(x.sum()):
             return None
         return x
 

@@ -23,6 +23,7 @@ BoolArray = NDArray[np.bool_]
 
 #: phase offsets of FL, FR, RL, RR: diagonal pairs share a phase
 TROT_OFFSETS = np.array([0.0, 0.5, 0.5, 0.0])
+_TROT_OFFSETS_F = tuple(TROT_OFFSETS.tolist())
 
 
 class GaitSchedule:
@@ -105,22 +106,23 @@ class GaitSchedule:
 
     def _update_legs(self) -> None:
         """Per-leg stance flags and swing phases, the four legs at once."""
+        prev = self._prev_stance.tolist()
         if self.mode is GaitMode.TROT:
-            phis = self._leg_phases(self.phase)
-            duty = self.params.duty
-            np.less(phis, duty, out=self.stance)
-            # swing progress max(0, (phi - duty) / (1 - duty))
-            np.subtract(phis, duty, out=self.swing_phase)
-            self.swing_phase /= self._swing_share
-            np.maximum(self.swing_phase, 0.0, out=self.swing_phase)
+            # per leg on Python floats (four legs; the same maths as the array form)
+            phase, duty, share = self.phase, self.params.duty, self._swing_share
+            phis = [(phase + off) % 1.0 for off in _TROT_OFFSETS_F]
+            stance = [phi < duty for phi in phis]
+            self.stance[:] = stance
+            self.swing_phase[:] = [max((phi - duty) / share, 0.0) for phi in phis]
         else:
+            stance = [True] * 4
             self.stance[:] = True
             self.swing_phase[:] = 0.0
-        np.greater(self._prev_stance, self.stance, out=self.lift_off)
-        np.greater(self.stance, self._prev_stance, out=self.touch_down)
+        self.lift_off[:] = [p and not s for p, s in zip(prev, stance, strict=True)]
+        self.touch_down[:] = [s and not p for p, s in zip(prev, stance, strict=True)]
         # standing with all four feet down before and after: the next standing update would
         # reproduce these flags (stance all set, no swing, no lift-off, no touch-down)
-        self._settled = self.mode is GaitMode.STAND and bool(self._prev_stance.all())
+        self._settled = self.mode is GaitMode.STAND and all(prev)
 
     def stance_with_contact(self, contact: BoolArray, out: BoolArray) -> BoolArray:
         """Scheduled stance, plus swing legs already in contact late in their swing.

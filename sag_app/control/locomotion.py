@@ -63,6 +63,19 @@ def _trunk_mask_legs(trunk: TrunkController, leg_j: NDArray[np.intp]) -> FloatAr
     return view
 
 
+def _leg_blocks_view(j_feet: FloatArray, leg_v: NDArray[np.intp]) -> FloatArray | None:
+    """``j_feet[3 i + r, leg_v[i, c]]`` (4, 3, 3) as a strided view of ``j_feet`` (12, nv), or
+    None when leg i's columns are not ``c0 + 3 i + c`` (then no such view exists)."""
+    c0 = int(leg_v[0, 0])
+    if not np.array_equal(leg_v, c0 + np.arange(12).reshape(4, 3)):
+        return None
+    row, col = j_feet.strides
+    view: FloatArray = np.lib.stride_tricks.as_strided(
+        j_feet[:, c0:], shape=(4, 3, 3), strides=(3 * row + 3 * col, row, col), writeable=False
+    )
+    return view
+
+
 def _rows_of(index: NDArray[np.intp]) -> slice | NDArray[np.intp]:
     """``index`` (4, 3) as a slice when it is one contiguous run (a view, no gather), else flat."""
     flat = index.ravel()
@@ -108,9 +121,15 @@ class LocomotionController:
         self.p_feet = np.zeros((4, 3))
         self._v_feet = np.zeros((4, 3))
         self._v_feet_flat = self._v_feet.reshape(12)
-        self._j_legs = np.zeros((4, 3, 3))
-        self._j_legs_flat = self._j_legs.reshape(36)
         self._j_feet = np.zeros((12, robot.pin.nv))
+        # (4, 3, 3) blocks: rows of leg i, columns of leg i's joints; a strided view on _j_feet
+        # when leg i's joints are columns c0 + 3 i .. c0 + 3 i + 2 (no gather per tick)
+        view = _leg_blocks_view(self._j_feet, self._leg_v)
+        self._j_legs_flat: FloatArray | None = None
+        if view is None:
+            view = np.zeros((4, 3, 3))
+            self._j_legs_flat = view.reshape(36)
+        self._j_legs: FloatArray = view
         rows = np.arange(12).reshape(4, 3, 1)
         cols = self._leg_v[:, None, :]
         self._leg_block = (rows * robot.pin.nv + cols).ravel()  # flat indices into _j_feet
@@ -174,8 +193,8 @@ class LocomotionController:
         dyn.linear_jacobians(feet, self._j_feet)
         dyn.frame_positions(feet, self.p_feet)
         np.matmul(self._j_feet, v, out=self._v_feet_flat)
-        # (4, 3, 3) blocks: rows of leg i, columns of leg i's joints
-        np.take(self._j_feet, self._leg_block, out=self._j_legs_flat)
+        if self._j_legs_flat is not None:  # (4, 3, 3) blocks, gathered (else a view)
+            np.take(self._j_feet, self._leg_block, out=self._j_legs_flat)
         if not self._started:
             self.swing.lift_off(np.ones(4, dtype=bool), self.p_feet)
             self._started = True

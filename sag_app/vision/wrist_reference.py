@@ -63,10 +63,10 @@ class WristReferenceIntegrator:
         hi = np.asarray(limits.q_max, dtype=np.float64)
         self._lo = np.where(np.isfinite(lo), lo + limits.margin, -np.inf)
         self._hi = np.where(np.isfinite(hi), hi - limits.margin, np.inf)
+        self._lo_f, self._hi_f = tuple(self._lo.tolist()), tuple(self._hi.tolist())
         n = lo.shape[0]
         self._q = np.zeros(n)
         self._qdot = np.zeros(n)
-        self._prev = np.zeros(n)
         self._q_view = self._q.view()
         self._q_view.flags.writeable = False
         self._qdot_view = self._qdot.view()
@@ -100,13 +100,14 @@ class WristReferenceIntegrator:
         if not (dt > 0.0 and math.isfinite(qdot.sum())):  # the sum is NaN/inf if any entry is
             raise IbvsError(f"bad wrist rate step: dt={dt}, qdot={qdot}")
         rate = self.limits.max_rate
-        np.copyto(self._prev, self._q)
-        np.minimum(qdot, rate, out=self._qdot)
-        np.maximum(self._qdot, -rate, out=self._qdot)
-        self._qdot *= dt
-        self._q += self._qdot
-        np.minimum(self._q, self._hi, out=self._q)
-        np.maximum(self._q, self._lo, out=self._q)
-        np.subtract(self._q, self._prev, out=self._qdot)
-        self._qdot /= dt
+        # elementwise on Python floats (n = 3 or 7: cheaper than nine numpy calls; same maths)
+        q_new, rates = [], []
+        bounds = zip(self._lo_f, self._hi_f, strict=True)
+        for qk, rk, (lo, hi) in zip(self._q.tolist(), qdot.tolist(), bounds, strict=True):
+            step = max(min(rk, rate), -rate) * dt
+            qn = max(min(qk + step, hi), lo)
+            q_new.append(qn)
+            rates.append((qn - qk) / dt)
+        self._q[:] = q_new
+        self._qdot[:] = rates
         return self._q_view
