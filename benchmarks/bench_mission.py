@@ -46,6 +46,7 @@ from sag_app.app import RunOptions, assemble, initial_data  # noqa: E402
 from sag_app.robot.model import load_robot  # noqa: E402
 from sag_app.scenario import load_scenario  # noqa: E402
 from sag_app.sim.camera import CameraSensor  # noqa: E402
+from sag_app.sim.loop import Handler  # noqa: E402
 from sag_app.sim.world import build_world  # noqa: E402
 
 Buckets = defaultdict[str, float]
@@ -87,8 +88,9 @@ def instrument(run: Any, buckets: Buckets, cpu: Buckets) -> None:
         timed(consumer, "_fn", "consumer threads", defaultdict(float), cpu)
     for handler in sim.handlers:
         bucket = "camera" if isinstance(handler, CameraSensor) else "handlers"
-        timed(handler, "after_step", bucket, buckets, cpu)
-        timed(handler, "before_step", bucket, buckets, cpu)
+        for hook in ("after_step", "before_step"):  # the loop skips Handler's no-op defaults
+            if getattr(getattr(handler, hook), "__func__", None) is not getattr(Handler, hook):
+                timed(handler, hook, bucket, buckets, cpu)
 
 
 def mission_run(

@@ -8,7 +8,7 @@ fixed sim-time period. Controllers never touch ``MjData``: they get a frozen
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Protocol
 
 import mujoco
@@ -52,6 +52,15 @@ class Handler:
         del sim
 
 
+def _hook(handler: Handler, name: str) -> Callable[[Simulation], None] | None:
+    """``handler.name``, or None when it is :class:`Handler`'s no-op default."""
+    method = getattr(handler, name)
+    if getattr(method, "__func__", None) is getattr(Handler, name):
+        return None
+    hook: Callable[[Simulation], None] = method
+    return hook
+
+
 class Simulation:
     """MuJoCo model and data, the robot's controller, and the handlers around the loop."""
 
@@ -84,6 +93,9 @@ class Simulation:
         )
         self.command: FloatArray = np.zeros(len(self._act))
         self.state: RobotState = self.reader.read(data, self.command)
+        self._hooks_of: list[Handler] = []  # the handler list the hook lists below were made of
+        self._before: tuple[Callable[[Simulation], None], ...] = ()
+        self._after: tuple[Callable[[Simulation], None], ...] = ()
 
     @property
     def dt(self) -> float:
@@ -104,18 +116,29 @@ class Simulation:
 
     def step(self) -> None:
         """One physics tick in the fixed order."""
-        self.state = self.reader.read(self.data, self.command)
+        if self._hooks_of != self.handlers:
+            self._collect_hooks()
+        state = self.state = self.reader.read(self.data, self.command)
+        tick = self.tick
         for consumer in self.consumers:
-            if self.tick % consumer.period_ticks == 0:
-                consumer.serve(self.state)
-        self.command = np.asarray(self.controller.compute(self.state, self.refs))
+            if tick % consumer.period_ticks == 0:
+                consumer.serve(state)
+        self.command = np.asarray(self.controller.compute(state, self.refs))
         self.data.ctrl[self._ctrl_index] = self.command
-        for handler in self.handlers:
-            handler.before_step(self)
+        for before in self._before:
+            before(self)
         mujoco.mj_step(self.model, self.data)
-        self.tick += 1
-        for handler in self.handlers:
-            handler.after_step(self)
+        self.tick = tick + 1
+        for after in self._after:
+            after(self)
+
+    def _collect_hooks(self) -> None:
+        """The handlers' hooks in list order, without :class:`Handler`'s no-op defaults."""
+        self._hooks_of = list(self.handlers)
+        befores = [_hook(h, "before_step") for h in self.handlers]
+        afters = [_hook(h, "after_step") for h in self.handlers]
+        self._before = tuple(f for f in befores if f is not None)
+        self._after = tuple(f for f in afters if f is not None)
 
     def close(self) -> None:
         """Close consumers and handlers; every one is closed even if one fails."""
