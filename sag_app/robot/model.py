@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import mujoco
@@ -36,6 +37,7 @@ __all__ = ["ROBOT_XML", "SCENE_XML", "RobotIndex", "RobotModel", "load_robot", "
 _log = logging.getLogger(__name__)
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
 
 
 def models_dir() -> Path:
@@ -95,18 +97,22 @@ class RobotModel:
         q = np.empty(self.pin.nq) if q_out is None else q_out
         v = np.empty(self.pin.nv) if v_out is None else v_out
         a, b = ix.root_qpos, ix.root_qvel
+        jq, jv = self._joint_slices
         quat = np.array(qpos[a + 3 : a + 7])
         mujoco.mju_normalize4(quat)
-        q[0:3] = qpos[a : a + 3]
-        q[3:6] = quat[1:4]
-        q[6] = quat[0]
-        q[7:] = qpos[ix.joint_qpos]
-        quat_bw = np.empty(4)
-        mujoco.mju_negQuat(quat_bw, quat)
-        mujoco.mju_rotVecQuat(v[0:3], np.ascontiguousarray(qvel[b : b + 3]), quat_bw)  # R^T v
+        w, x, y, z = quat.tolist()
+        q[0:7] = (*qpos[a : a + 3].tolist(), x, y, z, w)
+        q[7:] = qpos[jq]
+        # R^T v: v_world rotated by the conjugate quaternion (w, -x, -y, -z)
+        mujoco.mju_rotVecQuat(v[0:3], qvel[b : b + 3], np.array((w, -x, -y, -z)))
         v[3:6] = qvel[b + 3 : b + 6]
-        v[6:] = qvel[ix.joint_qvel]
+        v[6:] = qvel[jv]
         return q, v
+
+    @cached_property
+    def _joint_slices(self) -> tuple[slice | IntArray, slice | IntArray]:
+        """``index.joint_qpos`` / ``joint_qvel`` as slices when contiguous (views, no gather)."""
+        return _as_slice(self.index.joint_qpos), _as_slice(self.index.joint_qvel)
 
     def pin_to_mj(self, q: FloatArray, v: FloatArray, qpos: FloatArray, qvel: FloatArray) -> None:
         """Write the robot part of world ``qpos, qvel`` (in place) from pinocchio ``q, v``.
@@ -156,6 +162,13 @@ class RobotModel:
         t_map = np.eye(6)
         t_map[0:3, 0:3] = rot.reshape(3, 3)
         return t_map
+
+
+def _as_slice(index: IntArray) -> slice | IntArray:
+    flat = np.asarray(index, dtype=np.intp).ravel()
+    if flat.size and np.array_equal(flat, np.arange(flat[0], flat[0] + flat.size)):
+        return slice(int(flat[0]), int(flat[0]) + flat.size)
+    return flat
 
 
 def load_robot(world: mujoco.MjModel | None = None) -> RobotModel:

@@ -30,11 +30,17 @@ class TouchProbe:
         for i, g in enumerate(np.asarray(geoms)):
             self._pair[g, targets] = i + 1
             self._pair[targets, g] = i + 1
+        # the non-zero entries by flat index g0 * ngeom + g1 (a sparse copy for the query)
+        flat = np.flatnonzero(self._pair)
+        self._codes = dict(zip(flat.tolist(), self._pair.ravel()[flat].tolist(), strict=True))
+        self._ngeom = n
 
     def __call__(self, data: mujoco.MjData) -> bool:
         """Query the current contact list."""
         if data.ncon == 0 or self._n == 0:
             return self._n == 0
-        pairs = data.contact.geom[: data.ncon]
-        codes = self._pair[pairs[:, 0], pairs[:, 1]]
-        return bool(np.count_nonzero(np.bincount(codes, minlength=self._n + 1)[1:]) == self._n)
+        # a set of the codes on Python ints: a few contacts, cheaper than four numpy calls
+        table, n = self._codes, self._ngeom
+        codes = {table.get(g0 * n + g1, 0) for g0, g1 in data.contact.geom[: data.ncon].tolist()}
+        codes.discard(0)
+        return len(codes) == self._n

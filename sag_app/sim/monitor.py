@@ -43,25 +43,25 @@ class FallMonitor(Handler):
 
     def after_step(self, sim: Simulation) -> None:
         """Check the state the controller saw this tick; stop the run if it diverged."""
-        q = sim.state.q
-        height, x, y = float(q[2]), float(q[3]), float(q[4])
-        if self._diverging(sim) or not math.isfinite(height + x + y):
+        _, _, height, x, y = sim.state.q[0:5].tolist()
+        t = float(sim.data.time)
+        if self._diverging(sim, t) or not math.isfinite(height + x + y):
             self._diverge(sim)
             return
-        self._last_time_s = sim.time
+        self._last_time_s = t
         cos_tilt = 1.0 - 2.0 * (x * x + y * y)  # quaternion xyzw: tilt of the trunk z axis
         if height < self.min_height_m:
             self.min_height_m = height
         if height < FALL_HEIGHT_M or cos_tilt < self._cos_fall_tilt:
-            self._fall(sim.time)
+            self._fall(t)
 
-    def _diverging(self, sim: Simulation) -> bool:
+    def _diverging(self, sim: Simulation, t: float) -> bool:
         data = sim.data
         if self._stats_of is not data:
             self._stats = [data.warning[w] for w in self._warnings]
             self._stats_of = data
         bad = any(stat.number > 0 for stat in self._stats)
-        return bad or sim.time < self._last_time_s or not math.isfinite(float(data.qacc.sum()))
+        return bad or t < self._last_time_s or not math.isfinite(float(data.qacc.sum()))
 
     def _diverge(self, sim: Simulation) -> None:
         # after MuJoCo's reset (clock back at 0) the last good time, else this step's

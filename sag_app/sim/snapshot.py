@@ -28,7 +28,7 @@ class StateReader:
             v=v,
             tau=np.array(tau, dtype=np.float64),
             foot_contact=self._foot_contacts(data),
-            finger_force=data.actuator_force[self._gripper_act].copy(),
+            finger_force=data.actuator_force[self._gripper_act],  # a gather: already a copy
         )
 
     def _foot_contacts(self, data: mujoco.MjData) -> NDArray[np.bool_]:
