@@ -21,7 +21,9 @@ same process, bare ``mj_step`` on the same world replaying the run's recorded co
   arm         Shelbow + wrist + clipping
   camera      the camera handler on the sim thread: snapshot, hand-over, waiting for results
   handlers    every other handler (monitors, hash, people, disturbances)
-  rest        the loop's remainder: mj_step and the loop's own glue
+  mj_step     MuJoCo's step inside the loop (against "bare mj_step" below: the same call in a
+              loop of its own, with the caches to itself)
+  rest        the loop's remainder: its own glue and the benchmark's (timers, recording ctrl)
   render, detect  inside the vision worker, per tick of sim time (with the process worker
               they run on another core, in parallel with the sim thread)
 """
@@ -32,6 +34,7 @@ import argparse
 import os
 import tempfile
 import time
+import types
 from collections import defaultdict
 from collections.abc import Callable
 from pathlib import Path
@@ -45,6 +48,7 @@ import numpy as np  # noqa: E402
 from sag_app.app import RunOptions, assemble, initial_data  # noqa: E402
 from sag_app.robot.model import load_robot  # noqa: E402
 from sag_app.scenario import load_scenario  # noqa: E402
+from sag_app.sim import loop as loop_module  # noqa: E402
 from sag_app.sim.camera import CameraSensor  # noqa: E402
 from sag_app.sim.loop import Handler  # noqa: E402
 from sag_app.sim.world import build_world  # noqa: E402
@@ -70,6 +74,17 @@ def timed(obj: Any, name: str, bucket: str, buckets: Buckets, cpu: Buckets | Non
     setattr(obj, name, wrapper)
 
 
+class _Proxy(types.ModuleType):
+    """The ``mujoco`` module with ``mj_step`` replaced (for the loop's module only)."""
+
+    def __init__(self, mj_step: Callable[..., Any]) -> None:
+        super().__init__("mujoco")
+        self.mj_step = mj_step
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(mujoco, name)
+
+
 def instrument(run: Any, buckets: Buckets, cpu: Buckets) -> None:
     """Wrap every part of the assembled run."""
     sim, wbc = run.sim, run.sim.controller
@@ -81,6 +96,10 @@ def instrument(run: Any, buckets: Buckets, cpu: Buckets) -> None:
     if wbc.servo is not None:
         timed(wbc.servo, "compute", "servo", buckets, cpu)
     timed(wbc, "compute", "wbc", buckets, cpu)  # the whole controller, glue included
+    # the loop calls mujoco.mj_step through its module's ``mujoco`` name: a proxy module there
+    step_only = types.SimpleNamespace(mj_step=mujoco.mj_step)
+    timed(step_only, "mj_step", "mj_step", buckets, cpu)
+    loop_module.mujoco = _Proxy(step_only.mj_step)  # type: ignore[assignment]
     for consumer in sim.consumers:
         timed(consumer, "serve", "tree", buckets, cpu)
         # the tree works on its consumer thread (the sim thread waits in serve): its CPU time
@@ -117,6 +136,7 @@ def mission_run(
             cpu_total = time.thread_time() - cpu_start
         finally:
             sim.close()
+            loop_module.mujoco = mujoco
     run.controls = controls
     return buckets, cpu, wall, cpu_total, run
 
@@ -136,7 +156,7 @@ def bare_replay(scenario_name: str, controls: np.ndarray) -> tuple[float, float]
 #: the sim thread's parts, in loop order; "controller" is the whole-body controller's call with
 #: its glue (the layers' input, the gripper, the command vector), "rest" is what is left of the
 #: loop: mj_step and the loop's own glue
-SIM_PARTS = ("state", "tree", "controller", "camera", "handlers", "rest")
+SIM_PARTS = ("state", "tree", "controller", "camera", "handlers", "mj_step", "rest")
 CONTROLLER_PARTS = ("dynamics", "locomotion", "servo", "arm")
 
 

@@ -36,6 +36,8 @@ class GaitSchedule:
         swing_phase: (4,) progress of the swing in [0, 1], 0 for stance legs.
         lift_off: (4,) legs that entered swing during the last :meth:`update`.
         touch_down: (4,) legs whose scheduled swing ended during the last :meth:`update`.
+        any_lift_off: ``lift_off.any()`` (a Python bool).
+        contact_stance: the last :meth:`stance_with_contact` result as a tuple of bools.
     """
 
     def __init__(self, params: GaitParams) -> None:
@@ -53,7 +55,8 @@ class GaitSchedule:
         self.touch_down = np.zeros(4, dtype=bool)
         self._prev_stance = np.ones(4, dtype=bool)
         self._phis = np.zeros(4)
-        self._late = np.zeros(4, dtype=bool)
+        self.any_lift_off = False  # lift_off.any(), as a Python bool
+        self.contact_stance = (True,) * 4  # the last stance_with_contact, as Python bools
         self._swing_share = 1.0 - params.duty
         self._settled = False  # see _update_legs
 
@@ -118,7 +121,9 @@ class GaitSchedule:
             stance = [True] * 4
             self.stance[:] = True
             self.swing_phase[:] = 0.0
-        self.lift_off[:] = [p and not s for p, s in zip(prev, stance, strict=True)]
+        lift_off = [p and not s for p, s in zip(prev, stance, strict=True)]
+        self.lift_off[:] = lift_off
+        self.any_lift_off = any(lift_off)
         self.touch_down[:] = [s and not p for p, s in zip(prev, stance, strict=True)]
         # standing with all four feet down before and after: the next standing update would
         # reproduce these flags (stance all set, no swing, no lift-off, no touch-down)
@@ -134,10 +139,14 @@ class GaitSchedule:
         Returns:
             ``out``: the legs to treat as stance this tick.
         """
-        np.copyto(out, self.stance)
+        stance: list[bool] = self.stance.tolist()
         if self.params.early_touchdown and self.mode is GaitMode.TROT:  # standing: all down
-            late = self._late
-            np.greater(self.swing_phase, self.params.early_touchdown_phase, out=late)
-            late &= contact
-            out |= late
+            late_phase = self.params.early_touchdown_phase
+            phases, contacts = self.swing_phase.tolist(), contact.tolist()
+            stance = [
+                s or (phase > late_phase and c)
+                for s, phase, c in zip(stance, phases, contacts, strict=True)
+            ]
+        out[:] = stance
+        self.contact_stance = tuple(stance)
         return out

@@ -139,6 +139,9 @@ class LocomotionController:
         self._v_err = np.zeros((4, 3))
         self._tau = np.zeros((4, 3))
         self._t_prev: float | None = None
+        self._mask_for: tuple[bool, ...] | None = None  # the stance set the mask was set for
+        self._h_of: RobotDynamics | None = None
+        self._h_legs = np.zeros((4, 3))
 
     @property
     def metrics(self) -> dict[str, int]:
@@ -161,22 +164,30 @@ class LocomotionController:
         dt = self._advance_clock(inp.t)
         v, hf = inp.v, inp.hf
         self.gait.update(dt, ref.gait)
-        self.gait.stance_with_contact(inp.state.foot_contact, self.stance)
+        gait = self.gait
+        gait.stance_with_contact(inp.state.foot_contact, self.stance)
+        flags = gait.contact_stance
         self._read_feet(inp.dyn, v)
-        if self.gait.lift_off.any():
-            self.swing.lift_off(self.gait.lift_off, self.p_feet)
+        if gait.any_lift_off:
+            self.swing.lift_off(gait.lift_off, self.p_feet)
         trunk = self.trunk
         trunk.update_reference(ref, hf.p_wb, hf.yaw, dt)
-        np.logical_not(self.stance[:, None], out=self._mask_legs)  # swing legs are coupled
+        if flags != self._mask_for:  # swing legs are coupled (the mask changes with the set)
+            np.logical_not(self.stance[:, None], out=self._mask_legs)
+            self._mask_for = flags
         wrench = trunk.compute_wrench(inp, dt)
         np.subtract(self.p_feet, hf.p_wb, out=self._p_rel)
         np.copyto(self.f_ground, self.qp.solve(wrench, self._p_rel, self.stance))
-        self._swing_errors(hf.p_wb, hf.yaw)
+        if not all(flags):  # no swing leg: nothing to plan, and eq. 5's PD is not used
+            self._swing_errors(hf.p_wb, hf.yaw)
         tau = self._tau if out is None else out
         rows = self._leg_rows
+        if self._h_of is not inp.dyn:  # h is the dynamics' one buffer: its leg rows, once
+            self._h_of, self._h_legs = inp.dyn, inp.dyn.h[rows].reshape(4, 3)
+        h_legs = self._h_legs if isinstance(rows, slice) else inp.dyn.h[rows].reshape(4, 3)
         return self.legs.compute(
             self._j_legs, self.f_ground, self.stance, self._p_err, self._v_err,
-            inp.dyn.h[rows].reshape(4, 3), v[rows].reshape(4, 3), tau,
+            h_legs, v[rows].reshape(4, 3), tau,
         )  # fmt: skip
 
     def _advance_clock(self, t: float) -> float:
@@ -200,8 +211,6 @@ class LocomotionController:
             self._started = True
 
     def _swing_errors(self, p_base: FloatArray, yaw: float) -> None:
-        if self.stance.all():  # no swing leg: nothing to plan, and eq. 5's PD is not used
-            return
         gait, trunk = self.gait, self.trunk
         swinging = ~self.stance
         self.swing.plan(
