@@ -56,7 +56,7 @@ class GaitSchedule:
         self._prev_stance = np.ones(4, dtype=bool)
         self._phis = np.zeros(4)
         self.any_lift_off = False  # lift_off.any(), as a Python bool
-        self.contact_stance = (True,) * 4  # the last stance_with_contact, as Python bools
+        self.contact_stance: tuple[bool, ...] = (True,) * 4  # the last stance_with_contact, bools
         self._swing_share = 1.0 - params.duty
         self._settled = False  # see _update_legs
 
