@@ -1,7 +1,10 @@
 """Where the full mission's wall time goes: µs per 1 ms tick for each part, against bare mj_step.
 
 Usage: ``python benchmarks/bench_mission.py [--seconds 15] [--scenario sag_bottle]
-[--worker process|inline]``
+[--worker process|inline] [--no-untimed]``
+
+First one run without any timer (the headline: its wall µs/tick, RTF and ratio to bare mj_step,
+and the process's CPU time), then the timed run below; ``--no-untimed`` skips the first.
 
 Each part is timed twice: wall time (what the RTF is made of; on a shared machine it includes
 the time other processes held the core) and CPU time (``time.thread_time`` of the thread doing
@@ -113,27 +116,30 @@ def instrument(run: Any, buckets: Buckets, cpu: Buckets) -> None:
 
 
 def mission_run(
-    scenario_name: str, seconds: float, worker: str
+    scenario_name: str, seconds: float, worker: str, timers: bool = True
 ) -> tuple[Buckets, Buckets, float, float, Any]:
     """Time the pipeline; returns the wall and CPU buckets [s], the loop's wall and CPU time [s]
-    and the run."""
+    and the run. Without ``timers`` no part is wrapped (the buckets stay empty) and the CPU time
+    is the whole process's (sim thread, tree thread; the vision worker is another process)."""
     overrides = [f"sim.duration_s={seconds}", f"camera.worker={worker}"]
     scenario = load_scenario(scenario_name, overrides)
     buckets: Buckets = defaultdict(float)
     cpu: Buckets = defaultdict(float)
     with tempfile.TemporaryDirectory() as tmp:
         run = assemble(scenario, RunOptions(Path(tmp), record=False))
-        instrument(run, buckets, cpu)
+        if timers:
+            instrument(run, buckets, cpu)
         sim = run.sim
+        cpu_clock = time.thread_time if timers else time.process_time
         controls = np.zeros((round(seconds / sim.dt), sim.model.nu))
         sim.open()
         try:
-            start, cpu_start = time.perf_counter(), time.thread_time()
+            start, cpu_start = time.perf_counter(), cpu_clock()
             for k in range(len(controls)):
                 sim.step()
                 controls[k] = sim.data.ctrl
             wall = time.perf_counter() - start
-            cpu_total = time.thread_time() - cpu_start
+            cpu_total = cpu_clock() - cpu_start
         finally:
             sim.close()
             loop_module.mujoco = mujoco
@@ -166,7 +172,14 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=15.0)
     parser.add_argument("--scenario", default="sag_bottle")
     parser.add_argument("--worker", choices=("process", "inline"), default="process")
+    parser.add_argument(
+        "--no-untimed", action="store_true", help="skip the second run without the part timers"
+    )
     args = parser.parse_args()
+    untimed = None
+    if not args.no_untimed:  # first: the headline RTF without the timers' own cost
+        _, _, u_wall, u_cpu, _ = mission_run(args.scenario, args.seconds, args.worker, False)
+        untimed = (u_wall, u_cpu)
     buckets, cpu, wall, cpu_total, run = mission_run(args.scenario, args.seconds, args.worker)
     n = len(run.controls)
     bare, bare_cpu = bare_replay(args.scenario, run.controls)
@@ -199,6 +212,11 @@ def main() -> None:
     print(f"{'bare mj_step':14} {1e6 * bare / n:12.1f} {'':7} {1e6 * bare_cpu / n:12.1f}")
     print(f"RTF {args.seconds / wall:.2f}   x bare mj_step {wall / bare:.1f}", end="")
     print(f"   (CPU: RTF {args.seconds / cpu_total:.2f}, x bare {cpu_total / bare_cpu:.1f})")
+    if untimed is not None:
+        u_wall, u_cpu = untimed
+        rtf, x_bare = args.seconds / u_wall, u_wall / bare
+        print(f"untimed run: {1e6 * u_wall / n:.1f} µs/tick, RTF {rtf:.2f}", end="")
+        print(f"   x bare mj_step {x_bare:.1f}   (process CPU {1e6 * u_cpu / n:.1f} µs/tick)")
 
 
 if __name__ == "__main__":

@@ -72,6 +72,8 @@ class ArmController:
         self._hold_valid = False
         self._x_h, self._xd_h = np.zeros(3), np.zeros(3)  # coupled: WR in H and its rate
         self.tau = np.zeros(7)
+        self._split_of: FloatArray | None = None
+        self._split = (self.tau[:4], self.tau[4:])
         self._q = np.asarray(ix.arm_q)
         self._v = np.asarray(ix.arm_v)
         self._v_block = np.ix_(self._v, self._v)
@@ -108,13 +110,16 @@ class ArmController:
             self._coupled(q, v, dyn, servo, tau)
             self._measure_wr(v, hf)
         else:
-            self.wrist.compute(inp, ref, servo, tau[4:])  # first: REACH plans its motion
+            if tau is not self._split_of:  # views on the Shelbow and wrist parts, made once
+                self._split_of, self._split = tau, (tau[:4], tau[4:])
+            tau_sh, tau_wr = self._split
+            self.wrist.compute(inp, ref, servo, tau_wr)  # first: REACH plans its motion
             reach = self.wrist.reach
             if reach is None:
-                self.shelbow.compute(inp, ref, tau[:4])
+                self.shelbow.compute(inp, ref, tau_sh)
             else:  # the Shelbow follows the reach too: WR point and null-space posture
                 wr_ref = replace(ref, p_wr_h=reach.p_wr_h, v_wr_h=reach.v_wr_h)
-                self.shelbow.compute(inp, wr_ref, tau[:4], reach.q_d[:4], reach.qd_d[:4])
+                self.shelbow.compute(inp, wr_ref, tau_sh, reach.q_d[:4], reach.qd_d[:4])
                 tau += dyn.M[self._v_block] @ reach.qdd_d  # inertial feed-forward of the path
         clip_into(tau, self._neg_limit, self._limit)
         if out is not None:

@@ -210,7 +210,10 @@ class ForceQP:
             self._set_bounds(stance)
             qp.update(H=self._H, g=self._g, l_box=self._lo, u_box=self._hi)  # type: ignore[attr-defined]
         qp.solve()  # type: ignore[attr-defined]
-        x = self._result()
+        status = self.last_status = self._info.status
+        x: FloatArray | None = self._x
+        if status != _SOLVED or not math.isfinite(self._x.sum()):  # as _result(), inlined
+            x = None
         if x is None and math.isfinite(float(self._g.sum())):
             x = self._cold_retry(wrench, p_feet, stance)
         if x is None:

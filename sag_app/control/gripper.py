@@ -11,7 +11,6 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from sag_app.control.fastmath import clip_into
 from sag_app.control.references import GripperReference
 from sag_app.robot.model import RobotModel
 
@@ -31,8 +30,10 @@ class GripperController:
         ctrlrange = robot.mj.actuator_ctrlrange[robot.index.gripper_act]
         self._lo = np.array(ctrlrange[:, 0])
         self._hi = np.array(ctrlrange[:, 1])
+        self._bounds = tuple(zip(self._lo.tolist(), self._hi.tolist(), strict=True))
 
     def compute(self, ref: GripperReference, out: FloatArray) -> FloatArray:
         """Write both finger targets into ``out`` (2,) [m]."""
-        out.fill(0.5 * ref.opening)
-        return clip_into(out, self._lo, self._hi)
+        half = 0.5 * ref.opening
+        out[:] = [max(min(half, hi), lo) for lo, hi in self._bounds]  # clip_into on floats
+        return out

@@ -42,6 +42,7 @@ class HorizontalFrame:
 
     def __init__(self, nv: int) -> None:
         self.R_wh = np.eye(3)
+        self._R_wh_flat = self.R_wh.reshape(9)  # a view
         self.p_wb = np.zeros(3)
         self.yaw = 0.0
         self.cos_yaw, self.sin_yaw = 1.0, 0.0  # of :attr:`yaw`, as Python floats
@@ -73,7 +74,7 @@ class HorizontalFrame:
         self.yaw = math.atan2(a1, a0)
         c, s = math.cos(self.yaw), math.sin(self.yaw)
         self.cos_yaw, self.sin_yaw = c, s
-        self.R_wh[0:2, 0:2] = ((c, -s), (s, c))
+        self._R_wh_flat[:] = (c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
         self._row_w[0:2] = (-a2 * a0 / n2, -a2 * a1 / n2)
         np.matmul(self._row_w, self._R_wb, out=self.yaw_row[3:6])
         y0, y1, y2 = self.yaw_row[3:6].tolist()

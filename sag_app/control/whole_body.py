@@ -132,6 +132,7 @@ class WholeBodyController:
         )
         self._arm = slice(CMD_ARM[0], CMD_ARM[-1] + 1)
         self._grip = slice(CMD_GRIPPER[0], CMD_GRIPPER[-1] + 1)
+        self._cmd_arm, self._cmd_grip = self._cmd[self._arm], self._cmd[self._grip]  # views
         self.cost_s = 0.0
         self.cost_total_s = 0.0
         self.n_ticks = 0
@@ -150,8 +151,8 @@ class WholeBodyController:
         if self.servo is not None:
             det = None if self.detections is None else self.detections.latest_detection
             target = self.servo.compute(inp, arm_ref, det)
-        self.arm.compute(inp, arm_ref, target, self._cmd[self._arm])
-        self.gripper.compute(refs.gripper, self._cmd[self._grip])
+        self.arm.compute(inp, arm_ref, target, self._cmd_arm)
+        self.gripper.compute(refs.gripper, self._cmd_grip)
         self.cost_s = time.perf_counter() - start
         self.cost_total_s += self.cost_s
         self.n_ticks += 1
