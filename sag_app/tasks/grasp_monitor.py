@@ -3,6 +3,7 @@ friction (both pads touching it, nobody else holding it) for 2 s without interru
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import mujoco
@@ -82,4 +83,5 @@ class GraspMonitor(Handler):
         }
 
     def _at_rest(self, data: mujoco.MjData) -> bool:
-        return bool(np.linalg.norm(data.cvel[self._bottle]) < 1e-3)
+        cvel = data.cvel[self._bottle]
+        return math.sqrt(float(cvel.dot(cvel))) < 1e-3  # np.linalg.norm's sum, without its wrapper

@@ -123,6 +123,8 @@ class ArmContactPeak(Handler):
         self._pair = np.zeros((model.ngeom, model.ngeom), dtype=bool)
         self._pair[np.ix_(arm, world)] = True
         self._pair |= self._pair.T
+        self._ngeom = model.ngeom
+        self._pairs = set(np.flatnonzero(self._pair).tolist())  # flat g0 * ngeom + g1
         self._force = np.zeros(6)
         self.peak_n = 0.0
         self.peak_t: float | None = None
@@ -132,9 +134,11 @@ class ArmContactPeak(Handler):
         n = sim.data.ncon
         if n == 0:
             return
-        geoms = sim.data.contact.geom[:n]
-        for i in np.flatnonzero(self._pair[geoms[:, 0], geoms[:, 1]]):
-            mujoco.mj_contactForce(sim.model, sim.data, int(i), self._force)
+        pairs, ng = self._pairs, self._ngeom
+        for i, (g0, g1) in enumerate(sim.data.contact.geom[:n].tolist()):
+            if g0 * ng + g1 not in pairs:  # a set lookup on Python ints: a few contacts a tick
+                continue
+            mujoco.mj_contactForce(sim.model, sim.data, i, self._force)
             if abs(self._force[0]) > self.peak_n:
                 self.peak_n, self.peak_t = abs(float(self._force[0])), sim.time
 
