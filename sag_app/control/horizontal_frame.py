@@ -57,6 +57,8 @@ class HorizontalFrame:
         self._p_rel = np.zeros(3)
         self._work = np.zeros((6, nv))  # J_w with the base-column terms of J_h applied
         self._corr = np.zeros((6, 3))  # those terms in the base angular columns
+        self._corr_lin = np.zeros((2, 3))  # their linear rows (linear_jacobian)
+        self._corr_lin_flat = self._corr_lin.reshape(6)
         self._yaw_w = (0.0, 0.0, 0.0)  # ∂ψ/∂ω_b, the non-zero entries of yaw_row
         self._dyn: RobotDynamics | None = None
 
@@ -165,7 +167,8 @@ class HorizontalFrame:
         bx, by, _ = self.p_wb.tolist()
         px, py = fx - bx, fy - by
         y0, y1, y2 = self._yaw_w
-        work[0:2, 3:6] += ((py * y0, py * y1, py * y2), (-px * y0, -px * y1, -px * y2))
+        self._corr_lin_flat[:] = (py * y0, py * y1, py * y2, -px * y0, -px * y1, -px * y2)
+        work[0:2, 3:6] += self._corr_lin  # -[e_z]x p_rel ∂ψ/∂v (flat: no nested conversion)
         np.matmul(self.R_wh.T, work, out=J_h)
         self._lin_stamp[frame] = self._stamp
         return J_h

@@ -131,7 +131,7 @@ class TrunkController:
         self._meas = np.zeros((4, 3))
         self.p_ref, self.v_ref_w, self.w_ref_w = self._ref[0], self._ref[2], self._ref[3]
         self.v_w, self.omega_w = self._meas[2], self._meas[3]
-        self._ref_p_v = self._ref[0::2]  # rows p_ref, v_ref_w
+        self._ref_flat, self._meas_flat = self._ref.reshape(12), self._meas.reshape(12)  # views
         self.yaw_ref = 0.0
         self.v_ref_h = np.zeros(2)
         self.yaw_rate_ref = 0.0
@@ -192,7 +192,9 @@ class TrunkController:
         yaw_ref = self.yaw_ref + self.yaw_rate_ref * dt
         self.yaw_ref = yaw + min(p.max_yaw_err, max(-p.max_yaw_err, yaw_ref - yaw))
         self.pitch_ref = _step_towards(self.pitch_ref, ref.pitch, p.max_pitch_rate * dt)
-        self._ref_p_v[:] = ((px + dx, py + dy, z), (vwx, vwy, 0.0))
+        ref_flat = self._ref_flat  # rows p_ref, (unused), v_ref_w, w_ref_w
+        ref_flat[0:3] = (px + dx, py + dy, z)
+        ref_flat[6:9] = (vwx, vwy, 0.0)
         self.v_ref_h[:] = (vx, vy)
         self.w_ref_w[2] = self.yaw_rate_ref
 
@@ -231,8 +233,8 @@ class TrunkController:
             r20 * vb0 + r21 * vb1 + r22 * vb2  # fmt: skip
         wx, wy, wz = r00 * wb0 + r01 * wb1 + r02 * wb2, r10 * wb0 + r11 * wb1 + r12 * wb2, \
             r20 * wb0 + r21 * wb1 + r22 * wb2  # fmt: skip
-        self._meas[:] = ((px, py, pz), (0.0, 0.0, 0.0), (vx, vy, vz), (wx, wy, wz))
-        (rpx, rpy, rpz), _, (rvx, rvy, rvz), (rwx, rwy, rwz) = self._ref.tolist()
+        self._meas_flat[:] = (px, py, pz, 0.0, 0.0, 0.0, vx, vy, vz, wx, wy, wz)
+        rpx, rpy, rpz, _, _, _, rvx, rvy, rvz, rwx, rwy, rwz = self._ref_flat.tolist()
         # the rotation error on SO(3): log(R_d R_wbᵀ), R_d = Rz(yaw_ref) Ry(pitch_ref)
         cy, sy = math.cos(self.yaw_ref), math.sin(self.yaw_ref)
         cp, sp = math.cos(self.pitch_ref), math.sin(self.pitch_ref)
