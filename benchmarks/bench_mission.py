@@ -1,7 +1,10 @@
 """Where the full mission's wall time goes: µs per 1 ms tick for each part, against bare mj_step.
 
 Usage: ``python benchmarks/bench_mission.py [--seconds 15] [--scenario sag_bottle]
-[--worker process|inline]``
+[--worker process|inline] [--no-untimed]``
+
+First one run without any timer (the headline: its wall µs/tick, RTF and ratio to bare mj_step,
+and the process's CPU time), then the timed run below; ``--no-untimed`` skips the first.
 
 Each part is timed twice: wall time (what the RTF is made of; on a shared machine it includes
 the time other processes held the core) and CPU time (``time.thread_time`` of the thread doing
@@ -21,7 +24,9 @@ same process, bare ``mj_step`` on the same world replaying the run's recorded co
   arm         Shelbow + wrist + clipping
   camera      the camera handler on the sim thread: snapshot, hand-over, waiting for results
   handlers    every other handler (monitors, hash, people, disturbances)
-  rest        the loop's remainder: mj_step and the loop's own glue
+  mj_step     MuJoCo's step inside the loop (against "bare mj_step" below: the same call in a
+              loop of its own, with the caches to itself)
+  rest        the loop's remainder: its own glue and the benchmark's (timers, recording ctrl)
   render, detect  inside the vision worker, per tick of sim time (with the process worker
               they run on another core, in parallel with the sim thread)
 """
@@ -32,6 +37,7 @@ import argparse
 import os
 import tempfile
 import time
+import types
 from collections import defaultdict
 from collections.abc import Callable
 from pathlib import Path
@@ -45,7 +51,9 @@ import numpy as np  # noqa: E402
 from sag_app.app import RunOptions, assemble, initial_data  # noqa: E402
 from sag_app.robot.model import load_robot  # noqa: E402
 from sag_app.scenario import load_scenario  # noqa: E402
+from sag_app.sim import loop as loop_module  # noqa: E402
 from sag_app.sim.camera import CameraSensor  # noqa: E402
+from sag_app.sim.loop import Handler  # noqa: E402
 from sag_app.sim.world import build_world  # noqa: E402
 
 Buckets = defaultdict[str, float]
@@ -69,6 +77,17 @@ def timed(obj: Any, name: str, bucket: str, buckets: Buckets, cpu: Buckets | Non
     setattr(obj, name, wrapper)
 
 
+class _Proxy(types.ModuleType):
+    """The ``mujoco`` module with ``mj_step`` replaced (for the loop's module only)."""
+
+    def __init__(self, mj_step: Callable[..., Any]) -> None:
+        super().__init__("mujoco")
+        self.mj_step = mj_step
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(mujoco, name)
+
+
 def instrument(run: Any, buckets: Buckets, cpu: Buckets) -> None:
     """Wrap every part of the assembled run."""
     sim, wbc = run.sim, run.sim.controller
@@ -80,6 +99,10 @@ def instrument(run: Any, buckets: Buckets, cpu: Buckets) -> None:
     if wbc.servo is not None:
         timed(wbc.servo, "compute", "servo", buckets, cpu)
     timed(wbc, "compute", "wbc", buckets, cpu)  # the whole controller, glue included
+    # the loop calls mujoco.mj_step through its module's ``mujoco`` name: a proxy module there
+    step_only = types.SimpleNamespace(mj_step=mujoco.mj_step)
+    timed(step_only, "mj_step", "mj_step", buckets, cpu)
+    loop_module.mujoco = _Proxy(step_only.mj_step)  # type: ignore[assignment]
     for consumer in sim.consumers:
         timed(consumer, "serve", "tree", buckets, cpu)
         # the tree works on its consumer thread (the sim thread waits in serve): its CPU time
@@ -87,34 +110,39 @@ def instrument(run: Any, buckets: Buckets, cpu: Buckets) -> None:
         timed(consumer, "_fn", "consumer threads", defaultdict(float), cpu)
     for handler in sim.handlers:
         bucket = "camera" if isinstance(handler, CameraSensor) else "handlers"
-        timed(handler, "after_step", bucket, buckets, cpu)
-        timed(handler, "before_step", bucket, buckets, cpu)
+        for hook in ("after_step", "before_step"):  # the loop skips Handler's no-op defaults
+            if getattr(getattr(handler, hook), "__func__", None) is not getattr(Handler, hook):
+                timed(handler, hook, bucket, buckets, cpu)
 
 
 def mission_run(
-    scenario_name: str, seconds: float, worker: str
+    scenario_name: str, seconds: float, worker: str, timers: bool = True
 ) -> tuple[Buckets, Buckets, float, float, Any]:
     """Time the pipeline; returns the wall and CPU buckets [s], the loop's wall and CPU time [s]
-    and the run."""
+    and the run. Without ``timers`` no part is wrapped (the buckets stay empty) and the CPU time
+    is the whole process's (sim thread, tree thread; the vision worker is another process)."""
     overrides = [f"sim.duration_s={seconds}", f"camera.worker={worker}"]
     scenario = load_scenario(scenario_name, overrides)
     buckets: Buckets = defaultdict(float)
     cpu: Buckets = defaultdict(float)
     with tempfile.TemporaryDirectory() as tmp:
         run = assemble(scenario, RunOptions(Path(tmp), record=False))
-        instrument(run, buckets, cpu)
+        if timers:
+            instrument(run, buckets, cpu)
         sim = run.sim
+        cpu_clock = time.thread_time if timers else time.process_time
         controls = np.zeros((round(seconds / sim.dt), sim.model.nu))
         sim.open()
         try:
-            start, cpu_start = time.perf_counter(), time.thread_time()
+            start, cpu_start = time.perf_counter(), cpu_clock()
             for k in range(len(controls)):
                 sim.step()
                 controls[k] = sim.data.ctrl
             wall = time.perf_counter() - start
-            cpu_total = time.thread_time() - cpu_start
+            cpu_total = cpu_clock() - cpu_start
         finally:
             sim.close()
+            loop_module.mujoco = mujoco
     run.controls = controls
     return buckets, cpu, wall, cpu_total, run
 
@@ -134,7 +162,7 @@ def bare_replay(scenario_name: str, controls: np.ndarray) -> tuple[float, float]
 #: the sim thread's parts, in loop order; "controller" is the whole-body controller's call with
 #: its glue (the layers' input, the gripper, the command vector), "rest" is what is left of the
 #: loop: mj_step and the loop's own glue
-SIM_PARTS = ("state", "tree", "controller", "camera", "handlers", "rest")
+SIM_PARTS = ("state", "tree", "controller", "camera", "handlers", "mj_step", "rest")
 CONTROLLER_PARTS = ("dynamics", "locomotion", "servo", "arm")
 
 
@@ -144,7 +172,14 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=15.0)
     parser.add_argument("--scenario", default="sag_bottle")
     parser.add_argument("--worker", choices=("process", "inline"), default="process")
+    parser.add_argument(
+        "--no-untimed", action="store_true", help="skip the second run without the part timers"
+    )
     args = parser.parse_args()
+    untimed = None
+    if not args.no_untimed:  # first: the headline RTF without the timers' own cost
+        _, _, u_wall, u_cpu, _ = mission_run(args.scenario, args.seconds, args.worker, False)
+        untimed = (u_wall, u_cpu)
     buckets, cpu, wall, cpu_total, run = mission_run(args.scenario, args.seconds, args.worker)
     n = len(run.controls)
     bare, bare_cpu = bare_replay(args.scenario, run.controls)
@@ -177,6 +212,11 @@ def main() -> None:
     print(f"{'bare mj_step':14} {1e6 * bare / n:12.1f} {'':7} {1e6 * bare_cpu / n:12.1f}")
     print(f"RTF {args.seconds / wall:.2f}   x bare mj_step {wall / bare:.1f}", end="")
     print(f"   (CPU: RTF {args.seconds / cpu_total:.2f}, x bare {cpu_total / bare_cpu:.1f})")
+    if untimed is not None:
+        u_wall, u_cpu = untimed
+        rtf, x_bare = args.seconds / u_wall, u_wall / bare
+        print(f"untimed run: {1e6 * u_wall / n:.1f} µs/tick, RTF {rtf:.2f}", end="")
+        print(f"   x bare mj_step {x_bare:.1f}   (process CPU {1e6 * u_cpu / n:.1f} µs/tick)")
 
 
 if __name__ == "__main__":

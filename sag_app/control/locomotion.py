@@ -63,6 +63,19 @@ def _trunk_mask_legs(trunk: TrunkController, leg_j: NDArray[np.intp]) -> FloatAr
     return view
 
 
+def _leg_blocks_view(j_feet: FloatArray, leg_v: NDArray[np.intp]) -> FloatArray | None:
+    """``j_feet[3 i + r, leg_v[i, c]]`` (4, 3, 3) as a strided view of ``j_feet`` (12, nv), or
+    None when leg i's columns are not ``c0 + 3 i + c`` (then no such view exists)."""
+    c0 = int(leg_v[0, 0])
+    if not np.array_equal(leg_v, c0 + np.arange(12).reshape(4, 3)):
+        return None
+    row, col = j_feet.strides
+    view: FloatArray = np.lib.stride_tricks.as_strided(
+        j_feet[:, c0:], shape=(4, 3, 3), strides=(3 * row + 3 * col, row, col), writeable=False
+    )
+    return view
+
+
 def _rows_of(index: NDArray[np.intp]) -> slice | NDArray[np.intp]:
     """``index`` (4, 3) as a slice when it is one contiguous run (a view, no gather), else flat."""
     flat = index.ravel()
@@ -108,9 +121,15 @@ class LocomotionController:
         self.p_feet = np.zeros((4, 3))
         self._v_feet = np.zeros((4, 3))
         self._v_feet_flat = self._v_feet.reshape(12)
-        self._j_legs = np.zeros((4, 3, 3))
-        self._j_legs_flat = self._j_legs.reshape(36)
         self._j_feet = np.zeros((12, robot.pin.nv))
+        # (4, 3, 3) blocks: rows of leg i, columns of leg i's joints; a strided view on _j_feet
+        # when leg i's joints are columns c0 + 3 i .. c0 + 3 i + 2 (no gather per tick)
+        view = _leg_blocks_view(self._j_feet, self._leg_v)
+        self._j_legs_flat: FloatArray | None = None
+        if view is None:
+            view = np.zeros((4, 3, 3))
+            self._j_legs_flat = view.reshape(36)
+        self._j_legs: FloatArray = view
         rows = np.arange(12).reshape(4, 3, 1)
         cols = self._leg_v[:, None, :]
         self._leg_block = (rows * robot.pin.nv + cols).ravel()  # flat indices into _j_feet
@@ -120,6 +139,9 @@ class LocomotionController:
         self._v_err = np.zeros((4, 3))
         self._tau = np.zeros((4, 3))
         self._t_prev: float | None = None
+        self._mask_for: tuple[bool, ...] | None = None  # the stance set the mask was set for
+        self._h_of: RobotDynamics | None = None
+        self._h_legs = np.zeros((4, 3))
 
     @property
     def metrics(self) -> dict[str, int]:
@@ -142,22 +164,30 @@ class LocomotionController:
         dt = self._advance_clock(inp.t)
         v, hf = inp.v, inp.hf
         self.gait.update(dt, ref.gait)
-        self.gait.stance_with_contact(inp.state.foot_contact, self.stance)
+        gait = self.gait
+        gait.stance_with_contact(inp.state.foot_contact, self.stance)
+        flags = gait.contact_stance
         self._read_feet(inp.dyn, v)
-        if self.gait.lift_off.any():
-            self.swing.lift_off(self.gait.lift_off, self.p_feet)
+        if gait.any_lift_off:
+            self.swing.lift_off(gait.lift_off, self.p_feet)
         trunk = self.trunk
         trunk.update_reference(ref, hf.p_wb, hf.yaw, dt)
-        np.logical_not(self.stance[:, None], out=self._mask_legs)  # swing legs are coupled
+        if flags != self._mask_for:  # swing legs are coupled (the mask changes with the set)
+            np.logical_not(self.stance[:, None], out=self._mask_legs)
+            self._mask_for = flags
         wrench = trunk.compute_wrench(inp, dt)
         np.subtract(self.p_feet, hf.p_wb, out=self._p_rel)
         np.copyto(self.f_ground, self.qp.solve(wrench, self._p_rel, self.stance))
-        self._swing_errors(hf.p_wb, hf.yaw)
+        if not all(flags):  # no swing leg: nothing to plan, and eq. 5's PD is not used
+            self._swing_errors(hf.p_wb, hf.yaw)
         tau = self._tau if out is None else out
         rows = self._leg_rows
+        if self._h_of is not inp.dyn:  # h is the dynamics' one buffer: its leg rows, once
+            self._h_of, self._h_legs = inp.dyn, inp.dyn.h[rows].reshape(4, 3)
+        h_legs = self._h_legs if isinstance(rows, slice) else inp.dyn.h[rows].reshape(4, 3)
         return self.legs.compute(
             self._j_legs, self.f_ground, self.stance, self._p_err, self._v_err,
-            inp.dyn.h[rows].reshape(4, 3), v[rows].reshape(4, 3), tau,
+            h_legs, v[rows].reshape(4, 3), tau,
         )  # fmt: skip
 
     def _advance_clock(self, t: float) -> float:
@@ -174,15 +204,13 @@ class LocomotionController:
         dyn.linear_jacobians(feet, self._j_feet)
         dyn.frame_positions(feet, self.p_feet)
         np.matmul(self._j_feet, v, out=self._v_feet_flat)
-        # (4, 3, 3) blocks: rows of leg i, columns of leg i's joints
-        np.take(self._j_feet, self._leg_block, out=self._j_legs_flat)
+        if self._j_legs_flat is not None:  # (4, 3, 3) blocks, gathered (else a view)
+            np.take(self._j_feet, self._leg_block, out=self._j_legs_flat)
         if not self._started:
             self.swing.lift_off(np.ones(4, dtype=bool), self.p_feet)
             self._started = True
 
     def _swing_errors(self, p_base: FloatArray, yaw: float) -> None:
-        if self.stance.all():  # no swing leg: nothing to plan, and eq. 5's PD is not used
-            return
         gait, trunk = self.gait, self.trunk
         swinging = ~self.stance
         self.swing.plan(
