@@ -96,6 +96,10 @@ def so3_log_floats(
     return (w0, w1, w2)
 
 
+def _step_towards(value: float, target: float, max_step: float) -> float:
+    return value + min(max_step, max(-max_step, target - value))
+
+
 class TrunkController:
     """Base references (integrated, rate-limited, leashed) and the desired wrench (eqs. 3-4).
 
@@ -170,11 +174,11 @@ class TrunkController:
         trot = ref.gait is GaitMode.TROT
         dv = p.max_accel * dt
         vx0, vy0 = self.v_ref_h.tolist()
-        # rate limits: value + min(step, max(-step, target - value))
-        vx = vx0 + min(dv, max(-dv, (ref.v_forward if trot else 0.0) - vx0))
-        vy = vy0 + min(dv, max(-dv, (ref.v_lateral if trot else 0.0) - vy0))
-        dw, w0 = p.max_yaw_accel * dt, self.yaw_rate_ref
-        self.yaw_rate_ref = w0 + min(dw, max(-dw, self._yaw_rate_target(ref, trot) - w0))
+        vx = _step_towards(vx0, ref.v_forward if trot else 0.0, dv)
+        vy = _step_towards(vy0, ref.v_lateral if trot else 0.0, dv)
+        self.yaw_rate_ref = _step_towards(
+            self.yaw_rate_ref, self._yaw_rate_target(ref, trot), p.max_yaw_accel * dt
+        )
         c, s = math.cos(yaw), math.sin(yaw)
         vwx, vwy = c * vx - s * vy, s * vx + c * vy
         # integrate, then keep on the leash around the measured position
@@ -184,12 +188,10 @@ class TrunkController:
         n = math.hypot(dx, dy)
         if n > p.max_pos_err:
             dx, dy = dx * p.max_pos_err / n, dy * p.max_pos_err / n
-        dz = p.max_height_rate * dt
-        z = rz + min(dz, max(-dz, ref.height - rz))
+        z = _step_towards(rz, ref.height, p.max_height_rate * dt)
         yaw_ref = self.yaw_ref + self.yaw_rate_ref * dt
         self.yaw_ref = yaw + min(p.max_yaw_err, max(-p.max_yaw_err, yaw_ref - yaw))
-        dp, pitch0 = p.max_pitch_rate * dt, self.pitch_ref
-        self.pitch_ref = pitch0 + min(dp, max(-dp, ref.pitch - pitch0))
+        self.pitch_ref = _step_towards(self.pitch_ref, ref.pitch, p.max_pitch_rate * dt)
         ref_flat = self._ref_flat  # rows p_ref, (unused), v_ref_w, w_ref_w
         ref_flat[0:3] = (px + dx, py + dy, z)
         ref_flat[6:9] = (vwx, vwy, 0.0)
