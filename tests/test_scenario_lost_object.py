@@ -13,7 +13,7 @@ pytestmark = pytest.mark.slow  # full closed-loop scenarios: deselect with -m 'n
 
 
 def test_lost_object_is_searched_again_and_grasped_on_its_new_stool(tmp_path: Path) -> None:
-    scenario = load_scenario("lost_object", ["sim.duration_s=65"])
+    scenario = load_scenario("lost_object", ["sim.duration_s=90"])
     m = run_scenario(scenario, RunOptions(tmp_path, record=False))
     assert m["fell"] is False and m["qp_failures"] == 0
     assert m["success"] is True, m["phases"]
@@ -28,4 +28,6 @@ def test_lost_object_is_searched_again_and_grasped_on_its_new_stool(tmp_path: Pa
     assert first_approach["t_end"] - hidden_from < 3.0  # short re-acquire, then Search
     # found again only once it was back in the open; grasped from the second stool
     assert phases[3]["t_start"] > hidden_to
-    assert m["placed_s"] < m["time_to_grasp_s"] < 60.0
+    # issue 9 asks for a success within 120 s; measured: held from 59.07 s (session 5), so a
+    # bound of 60 s was a margin under 1 s. The run ends 3 s after the 2 s hold.
+    assert m["placed_s"] < m["time_to_grasp_s"] < 85.0
