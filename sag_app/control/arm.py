@@ -140,7 +140,7 @@ class ArmController:
         """Coupled mode: WR in H and its rate (the Shelbow law, which measures them, is off)."""
         frame = self.shelbow.frame
         np.copyto(self._x_h, hf.position(frame))
-        np.matmul(hf.jacobian(frame)[:3], v, out=self._xd_h)
+        np.matmul(hf.linear_jacobian(frame), v, out=self._xd_h)
 
     def _coupled(
         self,

@@ -54,9 +54,8 @@ class HorizontalFrame:
         self._lin: dict[int, FloatArray] = {}
         self._lin_stamp: dict[int, int] = {}
         self._stamp = 0
-        self._p_rel = np.zeros(3)
         self._work = np.zeros((6, nv))  # J_w with the base-column terms of J_h applied
-        self._corr = np.zeros((6, 3))  # those terms in the base angular columns
+        self._corr_yaw = np.zeros(3)  # the base term of ω_h's z row, −∂ψ/∂ω_b
         self._corr_lin = np.zeros((2, 3))  # their linear rows (linear_jacobian)
         self._corr_lin_flat = self._corr_lin.reshape(6)
         self._yaw_w = (0.0, 0.0, 0.0)  # ∂ψ/∂ω_b, the non-zero entries of yaw_row
@@ -81,7 +80,7 @@ class HorizontalFrame:
         np.matmul(self._row_w, self._R_wb, out=self.yaw_row[3:6])
         y0, y1, y2 = self.yaw_row[3:6].tolist()
         self._yaw_w = (y0, y1, y2)
-        self._corr[5] = (-y0, -y1, -y2)  # ω_h: −e_z ∂ψ/∂v, the same for every frame
+        self._corr_yaw[:] = (-y0, -y1, -y2)  # ω_h: −e_z ∂ψ/∂v, the same for every frame
         self._dyn = dyn
         self._stamp += 1
 
@@ -133,17 +132,10 @@ class HorizontalFrame:
             J_h = self._jac[frame] = np.empty_like(J_w)
         # J_h = blockdiag(R_whᵀ, R_whᵀ) (J_w − base terms); the base terms live in the six base
         # columns only (∂ψ/∂v is zero elsewhere), so they are applied to that block
-        work, corr = self._work, self._corr
-        np.copyto(work, J_w)
-        np.subtract(work[:3, 0:3], self._R_wb, out=work[:3, 0:3])  # base origin velocity R_wb v_b
-        np.subtract(dyn.frame_position(frame), self.p_wb, out=self._p_rel)
-        px, py, _ = self._p_rel.tolist()
-        y0, y1, y2 = self._yaw_w
-        corr[0:2] = (
-            (py * y0, py * y1, py * y2),
-            (-px * y0, -px * y1, -px * y2),
-        )  # -[e_z]x p_rel ∂ψ/∂v
-        work[:, 3:6] += corr
+        work = self._work
+        self._linear_rows_into(dyn, frame, J_w, work[:3])
+        np.copyto(work[3:], J_w[3:])
+        work[5, 3:6] += self._corr_yaw
         r_t = self.R_wh.T
         np.matmul(r_t, work[:3], out=J_h[:3])
         np.matmul(r_t, work[3:], out=J_h[3:])
@@ -161,6 +153,16 @@ class HorizontalFrame:
         if J_h is None:
             J_h = self._lin[frame] = np.empty((3, J_w.shape[1]))
         work = self._work[:3]
+        self._linear_rows_into(dyn, frame, J_w, work)
+        np.matmul(self.R_wh.T, work, out=J_h)
+        self._lin_stamp[frame] = self._stamp
+        return J_h
+
+    def _linear_rows_into(
+        self, dyn: RobotDynamics, frame: int, J_w: FloatArray, work: FloatArray
+    ) -> None:
+        """``work`` (3, nv) = the linear rows of ``J_w`` less the base terms, in world axes:
+        the base origin's velocity ``R_wb v_b`` and ``[e_z]x p_rel ∂ψ/∂v`` (module doc)."""
         np.copyto(work, J_w[:3])
         np.subtract(work[:, 0:3], self._R_wb, out=work[:, 0:3])  # base origin velocity R_wb v_b
         fx, fy, _ = dyn.frame_position(frame).tolist()
@@ -169,9 +171,6 @@ class HorizontalFrame:
         y0, y1, y2 = self._yaw_w
         self._corr_lin_flat[:] = (py * y0, py * y1, py * y2, -px * y0, -px * y1, -px * y2)
         work[0:2, 3:6] += self._corr_lin  # -[e_z]x p_rel ∂ψ/∂v (flat: no nested conversion)
-        np.matmul(self.R_wh.T, work, out=J_h)
-        self._lin_stamp[frame] = self._stamp
-        return J_h
 
     def _require(self) -> RobotDynamics:
         if self._dyn is None:
