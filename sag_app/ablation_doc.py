@@ -7,7 +7,7 @@ stated next to the planned ones.
 from __future__ import annotations
 
 import statistics
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from sag_app.ablation import CONFIGURATIONS, DIAGNOSIS, EXPERIMENTS, Cell
@@ -94,46 +94,54 @@ def _size(cell: Cell, rows: Sequence[Row]) -> str:
     return f"{len(rows)}/{len(cell.plan)}"
 
 
-def servo_table(cells: Sequence[Cell]) -> list[str]:
-    """The IV-A table: success, in view, feature RMS, recovery and stiffness per push."""
-    labels = push_labels(cells[0]) if cells else ""
+#: a table column: its header, its Markdown alignment and its cell from a configuration's rows
+Column = tuple[str, str, Callable[[Sequence[Row]], str]]
+
+
+def _table(cells: Sequence[Cell], columns: Sequence[Column]) -> list[str]:
+    """A configuration per line: its key and title, runs done/planned, then ``columns``."""
     lines = [
-        f"| configuration | runs | success (95 % CI) | in view | feature RMS | recovery [s] "
-        f"({labels}) | stiffness at the push point [N/m] ({labels}) | peak arm contact [N] |",
-        "| --- | ---: | --- | ---: | ---: | --- | --- | ---: |",
+        "| " + " | ".join(["configuration", "runs", *(c[0] for c in columns)]) + " |",
+        "| " + " | ".join(["---", "---:", *(c[1] for c in columns)]) + " |",
     ]
     for cell in cells:
         rows = cell.rows()
-        lines.append(
-            f"| ({cell.config.key}) {cell.config.title} | {_size(cell, rows)} | "
-            f"{success_cell(rows)} | {mean_cell(rows, 'in_fov_fraction', '.3f')} | "
-            f"{mean_cell(rows, 'feature_err_rms', '.3f')} | "
-            f"{push_cell(rows, 'recovery_s', '.2f', 'never')} | "
-            f"{push_cell(rows, 'push_stiffness_n_per_m', '.0f', 'no yield')} | "
-            f"{mean_cell(rows, 'peak_contact_force_n', '.1f')} |"
-        )
+        values = [f"({cell.config.key}) {cell.config.title}", _size(cell, rows)]
+        lines.append("| " + " | ".join([*values, *(c[2](rows) for c in columns)]) + " |")
     return lines
+
+
+def _mean(key: str, fmt: str) -> Callable[[Sequence[Row]], str]:
+    return lambda rows: mean_cell(rows, key, fmt)
+
+
+def servo_table(cells: Sequence[Cell]) -> list[str]:
+    """The IV-A table: success, in view, feature RMS, recovery and stiffness per push."""
+    labels = push_labels(cells[0]) if cells else ""
+    return _table(cells, (
+        ("success (95 % CI)", "---", success_cell),
+        ("in view", "---:", _mean("in_fov_fraction", ".3f")),
+        ("feature RMS", "---:", _mean("feature_err_rms", ".3f")),
+        (f"recovery [s] ({labels})", "---",
+         lambda rows: push_cell(rows, "recovery_s", ".2f", "never")),
+        (f"stiffness at the push point [N/m] ({labels})", "---",
+         lambda rows: push_cell(rows, "push_stiffness_n_per_m", ".0f", "no yield")),
+        ("peak arm contact [N]", "---:", _mean("peak_contact_force_n", ".1f")),
+    ))  # fmt: skip
 
 
 def mission_table(cells: Sequence[Cell]) -> list[str]:
     """The IV-B / IV-C table: success, failures, in view, feature RMS, time to grasp, contact."""
-    lines = [
-        "| configuration | runs | success (95 % CI) | failures | in view | in view in flight | "
-        "feature RMS | time to grasp [s] | peak arm contact [N] |",
-        "| --- | ---: | --- | --- | ---: | ---: | ---: | ---: | ---: |",
-    ]
-    for cell in cells:
-        rows = cell.rows()
-        lines.append(
-            f"| ({cell.config.key}) {cell.config.title} | {_size(cell, rows)} | "
-            f"{success_cell(rows)} | {failures_cell(rows)} | "
-            f"{mean_cell(rows, 'in_fov_fraction', '.3f')} | "
-            f"{mean_cell(rows, 'in_fov_fraction_flight', '.3f')} | "
-            f"{mean_cell(rows, 'feature_err_rms', '.3f')} | "
-            f"{mean_cell([r for r in rows if r.get('success')], 'time_to_grasp_s', '.1f')} | "
-            f"{mean_cell(rows, 'peak_contact_force_n', '.1f')} |"
-        )
-    return lines
+    return _table(cells, (
+        ("success (95 % CI)", "---", success_cell),
+        ("failures", "---", failures_cell),
+        ("in view", "---:", _mean("in_fov_fraction", ".3f")),
+        ("in view in flight", "---:", _mean("in_fov_fraction_flight", ".3f")),
+        ("feature RMS", "---:", _mean("feature_err_rms", ".3f")),
+        ("time to grasp [s]", "---:",
+         lambda rows: mean_cell([r for r in rows if r.get("success")], "time_to_grasp_s", ".1f")),
+        ("peak arm contact [N]", "---:", _mean("peak_contact_force_n", ".1f")),
+    ))  # fmt: skip
 
 
 def identical_lines(cells: Sequence[Cell]) -> list[str]:
