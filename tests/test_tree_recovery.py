@@ -21,6 +21,7 @@ from py_trees.common import Status
 
 from sag_app.mission.registry import build_registry
 from sag_app.tree.clock import ManualClock
+from sag_app.tree.leaves import Sleep
 from sag_app.tree.loader import load_tree
 from sag_app.tree.registry import Registry
 from sag_app.tree.scripted import Event, Journal, parse_script
@@ -28,6 +29,7 @@ from sag_app.tree.scripted import Event, Journal, parse_script
 S, F, R, INV = Status.SUCCESS, Status.FAILURE, Status.RUNNING, Status.INVALID
 TREE = Path(__file__).parents[1] / "trees" / "sag.xml"
 GRASP_ATTEMPTS, MISSION_ATTEMPTS = 3, 5  # num_attempts in trees/sag.xml
+CARRY_HOLD_TICKS = 100  # hold_in_carry: 2000 ms at the harness's 20 ms a tick
 
 
 class Puppet(py_trees.behaviour.Behaviour):
@@ -128,7 +130,9 @@ def _clean_blackboard() -> typing.Iterator[None]:
 def test_every_mission_leaf_is_a_puppet() -> None:
     h = Harness()
     leaves = [n for n in h.root.iterate() if not n.children]
-    assert leaves and all(isinstance(n, Puppet) for n in leaves)
+    builtin = [n for n in leaves if isinstance(n, Sleep)]  # BT.CPP's own, on the sim clock
+    assert [n.name for n in builtin] == ["hold_in_carry"]
+    assert leaves and all(isinstance(n, Puppet) for n in leaves if n not in builtin)
 
 
 def test_grasp_missed_opens_backs_off_reacquires_and_retries_from_the_servoed_part() -> None:
@@ -212,7 +216,9 @@ def test_drop_while_carrying_fails_carry_and_the_mission_grasps_again() -> None:
     assert h.count("object_found", "update") == 2  # re-acquired by the Search's condition
     h.leaf("still_held").play("S")
     h.leaf("carry_posture").play("S")
-    expect(h.tick(), mission_attempts=S, Approach=S, Grasp=S, Carry=S, still_held=S)
+    h.tick_until(lambda: h.nodes["mission_attempts"].status != R, limit=CARRY_HOLD_TICKS + 5)
+    final = {name: node.status for name, node in h.nodes.items()}
+    expect(final, mission_attempts=S, Approach=S, Grasp=S, Carry=S, still_held=S, hold_in_carry=S)
 
 
 def test_a_loss_while_carrying_opens_and_backs_off_before_the_mission_starts_over() -> None:
@@ -306,10 +312,24 @@ def test_mission_attempts_exhausted_ends_in_failure() -> None:
 
 def test_root_succeeds_only_after_carrying_with_the_object_sensed() -> None:
     h = Harness()
-    h.leaf("still_held").play("S,S,S")
     h.leaf("carry_posture").play("R,R,S")
-    assert [h.tick()["mission_attempts"] for _ in range(3)] == [R, R, S]
-    assert h.count("still_held", "update") == 3
+    # the posture reached, the object must stay sensed for 2 s more
+    ticks = [h.tick()["mission_attempts"] for _ in range(2 + CARRY_HOLD_TICKS + 1)]
+    assert ticks == [R] * (2 + CARRY_HOLD_TICKS) + [S]
+    assert h.count("still_held", "update") == 3 + CARRY_HOLD_TICKS
+    assert h.count("carry_posture", "update") == 3  # not re-ticked while the hold runs
+
+
+def test_a_drop_during_the_carry_hold_is_a_loss_not_a_success() -> None:
+    h = Harness()
+    h.leaf("carry_posture").play("S")
+    h.leaf("still_held").play("S," * (CARRY_HOLD_TICKS // 2) + "F")  # drops halfway
+    h.leaf("open_after_loss").play("R")
+    statuses = [h.tick() for _ in range(CARRY_HOLD_TICKS // 2 + 1)]
+    assert all(st["mission_attempts"] == R for st in statuses)
+    assert statuses[-2]["hold_in_carry"] == R
+    expect(statuses[-1], still_held=F, carry=F, hold_in_carry=INV, carry_lost=R, open_after_loss=R)
+    assert h.count("open_after_loss", "initialise") == 1
 
 
 def test_a_grasp_preparation_that_never_converges_fails_its_attempt_after_20_s() -> None:

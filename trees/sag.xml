@@ -18,7 +18,8 @@
   GraspHeld guards the posture: a slip or drop opens the gripper, backs the wrist off and fails
   Carry, and the mission starts over (Search
   succeeds at once if the object is in view: re-acquire, approach, grasp again). The root
-  succeeds only after Carry, with the object sensed in the hand; after 5 failed mission
+  succeeds only after Carry, with the object sensed in the hand for 2 s in the carry posture
+  (the hold the success metric asks for); after 5 failed mission
   attempts it fails (metrics.json "failure" says why: sag_app/mission/failure.py).
 -->
 <root BTCPP_format="4" main_tree_to_execute="SAG">
@@ -125,7 +126,10 @@
     <Fallback name="carry_or_let_go">
       <ReactiveSequence name="carry">
         <GraspHeld name="still_held" on_loss="dropped"/>
-        <ArmPosture name="carry_posture" posture="carry"/>
+        <Sequence name="carry_and_hold">
+          <ArmPosture name="carry_posture" posture="carry"/>
+          <Sleep name="hold_in_carry" msec="2000"/>
+        </Sequence>
       </ReactiveSequence>
       <ForceFailure name="carry_lost">
         <Sequence name="let_go">
