@@ -37,6 +37,17 @@ def test_angle_towards_faces_the_object_and_clamps_behind() -> None:
     assert CIRCLE.angle_towards(behind_right) == pytest.approx(-CIRCLE.limit)
 
 
+def test_approach_point_sits_right_of_the_bearing_by_the_offset() -> None:
+    ahead_left = np.array([1.35, 1.0, 0.3])
+    bearing = math.atan2(1.0, 1.0)
+    assert np.allclose(CIRCLE.approach_point(ahead_left), CIRCLE.point(bearing))
+    p = CIRCLE.approach_point(ahead_left, math.radians(40.0))
+    assert math.atan2(p[1], p[0] - 0.35) == pytest.approx(bearing - math.radians(40.0))
+    far_right = np.array([0.35 - 1.0, -0.2, 0.3])  # bearing near -169 deg: clamped to B
+    p = CIRCLE.approach_point(far_right, math.radians(40.0))
+    assert math.atan2(p[1], p[0] - 0.35) == pytest.approx(-CIRCLE.limit)
+
+
 def test_eq14_leans_down_for_an_object_below_the_shoulder() -> None:
     below = np.array([0.6, 0.0, -0.3])
     theta = grasp_pitch(below, gain=1.0, limit=1.0)

@@ -58,9 +58,10 @@ class TargetLeaf(MissionLeaf):
         return shoulder_distance(self.object_h(), self.ctx.arm.shoulder_b)
 
     def wrist_on_circle(self) -> np.ndarray:
-        """Wrist point on its circle towards the object (A or B on the forbidden arc)."""
-        circle = self.ctx.circle
-        return circle.point(circle.angle_towards(self.object_h()))
+        """Wrist point on its circle towards the object (A or B on the forbidden arc), or
+        ``mission.circle_offset_deg`` to the right of that bearing."""
+        offset = math.radians(self.ctx.params.circle_offset_deg)
+        return self.ctx.circle.approach_point(self.object_h(), offset)
 
     def held_for(self, ok: bool) -> bool:
         """True once ``ok`` has held for SETTLE_S without interruption."""

@@ -96,6 +96,17 @@ class SearchCircle:
             return 0.0
         return self.clamp(math.atan2(rel[1], rel[0]))
 
+    def approach_point(self, p_h: FloatArray, offset: float = 0.0) -> FloatArray:
+        """The wrist point of the Approach for an object at ``p_h``: on the circle at the
+        object's bearing (:meth:`angle_towards`), or ``offset`` [rad] to its right.
+
+        At the object's bearing the forearm points along the line of sight, so a camera looking
+        level (an object at shoulder height) has J6 = 0, the wrist's singularity; an offset
+        turns the forearm off that line and J6 away from 0 (``mission.circle_offset_deg``).
+        Clamped to the allowed arc.
+        """
+        return self.point(self.angle_towards(p_h) - offset)
+
 
 def pointing_target(
     p_wr_h: FloatArray, azimuth: float, depression: float, reach: float

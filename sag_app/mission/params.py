@@ -26,6 +26,9 @@ class MissionParams:
     search_radius: float = param(0.28, lo=0.05, hi=0.6, doc="wrist circle radius [m]")
     search_height: float = param(0.82, lo=0.3, hi=1.2, doc="wrist point height in H [m]")
     search_limit_deg: float = param(125.0, lo=30.0, hi=170.0, doc="|angle| of A and B [deg]")
+    circle_offset_deg: float = param(
+        0.0, lo=-90.0, hi=90.0, doc="wrist point this far right of the object's bearing [deg]"
+    )
     arc_speed: float = param(0.6, lo=0.05, hi=3.0, doc="wrist angular speed on the arc [rad/s]")
     look_depression_deg: float = param(30.0, lo=-30.0, hi=80.0, doc="camera below horizon [deg]")
     search_law: SearchLaw = param(
