@@ -506,3 +506,20 @@ def test_status_snapshot_shows_statuses() -> None:
     root.tick_once()
     snapshot = render.status_snapshot(root)
     assert "leaf" in snapshot and "[*]" in snapshot
+
+
+def test_a_mission_leaf_refuses_a_blackboard_reference_for_a_port_it_reads_when_built() -> None:
+    from sag_app.mission.registry import build_registry
+
+    text = (
+        '<root BTCPP_format="4"><BehaviorTree ID="M">'
+        '<TurnBase angle_deg="{target}"/></BehaviorTree></root>'
+    )
+    with pytest.raises(TreeError, match=r"angle_deg.*takes a literal.*\{target\}"):
+        load_tree_string(text, build_registry())
+    remapped = (  # a SubTree remapping to a literal is still a literal
+        '<root BTCPP_format="4" main_tree_to_execute="M">'
+        '<BehaviorTree ID="M"><SubTree ID="T" turn="90"/></BehaviorTree>'
+        '<BehaviorTree ID="T"><TurnBase angle_deg="{turn}"/></BehaviorTree></root>'
+    )
+    assert load_tree_string(remapped, build_registry()) is not None

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+from dataclasses import replace
+from typing import Any
+
 from sag_app.mission.approach import AlignHeading, ObjectDetected, WalkToObject, WristToSearchCircle
 from sag_app.mission.events import GraspEvent
 from sag_app.mission.front_scan import FrontScan
@@ -18,16 +22,28 @@ from sag_app.mission.held import GraspHeld
 from sag_app.mission.recover import BackOff, LookForObject
 from sag_app.mission.search import ArmPosture, EndEffectorScan, Posture, Side, TurnBase, WristArc
 from sag_app.tree.ports import Port, PortDirection
-from sag_app.tree.registry import LeafKind, Registry
+from sag_app.tree.registry import LeafFactory, LeafKind, Registry
 
 
 def _target(direction: PortDirection = PortDirection.IN) -> Port:
     return Port("target", object, direction=direction, description="object position, world [m]")
 
 
+class _MissionRegistry(Registry):
+    """The mission leaves take their scalar ports when they are built (only ``target`` and
+    ``pose`` are read at run time): those ports are literal-only."""
+
+    def register(
+        self, node_id: str, factory: LeafFactory, ports: Iterable[Port] = (), **kwargs: Any
+    ) -> None:
+        """:meth:`Registry.register` with every literal-taking port made literal-only."""
+        literal = tuple(replace(p, literal_only=True) if p.takes_literal else p for p in ports)
+        super().register(node_id, factory, literal, **kwargs)
+
+
 def build_registry() -> Registry:
     """A registry with every mission leaf."""
-    r = Registry()
+    r = _MissionRegistry()
     r.register(
         "ObjectDetected",
         ObjectDetected,

@@ -66,6 +66,11 @@ def leaf_param(
         if key is None:
             return port.convert(text)
         binding = scope.resolve(port.name if key == "=" else key)
+        if port.literal_only and not isinstance(binding, LiteralText):
+            raise PortError(
+                f"port '{port.name}' takes a literal ({port.signature()}), not the blackboard "
+                f"reference {text}: the leaf reads it when it is built"
+            )
     except PortError as exc:
         raise located(element, exc, node) from None
     if isinstance(binding, LiteralText):

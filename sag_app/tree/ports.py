@@ -52,6 +52,8 @@ class Port:
         high: inclusive upper bound for ``int``/``float`` literals.
         direction: IN ports take a literal or a ``{key}``; OUT and INOUT ports need a ``{key}``.
         description: one line shown when listing valid ports.
+        literal_only: a literal (or a SubTree remapping to one) only, no ``{key}``: for a leaf
+            that takes the value when it is built, before any blackboard entry exists.
     """
 
     name: str
@@ -61,6 +63,7 @@ class Port:
     high: float | None = None
     direction: PortDirection = PortDirection.IN
     description: str = ""
+    literal_only: bool = False
 
     @property
     def required(self) -> bool:
