@@ -54,7 +54,13 @@ class TreeTicker:
         self.clock.set(t)
         if self.done and not self.restart_when_done:
             return self.status
-        self.tree.tick()
+        tree = self.tree
+        if tree.visitors or tree.pre_tick_handlers or tree.post_tick_handlers:
+            tree.tick()
+        else:  # BehaviourTree.tick without its two walks over the tree for visitors (none)
+            for _ in self.root.tick():
+                pass
+            tree.count += 1
         self.n_ticks += 1
         return self.status
 
