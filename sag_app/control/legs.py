@@ -28,7 +28,8 @@ class LegController:
     Attributes:
         f_foot: (4, 3) force each foot applies, world-aligned [N], of the last call:
             ``-F_g`` in stance, the swing PD force in swing.
-        saturated: (4, 3) joints clipped at their torque limit in the last call.
+        saturated: (4, 3) joints clipped at their torque limit in the last call (computed
+            on access from the unclipped torques, which :meth:`compute` keeps).
     """
 
     def __init__(self, params: LegParams) -> None:
@@ -41,8 +42,14 @@ class LegController:
         self._tau_max = np.array(params.tau_max)
         self._neg_tau_max = -self._tau_max
         self.f_foot = np.zeros((4, 3))
-        self.saturated = np.zeros((4, 3), dtype=bool)
+        self._unclipped = np.zeros((4, 3))
         self._tmp = np.zeros((4, 3))
+
+    @property
+    def saturated(self) -> BoolArray:
+        """(4, 3) joints whose torque exceeded the limit (and was clipped) in the last call."""
+        out: BoolArray = np.abs(self._unclipped) > self._tau_max
+        return out
 
     def compute(
         self,
@@ -90,8 +97,7 @@ class LegController:
                 out -= self._tmp
             else:
                 np.subtract(out, self._tmp, out=out, where=st)
-        np.abs(out, out=self._tmp)
-        np.greater(self._tmp, self._tau_max, out=self.saturated)
+        np.copyto(self._unclipped, out)  # for :attr:`saturated`, on demand
         np.minimum(out, self._tau_max, out=out)  # (np.clip costs twice this)
         np.maximum(out, self._neg_tau_max, out=out)
         return out
