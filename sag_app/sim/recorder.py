@@ -67,11 +67,18 @@ class StateHasher(Handler):
 
     def __init__(self) -> None:
         self._sha = hashlib.sha256()
+        self._views_of: mujoco.MjData | None = None
+        self._views: tuple[memoryview, memoryview] = (memoryview(b""), memoryview(b""))
 
     def after_step(self, sim: Simulation) -> None:
-        """Fold this tick's state into the hash."""
-        self._sha.update(sim.data.qpos.tobytes())
-        self._sha.update(sim.data.qvel.tobytes())
+        """Fold this tick's state into the hash (the bytes of ``qpos`` and ``qvel``, read in
+        place through views made once per ``MjData``)."""
+        if self._views_of is not sim.data:
+            self._views_of = sim.data
+            self._views = (memoryview(sim.data.qpos), memoryview(sim.data.qvel))
+        qpos, qvel = self._views
+        self._sha.update(qpos)
+        self._sha.update(qvel)
 
     @property
     def hexdigest(self) -> str:
