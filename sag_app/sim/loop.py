@@ -8,6 +8,7 @@ fixed sim-time period. Controllers never touch ``MjData``: they get a frozen
 
 from __future__ import annotations
 
+import gc
 from collections.abc import Callable, Sequence
 from typing import Protocol
 
@@ -108,11 +109,18 @@ class Simulation:
         return float(self.data.time)
 
     def open(self) -> None:
-        """Open handlers and consumers (inside the sim thread)."""
+        """Open handlers and consumers (inside the sim thread).
+
+        Then everything built so far (models, the tree, the libraries' objects: ~1e5) is moved
+        out of the cyclic garbage collector's sight until :meth:`close`: the loop's full
+        collections otherwise walk all of it (one of ~60 ms in 15 s of ``sag_bottle``,
+        measured), and none of it becomes garbage while the loop runs.
+        """
         for handler in self.handlers:
             handler.open(self)
         for consumer in self.consumers:
             consumer.start()
+        gc.freeze()
 
     def step(self) -> None:
         """One physics tick in the fixed order."""
@@ -142,6 +150,7 @@ class Simulation:
 
     def close(self) -> None:
         """Close consumers and handlers; every one is closed even if one fails."""
+        gc.unfreeze()  # the collector sees the objects :meth:`open` froze again
         errors: list[BaseException] = []
         closers = [c.stop for c in self.consumers] + [
             lambda h=h: h.close(self) for h in self.handlers
