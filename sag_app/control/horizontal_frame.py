@@ -55,6 +55,12 @@ class HorizontalFrame:
         self._lin_stamp: dict[int, int] = {}
         self._stamp = 0
         self._work = np.zeros((6, nv))  # J_w with the base-column terms of J_h applied
+        # views on the buffers, made once: the linear and angular rows of the work array, its
+        # base block, the block the yaw terms correct, R_whᵀ and the ω_w columns of ∂ψ/∂v
+        self._work_lin, self._work_ang = self._work[:3], self._work[3:]
+        self._work_base, self._work_corr = self._work[:3, 0:3], self._work[0:2, 3:6]
+        self._R_hw = self.R_wh.T
+        self._yaw_row_w = self.yaw_row[3:6]
         self._corr_yaw = np.zeros(3)  # the base term of ω_h's z row, −∂ψ/∂ω_b
         self._corr_lin = np.zeros((2, 3))  # their linear rows (linear_jacobian)
         self._corr_lin_flat = self._corr_lin.reshape(6)
@@ -77,8 +83,8 @@ class HorizontalFrame:
         self.cos_yaw, self.sin_yaw = c, s
         self._R_wh_flat[:] = (c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
         self._row_w[0:2] = (-a2 * a0 / n2, -a2 * a1 / n2)
-        np.matmul(self._row_w, self._R_wb, out=self.yaw_row[3:6])
-        y0, y1, y2 = self.yaw_row[3:6].tolist()
+        np.matmul(self._row_w, self._R_wb, out=self._yaw_row_w)
+        y0, y1, y2 = self._yaw_row_w.tolist()
         self._yaw_w = (y0, y1, y2)
         self._corr_yaw[:] = (-y0, -y1, -y2)  # ω_h: −e_z ∂ψ/∂v, the same for every frame
         self._dyn = dyn
@@ -132,13 +138,13 @@ class HorizontalFrame:
             J_h = self._jac[frame] = np.empty_like(J_w)
         # J_h = blockdiag(R_whᵀ, R_whᵀ) (J_w − base terms); the base terms live in the six base
         # columns only (∂ψ/∂v is zero elsewhere), so they are applied to that block
-        work = self._work
-        self._linear_rows_into(dyn, frame, J_w, work[:3])
-        np.copyto(work[3:], J_w[3:])
-        work[5, 3:6] += self._corr_yaw
-        r_t = self.R_wh.T
-        np.matmul(r_t, work[:3], out=J_h[:3])
-        np.matmul(r_t, work[3:], out=J_h[3:])
+        work_ang = self._work_ang
+        self._linear_rows_into(dyn, frame, J_w)
+        np.copyto(work_ang, J_w[3:])
+        work_ang[2, 3:6] += self._corr_yaw
+        r_t = self._R_hw
+        np.matmul(r_t, self._work_lin, out=J_h[:3])
+        np.matmul(r_t, work_ang, out=J_h[3:])
         self._jac_stamp[frame] = self._stamp
         return J_h
 
@@ -152,25 +158,23 @@ class HorizontalFrame:
         J_h = self._lin.get(frame)
         if J_h is None:
             J_h = self._lin[frame] = np.empty((3, J_w.shape[1]))
-        work = self._work[:3]
-        self._linear_rows_into(dyn, frame, J_w, work)
-        np.matmul(self.R_wh.T, work, out=J_h)
+        self._linear_rows_into(dyn, frame, J_w)
+        np.matmul(self._R_hw, self._work_lin, out=J_h)
         self._lin_stamp[frame] = self._stamp
         return J_h
 
-    def _linear_rows_into(
-        self, dyn: RobotDynamics, frame: int, J_w: FloatArray, work: FloatArray
-    ) -> None:
-        """``work`` (3, nv) = the linear rows of ``J_w`` less the base terms, in world axes:
-        the base origin's velocity ``R_wb v_b`` and ``[e_z]x p_rel ∂ψ/∂v`` (module doc)."""
-        np.copyto(work, J_w[:3])
-        np.subtract(work[:, 0:3], self._R_wb, out=work[:, 0:3])  # base origin velocity R_wb v_b
+    def _linear_rows_into(self, dyn: RobotDynamics, frame: int, J_w: FloatArray) -> None:
+        """The work array's linear rows (3, nv) = those of ``J_w`` less the base terms, in world
+        axes: the base origin's velocity ``R_wb v_b`` and ``[e_z]x p_rel ∂ψ/∂v`` (module doc)."""
+        np.copyto(self._work_lin, J_w[:3])
+        base = self._work_base
+        np.subtract(base, self._R_wb, out=base)  # base origin velocity R_wb v_b
         fx, fy, _ = dyn.frame_position(frame).tolist()
         bx, by, _ = self.p_wb.tolist()
         px, py = fx - bx, fy - by
         y0, y1, y2 = self._yaw_w
         self._corr_lin_flat[:] = (py * y0, py * y1, py * y2, -px * y0, -px * y1, -px * y2)
-        work[0:2, 3:6] += self._corr_lin  # -[e_z]x p_rel ∂ψ/∂v (flat: no nested conversion)
+        self._work_corr += self._corr_lin  # -[e_z]x p_rel ∂ψ/∂v (flat: no nested conversion)
 
     def _require(self) -> RobotDynamics:
         if self._dyn is None:
