@@ -80,7 +80,6 @@ class RobotModel:
         qvel: FloatArray,
         q_out: FloatArray | None = None,
         v_out: FloatArray | None = None,
-        scratch: FloatArray | None = None,
     ) -> tuple[FloatArray, FloatArray]:
         """Robot configuration and velocity in pinocchio's convention from world ``qpos, qvel``.
 
@@ -89,8 +88,6 @@ class RobotModel:
             qvel: MuJoCo world velocity (mj.nv,).
             q_out: optional preallocated (pin.nq,) output.
             v_out: optional preallocated (pin.nv,) output.
-            scratch: optional (2, 4) buffer for the two quaternion temporaries (the caller's,
-                reused every tick: no allocation).
 
         Returns:
             ``(q, v)``: base position [m], unit quaternion xyzw, joints [rad | m]; base linear
@@ -101,15 +98,13 @@ class RobotModel:
         v = np.empty(self.pin.nv) if v_out is None else v_out
         a, b = ix.root_qpos, ix.root_qvel
         jq, jv = self._joint_slices
-        quat, conj = np.empty((2, 4)) if scratch is None else scratch
-        quat[:] = qpos[a + 3 : a + 7]
+        quat = np.array(qpos[a + 3 : a + 7])
         mujoco.mju_normalize4(quat)
         w, x, y, z = quat.tolist()
         q[0:7] = (*qpos[a : a + 3].tolist(), x, y, z, w)
         q[7:] = qpos[jq]
-        # R^T v: v_world rotated by the conjugate quaternion (w, -x, -y, -z) (negation: exact)
-        mujoco.mju_negQuat(conj, quat)
-        mujoco.mju_rotVecQuat(v[0:3], qvel[b : b + 3], conj)
+        # R^T v: v_world rotated by the conjugate quaternion (w, -x, -y, -z)
+        mujoco.mju_rotVecQuat(v[0:3], qvel[b : b + 3], np.array((w, -x, -y, -z)))
         v[3:6] = qvel[b + 3 : b + 6]
         v[6:] = qvel[jv]
         return q, v

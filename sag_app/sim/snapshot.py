@@ -18,11 +18,10 @@ class StateReader:
         self._foot_geoms = np.asarray(robot.index.foot_geoms, dtype=np.int64)
         self._gripper_act = np.asarray(robot.index.gripper_act, dtype=np.int64)
         self._touching = np.zeros(robot.mj.ngeom, dtype=bool)
-        self._quat_scratch = np.zeros((2, 4))  # mj_to_pin's quaternion temporaries
 
     def read(self, data: mujoco.MjData, tau: NDArray[np.float64]) -> RobotState:
         """Snapshot of the robot at ``data.time``; ``tau`` is the last command applied."""
-        q, v = self._robot.mj_to_pin(data.qpos, data.qvel, scratch=self._quat_scratch)
+        q, v = self._robot.mj_to_pin(data.qpos, data.qvel)
         return RobotState(
             t=float(data.time),
             q=q,
