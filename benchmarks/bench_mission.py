@@ -8,7 +8,7 @@ and the process's CPU time), then the timed run below; ``--no-untimed`` skips th
 
 Each part is timed twice: wall time (what the RTF is made of; on a shared machine it includes
 the time other processes held the core) and CPU time (``time.thread_time`` of the thread doing
-the work: the sim thread's, and for the tree its consumer thread's; steadier under load). The
+the work, the sim thread's, which also ticks the tree in lockstep; steadier under load). The
 load average is printed with the table.
 
 One lockstep run of the scenario's whole pipeline (tree, camera worker, detector, servo,
@@ -103,11 +103,8 @@ def instrument(run: Any, buckets: Buckets, cpu: Buckets) -> None:
     step_only = types.SimpleNamespace(mj_step=mujoco.mj_step)
     timed(step_only, "mj_step", "mj_step", buckets, cpu)
     loop_module.mujoco = _Proxy(step_only.mj_step)  # type: ignore[assignment]
-    for consumer in sim.consumers:
+    for consumer in sim.consumers:  # lockstep: the tree ticks inside serve, on the sim thread
         timed(consumer, "serve", "tree", buckets, cpu)
-        # the tree works on its consumer thread (the sim thread waits in serve): its CPU time
-        # is that thread's, counted into cpu["tree"] and cpu["consumer threads"]
-        timed(consumer, "_fn", "consumer threads", defaultdict(float), cpu)
     for handler in sim.handlers:
         bucket = "camera" if isinstance(handler, CameraSensor) else "handlers"
         for hook in ("after_step", "before_step"):  # the loop skips Handler's no-op defaults
@@ -120,7 +117,7 @@ def mission_run(
 ) -> tuple[Buckets, Buckets, float, float, Any]:
     """Time the pipeline; returns the wall and CPU buckets [s], the loop's wall and CPU time [s]
     and the run. Without ``timers`` no part is wrapped (the buckets stay empty) and the CPU time
-    is the whole process's (sim thread, tree thread; the vision worker is another process)."""
+    is this process's: the sim thread, which also ticks the tree (the vision worker is another)."""
     overrides = [f"sim.duration_s={seconds}", f"camera.worker={worker}"]
     scenario = load_scenario(scenario_name, overrides)
     buckets: Buckets = defaultdict(float)
@@ -184,9 +181,6 @@ def main() -> None:
     n = len(run.controls)
     bare, bare_cpu = bare_replay(args.scenario, run.controls)
     camera = run.camera
-    threads_cpu = cpu.pop("consumer threads", 0.0)
-    cpu["tree"] += threads_cpu
-    cpu_total += threads_cpu  # the sim thread's CPU plus the tree's on its thread
     for b, total in ((buckets, wall), (cpu, cpu_total)):
         b["controller"] = b.pop("wbc", 0.0)
         b["rest"] = total - sum(b[p] for p in SIM_PARTS if p != "rest")

@@ -65,3 +65,12 @@ def test_consumer_error_is_raised_in_the_sim_thread() -> None:
         port.serve(_state(0.5))
     assert isinstance(info.value.__cause__, RuntimeError)
     port.stop()
+
+
+def test_lockstep_runs_the_consumer_on_the_serving_thread() -> None:
+    threads: list[int] = []
+    port = ConsumerPort("inline", lambda _: threads.append(threading.get_ident()), 1, lockstep=True)
+    port.start()
+    port.serve(_state(0.0))
+    port.stop()
+    assert threads == [threading.get_ident()]  # no hand-off to a worker thread

@@ -1,13 +1,16 @@
 """Consumers served by the sim thread at a fixed sim-time period (the behaviour tree).
 
-A consumer runs on its own worker thread in both modes; only the waiting differs:
+* lockstep: :meth:`ConsumerPort.serve` calls the consumer on the sim thread and returns when
+  it has finished, so the trajectory is deterministic whatever the machine's speed. (Handing
+  the snapshot to a worker thread and waiting for it computes the same, but the two thread
+  switches per call cost more wall time than the tree's tick: measured 70-110 µs of wall
+  against 26-33 µs of CPU per sim tick, `benchmarks/bench_mission.py` under load.)
+* realtime: the consumer runs on its own worker thread; :meth:`ConsumerPort.serve` drops the
+  latest snapshot into a one-slot mailbox and returns at once; the consumer works on the
+  newest snapshot when it is free.
 
-* lockstep: :meth:`ConsumerPort.serve` hands over the snapshot and *waits* until the consumer
-  has finished, so the trajectory is deterministic whatever the machine's speed;
-* realtime: :meth:`ConsumerPort.serve` drops the latest snapshot into a one-slot mailbox and
-  returns at once; the consumer works on the newest snapshot when it is free.
-
-An exception raised by the consumer is re-raised in the sim thread at the next ``serve``.
+An exception raised by the consumer is re-raised in the sim thread (at once in lockstep, at
+the next ``serve`` in realtime), as a :class:`~sag_app.errors.SimulationError`.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ ConsumerFn = Callable[[RobotState], None]
 
 
 class ConsumerPort:
-    """A periodic consumer of robot-state snapshots on a worker thread."""
+    """A periodic consumer of robot-state snapshots: inline in lockstep, else on a worker thread."""
 
     def __init__(self, name: str, fn: ConsumerFn, period_ticks: int, *, lockstep: bool) -> None:
         if period_ticks < 1:
@@ -39,18 +42,22 @@ class ConsumerPort:
         self._thread = threading.Thread(target=self._work, name=f"consumer-{name}", daemon=True)
 
     def start(self) -> None:
-        """Start the worker thread."""
-        self._thread.start()
+        """Start the worker thread (realtime; lockstep runs the consumer on the caller's)."""
+        if not self._lockstep:
+            self._thread.start()
 
     def serve(self, state: RobotState) -> None:
-        """Hand a snapshot to the consumer (and wait for it in lockstep)."""
+        """Run the consumer on a snapshot (lockstep), or hand it over (realtime)."""
+        if self._lockstep:
+            try:
+                self._fn(state)
+            except Exception as exc:
+                raise SimulationError(f"consumer '{self.name}' failed: {exc}") from exc
+            return
         with self._cv:
             self._raise_pending_error()
             self._pending = state
             self._cv.notify_all()
-            if self._lockstep:
-                self._cv.wait_for(lambda: self._pending is None and not self._busy)
-                self._raise_pending_error()
 
     def stop(self) -> None:
         """Stop the worker after its current call; re-raise its last error."""

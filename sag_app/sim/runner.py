@@ -1,7 +1,7 @@
 """Run a :class:`~sag_app.sim.loop.Simulation` in a dedicated sim thread.
 
-The sim thread is the clock. In lockstep mode it steps as fast as it can (consumers block it
-until they are done); in realtime mode it sleeps so that sim time never runs ahead of the wall
+The sim thread is the clock. In lockstep mode it steps as fast as it can (it runs the consumers
+itself, to completion); in realtime mode it sleeps so that sim time never runs ahead of the wall
 clock. The main thread only waits, reports progress and turns SIGINT (Ctrl-C) and SIGTERM into a
 clean stop: the sim thread finishes its tick, closes every handler (the camera's GL context, the
 recording) and ends before :meth:`SimRunner.run` returns, so nothing is torn down by the
