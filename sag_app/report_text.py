@@ -6,10 +6,12 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from sag_app.bench_stats import SUMMARISED, moments
+from sag_app.bench_stats import SUMMARISED, moments, wilson
+from sag_app.control.arm_params import IbvsParams
 from sag_app.report import Bench, parameter_columns, success_bins, time_to_grasp
 
 TTG = "time_to_grasp"
+IN_VIEW = 0.9  # a flight counts as kept in view from this fraction of its frames on
 
 
 def percent(x: float | None) -> str:
@@ -35,8 +37,42 @@ def report_markdown(bench: Bench, figures: Mapping[str, Path]) -> str:
              "| | |", "| --- | --- |", f"| runs | {stats['n']} |",
              f"| errors | {stats['errors']} ({stats['crashes']} crashed workers) |",
              f"| fell | {stats['fell']} |", f"| success | {success_text(stats)} |", ""]  # fmt: skip
-    lines += _failures(stats) + _ttg(bench, figures.get(TTG)) + _parameters(bench, figures)
+    lines += _failures(stats) + _ttg(bench, figures.get(TTG)) + _flight(bench)
+    lines += _parameters(bench, figures)
     return "\n".join(lines) + "\n"
+
+
+def _flight(bench: Bench) -> list[str]:
+    """Thrown-object runs: flights kept in view, overall and where the wrist could follow.
+
+    ``flight_required_rate`` (ground truth) is the slowest camera turn rate that keeps the
+    object in view; a flight above the wrist's rated speed (``arm.ibvs.max_rate``, the
+    default unless a run's overrides set it) is out of its reach.
+    """
+    flights = [r for r in bench.rows if r.get("in_fov_fraction_flight") is not None]
+    if not flights:
+        return []
+    lines = [f"## In flight (in view: ≥ {IN_VIEW:g} of the flight's frames)", "",
+             "| flights | in view | 95 % interval |", "| --- | ---: | --- |"]  # fmt: skip
+    reachable = [r for r in flights if _required(r) <= _max_rate(r)]
+    for name, group in (("all", flights), ("within the wrist's rated speed", reachable)):
+        k = sum(r["in_fov_fraction_flight"] >= IN_VIEW for r in group)
+        rate = wilson(k, len(group))
+        lines.append(f"| {name} ({len(group)}) | {k} | {percent(rate.lo)} – {percent(rate.hi)} |")
+    return [*lines, ""]
+
+
+def _required(row: Mapping[str, Any]) -> float:
+    value = row.get("flight_required_rate")
+    return float("inf") if value is None else float(value)
+
+
+def _max_rate(row: Mapping[str, Any]) -> float:
+    for override in reversed(row.get("overrides", [])):
+        key, _, value = str(override).partition("=")
+        if key.strip() == "arm.ibvs.max_rate":
+            return float(value)
+    return float(IbvsParams().max_rate)
 
 
 def _failures(stats: Mapping[str, Any]) -> list[str]:

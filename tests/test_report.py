@@ -104,3 +104,20 @@ def test_comparison_of_two_benches(tmp_path: Path) -> None:
 
 def test_report_of_a_directory_without_runs(tmp_path: Path) -> None:
     assert main(["report", str(tmp_path)]) == 2
+
+
+def test_report_counts_flights_in_view_overall_and_within_the_wrists_reach(tmp_path: Path) -> None:
+    bench = _bench_dir(tmp_path / "t", [True, True, True, False])
+    rows = [json.loads(line) for line in (bench / "runs.jsonl").read_text().splitlines()]
+    flight = {0: (1.0, 0.3), 1: (0.2, 2.5), 2: (0.95, 0.8), 3: (0.4, 0.7)}  # in view, rate
+    for row in rows:
+        if row["run"] in flight:
+            row["in_fov_fraction_flight"], row["flight_required_rate"] = flight[row["run"]]
+    rows[-1]["overrides"].append("arm.ibvs.max_rate=0.5")  # run 0: within its own bound only
+    (bench / "runs.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    assert main(["report", str(bench), "--no-plots"]) == 0
+    text = (bench / "report.md").read_text()
+    assert "## In flight" in text
+    lo, hi = wilson(2, 4).lo, wilson(2, 4).hi
+    assert f"| all (4) | 2 | {100 * lo:.1f} % – {100 * hi:.1f} % |" in text
+    assert "| within the wrist's rated speed (3) | 2 |" in text  # runs 0, 2, 3; not run 1
