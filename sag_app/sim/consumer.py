@@ -3,8 +3,8 @@
 * lockstep: :meth:`ConsumerPort.serve` calls the consumer on the sim thread and returns when
   it has finished, so the trajectory is deterministic whatever the machine's speed. (Handing
   the snapshot to a worker thread and waiting for it computes the same, but the two thread
-  switches per call cost more wall time than the tree's tick: measured 70-110 µs of wall
-  against 26-33 µs of CPU per sim tick, `benchmarks/bench_mission.py` under load.)
+  switches per call cost more wall time than the tree's tick: the tree's share of a sim tick
+  went from 50-53 to 20-22 µs of wall with this, `benchmarks/bench_mission.py`, quiet machine.)
 * realtime: the consumer runs on its own worker thread; :meth:`ConsumerPort.serve` drops the
   latest snapshot into a one-slot mailbox and returns at once; the consumer works on the
   newest snapshot when it is free.
@@ -36,14 +36,17 @@ class ConsumerPort:
         self._lockstep = lockstep
         self._cv = threading.Condition()
         self._pending: RobotState | None = None
-        self._busy = False
         self._stopped = False
         self._error: BaseException | None = None
-        self._thread = threading.Thread(target=self._work, name=f"consumer-{name}", daemon=True)
+        self._thread = (
+            None
+            if lockstep
+            else threading.Thread(target=self._work, name=f"consumer-{name}", daemon=True)
+        )
 
     def start(self) -> None:
         """Start the worker thread (realtime; lockstep runs the consumer on the caller's)."""
-        if not self._lockstep:
+        if self._thread is not None:
             self._thread.start()
 
     def serve(self, state: RobotState) -> None:
@@ -52,7 +55,7 @@ class ConsumerPort:
             try:
                 self._fn(state)
             except Exception as exc:
-                raise SimulationError(f"consumer '{self.name}' failed: {exc}") from exc
+                raise self._failure(exc) from exc
             return
         with self._cv:
             self._raise_pending_error()
@@ -64,7 +67,7 @@ class ConsumerPort:
         with self._cv:
             self._stopped = True
             self._cv.notify_all()
-        if self._thread.is_alive():
+        if self._thread is not None and self._thread.is_alive():
             self._thread.join(timeout=10.0)
         with self._cv:
             self._raise_pending_error()
@@ -72,7 +75,10 @@ class ConsumerPort:
     def _raise_pending_error(self) -> None:
         if self._error is not None:
             error, self._error = self._error, None
-            raise SimulationError(f"consumer '{self.name}' failed: {error}") from error
+            raise self._failure(error) from error
+
+    def _failure(self, error: BaseException) -> SimulationError:
+        return SimulationError(f"consumer '{self.name}' failed: {error}")
 
     def _work(self) -> None:
         while True:
@@ -81,14 +87,9 @@ class ConsumerPort:
                 if self._stopped:
                     return
                 state, self._pending = self._pending, None
-                self._busy = True
             try:
                 assert state is not None
                 self._fn(state)
             except BaseException as exc:  # noqa: BLE001 - handed to the sim thread
                 with self._cv:
                     self._error = exc
-            finally:
-                with self._cv:
-                    self._busy = False
-                    self._cv.notify_all()
