@@ -27,7 +27,8 @@ log = logging.getLogger(__name__)
 KEPT = ("success", "failure", "interrupted", "fell", "qp_failures", "state_hash", *SUMMARISED,
         # per push of a servo run, and the arm's peak contact force: read by ``sag ablation``
         "recovery_s", "push_point_displacement_m", "push_stiffness_n_per_m",
-        "peak_contact_force_n")  # fmt: skip
+        "peak_contact_force_n",
+        "flight_within_reach")  # fmt: skip
 
 
 class ExecutorKind(Enum):

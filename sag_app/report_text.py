@@ -7,7 +7,6 @@ from pathlib import Path
 from typing import Any
 
 from sag_app.bench_stats import SUMMARISED, moments, wilson
-from sag_app.control.arm_params import IbvsParams
 from sag_app.report import Bench, parameter_columns, success_bins, time_to_grasp
 
 TTG = "time_to_grasp"
@@ -45,34 +44,21 @@ def report_markdown(bench: Bench, figures: Mapping[str, Path]) -> str:
 def _flight(bench: Bench) -> list[str]:
     """Thrown-object runs: flights kept in view, overall and where the wrist could follow.
 
-    ``flight_required_rate`` (ground truth) is the slowest camera turn rate that keeps the
-    object in view; a flight above the wrist's rated speed (``arm.ibvs.max_rate``, the
-    default unless a run's overrides set it) is out of its reach.
+    ``flight_within_reach`` (the run's metric, from the ground-truth ``flight_required_rate``
+    and the run's ``arm.ibvs.max_rate``) says whether the wrist's rated speed can keep the object
+    in view at all; runs from before that metric count only in the first line.
     """
     flights = [r for r in bench.rows if r.get("in_fov_fraction_flight") is not None]
     if not flights:
         return []
     lines = [f"## In flight (in view: ≥ {IN_VIEW:g} of the flight's frames)", "",
              "| flights | in view | 95 % interval |", "| --- | ---: | --- |"]  # fmt: skip
-    reachable = [r for r in flights if _required(r) <= _max_rate(r)]
+    reachable = [r for r in flights if r.get("flight_within_reach") is True]
     for name, group in (("all", flights), ("within the wrist's rated speed", reachable)):
         k = sum(r["in_fov_fraction_flight"] >= IN_VIEW for r in group)
         rate = wilson(k, len(group))
         lines.append(f"| {name} ({len(group)}) | {k} | {percent(rate.lo)} – {percent(rate.hi)} |")
     return [*lines, ""]
-
-
-def _required(row: Mapping[str, Any]) -> float:
-    value = row.get("flight_required_rate")
-    return float("inf") if value is None else float(value)
-
-
-def _max_rate(row: Mapping[str, Any]) -> float:
-    for override in reversed(row.get("overrides", [])):
-        key, _, value = str(override).partition("=")
-        if key.strip() == "arm.ibvs.max_rate":
-            return float(value)
-    return float(IbvsParams().max_rate)
 
 
 def _failures(stats: Mapping[str, Any]) -> list[str]:

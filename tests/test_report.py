@@ -109,11 +109,10 @@ def test_report_of_a_directory_without_runs(tmp_path: Path) -> None:
 def test_report_counts_flights_in_view_overall_and_within_the_wrists_reach(tmp_path: Path) -> None:
     bench = _bench_dir(tmp_path / "t", [True, True, True, False])
     rows = [json.loads(line) for line in (bench / "runs.jsonl").read_text().splitlines()]
-    flight = {0: (1.0, 0.3), 1: (0.2, 2.5), 2: (0.95, 0.8), 3: (0.4, 0.7)}  # in view, rate
+    flight = {0: (1.0, True), 1: (0.2, False), 2: (0.95, True), 3: (0.4, True)}  # in view, reach
     for row in rows:
         if row["run"] in flight:
-            row["in_fov_fraction_flight"], row["flight_required_rate"] = flight[row["run"]]
-    rows[-1]["overrides"].append("arm.ibvs.max_rate=0.5")  # run 0: within its own bound only
+            row["in_fov_fraction_flight"], row["flight_within_reach"] = flight[row["run"]]
     (bench / "runs.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
     assert main(["report", str(bench), "--no-plots"]) == 0
     text = (bench / "report.md").read_text()

@@ -29,6 +29,7 @@ def test_thrown_bottle_is_tracked_in_flight_and_taken_from_the_hand(
     assert flight is not None and 0.6 <= flight <= 0.9  # type: ignore[operator]
     assert m["phases"][0]["t_end"] < 4.0  # type: ignore[index]
     assert m["in_fov_fraction_flight"] >= 0.9  # type: ignore[operator]
+    assert m["flight_within_reach"] is True  # the wrist's rated speed can follow this flight
     events = [e for _, e in m["people_events"]]  # type: ignore[attr-defined]
     assert events[0].startswith(f"{thrower} throws") and f"{catcher} catches" in events
     assert f"{catcher} lets go (handover)" in events

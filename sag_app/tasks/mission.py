@@ -63,6 +63,9 @@ def build(ctx: TaskContext) -> TaskParts:
             t0, t1 = ctx.people.flight
             during = [s.visible for s in servo.samples if t0 <= s.t <= (t1 if t1 else t0 + 1.0)]
             out["in_fov_fraction_flight"] = sum(during) / len(during) if during else None
+        required = common.get("flight_required_rate")
+        if isinstance(required, float):  # can the wrist's rated speed follow this flight at all
+            out["flight_within_reach"] = required <= scenario.arm.ibvs.max_rate
         out["ibvs_frames"] = len(servo.samples)
         out["feature_err_rms"] = visible_feature_rms(servo.samples)
         out.update(contacts.metrics())
