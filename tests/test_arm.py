@@ -6,6 +6,7 @@ The Shelbow spring (eq. 6) yields F / K_p to a static push at WR; the wrist join
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 
 import mujoco
@@ -337,3 +338,68 @@ def test_home_reference_is_the_home_pose(world) -> None:
     assert ref.p_wr_h == pytest.approx(hf.position(robot.index.frame_wr))
     assert ref.p_ee_h == pytest.approx(hf.position(robot.index.frame_ee))
     assert ref.wrist_mode is WristMode.HOLD
+
+
+class EndEffectorLoad(Handler):
+    """A constant world force [N] at the EE site, applied every step (a carried payload)."""
+
+    def __init__(self, force: np.ndarray) -> None:
+        self.force = force
+
+    def before_step(self, sim: Simulation) -> None:
+        ix = sim.robot.index
+        sim.data.qfrc_applied[:] = 0.0
+        body = int(sim.model.site_bodyid[ix.site_ee])
+        point = sim.data.site_xpos[ix.site_ee]
+        mujoco.mj_applyFT(
+            sim.model, sim.data, self.force, np.zeros(3), point, body, sim.data.qfrc_applied
+        )
+
+
+def test_payload_feed_forward_is_mujocos_force_at_the_ee(world) -> None:
+    """``f_ee_h`` adds ``J_eeᵀ f`` on the seven arm joints: pinocchio's torques equal the
+    generalized force MuJoCo's mj_applyFT makes of the same force at the EE site."""
+    model, robot = world
+    ix = robot.index
+    sim, wbc = make_sim(world)
+    arm_qpos = ix.joint_qpos[np.asarray(ix.arm_q) - 7]
+    arm_dof = ix.joint_qvel[np.asarray(ix.arm_v) - 6]
+    rng = np.random.default_rng(3)
+    f = np.array([0.4, -0.3, 5.1])  # H = world: the welded trunk is level and unyawed
+    for _ in range(5):
+        robot.set_home(sim.data)
+        sim.data.qpos[arm_qpos] += rng.uniform(-0.4, 0.4, 7)
+        mujoco.mj_forward(model, sim.data)
+        state = sim.reader.read(sim.data, sim.command)
+        wbc.dyn.update(state.q, state.v)
+        wbc.hf.update(wbc.dyn)
+        inp = ControlInput(state, wbc.dyn, wbc.hf)
+        ref = ArmReference(  # springs at rest: no torque limit reached
+            p_wr_h=wbc.hf.position(ix.frame_wr).copy(), q_wr_d=state.q[ix.wrist_q].copy()
+        )
+        bare = wbc.arm.compute(inp, ref).copy()
+        loaded = wbc.arm.compute(inp, dataclasses.replace(ref, f_ee_h=f)).copy()
+        qfrc = np.zeros(model.nv)
+        body = int(model.site_bodyid[ix.site_ee])
+        point = sim.data.site_xpos[ix.site_ee]
+        mujoco.mj_applyFT(model, sim.data, f, np.zeros(3), point, body, qfrc)
+        assert loaded - bare == pytest.approx(qfrc[arm_dof], abs=1e-9)
+
+
+def test_payload_feed_forward_holds_the_hand_where_it_was(world) -> None:
+    """A 0.52 kg weight hung at the EE: fed forward there, the hand stays within 5 mm; without,
+    the soft Shelbow lets it sink several centimetres."""
+    weight = np.array([0.0, 0.0, -9.81 * 0.52])
+    sinks = {}
+    for fed in (False, True):
+        sim, wbc = make_sim(world, handlers=[EndEffectorLoad(weight)])
+        if fed:
+            sim.refs.arm = dataclasses.replace(sim.refs.arm, f_ee_h=-weight)
+        ix = sim.robot.index
+        mujoco.mj_forward(sim.model, sim.data)
+        p0 = sim.data.site_xpos[ix.site_ee].copy()
+        run(sim, 4.0)
+        sinks[fed] = float(np.linalg.norm(sim.data.site_xpos[ix.site_ee] - p0))
+    log.info("EE displaced by a 0.52 kg load: %.4f m without, %.4f m with", *sinks.values())
+    assert sinks[True] < 0.005
+    assert sinks[False] > 0.03

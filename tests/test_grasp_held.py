@@ -219,3 +219,29 @@ def test_a_reach_halted_by_its_time_limit_is_a_missed_grasp() -> None:
     done.status = Status.SUCCESS
     done.stop(Status.INVALID)  # a finished reach reset on re-entry is no miss
     assert done.ctx.events.last is None
+
+
+def test_the_reach_ends_only_once_the_hand_has_come_to_rest() -> None:
+    """On target is not enough: a hand still moving when the pads close leaves the object where
+    they meet it (off the pads' centre); the reach waits until it is below the settle speed."""
+    import dataclasses
+
+    from sag_app.control.references import References
+    from sag_app.mission.grasp import ReachGraspPose
+
+    ctx = context(np.full(2, 0.0425), np.zeros(2), None)
+    reach = ReachGraspPose("reach_open_loop", np.array([1.0, 0.0, 0.3]))  # type: ignore[arg-type]
+    reach.setup(mission=ctx, refs=References())
+    reach.tick_once()
+    assert reach._goal is not None
+    goal = reach._goal[1]
+    along = np.array([1.0, 0.0, 0.0])
+    statuses = []
+    for k in range(1, 80):  # 20 ms ticks: 1.58 s
+        ctx.state = dataclasses.replace(ctx.state, t=1.0 + 0.02 * k)
+        moving = k < 60  # at 0.25 m/s through the goal's 2.5 cm tolerance, then still
+        ctx.p_ee_h = goal + along * (0.005 * (k - 60) if moving else 0.0)
+        reach.tick_once()
+        statuses.append(reach.status)
+    assert statuses.index(Status.SUCCESS) == 60  # k = 61: the first tick at rest (k = 55 on:
+    # within tolerance, but moving)

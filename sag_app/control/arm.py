@@ -76,6 +76,7 @@ class ArmController:
         self._split = (self.tau[:4], self.tau[4:])
         self._q = np.asarray(ix.arm_q)
         self._v = np.asarray(ix.arm_v)
+        self._frame_ee = ix.frame_ee
         self._v_block = np.ix_(self._v, self._v)
         self._limit = np.array([params.shelbow.tau_max] * 4 + [params.wrist.tau_max] * 3)
         self._neg_limit = -self._limit
@@ -121,10 +122,20 @@ class ArmController:
                 wr_ref = replace(ref, p_wr_h=reach.p_wr_h, v_wr_h=reach.v_wr_h)
                 self.shelbow.compute(inp, wr_ref, tau_sh, reach.q_d[:4], reach.qd_d[:4])
                 tau += dyn.M[self._v_block] @ reach.qdd_d  # inertial feed-forward of the path
+        self._add_payload(ref, hf, tau)
         clip_into(tau, self._neg_limit, self._limit)
         if out is not None:
             np.copyto(self.tau, tau)
         return tau
+
+    def _add_payload(self, ref: ArmReference, hf: HorizontalFrame, tau: FloatArray) -> None:
+        """``tau += J_eeᵀ f_ee_h`` on the arm's joints: a carried object's weight held at the
+        end-effector, where it hangs (nothing to do without one)."""
+        f = ref.f_ee_h
+        if not f.any():
+            return
+        J = hf.linear_jacobian(self._frame_ee)[:, self._v]
+        tau += f @ J
 
     @property
     def p_wr_h(self) -> FloatArray:

@@ -72,9 +72,11 @@ class ArmReference:
         v_ee_h: desired end-effector velocity in the Horizontal Frame [m/s].
         q_wr_d: desired wrist joint angles [rad] (HOLD, IBVS), (3,).
         qd_wr_d: desired wrist joint rates [rad/s], (3,).
-        f_wr_h: feed-forward force at WR in the Horizontal Frame [N] (3,), added to the
-            Shelbow's spring (eq. 6): e.g. the weight of a carried object, which the soft
-            50 N/m spring alone would let sag by ~0.1 m.
+        f_ee_h: feed-forward force at the end-effector in the Horizontal Frame [N] (3,), on
+            all seven joints as ``J_eeᵀ f`` on top of eqs. 6 and 8: e.g. the weight of a
+            carried object. Fed forward at WR alone (``J_wrᵀ f`` on the Shelbow), its moment
+            about WR (~0.28 m of wrist) was left to the Shelbow's null space and the soft WR
+            spring: the hand sank 0.3 m when a person let go of a 0.52 kg bottle.
         look_w: the world point the camera looks at in LOOK mode [m] (3,).
 
     In IBVS and LOOK mode the wrist joint references are the visual-servo layer's (integrated
@@ -88,7 +90,7 @@ class ArmReference:
     v_ee_h: FloatArray = field(default_factory=_vec3)
     q_wr_d: FloatArray = field(default_factory=_vec3)
     qd_wr_d: FloatArray = field(default_factory=_vec3)
-    f_wr_h: FloatArray = field(default_factory=_vec3)
+    f_ee_h: FloatArray = field(default_factory=_vec3)
     look_w: FloatArray = field(default_factory=_vec3)
 
 

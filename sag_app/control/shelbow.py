@@ -95,10 +95,9 @@ class ShelbowController:
         (kx, ky, kz), (dx, dy, dz) = self._kp, self._kd
         (px, py, pz), (vx, vy, vz) = ref.p_wr_h.tolist(), ref.v_wr_h.tolist()
         (xx, xy, xz), (ux, uy, uz) = self.x_h.tolist(), self.xd_h.tolist()
-        gx, gy, gz = ref.f_wr_h.tolist()  # feed-forward (a carried payload's weight), or zero
-        fx = kx * (px - xx) + dx * (vx - ux) + gx
-        fy = ky * (py - xy) + dy * (vy - uy) + gy
-        fz = kz * (pz - xz) + dz * (vz - uz) + gz
+        fx = kx * (px - xx) + dx * (vx - ux)
+        fy = ky * (py - xy) + dy * (vy - uy)
+        fz = kz * (pz - xz) + dz * (vz - uz)
         self.force_h[:] = (fx, fy, fz)
         J_sh = J_h[:, self._v].tolist()  # (3, 4): translational rows, Shelbow columns
         j0, j1, j2 = J_sh

@@ -43,7 +43,7 @@ class Gripper(MissionLeaf):
         self.opening = opening_m
 
     def update(self) -> Status:
-        """Hold the opening; once closing, feed the expected payload's weight forward at WR.
+        """Hold the opening; once closing, feed the expected payload's weight forward at the EE.
 
         A person may let go of the bottle as soon as the pads squeeze it (a handover); without
         the feed-forward the soft Shelbow spring (50 N/m) would then sag ~0.1 m under its weight
@@ -53,7 +53,7 @@ class Gripper(MissionLeaf):
         if self.opening <= 0.0 and self.elapsed >= 0.5 * self.ctx.params.close_time_s:
             arm: ArmReference = self.owner.read(ReferencePart.ARM)
             weight = np.array([0.0, 0.0, 9.81 * self.ctx.params.payload_kg])
-            self.owner.write(ReferencePart.ARM, dataclasses.replace(arm, f_wr_h=weight))
+            self.owner.write(ReferencePart.ARM, dataclasses.replace(arm, f_ee_h=weight))
         return Status.SUCCESS if self.elapsed >= self.ctx.params.close_time_s else Status.RUNNING
 
     def terminate(self, new_status: Status) -> None:
@@ -240,6 +240,7 @@ class ReachGraspPose(MissionLeaf):
         self.pose = pose
         self._goal: tuple[np.ndarray, np.ndarray] | None = None
         self._heading = 0.0
+        self._last_ee: tuple[float, np.ndarray] | None = None
         self.dip = 0.0  # the planned approach's dip below the horizontal [rad]
 
     def update(self) -> Status:
@@ -258,8 +259,22 @@ class ReachGraspPose(MissionLeaf):
         wr, ee = self._goal
         self.write_arm(wr, WristMode.REACH, ee)
         self.write_base(v_forward=0.0, v_lateral=0.0, yaw_rate=0.0, heading=self._heading)
-        on_target = np.linalg.norm(ctx.p_ee_h - ee) < p.reach_tol
+        p_ee = ctx.p_ee_h
+        on_target = np.linalg.norm(p_ee - ee) < p.reach_tol and self._settled(p_ee)
         return Status.SUCCESS if on_target and self.elapsed > 1.0 else Status.RUNNING
+
+    def _settled(self, p_ee: np.ndarray) -> bool:
+        """Has the end-effector (joint kinematics, in H) come to rest, below
+        ``reach_settle_speed``? Closing on the move leaves the object wherever the pads meet it:
+        in ``thrown_bottle`` seed 2 (circle offset 40) the close began 0.15 m/s short, the
+        bottle's axis 22 mm beyond the pads' centre, past their 19 mm half-depth, and the
+        fingers squeezed it out of the hand during the carry."""
+        now, last = self.ctx.now, self._last_ee
+        self._last_ee = (now, p_ee.copy())
+        if last is None or now <= last[0]:
+            return False
+        speed = float(np.linalg.norm(p_ee - last[1])) / (now - last[0])
+        return speed < self.ctx.params.reach_settle_speed
 
     def initialise(self) -> None:
         """Forget the previous goal; hold the base heading where it is now.
@@ -270,6 +285,7 @@ class ReachGraspPose(MissionLeaf):
         """
         super().initialise()
         self._goal = None
+        self._last_ee = None
         self._heading = self.ctx.base_pose()[1]
 
     def terminate(self, new_status: Status) -> None:

@@ -78,7 +78,7 @@ class MissionLeaf(py_trees.behaviour.Behaviour):
         p_ee_h: FloatArray | None = None,
         q_wr_d: FloatArray | None = None,
         speed: float | None = None,
-        f_wr_h: FloatArray | None = None,
+        f_ee_h: FloatArray | None = None,
         look_w: FloatArray | None = None,
     ) -> None:
         """Wrist point and wrist law; in IBVS and LOOK mode the wrist joint references are the
@@ -94,7 +94,7 @@ class MissionLeaf(py_trees.behaviour.Behaviour):
         if q_wr_d is not None:
             changes["q_wr_d"] = np.array(q_wr_d, dtype=float)
             changes["qd_wr_d"] = np.zeros(3)
-        changes["f_wr_h"] = np.zeros(3) if f_wr_h is None else np.array(f_wr_h, dtype=float)
+        changes["f_ee_h"] = np.zeros(3) if f_ee_h is None else np.array(f_ee_h, dtype=float)
         if look_w is not None:
             changes["look_w"] = np.array(look_w, dtype=float)
         self.owner.write(ReferencePart.ARM, dataclasses.replace(arm, **changes))

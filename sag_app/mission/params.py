@@ -75,6 +75,9 @@ class MissionParams:
     still_arm_rate: float = param(0.08, lo=0.001, hi=2.0, doc="... Shelbow joints below [rad/s]")
     still_wrist_rate: float = param(0.2, lo=0.001, hi=5.0, doc="... wrist joints below [rad/s]")
     reach_tol: float = param(0.025, lo=0.002, hi=0.2, doc="reach position tolerance [m]")
+    reach_settle_speed: float = param(
+        0.02, lo=0.001, hi=1.0, doc="the reach ends with the end-effector below this speed [m/s]"
+    )
     payload_kg: float = param(0.52, lo=0.0, hi=4.0, doc="expected object mass to carry [kg]")
     lift: float = param(0.25, lo=0.0, hi=0.5, doc="lift the object by this much [m]")
     close_time_s: float = param(1.0, lo=0.1, hi=5.0, doc="gripper closing time [s]")

@@ -116,7 +116,7 @@ class ArmPosture(ArmLeaf):
         if self.posture is Posture.CARRY:
             weight = np.array([0.0, 0.0, 9.81 * self.ctx.params.payload_kg])
             speed = self.ctx.params.prepare_wr_speed
-            self.write_arm(wr, WristMode.HOLD, q_wr_d=self._q_wrist, speed=speed, f_wr_h=weight)
+            self.write_arm(wr, WristMode.HOLD, q_wr_d=self._q_wrist, speed=speed, f_ee_h=weight)
         elif self.posture is Posture.HOLD:
             self.write_arm(wr, WristMode.HOLD, q_wr_d=self._q_wrist)
         else:
