@@ -56,19 +56,25 @@ def world() -> tuple[mujoco.MjModel, RobotModel]:
 
 
 class PointForce(Handler):
-    """A constant world force [N] at the WR point (or joint torques), applied every step."""
+    """A constant world force [N] at the WR point, or the EE (``at_ee``), or joint torques,
+    applied every step."""
 
     def __init__(
-        self, force: np.ndarray | None = None, joint_torque: dict[int, float] | None = None
+        self,
+        force: np.ndarray | None = None,
+        joint_torque: dict[int, float] | None = None,
+        at_ee: bool = False,
     ):
         self.force = np.zeros(3) if force is None else force
         self.joint_torque = joint_torque or {}
+        self.at_ee = at_ee
 
     def before_step(self, sim: Simulation) -> None:
         ix = sim.robot.index
         sim.data.qfrc_applied[:] = 0.0
-        body = int(sim.model.site_bodyid[ix.site_wr])
-        point = sim.data.site_xpos[ix.site_wr]
+        site = ix.site_ee if self.at_ee else ix.site_wr
+        body = int(sim.model.site_bodyid[site])
+        point = sim.data.site_xpos[site]
         mujoco.mj_applyFT(
             sim.model, sim.data, self.force, np.zeros(3), point, body, sim.data.qfrc_applied
         )
@@ -340,22 +346,6 @@ def test_home_reference_is_the_home_pose(world) -> None:
     assert ref.wrist_mode is WristMode.HOLD
 
 
-class EndEffectorLoad(Handler):
-    """A constant world force [N] at the EE site, applied every step (a carried payload)."""
-
-    def __init__(self, force: np.ndarray) -> None:
-        self.force = force
-
-    def before_step(self, sim: Simulation) -> None:
-        ix = sim.robot.index
-        sim.data.qfrc_applied[:] = 0.0
-        body = int(sim.model.site_bodyid[ix.site_ee])
-        point = sim.data.site_xpos[ix.site_ee]
-        mujoco.mj_applyFT(
-            sim.model, sim.data, self.force, np.zeros(3), point, body, sim.data.qfrc_applied
-        )
-
-
 def test_payload_feed_forward_is_mujocos_force_at_the_ee(world) -> None:
     """``f_ee_h`` adds ``J_eeᵀ f`` on the seven arm joints: pinocchio's torques equal the
     generalized force MuJoCo's mj_applyFT makes of the same force at the EE site."""
@@ -392,7 +382,7 @@ def test_payload_feed_forward_holds_the_hand_where_it_was(world) -> None:
     weight = np.array([0.0, 0.0, -9.81 * 0.52])
     sinks = {}
     for fed in (False, True):
-        sim, wbc = make_sim(world, handlers=[EndEffectorLoad(weight)])
+        sim, wbc = make_sim(world, handlers=[PointForce(weight, at_ee=True)])
         if fed:
             sim.refs.arm = dataclasses.replace(sim.refs.arm, f_ee_h=-weight)
         ix = sim.robot.index
