@@ -30,8 +30,8 @@ def test_sag_behind_is_grasped(tmp_path: Path) -> None:
     m = run_scenario(load_scenario("sag_behind"), RunOptions(tmp_path, record=False))
     assert m["fell"] is False and m["qp_failures"] == 0
     assert m["success"] is True, m["phases"]
-    # RUNNING: the run ends 3 s after the sensed success, maybe inside the tree's 2 s carry hold
-    assert m["failure"] is None and m["tree_status"] in ("SUCCESS", "RUNNING")
+    # the run waits for the root's own verdict after the carry's sensed hold
+    assert m["failure"] is None and m["tree_status"] == "SUCCESS"
     names = [p["name"] for p in m["phases"]]
     assert names[:3] == ["Search", "Approach", "Grasp"] and names[-1] == "Finish", names
     assert m["phases"][0]["t_end"] > SCANS_END_S + 1.0  # found by the turn

@@ -35,5 +35,7 @@ def test_sag_bottle_grasps_the_bottle_by_friction_as_recorded(tmp_path: Path) ->
         assert got.shape == np.shape(want), (key, got)
         assert np.all(np.abs(got - np.asarray(want)) <= tol), (key, got.tolist(), want, tol)
     assert m["max_lift_m"] >= 0.10  # lifted >= 10 cm, held 2 s by the pads: success
-    # the run ends mission.end_after_success_s (3 s) after the 2 s hold completed
-    assert m["sim_time_s"] == pytest.approx(m["time_to_grasp_s"] + 2.0 + 3.0, abs=0.01)
+    # the run ends mission.end_after_success_s (3 s) after the 2 s hold completed, or later,
+    # once the root has succeeded (the robot's own verdict, after the carry's sensed hold)
+    assert m["sim_time_s"] >= m["time_to_grasp_s"] + 2.0 + 3.0 - 0.01
+    assert m["tree_status"] == "SUCCESS"

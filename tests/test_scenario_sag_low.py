@@ -32,15 +32,15 @@ def test_sag_low_grasps_and_lifts_the_bottle(metrics: dict[str, Any]) -> None:
     assert m["fell"] is False and m["qp_failures"] == 0
     assert m["success"] is True, (m["phases"], m["grasp_events"])
     assert m["failure"] is None
-    # the root never fails with the object held; the run ends 3 s after the 2 s hold, while the
-    # carry posture is still raising the wrist from the low grasp (~0.6 m at 0.06 m/s), so the
-    # root may still be RUNNING there (measured: RUNNING, the hand sensing the bottle)
-    assert m["tree_status"] in ("SUCCESS", "RUNNING")
+    # the robot's own verdict: the root succeeds after the carry's 2 s sensed hold, and the run
+    # waits for it
+    assert m["tree_status"] == "SUCCESS"
     assert m["grasp_events"][-1]["event"] == "held"
     assert m["max_lift_m"] >= 0.10
     assert m["time_to_grasp_s"] < 120.0
-    # the run ends mission.end_after_success_s (3 s) after the 2 s hold completed
-    assert m["sim_time_s"] == pytest.approx(m["time_to_grasp_s"] + 2.0 + 3.0, abs=0.01)
+    # the run ends mission.end_after_success_s (3 s) after the 2 s hold completed, or later,
+    # once the root has succeeded
+    assert m["sim_time_s"] >= m["time_to_grasp_s"] + 2.0 + 3.0 - 0.01
 
 
 def test_sag_low_goes_through_the_phases_in_order(metrics: dict[str, Any]) -> None:

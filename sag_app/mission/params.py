@@ -21,7 +21,10 @@ class MissionParams:
 
     tree: str = param("trees/sag.xml", doc="BehaviorTree.CPP v4 XML of the mission")
     end_after_success_s: float | None = param(
-        3.0, lo=0.0, hi=600.0, doc="end the run this long after success; none = full duration"
+        3.0,
+        lo=0.0,
+        hi=600.0,
+        doc="end the run this long after success, once the tree is done; none = full duration",
     )
     search_radius: float = param(0.28, lo=0.05, hi=0.6, doc="wrist circle radius [m]")
     search_height: float = param(0.82, lo=0.3, hi=1.2, doc="wrist point height in H [m]")

@@ -82,7 +82,7 @@ class ArmPosture(ArmLeaf):
 
     HOME: the search-circle front, camera ahead and down.
     CARRY: the wrist point raised straight up by ``lift`` from where it is, wrist joints held,
-    the expected payload's weight fed forward at WR (the gripper keeps its reference, so a
+    the expected payload's weight fed forward at the EE (the gripper keeps its reference, so a
     grasped object stays grasped). SUCCESS once lifted (:meth:`_lifted`).
     HOLD: the wrist point and the wrist joints held where they are, the reference shaping
     restarted from the measured wrist point and no feed-forward, so that opening the gripper

@@ -25,7 +25,10 @@ class GraspMonitor(Handler):
         robot: the robot (pad geoms).
         someone_holds: True while a person holds the bottle (their weld does not count).
         end_after_s: once successful, mark the simulation finished this much later (None:
-            never), so that a run ends a little after its outcome is known.
+            never), so that a run ends a little after its outcome is known...
+        robot_done: ...and once this says the robot has finished too (the mission tree's
+            root no longer RUNNING: its own verdict, from what it senses, comes after the
+            carry's hold), if given; the scenario's duration bounds the wait.
 
     Attributes:
         support_z: height of the bottle's bottom when it was last at rest on something [m].
@@ -39,8 +42,10 @@ class GraspMonitor(Handler):
         robot: RobotModel,
         someone_holds: Callable[[], bool],
         end_after_s: float | None = None,
+        robot_done: Callable[[], bool] | None = None,
     ) -> None:
         self._end_after = end_after_s
+        self._robot_done = robot_done
         self._bottle = int(model.body("bottle").id)
         bottle_geoms = np.flatnonzero(model.geom_bodyid == self._bottle)
         self._gripped = TouchProbe(model, np.asarray(robot.index.pad_geoms), bottle_geoms)
@@ -55,7 +60,8 @@ class GraspMonitor(Handler):
         """Update the hold timer."""
         end_after = self._end_after
         if self.success_t is not None and end_after is not None:
-            if sim.time >= self.success_t + end_after:
+            done = self._robot_done
+            if sim.time >= self.success_t + end_after and (done is None or done()):
                 sim.finished = True  # never cleared: another handler may have set it too
         z = float(sim.data.xpos[self._bottle][2])
         gripped = self._gripped(sim.data)

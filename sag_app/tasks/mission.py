@@ -45,7 +45,9 @@ def build(ctx: TaskContext) -> TaskParts:
     period = round(scenario.sim.tree_period_s / scenario.sim.timestep_s)
     tree = ConsumerPort("tree", driver, period, lockstep=not scenario.sim.realtime)
     end_after = scenario.mission.end_after_success_s
-    monitor = GraspMonitor(ctx.model, robot, ctx.people_holding, end_after)
+    monitor = GraspMonitor(
+        ctx.model, robot, ctx.people_holding, end_after, robot_done=lambda: driver.ticker.done
+    )
     contacts = ArmContactPeak(ctx.model, robot)
 
     def score(common: Mapping[str, object]) -> dict[str, object]:
