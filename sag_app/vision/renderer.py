@@ -24,6 +24,7 @@ from sag_app.vision.camera_model import (  # noqa: E402
     camera_id,
     optical_pose_from_mujoco,
 )
+from sag_app.vision.frustum import FrustumCuller  # noqa: E402
 
 
 class EyeInHandRenderer:
@@ -33,7 +34,9 @@ class EyeInHandRenderer:
     twice for colour and depth: here one ``mjr_render`` is read back as colour and depth
     together. Shadows, reflections and the skybox are off, and multisampling is off by default
     (the off-screen buffer is created with ``multisamples`` samples): on the software GL of a
-    headless machine (Mesa llvmpipe) each of these costs milliseconds per frame.
+    headless machine (Mesa llvmpipe) each of these costs milliseconds per frame. Geoms outside
+    the view frustum are not drawn (:class:`~sag_app.vision.frustum.FrustumCuller`, the same
+    image).
 
     Depth is the z-distance along the optical axis in metres, recovered from MuJoCo's
     reversed-Z depth buffer with the near/far planes ``vis.map.znear/zfar * stat.extent``
@@ -78,6 +81,8 @@ class EyeInHandRenderer:
         self._depth_c, self._depth_d = np.float64(c), np.float64(d)
         self.intrinsics = Intrinsics.from_mujoco(model, camera_name, width, height)
         self._rect = mujoco.MjrRect(0, 0, width, height)
+        self._aspect = width / height
+        self._culler = FrustumCuller(model)
         self._camera = mujoco.MjvCamera()
         self._camera.type = mujoco.mjtCamera.mjCAMERA_FIXED
         self._camera.fixedcamid = self._cam_id
@@ -130,6 +135,7 @@ class EyeInHandRenderer:
             mujoco.mjtCatBit.mjCAT_ALL,
             self._scene,
         )
+        self._culler.cull(self._scene, data, self._aspect)
         mujoco.mjr_render(self._rect, self._scene, self._context)
         mujoco.mjr_readPixels(self._rgb_raw, self._depth_raw, self._rect, self._context)
         rgb = np.ascontiguousarray(self._rgb_raw[::-1])  # GL rows start at the bottom
