@@ -9,6 +9,8 @@ or import this module first. An explicit value (``osmesa``, ``glfw``) is always 
 
 from __future__ import annotations
 
+import copy
+import math
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -25,6 +27,45 @@ from sag_app.vision.camera_model import (  # noqa: E402
     optical_pose_from_mujoco,
 )
 from sag_app.vision.frustum import FrustumCuller  # noqa: E402
+
+#: grid spacing [m] of the finite planes drawn for infinite ones (:func:`finite_planes`)
+PLANE_GRID_M = 2.0
+_MAX_PLANE_GRID = 200  # MuJoCo's mjMAXPLANEGRID: an infinite plane is 200 x 200 quads
+
+
+def finite_planes(model: mujoco.MjModel) -> mujoco.MjModel:
+    """A copy of ``model`` for rendering, whose infinite planes are finite planes of the same
+    drawn extent with a coarse grid.
+
+    MuJoCo draws an infinite plane as a square of half-side ``(2.1 zfar + 2 s) / 2`` (``s`` =
+    2 / texrepeat, or ``2.1 zfar / 198`` untextured) cut into 200 x 200 quads: 40 000 quads
+    through software GL's vertex stage for a floor of ~100 x 100 m, most of them far away and
+    a few pixels wide. The finite plane here spans that square (rounded up to whole texture
+    periods, so the checker keeps its phase) with quads ``2 * PLANE_GRID_M`` wide. Only the
+    renderer's copy changes: collisions with a plane are infinite whatever its size.
+    Per-vertex lighting on the coarser grid moves floor pixels by at most one level, and the
+    floor's far edge (beyond the camera's far plane) by a few pixels; see the README.
+    """
+    planes = np.flatnonzero(
+        (model.geom_type == mujoco.mjtGeom.mjGEOM_PLANE) & (model.geom_size[:, :2] <= 0).any(1)
+    )
+    if planes.size == 0:
+        return model
+    out = copy.copy(model)
+    zfar = model.vis.map.zfar * model.stat.extent
+    for g in planes.tolist():
+        mat = int(model.geom_matid[g])
+        size = out.geom_size[g]
+        for k in range(2):
+            if size[k] > 0:
+                continue
+            repeat = float(model.mat_texrepeat[mat, k]) if mat >= 0 else 0.0
+            step = 2.0 / repeat if repeat > 0 else 2.1 * zfar / (_MAX_PLANE_GRID - 2)
+            half = (2.1 * zfar + 2.0 * step) / 2.0
+            period = 1.0 / repeat if repeat > 0 else 1.0
+            size[k] = math.ceil(half / period) * period
+        size[2] = PLANE_GRID_M
+    return out
 
 
 class EyeInHandRenderer:
@@ -70,6 +111,7 @@ class EyeInHandRenderer:
                 f"render size {width}x{height} exceeds the model's off-screen buffer "
                 f"{off_w}x{off_h}; raise <visual><global offwidth/offheight> in the MJCF"
             )
+        model = finite_planes(model)
         self._model = model
         self._cam_id = camera_id(model, camera_name)
         extent = model.stat.extent
