@@ -26,7 +26,9 @@ def blob(t: float, fraction: float, depth: float) -> Detection:
     mask.reshape(-1)[: int(fraction * H * W)] = 255
     area = int(np.count_nonzero(mask))
     status = DetectionStatus.TOO_CLOSE if depth < 0.15 else DetectionStatus.OK
-    return Detection(t, status, (0, 0, W - 1, H - 1), area, True, depth=depth, mask=mask)
+    return Detection(
+        t, status, (0, 0, W - 1, H - 1), area, True, depth=depth, mask=mask, image_px=H * W
+    )
 
 
 IN_HAND = blob(1.0, 0.56, 0.045)  # sag_bottle, the bottle between the pads

@@ -57,9 +57,11 @@ def squeezing(force_n: FloatArray, p: MissionParams) -> bool:
 
 def seen_in_hand(detection: Detection | None, now: float, p: MissionParams) -> bool:
     """The newest frame shows the target large and close: between the fingers."""
-    if detection is None or detection.mask is None or now - detection.t > p.held_frame_age_s:
+    if detection is None or detection.bbox is None or detection.image_px <= 0:
+        return False  # no blob (or not a detector's: no frame size)
+    if now - detection.t > p.held_frame_age_s:
         return False
-    fraction = detection.area_px / float(detection.mask.size)
+    fraction = detection.area_px / float(detection.image_px)
     close = not np.isfinite(detection.depth) or detection.depth <= p.held_max_depth
     return fraction >= p.held_image_fraction and bool(close)
 

@@ -106,7 +106,9 @@ class Detection:
         p_c: estimated 3D point in the optical frame [m] (3,).
         p_w: the same point in the world [m] (3,).
         p_b: the same point in the base frame [m] (3,), or ``None`` if no base pose was given.
-        mask: final binary mask (H, W) uint8 {0, 255} of the chosen blob (for logging).
+        mask: final binary mask (H, W) uint8 {0, 255} of the chosen blob (for logging; the
+            vision worker sends it back only with a frame's images).
+        image_px: pixels in the frame, ``W H`` (what blob fractions are taken of).
     """
 
     t: float
@@ -123,6 +125,7 @@ class Detection:
     p_w: FloatArray = field(default_factory=lambda: np.full(3, np.nan))
     p_b: FloatArray | None = None
     mask: NDArray[np.uint8] | None = None
+    image_px: int = 0
 
     @property
     def visible(self) -> bool:
@@ -187,15 +190,16 @@ class ColourDetector:
         blob = self._blob_in_roi(frame.rgb, roi) if roi is not None else None
         if blob is None:
             blob = self._largest_blob(frame.rgb)
+        h, w = frame.rgb.shape[:2]
         if blob is None:
-            return Detection(frame.t, DetectionStatus.NO_BLOB)
+            return Detection(frame.t, DetectionStatus.NO_BLOB, image_px=h * w)
         mask, bbox, area = blob
-        h, w = mask.shape
         border = bbox[0] == 0 or bbox[1] == 0 or bbox[2] == w - 1 or bbox[3] == h - 1
         # the blob's fields, shared by every outcome below; the status is replaced as needed
         blob_only = Detection(
-            frame.t, DetectionStatus.TOO_SMALL, bbox, area, bool(border), mask=mask
-        )
+            frame.t, DetectionStatus.TOO_SMALL, bbox, area, bool(border), mask=mask,
+            image_px=h * w,
+        )  # fmt: skip
         if area < self.config.min_area_px:
             return blob_only
         if border and self.config.reject_border:

@@ -21,7 +21,7 @@ import multiprocessing as mp
 import signal
 import time
 import traceback
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from multiprocessing.connection import Connection
 from typing import Protocol
 
@@ -81,7 +81,9 @@ class VisionCore:
     """Renders a snapshot in a private ``MjData`` and detects the target in it.
 
     Detection runs on a region of interest around the previous frame's bounding box when that
-    frame saw the target (:meth:`ColourDetector.detect`'s ``roi``), else on the full frame.
+    frame saw the target (:meth:`ColourDetector.detect`'s ``roi``), else on the full frame. The
+    blob's mask comes back only with the images (a 640 x 480 mask is 300 kB to pickle and
+    pipe at 30 Hz; the sim reads only the blob's area and the frame's size).
 
     Args:
         model: the world model (the same as the simulation's).
@@ -119,8 +121,10 @@ class VisionCore:
         self._last_bbox = det.bbox if det.visible else None
         self._last_index = snap.index
         done = time.perf_counter()
-        image = frame if snap.images else None
-        return FrameResult(snap.index, det, image, rendered - start, done - rendered)
+        if not snap.images:  # the mask (W H bytes) only goes back with the images it outlines
+            return FrameResult(snap.index, replace(det, mask=None), None, rendered - start,
+                               done - rendered)  # fmt: skip
+        return FrameResult(snap.index, det, frame, rendered - start, done - rendered)
 
     def close(self) -> None:
         """Release the GL context."""
