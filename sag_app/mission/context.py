@@ -103,6 +103,11 @@ class MissionContext:
     _wr_cmd: FloatArray | None = None
     _wr_t: float | None = None
 
+    def payload_weight_h(self) -> FloatArray:
+        """The expected payload's weight as the force that holds it, in H [N] (3,): what the
+        arm feeds forward at the end-effector while it carries (``ArmReference.f_ee_h``)."""
+        return np.array([0.0, 0.0, 9.81 * self.params.payload_kg])
+
     def shape_wr(self, goal_h: FloatArray, speed: float | None = None) -> FloatArray:
         """The wrist-point reference moved towards ``goal_h`` at most ``wr_speed`` [m/s].
 

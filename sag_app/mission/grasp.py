@@ -46,13 +46,13 @@ class Gripper(MissionLeaf):
         """Hold the opening; once closing, feed the expected payload's weight forward at the EE.
 
         A person may let go of the bottle as soon as the pads squeeze it (a handover); without
-        the feed-forward the soft Shelbow spring (50 N/m) would then sag ~0.1 m under its weight
-        and the bottle would slip out of the pads.
+        the feed-forward the soft arm gives under its weight (0.52 kg at the EE of the welded
+        arm: 0.25 m, ``tests/test_arm.py``).
         """
         self.owner.write(ReferencePart.GRIPPER, GripperReference(opening=self.opening))
         if self.opening <= 0.0 and self.elapsed >= 0.5 * self.ctx.params.close_time_s:
             arm: ArmReference = self.owner.read(ReferencePart.ARM)
-            weight = np.array([0.0, 0.0, 9.81 * self.ctx.params.payload_kg])
+            weight = self.ctx.payload_weight_h()
             self.owner.write(ReferencePart.ARM, dataclasses.replace(arm, f_ee_h=weight))
         return Status.SUCCESS if self.elapsed >= self.ctx.params.close_time_s else Status.RUNNING
 

@@ -114,8 +114,8 @@ class ArmPosture(ArmLeaf):
         """Hold the posture; SUCCESS once reached and settled."""
         wr = self._target
         if self.posture is Posture.CARRY:
-            weight = np.array([0.0, 0.0, 9.81 * self.ctx.params.payload_kg])
             speed = self.ctx.params.prepare_wr_speed
+            weight = self.ctx.payload_weight_h()
             self.write_arm(wr, WristMode.HOLD, q_wr_d=self._q_wrist, speed=speed, f_ee_h=weight)
         elif self.posture is Posture.HOLD:
             self.write_arm(wr, WristMode.HOLD, q_wr_d=self._q_wrist)
@@ -132,8 +132,8 @@ class ArmPosture(ArmLeaf):
     def _lifted(self) -> bool:
         """CARRY is reached once its rate-limited reference has arrived (``lift`` at
         ``prepare_wr_speed``) and settled, and the wrist point rose at least half of ``lift``:
-        under a payload the soft Shelbow spring (eq. 6) leaves the wrist a few cm short of the
-        reference, so a 5 cm tolerance on the position alone might never be met."""
+        an object heavier than ``payload_kg`` leaves the soft Shelbow spring (eq. 6) short of
+        the reference, so a 5 cm tolerance on the position alone might never be met."""
         p = self.ctx.params
         travel_s = p.lift / p.prepare_wr_speed
         rise = self.ctx.p_wr_h[2] - (self._target[2] - p.lift)
