@@ -132,7 +132,7 @@ class ArmController:
         """``tau += J_eeᵀ f_ee_h`` on the arm's joints: a carried object's weight held at the
         end-effector, where it hangs (nothing to do without one)."""
         f = ref.f_ee_h
-        if not f.any():
+        if not any(f.tolist()):  # (ndarray.any's Python wrapper costs 7 times this)
             return
         J = hf.linear_jacobian(self._frame_ee)[:, self._v]
         tau += f @ J

@@ -99,7 +99,8 @@ class GaitSchedule:
 
     def _all_down(self, phase: float) -> bool:
         phis = self._leg_phases(phase)
-        return bool((phis < self.params.duty).all())
+        duty = self.params.duty
+        return all(phi < duty for phi in phis.tolist())
 
     def _leg_phases(self, phase: float) -> FloatArray:
         """``phi_i = (phase + offset_i) mod 1`` (4,), an internal buffer."""

@@ -78,7 +78,7 @@ class LegController:
             ``out``.
         """
         f = self.f_foot
-        all_stance = bool(stance.all())  # standing, double support: no swing PD to evaluate
+        all_stance = False not in stance.tolist()  # standing, double support: no swing PD
         st = stance[:, None]
         if all_stance:
             np.negative(f_ground, out=f)

@@ -217,7 +217,7 @@ class LocomotionController:
             gait.swing_phase, swinging, p_base, yaw, trunk.v_w, trunk.v_ref_w,
             trunk.yaw_rate_ref, gait.swing_duration, gait.stance_duration,
         )  # fmt: skip
-        if not swinging.any():  # the swing PD of eq. 5 acts on swing legs only
+        if True not in swinging.tolist():  # the swing PD of eq. 5 acts on swing legs only
             return
         np.subtract(self.swing.p_des, self.p_feet, out=self._p_err)
         np.subtract(self.swing.v_des, self._v_feet, out=self._v_err)

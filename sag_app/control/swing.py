@@ -118,11 +118,11 @@ class SwingPlanner:
         """
         p = self.params
         replan = swinging & (swing_phase <= p.replan_until)
-        if replan.any():
+        if True in replan.tolist():  # (a list test: ndarray.any's wrapper costs 10 times it)
             corr = self._correction(p_base, v_w, v_ref_w, t_stance)
             offset = complex(p_base[0], p_base[1]) + corr  # x + i y, common to all legs
             self._footholds(swing_phase, replan, offset, yaw, v_ref_w, yaw_rate_ref, t_swing)
-        if swinging.any():  # stance legs do not read their trajectory
+        if True in swinging.tolist():  # stance legs do not read their trajectory
             self._trajectory(swing_phase, t_swing)
 
     def _footholds(

@@ -97,13 +97,14 @@ class WristReferenceIntegrator:
         Raises:
             IbvsError: non-finite rate or non-positive ``dt`` (the reference is left unchanged).
         """
-        if not (dt > 0.0 and math.isfinite(qdot.sum())):  # the sum is NaN/inf if any entry is
+        rk_all = qdot.tolist()
+        if not (dt > 0.0 and math.isfinite(sum(rk_all))):  # the sum is NaN/inf if any entry is
             raise IbvsError(f"bad wrist rate step: dt={dt}, qdot={qdot}")
         rate = self.limits.max_rate
         # elementwise on Python floats (n = 3 or 7: cheaper than nine numpy calls; same maths)
         q_new, rates = [], []
         bounds = zip(self._lo_f, self._hi_f, strict=True)
-        for qk, rk, (lo, hi) in zip(self._q.tolist(), qdot.tolist(), bounds, strict=True):
+        for qk, rk, (lo, hi) in zip(self._q.tolist(), rk_all, bounds, strict=True):
             step = max(min(rk, rate), -rate) * dt
             qn = max(min(qk + step, hi), lo)
             q_new.append(qn)
