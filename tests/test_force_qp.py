@@ -93,7 +93,8 @@ def test_no_stance_gives_zero() -> None:
 
 
 def test_failure_is_counted_and_falls_back() -> None:
-    qp = ForceQP(ForceQPParams(max_iter=1, eps_abs=1e-10))
+    # the solver path (the closed form would answer this feasible problem exactly)
+    qp = ForceQP(ForceQPParams(max_iter=1, eps_abs=1e-10, unconstrained_first=False))
     w = np.array([100.0, 50.0, WEIGHT, 20.0, -30.0, 5.0])
     f = qp.solve(w, P_HOME, TROT_A)
     assert qp.cold_retries == 1 and qp.failures == 1  # retried cold first, failed again
@@ -145,7 +146,61 @@ def test_warm_start_sequence_stays_solved() -> None:
 
 
 def test_the_solver_fills_the_wrench_map_of_its_feet() -> None:
-    qp = ForceQP(ForceQPParams())
+    qp = ForceQP(ForceQPParams(unconstrained_first=False))
     p = np.random.default_rng(4).normal(size=(4, 3))
     qp.solve(np.array([0.0, 0.0, WEIGHT, 0.0, 0.0, 0.0]), p, ALL)
     np.testing.assert_array_equal(qp._A[:6], wrench_map(p))
+
+
+def _solver_only(p: ForceQPParams) -> ForceQP:
+    return ForceQP(dataclasses.replace(p, unconstrained_first=False, eps_abs=1e-9))
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    stance_bits=st.integers(min_value=1, max_value=15),
+    wx=st.floats(-150, 150),
+    wy=st.floats(-150, 150),
+    wz=st.floats(600, 2000),
+    tx=st.floats(-40, 40),
+    ty=st.floats(-40, 40),
+    tz=st.floats(-40, 40),
+    shift=st.floats(-0.08, 0.08),
+)
+def test_the_closed_form_is_the_solvers_optimum(
+    stance_bits: int, wx: float, wy: float, wz: float, tx: float, ty: float, tz: float,
+    shift: float,
+) -> None:  # fmt: skip
+    stance = np.array([(stance_bits >> i) & 1 == 1 for i in range(4)])
+    p_feet = P_HOME + shift * np.array([1.0, -0.5, 0.2])
+    w = np.array([wx, wy, wz, tx, ty, tz])
+    params = ForceQPParams()
+    qp = ForceQP(params)
+    f = qp.solve(w, p_feet, stance).copy()
+    reference = _solver_only(params).solve(w, p_feet, stance)
+    _check_constraints(f, stance, params)
+    if qp.closed_form:  # the unique optimum: the tightly solved QP's, to its tolerance
+        np.testing.assert_allclose(f, reference, atol=1e-4)
+        # the KKT point with zero multipliers: the cost's gradient vanishes on the stance feet
+        qp._fill_cost(w, p_feet)
+        grad = (qp._H @ f.ravel() + qp._g).reshape(4, 3)
+        np.testing.assert_allclose(grad[stance], 0.0, atol=1e-7)
+
+
+def test_the_closed_form_answers_the_feasible_gaits_and_not_an_active_constraint() -> None:
+    qp = ForceQP(ForceQPParams())
+    stand = np.array([0.0, 0.0, WEIGHT, 0.0, 0.0, 0.0])
+    for stance in (ALL, TROT_A, ~TROT_A):
+        qp.solve(stand, P_HOME, stance)
+    assert qp.closed_form == 3  # standing and both trot pairs
+    # three legs, the weight over the diagonal of two: the third foot's f_z >= f_min is active
+    f = qp.solve(stand, P_HOME, np.array([True, True, True, False]))
+    assert qp.closed_form == 3
+    np.testing.assert_allclose(f[0, 2], qp.params.f_min, atol=1e-2)
+    # pulling up: unconstrained, the feet would pull; f_z >= f_min is active
+    f = qp.solve(np.array([0.0, 0.0, -500.0, 0.0, 0.0, 0.0]), P_HOME, ALL)
+    assert qp.closed_form == 3
+    np.testing.assert_allclose(f[:, 2], qp.params.f_min, atol=1e-2)
+    # friction: a tangential force beyond mu f_z goes to the solver too
+    qp.solve(np.array([0.8 * WEIGHT, 0.0, WEIGHT, 0.0, 0.0, 0.0]), P_HOME, ALL)
+    assert qp.closed_form == 3 and qp.failures == 0

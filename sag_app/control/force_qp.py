@@ -11,6 +11,19 @@ with ``p_i`` the foot position relative to the point about which the wrench ``W`
 (the base origin). The constraints (``d_lo <= C F <= d_hi`` of eq. 2) are the friction pyramid
 ``|f_x|, |f_y| <= mu f_z`` of every foot (flat ground, normal = world z) and the normal-force
 bounds ``f_min <= f_z <= f_max`` of the stance feet (as box bounds).
+
+The cost is strictly convex, so the QP has one solution. When the unconstrained minimiser over
+the stance feet already meets every constraint it *is* that solution (the KKT conditions hold
+with zero multipliers), and it has a closed form (push-through identity, ``A_s`` the stance
+feet's columns of A)::
+
+    F_s = A_sᵀ (A_s A_sᵀ + r Q⁻¹)⁻¹ W
+
+a 6 × 6 system whose blocks are sums over the stance feet (``k I``, ``[Σ p_i]x`` and
+``Σ |p_i|² I − p_i p_iᵀ``), solved by its 3 × 3 Schur complement on Python floats. With
+``unconstrained_first`` (the default) :meth:`ForceQP.solve` takes it whenever it is feasible
+(about 99.6 % of the ticks of ``sag_bottle``, measured) and calls proxsuite only when a
+constraint is active; the optimum is then exact rather than within the solver's ``eps_abs``.
 """
 
 from __future__ import annotations
@@ -22,6 +35,7 @@ import numpy as np
 import proxsuite
 from numpy.typing import NDArray
 
+from sag_app.control.fastmath import solve3_sym
 from sag_app.control.locomotion_params import ForceQPParams
 
 FloatArray = NDArray[np.float64]
@@ -114,6 +128,7 @@ class ForceQP:
             result), also not when retried cold, and used the fallback instead.
         cold_retries: number of warm-started solves that failed and were solved again cold.
         last_status: proxsuite status of the last solve.
+        closed_form: number of solves answered by the feasible unconstrained optimum.
     """
 
     def __init__(self, params: ForceQPParams) -> None:
@@ -125,7 +140,11 @@ class ForceQP:
         self.params = params
         self.failures = 0
         self.cold_retries = 0
+        self.closed_form = 0
         self.last_status = _PROXQP.PROXQP_NOT_RUN
+        qf, qt, r = params.q_force, params.q_torque, params.r_reg
+        self._reg_f = tuple(r / w for w in qf)  # r Q⁻¹, force rows
+        self._reg_t = tuple(r / w for w in qt)  # and torque rows
         # the regularisation ||F||²_R is folded into the least squares as extra rows sqrt(r) I
         self._q = np.array(params.q_force + params.q_torque + (1.0,) * _N)[:, None]
         self._A = np.zeros((6 + _N, _N))
@@ -202,6 +221,9 @@ class ForceQP:
         if key == _NO_STANCE:
             self._F[:] = 0.0
             return self._F
+        if self.params.unconstrained_first and self._unconstrained(wrench, p_feet, stance):
+            self.closed_form += 1
+            return self._F
         self._fill_cost(wrench, p_feet)
         qp = self._qp
         if key == self._bounds_key:
@@ -222,6 +244,60 @@ class ForceQP:
         if key != _ALL_STANCE:
             self._F *= stance[:, None]  # exact zeros for the swing feet (their box is [0, 0])
         return self._F
+
+    def _unconstrained(self, wrench: FloatArray, p_feet: FloatArray, stance: BoolArray) -> bool:
+        """Write the unconstrained optimum over the stance feet into ``_F`` and return True
+        when it meets every constraint (then it is the QP's solution); else False, ``_F``
+        unspecified. Non-finite inputs give False (every comparison with NaN fails)."""
+        flags = stance.tolist()
+        feet = [p for p, s in zip(p_feet.tolist(), flags, strict=True) if s]
+        k = float(len(feet))
+        # K = A_s A_sᵀ + r Q⁻¹ = [[k I + Λ_f, [c]xᵀ], [[c]x, D + Λ_t]] with c = Σ p_i and
+        # D = Σ |p_i|² I − p_i p_iᵀ
+        cx = cy = cz = dxx = dyy = dzz = dxy = dxz = dyz = 0.0
+        for px, py, pz in feet:
+            cx, cy, cz = cx + px, cy + py, cz + pz
+            xx, yy, zz = px * px, py * py, pz * pz
+            dxx, dyy, dzz = dxx + yy + zz, dyy + xx + zz, dzz + xx + yy
+            dxy, dxz, dyz = dxy - px * py, dxz - px * pz, dyz - py * pz
+        (rfx, rfy, rfz), (rtx, rty, rtz) = self._reg_f, self._reg_t
+        ax, ay, az = 1.0 / (k + rfx), 1.0 / (k + rfy), 1.0 / (k + rfz)  # the force block⁻¹
+        wfx, wfy, wfz, wtx, wty, wtz = wrench.tolist()
+        # y_t from the Schur complement S = D + Λ_t − [c]x diag(a) [c]xᵀ,
+        # S y_t = W_t − c × (a ⊙ W_f); then y_f = a ⊙ (W_f + c × y_t)
+        ux, uy, uz = ax * wfx, ay * wfy, az * wfz
+        ytx, yty, ytz = solve3_sym(
+            dxx + rtx - (ay * cz * cz + az * cy * cy),
+            dxy + az * cx * cy,
+            dxz + ay * cx * cz,
+            dyy + rty - (ax * cz * cz + az * cx * cx),
+            dyz + ax * cy * cz,
+            dzz + rtz - (ax * cy * cy + ay * cx * cx),
+            wtx - (cy * uz - cz * uy),
+            wty - (cz * ux - cx * uz),
+            wtz - (cx * uy - cy * ux),
+        )  # fmt: skip
+        yfx = ax * (wfx + cy * ytz - cz * yty)
+        yfy = ay * (wfy + cz * ytx - cx * ytz)
+        yfz = az * (wfz + cx * yty - cy * ytx)
+        # F_i = y_f + y_t × p_i for a stance foot, zero for a swing foot
+        p = self.params
+        mu, f_min, f_max = p.mu, p.f_min, p.f_max
+        forces: list[float] = []
+        stance_feet = iter(feet)
+        for flag in flags:
+            if not flag:
+                forces += (0.0, 0.0, 0.0)
+                continue
+            px, py, pz = next(stance_feet)
+            fx = yfx + yty * pz - ytz * py
+            fy = yfy + ytz * px - ytx * pz
+            fz = yfz + ytx * py - yty * px
+            if not (f_min <= fz <= f_max and abs(fx) <= mu * fz and abs(fy) <= mu * fz):
+                return False
+            forces += (fx, fy, fz)
+        self._F_flat[:] = forces
+        return True
 
     def _fill_cost(self, wrench: FloatArray, p_feet: FloatArray) -> None:
         """H = Aᵀ Q A + R,  g = -Aᵀ Q W (only the wrench rows of A meet W)."""

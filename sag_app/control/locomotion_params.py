@@ -55,6 +55,11 @@ class ForceQPParams:
     r_reg: float = param(1e-3, lo=1e-9, hi=1e3, doc="R: force regularisation weight")
     eps_abs: float = param(1e-3, lo=1e-10, hi=10.0, doc="solver absolute tolerance [N]")
     max_iter: int = param(200, lo=1, hi=100000, doc="solver iteration cap")
+    unconstrained_first: bool = param(
+        True,
+        doc="take the closed-form optimum when it meets every constraint (the QP's own "
+        "solution, exact), the solver only otherwise",
+    )
 
     def __post_init__(self) -> None:
         _require(self.f_min < self.f_max, f"qp: f_min {self.f_min} must be < f_max {self.f_max}")
