@@ -37,3 +37,24 @@ def test_probe_needs_every_pad_on_the_body() -> None:
     data.qpos[7:10] = [-0.5, 0.0, 0.0]  # pad2 touches nothing
     mujoco.mj_forward(model, data)
     assert data.ncon == 1 and not probe(data)
+
+
+def _touch_reference(geoms: list[int], targets: list[int], pairs: list[list[int]]) -> bool:
+    """The probe's definition, spelled out: every geom of ``geoms`` in a pair with a target."""
+    return all(
+        any((g0 == g and g1 in targets) or (g1 == g and g0 in targets) for g0, g1 in pairs)
+        for g in geoms
+    )
+
+
+def test_probe_on_pair_lists_matches_its_definition() -> None:
+    """``touches`` (with its fast rejection when no probe geom is in contact) agrees with the
+    definition on random contact lists, empty ones included."""
+    model = mujoco.MjModel.from_xml_string(XML)
+    rng = np.random.default_rng(0)
+    for geoms, targets in (([0, 1], [2]), ([1], [2, 3]), ([], [2])):
+        probe = TouchProbe(model, np.array(geoms, dtype=np.int64), np.array(targets))
+        for _ in range(500):
+            n = int(rng.integers(0, 5))
+            pairs = rng.integers(0, model.ngeom, size=(n, 2)).tolist()
+            assert probe.touches(pairs) == _touch_reference(geoms, targets, pairs), pairs

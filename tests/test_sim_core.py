@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -119,3 +120,39 @@ def test_lockstep_consumer_sees_every_period(tmp_path: Path) -> None:
     run.sim.consumers.append(ConsumerPort("probe", lambda s: seen.append(s.t), 20, lockstep=True))
     SimRunner(run.sim, 0.3).run()
     assert seen == pytest.approx([0.02 * k for k in range(15)])
+
+
+class _PairsCheck(Handler):
+    """Compares the loop's shared contact list with ``data.contact`` on both sides of mj_step."""
+
+    def __init__(self) -> None:
+        self.checked = 0
+
+    def before_step(self, sim: Simulation) -> None:
+        self._check(sim)
+
+    def after_step(self, sim: Simulation) -> None:
+        self._check(sim)
+
+    def _check(self, sim: Simulation) -> None:
+        assert sim.contact_pairs == sim.data.contact.geom.tolist()
+        self.checked += 1
+
+
+def test_shared_contact_pairs_are_the_data_contacts(tmp_path: Path) -> None:
+    """``Simulation.contact_pairs`` is read again after every mj_step and at every tick's start,
+    also after the data was changed between ticks."""
+    run = assemble(load_scenario("settle", QUICK), RunOptions(tmp_path, record=False))
+    check = _PairsCheck()
+    run.sim.handlers.append(check)
+    run.sim.open()
+    try:
+        for _ in range(50):
+            run.sim.step()
+        assert run.sim.contact_pairs  # standing: the feet touch the floor
+        run.sim.data.qpos[2] += 1.0  # lift the robot off the floor between two ticks
+        mujoco.mj_forward(run.sim.model, run.sim.data)
+        run.sim.step()
+    finally:
+        run.sim.close()
+    assert check.checked == 2 * 51

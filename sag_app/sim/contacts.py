@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from itertools import chain
+
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
@@ -34,13 +36,21 @@ class TouchProbe:
         flat = np.flatnonzero(self._pair)
         self._codes = dict(zip(flat.tolist(), self._pair.ravel()[flat].tolist(), strict=True))
         self._ngeom = n
+        self._geoms = frozenset(np.asarray(geoms).tolist())
 
     def __call__(self, data: mujoco.MjData) -> bool:
         """Query the current contact list."""
-        if data.ncon == 0 or self._n == 0:
-            return self._n == 0
+        return self.touches(data.contact.geom.tolist())
+
+    def touches(self, pairs: list[list[int]]) -> bool:
+        """Query a contact list given as geom pairs, e.g. :attr:`Simulation.contact_pairs`."""
+        if self._n == 0:
+            return True
+        # none of ``geoms`` in any contact (most ticks): no pair can have a code (C-level test)
+        if self._geoms.isdisjoint(chain.from_iterable(pairs)):
+            return False
         # a set of the codes on Python ints: a few contacts, cheaper than four numpy calls
         table, n = self._codes, self._ngeom
-        codes = {table.get(g0 * n + g1, 0) for g0, g1 in data.contact.geom[: data.ncon].tolist()}
+        codes = {table.get(g0 * n + g1, 0) for g0, g1 in pairs}
         codes.discard(0)
         return len(codes) == self._n

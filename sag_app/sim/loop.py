@@ -94,6 +94,7 @@ class Simulation:
         )
         self.command: FloatArray = np.zeros(len(self._act))
         self.state: RobotState = self.reader.read(data, self.command)
+        self._contact_pairs: list[list[int]] | None = None  # see contact_pairs
         self._hooks_of: list[Handler] = []  # the handler list the hook lists below were made of
         self._before: tuple[Callable[[Simulation], None], ...] = ()
         self._after: tuple[Callable[[Simulation], None], ...] = ()
@@ -107,6 +108,19 @@ class Simulation:
     def time(self) -> float:
         """Simulation time [s]."""
         return float(self.data.time)
+
+    @property
+    def contact_pairs(self) -> list[list[int]]:
+        """The geom ids ``[g0, g1]`` of each active contact in ``data``, as Python ints.
+
+        Read from ``data.contact`` once per phase of a tick and shared by the handlers that ask
+        (the grasp, handover and arm-contact monitors): the loop forgets it when a tick starts
+        and again after ``mj_step``, the only call in the loop that changes the contacts.
+        """
+        pairs = self._contact_pairs
+        if pairs is None:
+            pairs = self._contact_pairs = self.data.contact.geom.tolist()
+        return pairs
 
     def open(self) -> None:
         """Open handlers and consumers (inside the sim thread).
@@ -126,6 +140,7 @@ class Simulation:
         """One physics tick in the fixed order."""
         if self._hooks_of != self.handlers:
             self._collect_hooks()
+        self._contact_pairs = None  # the data may have been changed since the last tick
         state = self.state = self.reader.read(self.data, self.command)
         tick = self.tick
         for consumer in self.consumers:
@@ -136,6 +151,7 @@ class Simulation:
         for before in self._before:
             before(self)
         mujoco.mj_step(self.model, self.data)
+        self._contact_pairs = None
         self.tick = tick + 1
         for after in self._after:
             after(self)

@@ -11,6 +11,7 @@ import logging
 import math
 
 import mujoco
+import numpy as np
 
 from sag_app.sim.loop import Handler, Simulation
 
@@ -38,6 +39,7 @@ class FallMonitor(Handler):
         self._cos_fall_tilt = math.cos(FALL_TILT_RAD)
         self._warnings = [int(w) for w in DIVERGENCE_WARNINGS]
         self._stats: list[mujoco.MjWarningStat] = []  # live views on those warnings' counters
+        self._qacc = np.zeros(0)  # and on data.qacc
         self._stats_of: mujoco.MjData | None = None
         self._last_time_s = 0.0
 
@@ -59,9 +61,13 @@ class FallMonitor(Handler):
         data = sim.data
         if self._stats_of is not data:
             self._stats = [data.warning[w] for w in self._warnings]
+            self._qacc = data.qacc
             self._stats_of = data
-        bad = any(stat.number > 0 for stat in self._stats)
-        return bad or t < self._last_time_s or not math.isfinite(float(data.qacc.sum()))
+        for stat in self._stats:  # a plain loop: cheaper than any() on a generator
+            if stat.number > 0:
+                return True
+        # np.add.reduce is what ndarray.sum calls, without numpy's Python-level wrapper
+        return t < self._last_time_s or not math.isfinite(float(np.add.reduce(self._qacc)))
 
     def _diverge(self, sim: Simulation) -> None:
         # after MuJoCo's reset (clock back at 0) the last good time, else this step's

@@ -55,6 +55,9 @@ class GraspMonitor(Handler):
         self.grasp_t: float | None = None
         self.success_t: float | None = None
         self.max_lift_m = 0.0
+        self._views_of: mujoco.MjData | None = None
+        self._xpos = np.zeros(3)  # the bottle's row of data.xpos, a live view (see _bind)
+        self._cvel = np.zeros(6)  # and of data.cvel
 
     def after_step(self, sim: Simulation) -> None:
         """Update the hold timer."""
@@ -63,9 +66,11 @@ class GraspMonitor(Handler):
             done = self._robot_done
             if sim.time >= self.success_t + end_after and (done is None or done()):
                 sim.finished = True  # never cleared: another handler may have set it too
-        z = float(sim.data.xpos[self._bottle][2])
-        gripped = self._gripped(sim.data)
-        if self.support_z is None or (not gripped and self._at_rest(sim.data)):
+        if self._views_of is not sim.data:
+            self._bind(sim.data)
+        z = float(self._xpos[2])
+        gripped = self._gripped.touches(sim.contact_pairs)
+        if self.support_z is None or (not gripped and self._at_rest()):
             self.support_z = z
         lift = z - self.support_z
         if gripped:
@@ -88,6 +93,11 @@ class GraspMonitor(Handler):
             "max_lift_m": round(self.max_lift_m, 4),
         }
 
-    def _at_rest(self, data: mujoco.MjData) -> bool:
-        cvel = data.cvel[self._bottle]
+    def _bind(self, data: mujoco.MjData) -> None:
+        """Views on the bottle's rows, made once per ``MjData`` (its arrays never move)."""
+        self._views_of = data
+        self._xpos, self._cvel = data.xpos[self._bottle], data.cvel[self._bottle]
+
+    def _at_rest(self) -> bool:
+        cvel = self._cvel
         return math.sqrt(float(cvel.dot(cvel))) < 1e-3  # np.linalg.norm's sum, without its wrapper

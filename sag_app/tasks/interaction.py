@@ -17,6 +17,7 @@ Ground truth for metrics only (the controllers never read these):
 from __future__ import annotations
 
 from collections.abc import Sequence
+from itertools import chain
 
 import mujoco
 import numpy as np
@@ -125,17 +126,18 @@ class ArmContactPeak(Handler):
         self._pair |= self._pair.T
         self._ngeom = model.ngeom
         self._pairs = set(np.flatnonzero(self._pair).tolist())  # flat g0 * ngeom + g1
+        self._arm = frozenset(np.flatnonzero(arm).tolist())  # one of these is in every pair
         self._force = np.zeros(6)
         self.peak_n = 0.0
         self.peak_t: float | None = None
 
     def after_step(self, sim: Simulation) -> None:
         """Check this tick's contacts (a table lookup; forces only for arm-world pairs)."""
-        n = sim.data.ncon
-        if n == 0:
-            return
+        contacts = sim.contact_pairs
+        if self._arm.isdisjoint(chain.from_iterable(contacts)):
+            return  # no arm geom in any contact (most ticks): no arm-world pair either
         pairs, ng = self._pairs, self._ngeom
-        for i, (g0, g1) in enumerate(sim.data.contact.geom[:n].tolist()):
+        for i, (g0, g1) in enumerate(contacts):
             if g0 * ng + g1 not in pairs:  # a set lookup on Python ints: a few contacts a tick
                 continue
             mujoco.mj_contactForce(sim.model, sim.data, i, self._force)
