@@ -139,6 +139,21 @@ class _PairsCheck(Handler):
         self.checked += 1
 
 
+class _FeetCheck(Handler):
+    """The snapshot's foot contacts against their definition, on the data the reader saw."""
+
+    def __init__(self) -> None:
+        self.seen: set[tuple[bool, ...]] = set()
+
+    def before_step(self, sim: Simulation) -> None:
+        feet = np.asarray(sim.robot.index.foot_geoms)
+        expected = np.isin(feet, sim.data.contact.geom)
+        got = sim.state.foot_contact
+        assert got.dtype == np.bool_ and got.shape == (4,)
+        assert np.array_equal(got, expected)
+        self.seen.add(tuple(got.tolist()))
+
+
 def test_shared_contact_pairs_are_the_data_contacts(tmp_path: Path) -> None:
     """``Simulation.contact_pairs`` is read again after every mj_step and at every tick's start,
     also after the data was changed between ticks."""
@@ -156,3 +171,21 @@ def test_shared_contact_pairs_are_the_data_contacts(tmp_path: Path) -> None:
     finally:
         run.sim.close()
     assert check.checked == 2 * 51
+
+
+def test_snapshot_foot_contacts_are_the_feet_among_the_contacts(tmp_path: Path) -> None:
+    """Trotting in place (swing and stance feet), then lifted clear of the floor."""
+    overrides = ["sim.duration_s=3.0", "camera.enabled=false"]
+    run = assemble(load_scenario("trot_in_place", overrides), RunOptions(tmp_path, record=False))
+    check = _FeetCheck()
+    run.sim.handlers.append(check)
+    run.sim.open()
+    try:
+        for _ in range(3000):
+            run.sim.step()
+        run.sim.data.qpos[2] += 1.0
+        mujoco.mj_forward(run.sim.model, run.sim.data)
+        run.sim.step()
+    finally:
+        run.sim.close()
+    assert (False,) * 4 in check.seen and len(check.seen) >= 3

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from itertools import chain
+
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
@@ -15,25 +17,48 @@ class StateReader:
 
     def __init__(self, robot: RobotModel) -> None:
         self._robot = robot
-        self._foot_geoms = np.asarray(robot.index.foot_geoms, dtype=np.int64)
+        feet = [int(g) for g in robot.index.foot_geoms]
         self._gripper_act = np.asarray(robot.index.gripper_act, dtype=np.int64)
-        self._touching = np.zeros(robot.mj.ngeom, dtype=bool)
+        self._feet = frozenset(feet)
+        self._foot_bits = {g: 0 for g in feet}  # geom -> the feet it is, one bit per foot
+        for k, g in enumerate(feet):
+            self._foot_bits[g] |= 1 << k
+        # the contact flags of every set of feet, read-only: snapshots share them
+        self._by_bits = tuple(_flags(bits, len(feet)) for bits in range(1 << len(feet)))
+        self._views_of: mujoco.MjData | None = None
+        self._views = (np.zeros(0), np.zeros(0), np.zeros(0))  # see _bind
 
     def read(self, data: mujoco.MjData, tau: NDArray[np.float64]) -> RobotState:
         """Snapshot of the robot at ``data.time``; ``tau`` is the last command applied."""
-        q, v = self._robot.mj_to_pin(data.qpos, data.qvel)
+        if self._views_of is not data:
+            self._bind(data)
+        qpos, qvel, actuator_force = self._views
+        q, v = self._robot.mj_to_pin(qpos, qvel)
         return RobotState(
             t=float(data.time),
             q=q,
             v=v,
             tau=np.array(tau, dtype=np.float64),
             foot_contact=self._foot_contacts(data),
-            finger_force=data.actuator_force[self._gripper_act],  # a gather: already a copy
+            finger_force=actuator_force[self._gripper_act],  # a gather: already a copy
         )
 
+    def _bind(self, data: mujoco.MjData) -> None:
+        """Views on the arrays read every tick, made once per ``MjData`` (they never move)."""
+        self._views_of = data
+        self._views = (data.qpos, data.qvel, data.actuator_force)
+
     def _foot_contacts(self, data: mujoco.MjData) -> NDArray[np.bool_]:
-        touching = self._touching
-        touching[:] = False
-        if data.ncon:
-            touching[data.contact.geom] = True  # (ncon, 2) geom ids of the active contacts
-        return touching[self._foot_geoms]
+        # the feet among the contacts' geoms: a set intersection at C level on Python ints
+        touching = self._feet.intersection(chain.from_iterable(data.contact.geom.tolist()))
+        bits = 0
+        for geom in touching:
+            bits |= self._foot_bits[geom]
+        return self._by_bits[bits]
+
+
+def _flags(bits: int, n: int) -> NDArray[np.bool_]:
+    """``bits`` as n read-only booleans, bit k first."""
+    flags = np.array([bool(bits >> k & 1) for k in range(n)], dtype=bool)
+    flags.flags.writeable = False
+    return flags
