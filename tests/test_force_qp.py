@@ -114,23 +114,26 @@ def test_params_cross_check() -> None:
         ForceQPParams(f_min=100.0, f_max=50.0)
 
 
+def _stances() -> st.SearchStrategy[np.ndarray]:
+    """Every non-empty stance set (FL, FR, RL, RR)."""
+    bits = st.integers(min_value=1, max_value=15)
+    return bits.map(lambda b: np.array([(b >> i) & 1 == 1 for i in range(4)]))
+
+
+def _wrenches(
+    force: float, fz: tuple[float, float], torque: float
+) -> st.SearchStrategy[np.ndarray]:
+    """Wrenches with |f_x|, |f_y| <= force, f_z in fz, every |torque| <= torque."""
+    f, t = st.floats(-force, force), st.floats(-torque, torque)
+    return st.tuples(f, f, st.floats(*fz), t, t, t).map(np.array)
+
+
 @settings(max_examples=40, deadline=None)
-@given(
-    stance_bits=st.integers(min_value=1, max_value=15),
-    wx=st.floats(-300, 300),
-    wy=st.floats(-300, 300),
-    wz=st.floats(200, 2500),
-    tx=st.floats(-80, 80),
-    ty=st.floats(-80, 80),
-    tz=st.floats(-80, 80),
-)
-def test_constraints_hold_for_random_wrenches(
-    stance_bits: int, wx: float, wy: float, wz: float, tx: float, ty: float, tz: float
-) -> None:
-    stance = np.array([(stance_bits >> i) & 1 == 1 for i in range(4)])
+@given(stance=_stances(), w=_wrenches(300.0, (200.0, 2500.0), 80.0))
+def test_constraints_hold_for_random_wrenches(stance: np.ndarray, w: np.ndarray) -> None:
     p = dataclasses.replace(ForceQPParams(), mu=0.5)
     qp = ForceQP(p)
-    f = qp.solve(np.array([wx, wy, wz, tx, ty, tz]), P_HOME, stance)
+    f = qp.solve(w, P_HOME, stance)
     _check_constraints(f, stance, p)
     assert qp.failures == 0
 
@@ -157,23 +160,11 @@ def _solver_only(p: ForceQPParams) -> ForceQP:
 
 
 @settings(max_examples=60, deadline=None)
-@given(
-    stance_bits=st.integers(min_value=1, max_value=15),
-    wx=st.floats(-150, 150),
-    wy=st.floats(-150, 150),
-    wz=st.floats(600, 2000),
-    tx=st.floats(-40, 40),
-    ty=st.floats(-40, 40),
-    tz=st.floats(-40, 40),
-    shift=st.floats(-0.08, 0.08),
-)
+@given(stance=_stances(), w=_wrenches(150.0, (600.0, 2000.0), 40.0), shift=st.floats(-0.08, 0.08))
 def test_the_closed_form_is_the_solvers_optimum(
-    stance_bits: int, wx: float, wy: float, wz: float, tx: float, ty: float, tz: float,
-    shift: float,
-) -> None:  # fmt: skip
-    stance = np.array([(stance_bits >> i) & 1 == 1 for i in range(4)])
+    stance: np.ndarray, w: np.ndarray, shift: float
+) -> None:
     p_feet = P_HOME + shift * np.array([1.0, -0.5, 0.2])
-    w = np.array([wx, wy, wz, tx, ty, tz])
     params = ForceQPParams()
     qp = ForceQP(params)
     f = qp.solve(w, p_feet, stance).copy()

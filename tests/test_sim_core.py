@@ -154,22 +154,30 @@ class _FeetCheck(Handler):
         self.seen.add(tuple(got.tolist()))
 
 
+def _run_then_lift(sim: Simulation, check: Handler, ticks: int) -> list[list[int]]:
+    """Run ``ticks`` ticks with ``check`` as a handler, lift the robot 1 m off the floor between
+    two ticks, run one more; returns the contact pairs seen before the lift."""
+    sim.handlers.append(check)
+    sim.open()
+    try:
+        for _ in range(ticks):
+            sim.step()
+        pairs = list(sim.contact_pairs)
+        sim.data.qpos[2] += 1.0
+        mujoco.mj_forward(sim.model, sim.data)
+        sim.step()
+    finally:
+        sim.close()
+    return pairs
+
+
 def test_shared_contact_pairs_are_the_data_contacts(tmp_path: Path) -> None:
     """``Simulation.contact_pairs`` is read again after every mj_step and at every tick's start,
     also after the data was changed between ticks."""
     run = assemble(load_scenario("settle", QUICK), RunOptions(tmp_path, record=False))
     check = _PairsCheck()
-    run.sim.handlers.append(check)
-    run.sim.open()
-    try:
-        for _ in range(50):
-            run.sim.step()
-        assert run.sim.contact_pairs  # standing: the feet touch the floor
-        run.sim.data.qpos[2] += 1.0  # lift the robot off the floor between two ticks
-        mujoco.mj_forward(run.sim.model, run.sim.data)
-        run.sim.step()
-    finally:
-        run.sim.close()
+    pairs = _run_then_lift(run.sim, check, 50)
+    assert pairs  # standing: the feet touch the floor
     assert check.checked == 2 * 51
 
 
@@ -178,14 +186,5 @@ def test_snapshot_foot_contacts_are_the_feet_among_the_contacts(tmp_path: Path) 
     overrides = ["sim.duration_s=3.0", "camera.enabled=false"]
     run = assemble(load_scenario("trot_in_place", overrides), RunOptions(tmp_path, record=False))
     check = _FeetCheck()
-    run.sim.handlers.append(check)
-    run.sim.open()
-    try:
-        for _ in range(3000):
-            run.sim.step()
-        run.sim.data.qpos[2] += 1.0
-        mujoco.mj_forward(run.sim.model, run.sim.data)
-        run.sim.step()
-    finally:
-        run.sim.close()
+    _run_then_lift(run.sim, check, 3000)
     assert (False,) * 4 in check.seen and len(check.seen) >= 3
