@@ -28,7 +28,8 @@ same process, bare ``mj_step`` on the same world replaying the run's recorded co
               loop of its own, with the caches to itself)
   rest        the loop's remainder: its own glue and the benchmark's (timers, recording ctrl)
   render, detect  inside the vision worker, per tick of sim time (with the process worker
-              they run on another core, in parallel with the sim thread)
+              they run on another core, in parallel with the sim thread); "vision bound" is
+              the RTF the worker alone could keep up with (1 ms of sim over render + detect)
 """
 
 from __future__ import annotations
@@ -202,6 +203,9 @@ def main() -> None:
     if camera is not None:
         print(f"{'render':14} {1e6 * camera.render_s / n:12.1f}   (vision worker, its own core)")
         print(f"{'detect':14} {1e6 * camera.detect_s / n:12.1f}   (vision worker, its own core)")
+        vision_us = 1e6 * (camera.render_s + camera.detect_s) / n
+        if vision_us > 0.0:  # the worker alone keeps up with at most this RTF
+            print(f"{'vision bound':14} {'RTF':>8} {1e3 / vision_us:.2f}   (render + detect, wall)")
     print(f"{'total':14} {1e6 * wall / n:12.1f} {'':7} {1e6 * cpu_total / n:12.1f}")
     print(f"{'bare mj_step':14} {1e6 * bare / n:12.1f} {'':7} {1e6 * bare_cpu / n:12.1f}")
     print(f"RTF {args.seconds / wall:.2f}   x bare mj_step {wall / bare:.1f}", end="")
