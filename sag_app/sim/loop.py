@@ -113,9 +113,10 @@ class Simulation:
     def contact_pairs(self) -> list[list[int]]:
         """The geom ids ``[g0, g1]`` of each active contact in ``data``, as Python ints.
 
-        Read from ``data.contact`` once per phase of a tick and shared by the handlers that ask
-        (the grasp, handover and arm-contact monitors): the loop forgets it when a tick starts
-        and again after ``mj_step``, the only call in the loop that changes the contacts.
+        Read from ``data.contact`` once per phase of a tick and shared by those who ask (the
+        state snapshot's foot contacts, the handover, grasp and arm-contact monitors): the loop
+        forgets it when a tick starts and again after ``mj_step``, the only call in the loop that
+        changes the contacts.
         """
         pairs = self._contact_pairs
         if pairs is None:
@@ -141,7 +142,7 @@ class Simulation:
         if self._hooks_of != self.handlers:
             self._collect_hooks()
         self._contact_pairs = None  # the data may have been changed since the last tick
-        state = self.state = self.reader.read(self.data, self.command)
+        state = self.state = self.reader.read(self.data, self.command, self.contact_pairs)
         tick = self.tick
         for consumer in self.consumers:
             if tick % consumer.period_ticks == 0:

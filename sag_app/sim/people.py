@@ -203,7 +203,7 @@ class People(Handler):
             self.sight.update(sim.data, sim.data.site_xpos[self._centre], t)
             self._try_catch(sim.model, sim.data, t)
         elif self.holder is not None and self._world.handover.enabled:
-            self._try_handover(sim.data, t)
+            self._try_handover(sim, t)
         if self.relocation is not None:
             self.relocation.before_step(sim, sim.data.xpos[self._bottle])
 
@@ -270,8 +270,8 @@ class People(Handler):
         self.flight = (self.flight[0], t)
         self.log(t, f"{catcher} catches")
 
-    def _try_handover(self, data: mujoco.MjData, t: float) -> None:
-        if not self._squeezed(data):
+    def _try_handover(self, sim: Simulation, t: float) -> None:
+        if not self._squeezed.touches(sim.contact_pairs):
             self._squeeze_since = None
             return
         if self._squeeze_since is None:
@@ -279,7 +279,7 @@ class People(Handler):
         if t - self._squeeze_since >= self._world.handover.squeeze_s:
             assert self.holder is not None
             self.log(t, f"{self.holder} lets go (handover)")
-            self.open_grip(data, self.holder)
+            self.open_grip(sim.data, self.holder)
 
     def log(self, t: float, what: str) -> None:
         """Record an event."""

@@ -28,8 +28,17 @@ class StateReader:
         self._views_of: mujoco.MjData | None = None
         self._views = (np.zeros(0), np.zeros(0), np.zeros(0))  # see _bind
 
-    def read(self, data: mujoco.MjData, tau: NDArray[np.float64]) -> RobotState:
-        """Snapshot of the robot at ``data.time``; ``tau`` is the last command applied."""
+    def read(
+        self,
+        data: mujoco.MjData,
+        tau: NDArray[np.float64],
+        contact_pairs: list[list[int]] | None = None,
+    ) -> RobotState:
+        """Snapshot of the robot at ``data.time``; ``tau`` is the last command applied.
+
+        ``contact_pairs``: ``data``'s contacts as geom pairs when the caller already holds them
+        (:attr:`Simulation.contact_pairs`); else they are read from ``data``.
+        """
         if self._views_of is not data:
             self._bind(data)
         qpos, qvel, actuator_force = self._views
@@ -39,7 +48,9 @@ class StateReader:
             q=q,
             v=v,
             tau=np.array(tau, dtype=np.float64),
-            foot_contact=self._foot_contacts(data),
+            foot_contact=self._foot_contacts(
+                data.contact.geom.tolist() if contact_pairs is None else contact_pairs
+            ),
             finger_force=actuator_force[self._gripper_act],  # a gather: already a copy
         )
 
@@ -48,9 +59,9 @@ class StateReader:
         self._views_of = data
         self._views = (data.qpos, data.qvel, data.actuator_force)
 
-    def _foot_contacts(self, data: mujoco.MjData) -> NDArray[np.bool_]:
+    def _foot_contacts(self, pairs: list[list[int]]) -> NDArray[np.bool_]:
         # the feet among the contacts' geoms: a set intersection at C level on Python ints
-        touching = self._feet.intersection(chain.from_iterable(data.contact.geom.tolist()))
+        touching = self._feet.intersection(chain.from_iterable(pairs))
         bits = 0
         for geom in touching:
             bits |= self._foot_bits[geom]
