@@ -293,6 +293,8 @@ class ForceQP:
             fx = yfx + yty * pz - ytz * py
             fy = yfy + ytz * px - ytx * pz
             fz = yfz + ytx * py - yty * px
+            # the constraints the solver gets (friction_pyramid, _set_bounds); the box
+            # |f_x|, |f_y| <= mu f_max follows from the pyramid and f_z <= f_max
             if not (f_min <= fz <= f_max and abs(fx) <= mu * fz and abs(fy) <= mu * fz):
                 return False
             forces += (fx, fy, fz)
