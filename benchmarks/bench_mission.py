@@ -40,7 +40,7 @@ import tempfile
 import time
 import types
 from collections import defaultdict
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -114,12 +114,17 @@ def instrument(run: Any, buckets: Buckets, cpu: Buckets) -> None:
 
 
 def mission_run(
-    scenario_name: str, seconds: float, worker: str, timers: bool = True
+    scenario_name: str,
+    seconds: float,
+    worker: str,
+    timers: bool = True,
+    extra: Sequence[str] = (),
 ) -> tuple[Buckets, Buckets, float, float, Any]:
     """Time the pipeline; returns the wall and CPU buckets [s], the loop's wall and CPU time [s]
     and the run. Without ``timers`` no part is wrapped (the buckets stay empty) and the CPU time
-    is this process's: the sim thread, which also ticks the tree (the vision worker is another)."""
-    overrides = [f"sim.duration_s={seconds}", f"camera.worker={worker}"]
+    is this process's: the sim thread, which also ticks the tree (the vision worker is another).
+    ``extra``: more ``key=value`` overrides of the scenario."""
+    overrides = [f"sim.duration_s={seconds}", f"camera.worker={worker}", *extra]
     scenario = load_scenario(scenario_name, overrides)
     buckets: Buckets = defaultdict(float)
     cpu: Buckets = defaultdict(float)
@@ -173,12 +178,20 @@ def main() -> None:
     parser.add_argument(
         "--no-untimed", action="store_true", help="skip the second run without the part timers"
     )
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE",
+        help="override a scenario parameter (repeatable), e.g. camera.roi_render=false",
+    )  # fmt: skip
     args = parser.parse_args()
     untimed = None
     if not args.no_untimed:  # first: the headline RTF without the timers' own cost
-        _, _, u_wall, u_cpu, _ = mission_run(args.scenario, args.seconds, args.worker, False)
+        _, _, u_wall, u_cpu, _ = mission_run(
+            args.scenario, args.seconds, args.worker, False, args.set
+        )
         untimed = (u_wall, u_cpu)
-    buckets, cpu, wall, cpu_total, run = mission_run(args.scenario, args.seconds, args.worker)
+    buckets, cpu, wall, cpu_total, run = mission_run(
+        args.scenario, args.seconds, args.worker, True, args.set
+    )
     n = len(run.controls)
     bare, bare_cpu = bare_replay(args.scenario, run.controls)
     camera = run.camera
@@ -203,6 +216,8 @@ def main() -> None:
     if camera is not None:
         print(f"{'render':14} {1e6 * camera.render_s / n:12.1f}   (vision worker, its own core)")
         print(f"{'detect':14} {1e6 * camera.detect_s / n:12.1f}   (vision worker, its own core)")
+        print(f"{'':14} {camera.n_roi_only} of {camera.n_frames} frames rendered in their "
+              "region of interest alone")  # fmt: skip
         vision_us = 1e6 * (camera.render_s + camera.detect_s) / n
         if vision_us > 0.0:  # the worker alone keeps up with at most this RTF
             print(f"{'vision bound':14} {'RTF':>8} {1e3 / vision_us:.2f}   (render + detect, wall)")

@@ -99,6 +99,11 @@ class CameraParams:
         1.0, lo=0.0, hi=10.0, doc="detection delivery latency [frame periods]"
     )
     worker: VisionWorkerKind = param(VisionWorkerKind.PROCESS)
+    roi_render: bool = param(
+        True,
+        doc="render only the detection's region of interest when it settles the detection "
+        "(the same detections, bit for bit; false renders every frame whole)",
+    )
 
 
 @dataclass(frozen=True)

@@ -40,6 +40,7 @@ class CameraSensor(Handler):
         latest_detection: the last detection published (None before the first).
         latest: the last frame published with its images (None before the first such frame).
         n_frames: frames rendered so far.
+        n_roi_only: frames published so far for which only the region of interest was rendered.
         render_s, detect_s: the worker's wall time rendering and detecting so far [s].
     """
 
@@ -54,6 +55,7 @@ class CameraSensor(Handler):
         self.latest_detection: Detection | None = None
         self.latest: RgbdFrame | None = None
         self.n_frames = 0
+        self.n_roi_only = 0
         self.render_s = 0.0
         self.detect_s = 0.0
         self._detector = detector
@@ -73,7 +75,7 @@ class CameraSensor(Handler):
         self._period_ticks = max(1, round(1.0 / (p.rate_hz * sim.dt)))
         self._latency_ticks = round(p.latency_frames * self._period_ticks)
         kind = ProcessWorker if p.worker is VisionWorkerKind.PROCESS else InlineWorker
-        self._worker = kind(sim.model, p.width, p.height, self._detector)
+        self._worker = kind(sim.model, p.width, p.height, self._detector, p.roi_render)
 
     def after_step(self, sim: Simulation) -> None:
         """Publish the results that are due, then take a snapshot when a frame is due."""
@@ -109,6 +111,7 @@ class CameraSensor(Handler):
     def _publish(self, result: FrameResult) -> None:
         self.render_s += result.render_s
         self.detect_s += result.detect_s
+        self.n_roi_only += result.roi_only
         self.latest_detection = result.detection
         if result.frame is not None:
             self.latest = result.frame

@@ -153,6 +153,9 @@ class RgbdFrame:
         p_wc: optical-frame origin in the world at render time [m], (3,).
         R_wc: optical-frame orientation in the world at render time (3, 3) (columns = optical
             axes in world coordinates).
+        region: None for a whole frame; else the only pixels rendered, ``(u_min, v_min,
+            u_max, v_max)`` inclusive (elsewhere rgb and depth are 0). The vision worker
+            renders just a detection's region of interest when that is all it reads.
     """
 
     t: float
@@ -161,6 +164,7 @@ class RgbdFrame:
     intrinsics: Intrinsics
     p_wc: FloatArray
     R_wc: FloatArray
+    region: tuple[int, int, int, int] | None = None
 
     def __post_init__(self) -> None:
         shape = (self.intrinsics.height, self.intrinsics.width)

@@ -185,11 +185,54 @@ class ColourDetector:
             p_wb: base position in the world [m] (3,), optional (with ``R_wb``).
             roi: ``(u_min, v_min, u_max, v_max)`` inclusive pixel bounds, or None.
         """
-        if frame.intrinsics != self.intrinsics:
-            raise ConfigError(f"frame intrinsics {frame.intrinsics} != {self.intrinsics}")
+        self._check(frame)
+        if frame.region is not None:
+            raise ConfigError("detect() needs a whole frame; use detect_in_roi() on a region")
         blob = self._blob_in_roi(frame.rgb, roi) if roi is not None else None
         if blob is None:
             blob = self._largest_blob(frame.rgb)
+        return self._finish(frame, blob, R_wb, p_wb)
+
+    def roi_region(self, roi: tuple[int, int, int, int]) -> tuple[int, int, int, int]:
+        """The pixels (inclusive ``u_min, v_min, u_max, v_max``) that a search in ``roi`` reads:
+        the box grown by ``ROI_GROW`` of its size (at least ``ROI_MIN_PX``), inside the image."""
+        return _grown(roi, self.intrinsics.width, self.intrinsics.height)
+
+    def detect_in_roi(
+        self,
+        frame: RgbdFrame,
+        roi: tuple[int, int, int, int],
+        R_wb: FloatArray | None = None,
+        p_wb: FloatArray | None = None,
+    ) -> Detection | None:
+        """:meth:`detect` with ``roi`` when its region of interest settles the result, else
+        None (then the full frame must be searched).
+
+        It reads only the pixels of :meth:`roi_region`, so ``frame`` may be a frame rendered
+        there alone (``frame.region`` covering it): the result is then the one :meth:`detect`
+        gives on the whole frame.
+        """
+        self._check(frame)
+        u0, v0, u1, v1 = self.roi_region(roi)
+        if frame.region is not None:
+            r0, s0, r1, s1 = frame.region
+            if u0 < r0 or v0 < s0 or u1 > r1 or v1 > s1:
+                raise ConfigError(f"frame region {frame.region} misses the ROI {(u0, v0, u1, v1)}")
+        blob = self._blob_in_roi(frame.rgb, roi)
+        return None if blob is None else self._finish(frame, blob, R_wb, p_wb)
+
+    def _check(self, frame: RgbdFrame) -> None:
+        if frame.intrinsics != self.intrinsics:
+            raise ConfigError(f"frame intrinsics {frame.intrinsics} != {self.intrinsics}")
+
+    def _finish(
+        self,
+        frame: RgbdFrame,
+        blob: tuple[NDArray[np.uint8], tuple[int, int, int, int], int] | None,
+        R_wb: FloatArray | None,
+        p_wb: FloatArray | None,
+    ) -> Detection:
+        """The detection of ``blob`` (None: no blob) in ``frame``."""
         h, w = frame.rgb.shape[:2]
         if blob is None:
             return Detection(frame.t, DetectionStatus.NO_BLOB, image_px=h * w)

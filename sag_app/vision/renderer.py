@@ -12,6 +12,7 @@ from __future__ import annotations
 import copy
 import math
 import os
+from types import ModuleType
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -27,6 +28,15 @@ from sag_app.vision.camera_model import (  # noqa: E402
     optical_pose_from_mujoco,
 )
 from sag_app.vision.frustum import FrustumCuller  # noqa: E402
+
+
+def _gl() -> ModuleType:
+    """PyOpenGL's GL module (a dependency of ``mujoco``), imported at first use: by then
+    ``mujoco`` has chosen the GL platform PyOpenGL must use (``PYOPENGL_PLATFORM``)."""
+    from OpenGL import GL
+
+    return GL
+
 
 #: grid spacing [m] of the finite planes drawn for infinite ones (:func:`finite_planes`)
 PLANE_GRID_M = 2.0
@@ -78,6 +88,11 @@ class EyeInHandRenderer:
     headless machine (Mesa llvmpipe) each of these costs milliseconds per frame. Geoms outside
     the view frustum are not drawn (:class:`~sag_app.vision.frustum.FrustumCuller`, the same
     image).
+
+    ``render(data, region)`` renders only a rectangle of the image, for a detector that reads
+    nothing else: a stencil mask limits the GL pass to it and only it is read back, so its
+    pixels are bit-identical to the whole frame's (the same projection, the same fragments)
+    for a fraction of the fill and read-back cost.
 
     Depth is the z-distance along the optical axis in metres, recovered from MuJoCo's
     reversed-Z depth buffer with the near/far planes ``vis.map.znear/zfar * stat.extent``
@@ -156,14 +171,25 @@ class EyeInHandRenderer:
         context.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
         return context
 
-    def render(self, data: mujoco.MjData) -> RgbdFrame:
+    def render(
+        self, data: mujoco.MjData, region: tuple[int, int, int, int] | None = None
+    ) -> RgbdFrame:
         """Render the current state of ``data`` (kinematics must be up to date).
 
         The camera pose is read from ``data.cam_xpos`` / ``data.cam_xmat``, the same quantities
         the scene is built from, so image and pose are consistent.
 
+        Args:
+            data: the state to render.
+            region: ``(u_min, v_min, u_max, v_max)``, inclusive pixel bounds with row 0 at the
+                top: render only these pixels (the frame's ``region``; elsewhere rgb and depth
+                are 0). None: the whole image.
+
         Returns:
             A fresh :class:`RgbdFrame` (its arrays are read-only and not reused).
+
+        Raises:
+            ConfigError: a region outside the image or empty.
         """
         if self._gl is None:
             raise SagError("EyeInHandRenderer.render() after close()")
@@ -178,21 +204,67 @@ class EyeInHandRenderer:
             self._scene,
         )
         self._culler.cull(self._scene, data, self._aspect)
-        mujoco.mjr_render(self._rect, self._scene, self._context)
-        mujoco.mjr_readPixels(self._rgb_raw, self._depth_raw, self._rect, self._context)
-        rgb = np.ascontiguousarray(self._rgb_raw[::-1])  # GL rows start at the bottom
-        depth = self._metric_depth()
+        if region is None:
+            mujoco.mjr_render(self._rect, self._scene, self._context)
+            mujoco.mjr_readPixels(self._rgb_raw, self._depth_raw, self._rect, self._context)
+            rgb = np.ascontiguousarray(self._rgb_raw[::-1])  # GL rows start at the bottom
+            depth = self._metric_depth(self._depth_raw, self._depth_64)
+        else:
+            rgb, depth = self._render_region(region)
         rgb.flags.writeable = False
         depth.flags.writeable = False
         cam = self._cam_id
         p_wc, R_wc = optical_pose_from_mujoco(data.cam_xpos[cam], data.cam_xmat[cam])
-        return RgbdFrame(float(data.time), rgb, depth, self.intrinsics, p_wc, R_wc)
+        return RgbdFrame(float(data.time), rgb, depth, self.intrinsics, p_wc, R_wc, region)
 
-    def _metric_depth(self) -> NDArray[np.float32]:
+    def _render_region(
+        self, region: tuple[int, int, int, int]
+    ) -> tuple[NDArray[np.uint8], NDArray[np.float32]]:
+        """``mjr_render`` through a stencil that passes only ``region``, read back there.
+
+        ``mjr_render`` clears and draws the whole viewport (it switches the scissor test off
+        after its clear) but leaves the stencil buffer and test alone when reflections are off:
+        a stencil of 1 inside the region, tested for equality, discards every other fragment
+        before it is shaded. Pixels inside are computed exactly as in a whole render.
+        """
+        width, height = self.intrinsics.width, self.intrinsics.height
+        u0, v0, u1, v1 = region
+        if not (0 <= u0 <= u1 < width and 0 <= v0 <= v1 < height):
+            raise ConfigError(f"render region {region} is not inside the {width}x{height} image")
+        w, h, y = u1 - u0 + 1, v1 - v0 + 1, height - 1 - v1  # y: GL row of the region's bottom
+        gl = _gl()
+        gl.glEnable(gl.GL_SCISSOR_TEST)
+        gl.glScissor(0, 0, width, height)
+        gl.glClearStencil(0)
+        gl.glClear(gl.GL_STENCIL_BUFFER_BIT)
+        gl.glScissor(u0, y, w, h)
+        gl.glClearStencil(1)
+        gl.glClear(gl.GL_STENCIL_BUFFER_BIT)
+        gl.glDisable(gl.GL_SCISSOR_TEST)
+        gl.glEnable(gl.GL_STENCIL_TEST)
+        gl.glStencilFunc(gl.GL_EQUAL, 1, 0xFF)
+        gl.glStencilOp(gl.GL_KEEP, gl.GL_KEEP, gl.GL_KEEP)
+        try:
+            mujoco.mjr_render(self._rect, self._scene, self._context)
+        finally:
+            gl.glDisable(gl.GL_STENCIL_TEST)
+            gl.glClearStencil(0)
+        rgb_part = np.empty((h, w, 3), np.uint8)
+        depth_part = np.empty((h, w), np.float32)
+        mujoco.mjr_readPixels(rgb_part, depth_part, mujoco.MjrRect(u0, y, w, h), self._context)
+        rgb = np.zeros((height, width, 3), np.uint8)
+        depth = np.zeros((height, width), np.float32)
+        rgb[v0 : v1 + 1, u0 : u1 + 1] = rgb_part[::-1]
+        depth[v0 : v1 + 1, u0 : u1 + 1] = self._metric_depth(depth_part, np.empty((h, w)))
+        return rgb, depth
+
+    def _metric_depth(
+        self, raw: NDArray[np.float32], work: NDArray[np.float64]
+    ) -> NDArray[np.float32]:
         """Reversed-Z window depth in [0, 1] → z-distance [m], flipped to row 0 at the top."""
-        np.add(self._depth_raw, self._depth_c, out=self._depth_64)
-        np.divide(self._depth_d, self._depth_64, out=self._depth_64)
-        return self._depth_64[::-1].astype(np.float32)
+        np.add(raw, self._depth_c, out=work)
+        np.divide(self._depth_d, work, out=work)
+        return work[::-1].astype(np.float32)
 
     def close(self) -> None:
         """Release the GL resources (idempotent)."""

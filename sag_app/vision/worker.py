@@ -67,7 +67,8 @@ class FrameResult:
 
     Attributes:
         index: frame number; detection: the detection; frame: the frame with its images, or
-        None; render_s, detect_s: wall time the worker spent rendering and detecting [s].
+        None; render_s, detect_s: wall time the worker spent rendering and detecting [s];
+        roi_only: only the detection's region of interest was rendered.
     """
 
     index: int
@@ -75,29 +76,40 @@ class FrameResult:
     frame: RgbdFrame | None
     render_s: float = 0.0
     detect_s: float = 0.0
+    roi_only: bool = False
 
 
 class VisionCore:
     """Renders a snapshot in a private ``MjData`` and detects the target in it.
 
     Detection runs on a region of interest around the previous frame's bounding box when that
-    frame saw the target (:meth:`ColourDetector.detect`'s ``roi``), else on the full frame. The
-    blob's mask comes back only with the images (a 640 x 480 mask is 300 kB to pickle and
+    frame saw the target (:meth:`ColourDetector.detect`'s ``roi``), else on the full frame.
+    With ``roi_render`` only that region is rendered first; the whole frame is rendered only
+    when the region does not settle the detection (or the frame's images are wanted). The
+    detection is the same either way: the region's pixels are the whole frame's.
+    The blob's mask comes back only with the images (a 640 x 480 mask is 300 kB to pickle and
     pipe at 30 Hz; the sim reads only the blob's area and the frame's size).
 
     Args:
         model: the world model (the same as the simulation's).
         width, height: image size [px].
         detector: detector thresholds (default: the blue target).
+        roi_render: render just the region of interest when it may settle the detection.
     """
 
     def __init__(
-        self, model: mujoco.MjModel, width: int, height: int, detector: DetectorConfig | None
+        self,
+        model: mujoco.MjModel,
+        width: int,
+        height: int,
+        detector: DetectorConfig | None,
+        roi_render: bool = True,
     ) -> None:
         self._model = model
         self._data = mujoco.MjData(model)
         self._renderer = EyeInHandRenderer(model, CAMERA, width, height)
         self._detector = ColourDetector(self._renderer.intrinsics, detector)
+        self._roi_render = roi_render
         self._trunk = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, TRUNK_BODY))
         self._last_bbox: tuple[int, int, int, int] | None = None
         self._last_index = -2
@@ -112,19 +124,32 @@ class VisionCore:
         start = time.perf_counter()
         mujoco.mj_kinematics(self._model, d)
         mujoco.mj_camlight(self._model, d)
-        frame = self._renderer.render(d)
-        rendered = time.perf_counter()
         fresh = self._last_index == snap.index - 1
         roi = self._last_bbox if fresh else None
         R_wb = d.xmat[self._trunk].reshape(3, 3).copy()
-        det = self._detector.detect(frame, R_wb, d.xpos[self._trunk].copy(), roi=roi)
+        p_wb = d.xpos[self._trunk].copy()
+        det: Detection | None = None
+        render_s = detect_s = 0.0
+        if roi is not None and self._roi_render and not snap.images:
+            frame = self._renderer.render(d, self._detector.roi_region(roi))
+            rendered = time.perf_counter()
+            det = self._detector.detect_in_roi(frame, roi, R_wb, p_wb)
+            render_s, start = rendered - start, time.perf_counter()
+            detect_s = start - rendered
+            roi = None  # searched: a whole frame's search of it would find the same
+        roi_only = det is not None
+        if det is None:
+            frame = self._renderer.render(d)
+            rendered = time.perf_counter()
+            det = self._detector.detect(frame, R_wb, p_wb, roi=roi)
+            render_s += rendered - start
+            detect_s += time.perf_counter() - rendered
         self._last_bbox = det.bbox if det.visible else None
         self._last_index = snap.index
-        done = time.perf_counter()
         if not snap.images:  # the mask (W H bytes) only goes back with the images it outlines
-            return FrameResult(snap.index, replace(det, mask=None), None, rendered - start,
-                               done - rendered)  # fmt: skip
-        return FrameResult(snap.index, det, frame, rendered - start, done - rendered)
+            return FrameResult(snap.index, replace(det, mask=None), None, render_s, detect_s,
+                               roi_only)  # fmt: skip
+        return FrameResult(snap.index, det, frame, render_s, detect_s, roi_only)
 
     def close(self) -> None:
         """Release the GL context."""
@@ -151,9 +176,14 @@ class InlineWorker:
     """Processes each snapshot at once, in the calling thread (GL context made here)."""
 
     def __init__(
-        self, model: mujoco.MjModel, width: int, height: int, detector: DetectorConfig | None
+        self,
+        model: mujoco.MjModel,
+        width: int,
+        height: int,
+        detector: DetectorConfig | None,
+        roi_render: bool = True,
     ) -> None:
-        self._core: VisionCore | None = VisionCore(model, width, height, detector)
+        self._core: VisionCore | None = VisionCore(model, width, height, detector, roi_render)
         self._done: list[FrameResult] = []
 
     def submit(self, snap: WorldSnapshot) -> None:
@@ -172,7 +202,9 @@ class InlineWorker:
             self._core = None
 
 
-def _serve(conn: Connection, model: mujoco.MjModel, size: tuple[int, int], det: object) -> None:
+def _serve(
+    conn: Connection, model: mujoco.MjModel, size: tuple[int, int], det: object, roi: bool
+) -> None:
     """The worker process: build the core, then answer snapshots until told to stop.
 
     Ctrl-C (and a SIGTERM sent to the process group) reaches the worker too; it ignores both:
@@ -182,7 +214,7 @@ def _serve(conn: Connection, model: mujoco.MjModel, size: tuple[int, int], det: 
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     core = None
     try:
-        core = VisionCore(model, size[0], size[1], det)  # type: ignore[arg-type]
+        core = VisionCore(model, size[0], size[1], det, roi)  # type: ignore[arg-type]
         conn.send(("ready", None))
         while True:
             snap = conn.recv()
@@ -207,12 +239,17 @@ class ProcessWorker:
     """
 
     def __init__(
-        self, model: mujoco.MjModel, width: int, height: int, detector: DetectorConfig | None
+        self,
+        model: mujoco.MjModel,
+        width: int,
+        height: int,
+        detector: DetectorConfig | None,
+        roi_render: bool = True,
     ) -> None:
         ctx = mp.get_context("spawn")  # never fork a process that holds threads and GL
         self._conn, child = ctx.Pipe()
         self._proc: mp.process.BaseProcess | None = ctx.Process(
-            target=_serve, args=(child, model, (width, height), detector),
+            target=_serve, args=(child, model, (width, height), detector, roi_render),
             name="sag-vision", daemon=True,
         )  # fmt: skip
         self._proc.start()

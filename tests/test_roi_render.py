@@ -1,0 +1,157 @@
+"""Frames rendered in a region of interest alone: their pixels are the whole frame's, and the
+vision worker's detections with ``camera.roi_render`` on equal those with it off, field by field,
+over a bottle that drifts, jumps and leaves the view (so both the region path and its fallback
+to a whole frame run)."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from collections.abc import Iterator  # noqa: E402
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from sag_app.app import initial_data  # noqa: E402
+from sag_app.errors import ConfigError  # noqa: E402
+from sag_app.robot import names  # noqa: E402
+from sag_app.robot.model import load_robot  # noqa: E402
+from sag_app.scenario import load_scenario  # noqa: E402
+from sag_app.sim.world import build_world  # noqa: E402
+from sag_app.vision.detector import ColourDetector, Detection  # noqa: E402
+from sag_app.vision.renderer import EyeInHandRenderer  # noqa: E402
+from sag_app.vision.worker import VisionCore, WorldSnapshot  # noqa: E402
+
+W, H = 320, 240
+
+
+@pytest.fixture(scope="module")
+def world() -> tuple[mujoco.MjModel, mujoco.MjData]:
+    scenario = load_scenario("sag_bottle")
+    model = build_world(scenario.world, scenario.sim.timestep_s)
+    data = initial_data(model, load_robot(model), scenario)
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_camlight(model, data)
+    return model, data
+
+
+@pytest.fixture(scope="module")
+def renderer(world: tuple[mujoco.MjModel, mujoco.MjData]) -> Iterator[EyeInHandRenderer]:
+    with EyeInHandRenderer(world[0], names.CAMERA, W, H) as r:
+        yield r
+
+
+def _bottle_qpos(model: mujoco.MjModel) -> int:
+    body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "bottle")
+    return int(model.jnt_qposadr[model.body_jntadr[body]])
+
+
+def _in_view(data: mujoco.MjData, ahead: float, right: float, down: float) -> np.ndarray:
+    """A point ``ahead`` m along the camera's optical axis, moved right and down [m]."""
+    cam = mujoco.mj_name2id(data.model, mujoco.mjtObj.mjOBJ_CAMERA, names.CAMERA)
+    R = data.cam_xmat[cam].reshape(3, 3)  # MuJoCo camera: x right, y up, -z forward
+    return data.cam_xpos[cam] + R @ np.array([right, -down, -ahead])
+
+
+def _with_bottle(model: mujoco.MjModel, data: mujoco.MjData, p: np.ndarray) -> mujoco.MjData:
+    d = mujoco.MjData(model)
+    d.qpos[:] = data.qpos
+    d.qpos[_bottle_qpos(model) : _bottle_qpos(model) + 3] = p
+    mujoco.mj_kinematics(model, d)
+    mujoco.mj_camlight(model, d)
+    return d
+
+
+def test_a_region_holds_the_whole_frames_pixels(
+    world: tuple[mujoco.MjModel, mujoco.MjData], renderer: EyeInHandRenderer
+) -> None:
+    model, data = world
+    d = _with_bottle(model, data, _in_view(data, 0.8, 0.05, 0.0))
+    whole = renderer.render(d)
+    assert whole.region is None
+    rng = np.random.default_rng(5)
+    for _ in range(6):
+        u0, u1 = sorted(rng.integers(0, W, 2).tolist())
+        v0, v1 = sorted(rng.integers(0, H, 2).tolist())
+        part = renderer.render(d, (u0, v0, u1, v1))
+        assert part.region == (u0, v0, u1, v1)
+        inside = np.zeros((H, W), bool)
+        inside[v0 : v1 + 1, u0 : u1 + 1] = True
+        np.testing.assert_array_equal(part.rgb[inside], whole.rgb[inside])
+        np.testing.assert_array_equal(part.depth[inside], whole.depth[inside])
+        assert not part.rgb[~inside].any() and not part.depth[~inside].any()
+        np.testing.assert_array_equal(part.p_wc, whole.p_wc)
+    # the stencil does not outlive a region render: the next whole frame is the same again
+    again = renderer.render(d)
+    np.testing.assert_array_equal(again.rgb, whole.rgb)
+    np.testing.assert_array_equal(again.depth, whole.depth)
+    for bad in ((0, 0, W, 10), (5, 5, 4, 10), (-1, 0, 10, 10)):
+        with pytest.raises(ConfigError, match="render region"):
+            renderer.render(d, bad)
+
+
+def test_region_frames_are_only_searched_where_they_were_rendered(
+    world: tuple[mujoco.MjModel, mujoco.MjData], renderer: EyeInHandRenderer
+) -> None:
+    model, data = world
+    d = _with_bottle(model, data, _in_view(data, 0.8, 0.0, 0.0))
+    detector = ColourDetector(renderer.intrinsics)
+    box = detector.detect(renderer.render(d)).bbox
+    assert box is not None
+    part = renderer.render(d, detector.roi_region(box))
+    with pytest.raises(ConfigError, match="whole frame"):
+        detector.detect(part)
+    u0, v0, u1, v1 = detector.roi_region(box)
+    with pytest.raises(ConfigError, match="misses the ROI"):
+        detector.detect_in_roi(renderer.render(d, (u0 + 1, v0, u1, v1)), box)
+
+
+def _same(a: Detection, b: Detection) -> None:
+    assert (a.status, a.bbox, a.area_px, a.touches_border, a.image_px) == (
+        b.status, b.bbox, b.area_px, b.touches_border, b.image_px,
+    )  # fmt: skip
+    for field in ("u", "v", "x", "y", "depth"):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=field)
+    for field in ("p_c", "p_w", "p_b"):
+        np.testing.assert_array_equal(getattr(a, field), getattr(b, field), err_msg=field)
+
+
+def test_roi_render_gives_the_whole_frame_detections(
+    world: tuple[mujoco.MjModel, mujoco.MjData],
+) -> None:
+    model, data = world
+    path = [(0.0, 0.0)]
+    rng = np.random.default_rng(11)
+    for k in range(1, 36):
+        right, down = path[-1]
+        if k == 12:  # a jump: the bottle leaves its region, the whole frame finds it
+            right, down = -right - 0.15, 0.08
+        elif k in (22, 23):  # out of view, then back
+            right, down = 3.0, 0.0
+        elif k == 24:
+            right, down = 0.1, -0.05
+        else:  # a drift the region follows
+            right, down = right + rng.uniform(-0.02, 0.02), down + rng.uniform(-0.015, 0.015)
+        path.append((right, down))
+    cores = [VisionCore(model, W, H, None, roi_render=on) for on in (True, False)]
+    region_frames = fallbacks = seen = 0
+    try:
+        for k, (right, down) in enumerate(path):
+            d = _with_bottle(model, data, _in_view(data, 0.9, right, down))
+            snap = WorldSnapshot(
+                k, 0.01 * k, d.qpos.copy(), d.mocap_pos.copy(), d.mocap_quat.copy(), False
+            )
+            with_roi, whole = (core.process(snap) for core in cores)
+            _same(with_roi.detection, whole.detection)
+            assert not whole.roi_only
+            region_frames += with_roi.roi_only
+            fallbacks += seen and not with_roi.roi_only
+            seen = with_roi.detection.visible
+    finally:
+        for core in cores:
+            core.close()
+    assert region_frames >= 25, region_frames  # the region path ran...
+    assert fallbacks >= 2, fallbacks  # ...and so did its fallback (the jump, leaving the view)
