@@ -155,3 +155,66 @@ def test_roi_render_gives_the_whole_frame_detections(
             core.close()
     assert region_frames >= 25, region_frames  # the region path ran...
     assert fallbacks >= 2, fallbacks  # ...and so did its fallback (the jump, leaving the view)
+
+
+def _reference_detection(
+    det: ColourDetector, rgb: np.ndarray, depth: np.ndarray
+) -> tuple[tuple[int, int, int, int] | None, int, float, np.ndarray | None, bool]:
+    """The pipeline written plainly: the whole image labelled, the median over the whole mask;
+    and whether two blobs tie for the largest."""
+    import cv2
+
+    hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)
+    raw = cv2.inRange(hsv, det._low, det._high)
+    raw = cv2.morphologyEx(raw, cv2.MORPH_OPEN, det._kernel)
+    raw = cv2.morphologyEx(raw, cv2.MORPH_CLOSE, det._kernel)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(raw, connectivity=8)
+    if n <= 1:
+        return None, 0, float("nan"), None, False
+    areas = stats[1:, cv2.CC_STAT_AREA]
+    best = 1 + int(np.argmax(areas))
+    left, top, bw, bh, area = (int(s) for s in stats[best])
+    mask = np.where(labels == best, np.uint8(255), np.uint8(0))
+    d = depth[mask > 0]
+    d = d[(d > 0.0) & (d < det.config.max_depth_m)]
+    z = float(np.median(d)) if d.size else float("nan")
+    return (left, top, left + bw - 1, top + bh - 1), area, z, mask, (areas == area).sum() > 1
+
+
+def test_labelling_the_masks_bounding_box_gives_the_whole_images_blob() -> None:
+    """Random blue rectangles (some of equal area: the tie goes to the same blob), at odd and
+    even offsets and on the border, over grey: the detector equals the plain pipeline."""
+    from sag_app.vision.camera_model import Intrinsics, RgbdFrame
+
+    w, h = 96, 72
+    K = Intrinsics.from_fovy(60.0, w, h)
+    det = ColourDetector(K)
+    rng = np.random.default_rng(2)
+    ties = found = 0
+    for _ in range(300):
+        rgb = np.full((h, w, 3), 120, np.uint8)
+        depth = rng.uniform(0.5, 3.0, (h, w)).astype(np.float32)
+        sizes = []
+        for _ in range(int(rng.integers(0, 4))):
+            bw, bh = (int(x) for x in rng.integers(3, 20, 2))
+            if sizes and rng.random() < 0.4:
+                bw, bh = sizes[0]  # the same area as the first: a tie for the largest
+            sizes.append((bw, bh))
+            u, v = int(rng.integers(-4, w - 2)), int(rng.integers(-4, h - 2))
+            rgb[max(v, 0) : v + bh, max(u, 0) : u + bw] = (10, 40, 230)
+        if rng.random() < 0.3:  # speckle: single blue pixels the opening removes
+            ys, xs = rng.integers(0, h, 5), rng.integers(0, w, 5)
+            rgb[ys, xs] = (10, 40, 230)
+        frame = RgbdFrame(0.0, rgb, depth, K, np.zeros(3), np.eye(3))
+        got = det.detect(frame)
+        bbox, area, z, mask, tie = _reference_detection(det, rgb, depth)
+        assert got.bbox == bbox and got.area_px == area
+        if mask is None:
+            continue
+        found += 1
+        ties += tie
+        assert got.mask is not None
+        np.testing.assert_array_equal(got.mask, mask)
+        if area >= det.config.min_area_px:
+            np.testing.assert_array_equal(got.depth, z)
+    assert found > 150 and ties > 20, (found, ties)

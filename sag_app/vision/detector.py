@@ -247,7 +247,7 @@ class ColourDetector:
             return blob_only
         if border and self.config.reject_border:
             return replace(blob_only, status=DetectionStatus.TOUCHES_BORDER)
-        z = self._median_depth(frame.depth, mask)
+        z = self._median_depth(frame.depth, mask, bbox)
         if not np.isfinite(z):
             return replace(blob_only, status=DetectionStatus.NO_DEPTH)
         if z < self.config.min_depth_m:
@@ -261,8 +261,10 @@ class ColourDetector:
         found = self._segment(rgb, self._hsv, self._raw, self._tmp)
         if found is None:
             return None
-        labels, best, (left, top, bw, bh, area) = found
-        mask = np.where(labels == best, np.uint8(255), np.uint8(0))
+        labels, best, (left, top, bw, bh, area), (ox, oy) = found
+        mask = np.zeros(rgb.shape[:2], np.uint8)
+        lh, lw = labels.shape
+        mask[oy : oy + lh, ox : ox + lw][labels == best] = 255
         return mask, (left, top, left + bw - 1, top + bh - 1), area
 
     def _blob_in_roi(
@@ -279,7 +281,7 @@ class ColourDetector:
         found = self._segment(sub, hsv, raw, tmp)
         if found is None:
             return None
-        labels, best, (left, top, bw, bh, area) = found
+        labels, best, (left, top, bw, bh, area), (ox, oy) = found
         clear = 2 * self.config.kernel_px
         sh, sw = shape
         if (
@@ -290,7 +292,8 @@ class ColourDetector:
         ):
             return None
         mask = np.zeros((h, w), np.uint8)
-        mask[v0 : v1 + 1, u0 : u1 + 1][labels == best] = 255
+        lh, lw = labels.shape
+        mask[v0 + oy : v0 + oy + lh, u0 + ox : u0 + ox + lw][labels == best] = 255
         return mask, (u0 + left, v0 + top, u0 + left + bw - 1, v0 + top + bh - 1), area
 
     def _segment(
@@ -299,23 +302,47 @@ class ColourDetector:
         hsv: NDArray[np.uint8],
         raw: NDArray[np.uint8],
         tmp: NDArray[np.uint8],
-    ) -> tuple[NDArray[np.int32], int, tuple[int, int, int, int, int]] | None:
-        """Colour threshold, opening + closing, the largest 8-connected component: labels,
-        its label and its (left, top, width, height, area); None if there is no blob."""
+    ) -> tuple[NDArray[np.int32], int, tuple[int, int, int, int, int], tuple[int, int]] | None:
+        """Colour threshold, opening + closing, the largest 8-connected component: the labels
+        of a rectangle holding every blob, the largest one's label, its (left, top, width,
+        height, area) in ``rgb``'s pixels and the rectangle's origin ``(u, v)``; None if there
+        is no blob."""
         cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV, dst=hsv)
         cv2.inRange(hsv, self._low, self._high, dst=raw)
+        # an empty mask stays empty through both morphologies: no blob, without them
+        if not cv2.countNonZero(raw):
+            return None
         cv2.morphologyEx(raw, cv2.MORPH_OPEN, self._kernel, dst=tmp)
+        if not cv2.countNonZero(tmp):
+            return None
         cv2.morphologyEx(tmp, cv2.MORPH_CLOSE, self._kernel, dst=raw)
-        n, labels, stats, _ = cv2.connectedComponentsWithStats(raw, connectivity=8)
+        # Every blob lies in the bounding rectangle of the mask's pixels: only it is labelled
+        # (on the full frame, labelling the whole image costs more than the rest together).
+        # Its origin is rounded down to even pixels, so the labelling's 2 x 2 blocks and scan
+        # order, hence the labels' numbering, are those of the whole image.
+        ox, oy, cw, ch = cv2.boundingRect(raw)
+        if cw == 0:
+            return None
+        cw, ch, ox, oy = cw + (ox & 1), ch + (oy & 1), ox & ~1, oy & ~1
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(
+            raw[oy : oy + ch, ox : ox + cw], connectivity=8
+        )
         if n <= 1:
             return None
         best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
         left, top, bw, bh, area = (int(s) for s in stats[best])
-        return labels, best, (left, top, bw, bh, area)
+        return labels, best, (ox + left, oy + top, bw, bh, area), (ox, oy)
 
-    def _median_depth(self, depth: NDArray[np.float32], mask: NDArray[np.uint8]) -> float:
-        """Median of the valid depths (0 < d < max_depth_m) under the mask; NaN if none."""
-        d = depth[mask > 0]
+    def _median_depth(
+        self,
+        depth: NDArray[np.float32],
+        mask: NDArray[np.uint8],
+        bbox: tuple[int, int, int, int],
+    ) -> float:
+        """Median of the valid depths (0 < d < max_depth_m) under the mask (inside ``bbox``);
+        NaN if none."""
+        u0, v0, u1, v1 = bbox
+        d = depth[v0 : v1 + 1, u0 : u1 + 1][mask[v0 : v1 + 1, u0 : u1 + 1] > 0]
         d = d[(d > 0.0) & (d < self.config.max_depth_m)]
         return float(np.median(d)) if d.size else float("nan")
 
