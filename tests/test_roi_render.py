@@ -23,7 +23,7 @@ from sag_app.scenario import load_scenario  # noqa: E402
 from sag_app.sim.world import build_world  # noqa: E402
 from sag_app.vision.detector import ColourDetector, Detection  # noqa: E402
 from sag_app.vision.renderer import EyeInHandRenderer  # noqa: E402
-from sag_app.vision.worker import VisionCore, WorldSnapshot  # noqa: E402
+from sag_app.vision.worker import VisionCore, VisionSetup, WorldSnapshot  # noqa: E402
 
 W, H = 320, 240
 
@@ -136,7 +136,7 @@ def test_roi_render_gives_the_whole_frame_detections(
         else:  # a drift the region follows
             right, down = right + rng.uniform(-0.02, 0.02), down + rng.uniform(-0.015, 0.015)
         path.append((right, down))
-    cores = [VisionCore(model, W, H, None, roi_render=on) for on in (True, False)]
+    cores = [VisionCore(model, VisionSetup(W, H, roi_render=on)) for on in (True, False)]
     region_frames = fallbacks = seen = 0
     try:
         for k, (right, down) in enumerate(path):

@@ -22,6 +22,7 @@ from sag_app.vision.worker import (
     FrameResult,
     InlineWorker,
     ProcessWorker,
+    VisionSetup,
     VisionWorker,
     WorldSnapshot,
 )
@@ -75,7 +76,7 @@ class CameraSensor(Handler):
         self._period_ticks = max(1, round(1.0 / (p.rate_hz * sim.dt)))
         self._latency_ticks = round(p.latency_frames * self._period_ticks)
         kind = ProcessWorker if p.worker is VisionWorkerKind.PROCESS else InlineWorker
-        self._worker = kind(sim.model, p.width, p.height, self._detector, p.roi_render)
+        self._worker = kind(sim.model, VisionSetup(p.width, p.height, self._detector, p.roi_render))
 
     def after_step(self, sim: Simulation) -> None:
         """Publish the results that are due, then take a snapshot when a frame is due."""

@@ -10,6 +10,7 @@ or import this module first. An explicit value (``osmesa``, ``glfw``) is always 
 from __future__ import annotations
 
 import copy
+import logging
 import math
 import os
 from types import ModuleType
@@ -33,6 +34,8 @@ from sag_app.vision.frustum import FrustumCuller  # noqa: E402
 def _gl() -> ModuleType:
     """PyOpenGL's GL module (a dependency of ``mujoco``), imported at first use: by then
     ``mujoco`` has chosen the GL platform PyOpenGL must use (``PYOPENGL_PLATFORM``)."""
+    # its import logs at INFO that the optional OpenGL_accelerate is missing: not news to a user
+    logging.getLogger("OpenGL.acceleratesupport").setLevel(logging.WARNING)
     from OpenGL import GL
 
     return GL

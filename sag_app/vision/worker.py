@@ -35,7 +35,9 @@ from sag_app.vision.camera_model import RgbdFrame
 from sag_app.vision.detector import ColourDetector, Detection, DetectorConfig
 from sag_app.vision.renderer import EyeInHandRenderer
 
-__all__ = ["FrameResult", "InlineWorker", "ProcessWorker", "VisionCore", "WorldSnapshot"]
+__all__ = [
+    "FrameResult", "InlineWorker", "ProcessWorker", "VisionCore", "VisionSetup", "WorldSnapshot",
+]  # fmt: skip
 
 log = logging.getLogger(__name__)
 
@@ -79,6 +81,21 @@ class FrameResult:
     roi_only: bool = False
 
 
+@dataclass(frozen=True, slots=True)
+class VisionSetup:
+    """What a vision core is built from besides the world model.
+
+    Attributes:
+        width, height: image size [px]; detector: detector thresholds (None: the blue target);
+        roi_render: render just the region of interest when it may settle the detection.
+    """
+
+    width: int
+    height: int
+    detector: DetectorConfig | None = None
+    roi_render: bool = True
+
+
 class VisionCore:
     """Renders a snapshot in a private ``MjData`` and detects the target in it.
 
@@ -92,24 +109,15 @@ class VisionCore:
 
     Args:
         model: the world model (the same as the simulation's).
-        width, height: image size [px].
-        detector: detector thresholds (default: the blue target).
-        roi_render: render just the region of interest when it may settle the detection.
+        setup: image size, detector thresholds, region-of-interest rendering.
     """
 
-    def __init__(
-        self,
-        model: mujoco.MjModel,
-        width: int,
-        height: int,
-        detector: DetectorConfig | None,
-        roi_render: bool = True,
-    ) -> None:
+    def __init__(self, model: mujoco.MjModel, setup: VisionSetup) -> None:
         self._model = model
         self._data = mujoco.MjData(model)
-        self._renderer = EyeInHandRenderer(model, CAMERA, width, height)
-        self._detector = ColourDetector(self._renderer.intrinsics, detector)
-        self._roi_render = roi_render
+        self._renderer = EyeInHandRenderer(model, CAMERA, setup.width, setup.height)
+        self._detector = ColourDetector(self._renderer.intrinsics, setup.detector)
+        self._roi_render = setup.roi_render
         self._trunk = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, TRUNK_BODY))
         self._last_bbox: tuple[int, int, int, int] | None = None
         self._last_index = -2
@@ -175,15 +183,8 @@ class VisionWorker(Protocol):
 class InlineWorker:
     """Processes each snapshot at once, in the calling thread (GL context made here)."""
 
-    def __init__(
-        self,
-        model: mujoco.MjModel,
-        width: int,
-        height: int,
-        detector: DetectorConfig | None,
-        roi_render: bool = True,
-    ) -> None:
-        self._core: VisionCore | None = VisionCore(model, width, height, detector, roi_render)
+    def __init__(self, model: mujoco.MjModel, setup: VisionSetup) -> None:
+        self._core: VisionCore | None = VisionCore(model, setup)
         self._done: list[FrameResult] = []
 
     def submit(self, snap: WorldSnapshot) -> None:
@@ -202,9 +203,7 @@ class InlineWorker:
             self._core = None
 
 
-def _serve(
-    conn: Connection, model: mujoco.MjModel, size: tuple[int, int], det: object, roi: bool
-) -> None:
+def _serve(conn: Connection, model: mujoco.MjModel, setup: VisionSetup) -> None:
     """The worker process: build the core, then answer snapshots until told to stop.
 
     Ctrl-C (and a SIGTERM sent to the process group) reaches the worker too; it ignores both:
@@ -214,7 +213,7 @@ def _serve(
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     core = None
     try:
-        core = VisionCore(model, size[0], size[1], det, roi)  # type: ignore[arg-type]
+        core = VisionCore(model, setup)
         conn.send(("ready", None))
         while True:
             snap = conn.recv()
@@ -238,18 +237,11 @@ class ProcessWorker:
             the message).
     """
 
-    def __init__(
-        self,
-        model: mujoco.MjModel,
-        width: int,
-        height: int,
-        detector: DetectorConfig | None,
-        roi_render: bool = True,
-    ) -> None:
+    def __init__(self, model: mujoco.MjModel, setup: VisionSetup) -> None:
         ctx = mp.get_context("spawn")  # never fork a process that holds threads and GL
         self._conn, child = ctx.Pipe()
         self._proc: mp.process.BaseProcess | None = ctx.Process(
-            target=_serve, args=(child, model, (width, height), detector, roi_render),
+            target=_serve, args=(child, model, setup),
             name="sag-vision", daemon=True,
         )  # fmt: skip
         self._proc.start()
