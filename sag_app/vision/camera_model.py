@@ -148,7 +148,7 @@ class RgbdFrame:
         t: simulation time of the render [s].
         rgb: colour image (H, W, 3) uint8, RGB order, row 0 at the top.
         depth: z-depth along the optical axis (H, W) float32 [m]; pixels with no geometry hold
-            the far clipping distance.
+            the far clipping distance (pixels outside a ``region`` hold 0).
         intrinsics: pinhole intrinsics of the image.
         p_wc: optical-frame origin in the world at render time [m], (3,).
         R_wc: optical-frame orientation in the world at render time (3, 3) (columns = optical
