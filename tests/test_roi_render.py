@@ -11,6 +11,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from collections.abc import Iterator  # noqa: E402
 
+import cv2  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
@@ -21,6 +22,7 @@ from sag_app.robot import names  # noqa: E402
 from sag_app.robot.model import load_robot  # noqa: E402
 from sag_app.scenario import load_scenario  # noqa: E402
 from sag_app.sim.world import build_world  # noqa: E402
+from sag_app.vision.camera_model import Intrinsics, RgbdFrame  # noqa: E402
 from sag_app.vision.detector import ColourDetector, Detection  # noqa: E402
 from sag_app.vision.renderer import EyeInHandRenderer  # noqa: E402
 from sag_app.vision.worker import VisionCore, VisionSetup, WorldSnapshot  # noqa: E402
@@ -162,8 +164,6 @@ def _reference_detection(
 ) -> tuple[tuple[int, int, int, int] | None, int, float, np.ndarray | None, bool]:
     """The pipeline written plainly: the whole image labelled, the median over the whole mask;
     and whether two blobs tie for the largest."""
-    import cv2
-
     hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)
     raw = cv2.inRange(hsv, det._low, det._high)
     raw = cv2.morphologyEx(raw, cv2.MORPH_OPEN, det._kernel)
@@ -184,8 +184,6 @@ def _reference_detection(
 def test_labelling_the_masks_bounding_box_gives_the_whole_images_blob() -> None:
     """Random blue rectangles (some of equal area: the tie goes to the same blob), at odd and
     even offsets and on the border, over grey: the detector equals the plain pipeline."""
-    from sag_app.vision.camera_model import Intrinsics, RgbdFrame
-
     w, h = 96, 72
     K = Intrinsics.from_fovy(60.0, w, h)
     det = ColourDetector(K)

@@ -34,14 +34,6 @@ ROI_GROW = 0.5  # a region of interest is the last box grown by this fraction of
 ROI_MIN_PX = 24  # ...and by at least this many pixels, on every side
 
 
-def _grown(box: tuple[int, int, int, int], width: int, height: int) -> tuple[int, int, int, int]:
-    """``box`` grown by ``ROI_GROW`` of its size (at least ``ROI_MIN_PX``), inside the image."""
-    u0, v0, u1, v1 = box
-    du = max(ROI_MIN_PX, int(ROI_GROW * (u1 - u0 + 1)))
-    dv = max(ROI_MIN_PX, int(ROI_GROW * (v1 - v0 + 1)))
-    return max(0, u0 - du), max(0, v0 - dv), min(width - 1, u1 + du), min(height - 1, v1 + dv)
-
-
 class DetectionStatus(enum.Enum):
     """Why a detection is (not) usable."""
 
@@ -188,7 +180,7 @@ class ColourDetector:
         self._check(frame)
         if frame.region is not None:
             raise ConfigError("detect() needs a whole frame; use detect_in_roi() on a region")
-        blob = self._blob_in_roi(frame.rgb, roi) if roi is not None else None
+        blob = self._blob_in_roi(frame.rgb, self.roi_region(roi)) if roi is not None else None
         if blob is None:
             blob = self._largest_blob(frame.rgb)
         return self._finish(frame, blob, R_wb, p_wb)
@@ -196,7 +188,11 @@ class ColourDetector:
     def roi_region(self, roi: tuple[int, int, int, int]) -> tuple[int, int, int, int]:
         """The pixels (inclusive ``u_min, v_min, u_max, v_max``) that a search in ``roi`` reads:
         the box grown by ``ROI_GROW`` of its size (at least ``ROI_MIN_PX``), inside the image."""
-        return _grown(roi, self.intrinsics.width, self.intrinsics.height)
+        u0, v0, u1, v1 = roi
+        du = max(ROI_MIN_PX, int(ROI_GROW * (u1 - u0 + 1)))
+        dv = max(ROI_MIN_PX, int(ROI_GROW * (v1 - v0 + 1)))
+        w, h = self.intrinsics.width, self.intrinsics.height
+        return max(0, u0 - du), max(0, v0 - dv), min(w - 1, u1 + du), min(h - 1, v1 + dv)
 
     def detect_in_roi(
         self,
@@ -213,12 +209,12 @@ class ColourDetector:
         gives on the whole frame.
         """
         self._check(frame)
-        u0, v0, u1, v1 = self.roi_region(roi)
+        region = self.roi_region(roi)
         if frame.region is not None:
-            r0, s0, r1, s1 = frame.region
+            (u0, v0, u1, v1), (r0, s0, r1, s1) = region, frame.region
             if u0 < r0 or v0 < s0 or u1 > r1 or v1 > s1:
-                raise ConfigError(f"frame region {frame.region} misses the ROI {(u0, v0, u1, v1)}")
-        blob = self._blob_in_roi(frame.rgb, roi)
+                raise ConfigError(f"frame region {frame.region} misses the ROI {region}")
+        blob = self._blob_in_roi(frame.rgb, region)
         return None if blob is None else self._finish(frame, blob, R_wb, p_wb)
 
     def _check(self, frame: RgbdFrame) -> None:
@@ -268,12 +264,13 @@ class ColourDetector:
         return mask, (left, top, left + bw - 1, top + bh - 1), area
 
     def _blob_in_roi(
-        self, rgb: NDArray[np.uint8], roi: tuple[int, int, int, int]
+        self, rgb: NDArray[np.uint8], region: tuple[int, int, int, int]
     ) -> tuple[NDArray[np.uint8], tuple[int, int, int, int], int] | None:
-        """The largest blob inside the grown ``roi``, or None if it may differ from the full
-        frame's (it comes within ``2 kernel_px`` of a cut edge) or there is none."""
+        """The largest blob inside ``region`` (a grown ROI, :meth:`roi_region`), or None if it
+        may differ from the full frame's (it comes within ``2 kernel_px`` of a cut edge) or
+        there is none."""
         h, w = rgb.shape[:2]
-        u0, v0, u1, v1 = _grown(roi, w, h)
+        u0, v0, u1, v1 = region
         sub = np.ascontiguousarray(rgb[v0 : v1 + 1, u0 : u1 + 1])
         shape = sub.shape[:2]
         hsv = np.empty((*shape, 3), np.uint8)

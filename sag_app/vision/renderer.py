@@ -10,6 +10,7 @@ or import this module first. An explicit value (``osmesa``, ``glfw``) is always 
 from __future__ import annotations
 
 import copy
+import functools
 import logging
 import math
 import os
@@ -31,6 +32,7 @@ from sag_app.vision.camera_model import (  # noqa: E402
 from sag_app.vision.frustum import FrustumCuller  # noqa: E402
 
 
+@functools.cache
 def _gl() -> ModuleType:
     """PyOpenGL's GL module (a dependency of ``mujoco``), imported at first use: by then
     ``mujoco`` has chosen the GL platform PyOpenGL must use (``PYOPENGL_PLATFORM``)."""
