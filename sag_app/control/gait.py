@@ -53,8 +53,13 @@ class GaitSchedule:
         self.swing_phase = np.zeros(4)
         self.lift_off = np.zeros(4, dtype=bool)
         self.touch_down = np.zeros(4, dtype=bool)
-        self._prev_stance = np.ones(4, dtype=bool)
         self._phis = np.zeros(4)
+        # the flags as Python tuples: the arrays above are written only when they change (a
+        # list-to-array assignment costs a microsecond; the flags change a few times a second)
+        self._stance_t: tuple[bool, ...] = (True,) * 4
+        self._lift_t: tuple[bool, ...] = (False,) * 4
+        self._down_t: tuple[bool, ...] = (False,) * 4
+        self._swing_zero = True  # swing_phase is all 0.0
         self.any_lift_off = False  # lift_off.any(), as a Python bool
         self.contact_stance: tuple[bool, ...] = (True,) * 4  # the last stance_with_contact, bools
         self._swing_share = 1.0 - params.duty
@@ -79,7 +84,6 @@ class GaitSchedule:
         """Advance the schedule by ``dt`` [s] towards the ``requested`` gait."""
         if self.mode is GaitMode.STAND and requested is not GaitMode.TROT and self._settled:
             return  # standing, and the last update stood too: every flag is already what it is
-        np.copyto(self._prev_stance, self.stance)
         if self.mode is GaitMode.STAND:
             if requested is GaitMode.TROT:
                 self.mode = GaitMode.TROT
@@ -109,26 +113,45 @@ class GaitSchedule:
         return self._phis
 
     def _update_legs(self) -> None:
-        """Per-leg stance flags and swing phases, the four legs at once."""
-        prev = self._prev_stance.tolist()
+        """Per-leg stance flags and swing phases of the four legs (FL, FR, RL, RR).
+
+        On Python floats and tuples, written out for the four legs (the same maths as the array
+        form; a comprehension's call costs more than its arithmetic here), and the flag arrays
+        are written only when they change.
+        """
+        p0, p1, p2, p3 = prev = self._stance_t
         if self.mode is GaitMode.TROT:
-            # per leg on Python floats (four legs; the same maths as the array form)
             phase, duty, share = self.phase, self.params.duty, self._swing_share
-            phis = [(phase + off) % 1.0 for off in _TROT_OFFSETS_F]
-            stance = [phi < duty for phi in phis]
-            self.stance[:] = stance
-            self.swing_phase[:] = [max((phi - duty) / share, 0.0) for phi in phis]
+            o0, o1, o2, o3 = _TROT_OFFSETS_F
+            f0, f1, f2 = (phase + o0) % 1.0, (phase + o1) % 1.0, (phase + o2) % 1.0
+            f3 = (phase + o3) % 1.0
+            s0, s1, s2, s3 = stance = (f0 < duty, f1 < duty, f2 < duty, f3 < duty)
+            self.swing_phase[:] = (
+                max((f0 - duty) / share, 0.0), max((f1 - duty) / share, 0.0),
+                max((f2 - duty) / share, 0.0), max((f3 - duty) / share, 0.0),
+            )  # fmt: skip
+            self._swing_zero = False
         else:
-            stance = [True] * 4
-            self.stance[:] = True
-            self.swing_phase[:] = 0.0
-        lift_off = [p and not s for p, s in zip(prev, stance, strict=True)]
-        self.lift_off[:] = lift_off
-        self.any_lift_off = any(lift_off)
-        self.touch_down[:] = [s and not p for p, s in zip(prev, stance, strict=True)]
+            s0 = s1 = s2 = s3 = True
+            stance = (True, True, True, True)
+            if not self._swing_zero:
+                self.swing_phase[:] = 0.0
+                self._swing_zero = True
+        if stance != prev:
+            self.stance[:] = stance
+            self._stance_t = stance
+        lift_off = (p0 and not s0, p1 and not s1, p2 and not s2, p3 and not s3)
+        if lift_off != self._lift_t:
+            self.lift_off[:] = lift_off
+            self._lift_t = lift_off
+        self.any_lift_off = True in lift_off
+        touch_down = (s0 and not p0, s1 and not p1, s2 and not p2, s3 and not p3)
+        if touch_down != self._down_t:
+            self.touch_down[:] = touch_down
+            self._down_t = touch_down
         # standing with all four feet down before and after: the next standing update would
         # reproduce these flags (stance all set, no swing, no lift-off, no touch-down)
-        self._settled = self.mode is GaitMode.STAND and all(prev)
+        self._settled = self.mode is GaitMode.STAND and p0 and p1 and p2 and p3
 
     def stance_with_contact(self, contact: BoolArray, out: BoolArray) -> BoolArray:
         """Scheduled stance, plus swing legs already in contact late in their swing.
@@ -140,14 +163,16 @@ class GaitSchedule:
         Returns:
             ``out``: the legs to treat as stance this tick.
         """
-        stance: list[bool] = self.stance.tolist()
+        stance = self._stance_t
         if self.params.early_touchdown and self.mode is GaitMode.TROT:  # standing: all down
             late_phase = self.params.early_touchdown_phase
-            phases, contacts = self.swing_phase.tolist(), contact.tolist()
-            stance = [
-                s or (phase > late_phase and c)
-                for s, phase, c in zip(stance, phases, contacts, strict=True)
-            ]
+            s0, s1, s2, s3 = stance
+            f0, f1, f2, f3 = self.swing_phase.tolist()
+            c0, c1, c2, c3 = contact.tolist()
+            stance = (
+                s0 or (f0 > late_phase and c0), s1 or (f1 > late_phase and c1),
+                s2 or (f2 > late_phase and c2), s3 or (f3 > late_phase and c3),
+            )  # fmt: skip
         out[:] = stance
-        self.contact_stance = tuple(stance)
+        self.contact_stance = stance
         return out

@@ -35,5 +35,6 @@ class GripperController:
     def compute(self, ref: GripperReference, out: FloatArray) -> FloatArray:
         """Write both finger targets into ``out`` (2,) [m]."""
         half = 0.5 * ref.opening
-        out[:] = [max(min(half, hi), lo) for lo, hi in self._bounds]  # clip_into on floats
+        (lo0, hi0), (lo1, hi1) = self._bounds  # clip_into on floats, the two fingers
+        out[:] = (max(min(half, hi0), lo0), max(min(half, hi1), lo1))
         return out

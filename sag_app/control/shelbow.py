@@ -35,10 +35,6 @@ __all__ = ["ShelbowController"]
 FloatArray = NDArray[np.float64]
 
 
-def _dot4(a: list[float], b: list[float]) -> float:
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
-
-
 class ShelbowController:
     """Torques of J1-J4 from eq. 6 (unclipped; the arm controller clips).
 
@@ -99,41 +95,50 @@ class ShelbowController:
         fy = ky * (py - xy) + dy * (vy - uy)
         fz = kz * (pz - xz) + dz * (vz - uz)
         self.force_h[:] = (fx, fy, fz)
-        J_sh = J_h[:, self._v].tolist()  # (3, 4): translational rows, Shelbow columns
-        j0, j1, j2 = J_sh
-        h = inp.dyn.h[self._v].tolist()
-        tau = [j0[k] * fx + j1[k] * fy + j2[k] * fz + h[k] for k in range(4)]  # J_shᵀ F + h_sh
+        # J_sh (3, 4): the translational rows, Shelbow columns, as rows a, b, c of floats (the
+        # four joints written out: a comprehension's call costs more than its arithmetic)
+        (a0, a1, a2, a3), (b0, b1, b2, b3), (c0, c1, c2, c3) = J_h[:, self._v].tolist()
+        h0, h1, h2, h3 = inp.dyn.h[self._v].tolist()
+        # J_shᵀ F + h_sh
+        t0, t1 = a0 * fx + b0 * fy + c0 * fz + h0, a1 * fx + b1 * fy + c1 * fz + h1
+        t2, t3 = a2 * fx + b2 * fy + c2 * fz + h2, a3 * fx + b3 * fy + c3 * fz + h3
         p = self.params
-        qs, vs = q[self._q].tolist(), v[self._v].tolist()
-        if q_posture is None:
+        q0, q1, q2, q3 = q[self._q].tolist()
+        v0, v1, v2, v3 = v[self._v].tolist()
+        if q_posture is None:  # τ_0 = k_p (q_0 − q) − k_d q̇
             kp, kd = p.kp_null, p.kd_null
-            tau0 = [(q0 - qk) * kp - vk * kd for q0, qk, vk in zip(self._q0_f, qs, vs, strict=True)]
-        else:
+            r0, r1, r2, r3 = self._q0_f
+            n0, n1 = (r0 - q0) * kp - v0 * kd, (r1 - q1) * kp - v1 * kd
+            n2, n3 = (r2 - q2) * kp - v2 * kd, (r3 - q3) * kp - v3 * kd
+        else:  # τ_0 = k_p (q_p − q) + k_d (q̇_p − q̇)
             kp, kd = p.kp_null_reach, p.kd_null_reach
-            qd_p = (0.0,) * 4 if qd_posture is None else qd_posture.tolist()
-            tau0 = [
-                (q0 - qk) * kp + (qd0 - vk) * kd
-                for q0, qk, qd0, vk in zip(q_posture.tolist(), qs, qd_p, vs, strict=True)
-            ]
-        out[:] = self._add_null_space(J_sh, tau0, tau)
-        return out
-
-    def _add_null_space(
-        self, J_sh: list[list[float]], tau0: list[float], tau: list[float]
-    ) -> list[float]:
-        """``tau + N τ_0`` (4,): the posture torque, invisible at WR statically.
-
-        ``N τ_0 = τ_0 − J_shᵀ (J_sh J_shᵀ + μ² I)⁻¹ J_sh τ_0``: the projector applied without
-        forming it; μ² = 1e-8 m² keeps the solve finite at a stretched-arm singularity (no
-        effect elsewhere). ``J_sh`` (3, 4) as rows of floats.
-        """
-        if not any(tau0):
-            return tau
-        j0, j1, j2 = J_sh
-        dot = _dot4
+            r0, r1, r2, r3 = q_posture.tolist()
+            w0, w1, w2, w3 = (0.0,) * 4 if qd_posture is None else qd_posture.tolist()
+            n0, n1 = (r0 - q0) * kp + (w0 - v0) * kd, (r1 - q1) * kp + (w1 - v1) * kd
+            n2, n3 = (r2 - q2) * kp + (w2 - v2) * kd, (r3 - q3) * kp + (w3 - v3) * kd
+        if not (n0 or n1 or n2 or n3):  # no posture torque: nothing to project
+            out[:] = (t0, t1, t2, t3)
+            return out
+        # tau + N τ_0, the posture torque invisible at WR statically:
+        # N τ_0 = τ_0 − J_shᵀ (J_sh J_shᵀ + μ² I)⁻¹ J_sh τ_0, the projector applied without
+        # forming it; μ² = 1e-8 m² keeps the solve finite at a stretched-arm singularity (no
+        # effect elsewhere)
         reg = 1e-8
         y0, y1, y2 = solve3_sym(
-            dot(j0, j0) + reg, dot(j0, j1), dot(j0, j2), dot(j1, j1) + reg, dot(j1, j2),
-            dot(j2, j2) + reg, dot(j0, tau0), dot(j1, tau0), dot(j2, tau0),
+            a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3 + reg,
+            a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3,
+            a0 * c0 + a1 * c1 + a2 * c2 + a3 * c3,
+            b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3 + reg,
+            b0 * c0 + b1 * c1 + b2 * c2 + b3 * c3,
+            c0 * c0 + c1 * c1 + c2 * c2 + c3 * c3 + reg,
+            a0 * n0 + a1 * n1 + a2 * n2 + a3 * n3,
+            b0 * n0 + b1 * n1 + b2 * n2 + b3 * n3,
+            c0 * n0 + c1 * n1 + c2 * n2 + c3 * n3,
         )  # fmt: skip
-        return [tau[k] + tau0[k] - (y0 * j0[k] + y1 * j1[k] + y2 * j2[k]) for k in range(4)]
+        out[:] = (
+            t0 + n0 - (y0 * a0 + y1 * b0 + y2 * c0),
+            t1 + n1 - (y0 * a1 + y1 * b1 + y2 * c1),
+            t2 + n2 - (y0 * a2 + y1 * b2 + y2 * c2),
+            t3 + n3 - (y0 * a3 + y1 * b3 + y2 * c3),
+        )
+        return out

@@ -167,13 +167,14 @@ class WristController:
     ) -> None:
         """Eq. 8 with h, on Python floats (three joints)."""
         kp, kd = self._kp_kd
-        out[:] = [
-            (qd - qk) * kp + (vd - vk) * kd + hk
-            for qd, qk, vd, vk, hk in zip(
-                q_d.tolist(), q[self._q].tolist(), qd_d.tolist(), v[self._v].tolist(),
-                h[self._v].tolist(), strict=True,
-            )
-        ]  # fmt: skip
+        (r0, r1, r2), (q0, q1, q2) = q_d.tolist(), q[self._q].tolist()
+        (w0, w1, w2), (v0, v1, v2) = qd_d.tolist(), v[self._v].tolist()
+        h0, h1, h2 = h[self._v].tolist()
+        out[:] = (
+            (r0 - q0) * kp + (w0 - v0) * kd + h0,
+            (r1 - q1) * kp + (w1 - v1) * kd + h1,
+            (r2 - q2) * kp + (w2 - v2) * kd + h2,
+        )
 
     def _joint(
         self, q: FloatArray, v: FloatArray, q_d: FloatArray, qd_d: FloatArray, out: FloatArray

@@ -102,13 +102,28 @@ class WristReferenceIntegrator:
             raise IbvsError(f"bad wrist rate step: dt={dt}, qdot={qdot}")
         rate = self.limits.max_rate
         # elementwise on Python floats (n = 3 or 7: cheaper than nine numpy calls; same maths)
+        q_old = self._q.tolist()
+        if len(q_old) == 3:  # the wrist, every tick: written out (a loop's zips cost more)
+            (q0, q1, q2), (r0, r1, r2) = q_old, rk_all
+            (lo0, lo1, lo2), (hi0, hi1, hi2) = self._lo_f, self._hi_f
+            n0 = _advance(q0, r0, lo0, hi0, rate, dt)
+            n1 = _advance(q1, r1, lo1, hi1, rate, dt)
+            n2 = _advance(q2, r2, lo2, hi2, rate, dt)
+            self._q[:] = (n0, n1, n2)
+            self._qdot[:] = ((n0 - q0) / dt, (n1 - q1) / dt, (n2 - q2) / dt)
+            return self._q_view
         q_new, rates = [], []
         bounds = zip(self._lo_f, self._hi_f, strict=True)
-        for qk, rk, (lo, hi) in zip(self._q.tolist(), rk_all, bounds, strict=True):
-            step = max(min(rk, rate), -rate) * dt
-            qn = max(min(qk + step, hi), lo)
+        for qk, rk, (lo, hi) in zip(q_old, rk_all, bounds, strict=True):
+            qn = _advance(qk, rk, lo, hi, rate, dt)
             q_new.append(qn)
             rates.append((qn - qk) / dt)
         self._q[:] = q_new
         self._qdot[:] = rates
         return self._q_view
+
+
+def _advance(q: float, rate: float, lo: float, hi: float, max_rate: float, dt: float) -> float:
+    """One joint's Euler step: the rate clipped to ``±max_rate``, the result into [lo, hi]."""
+    step = max(min(rate, max_rate), -max_rate) * dt
+    return max(min(q + step, hi), lo)
