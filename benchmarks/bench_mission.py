@@ -11,6 +11,15 @@ the time other processes held the core) and CPU time (``time.thread_time`` of th
 the work, the sim thread's, which also ticks the tree in lockstep; steadier under load). The
 load average is printed with the table.
 
+The timers cost something themselves: ``time.thread_time`` is a system call (about a
+microsecond on this VM, where ``perf_counter`` costs a tenth of that), so a wrapped call costs
+~2-3 µs more than it would bare. That cost is measured first (a wrapped no-op, timed from
+outside and from inside) and taken out of the figures: from each part the share its own timer
+records, and from the controller also the whole cost of the five timers nested inside it (the
+dynamics part wraps two calls). What the timers cost in all is the ``timers`` row. The untimed
+run also prints the controller's own clock (``WholeBodyController.cost_total_s``:
+``perf_counter``, no system call, so wall time).
+
 One lockstep run of the scenario's whole pipeline (tree, camera worker, detector, servo,
 locomotion, arm; no recording), each part timed by a thin wrapper around its call; then, in the
 same process, bare ``mj_step`` on the same world replaying the run's recorded controls. Parts:
@@ -26,7 +35,8 @@ same process, bare ``mj_step`` on the same world replaying the run's recorded co
   handlers    every other handler (monitors, hash, people, disturbances)
   mj_step     MuJoCo's step inside the loop (against "bare mj_step" below: the same call in a
               loop of its own, with the caches to itself)
-  rest        the loop's remainder: its own glue and the benchmark's (timers, recording ctrl)
+  timers      what the part timers themselves cost (calls x the measured cost of one)
+  rest        the loop's remainder: its own glue and the benchmark's (recording ctrl)
   render, detect  inside the vision worker, per tick of sim time (with the process worker
               they run on another core, in parallel with the sim thread); "vision bound" is
               the RTF the worker alone could keep up with (1 ms of sim over render + detect)
@@ -59,13 +69,18 @@ from sag_app.sim.world import build_world  # noqa: E402
 
 Buckets = defaultdict[str, float]
 
+#: the key of :func:`timed`'s call counts in the wall buckets (``calls:<bucket>``)
+CALLS = "calls:"
+
 
 def timed(obj: Any, name: str, bucket: str, buckets: Buckets, cpu: Buckets | None = None) -> None:
     """Replace ``obj.name`` by a wrapper that adds its wall time to ``buckets[bucket]`` (and its
-    CPU time, this thread's, to ``cpu[bucket]``)."""
+    CPU time, this thread's, to ``cpu[bucket]``), and counts the calls in
+    ``buckets["calls:" + bucket]``."""
     inner: Callable[..., Any] = getattr(obj, name)
     cpu_buckets: Buckets = defaultdict(float) if cpu is None else cpu
     clock, cpu_clock = time.perf_counter, time.thread_time
+    count = CALLS + bucket
 
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         start, cpu_start = clock(), cpu_clock()
@@ -74,8 +89,37 @@ def timed(obj: Any, name: str, bucket: str, buckets: Buckets, cpu: Buckets | Non
         finally:
             buckets[bucket] += clock() - start
             cpu_buckets[bucket] += cpu_clock() - cpu_start
+            buckets[count] += 1
 
     setattr(obj, name, wrapper)
+
+
+def timer_cost(n: int = 20000, repeats: int = 5) -> tuple[tuple[float, float], tuple[float, float]]:
+    """What one :func:`timed` wrapper costs [s], (wall, CPU): as seen from outside it (the
+    whole cost, which an enclosing timer counts) and as its own reading of a no-op (the part
+    it adds to its own bucket). Best of ``repeats`` loops of ``n`` calls."""
+    target = types.SimpleNamespace(noop=lambda: None)
+    bare = target.noop
+    outside: list[tuple[float, float]] = []
+    inside: list[tuple[float, float]] = []
+    for _ in range(repeats):
+        buckets: Buckets = defaultdict(float)
+        cpu: Buckets = defaultdict(float)
+        target.noop = bare
+        timed(target, "noop", "noop", buckets, cpu)
+        call = target.noop
+        start, cpu_start = time.perf_counter(), time.thread_time()
+        for _ in range(n):
+            call()
+        wall, cpu_time = time.perf_counter() - start, time.thread_time() - cpu_start
+        start, cpu_start = time.perf_counter(), time.thread_time()
+        for _ in range(n):
+            bare()
+        wall -= time.perf_counter() - start
+        cpu_time -= time.thread_time() - cpu_start
+        outside.append((wall / n, cpu_time / n))
+        inside.append((buckets["noop"] / n, cpu["noop"] / n))
+    return min(outside), min(inside)
 
 
 class _Proxy(types.ModuleType):
@@ -165,7 +209,7 @@ def bare_replay(scenario_name: str, controls: np.ndarray) -> tuple[float, float]
 #: the sim thread's parts, in loop order; "controller" is the whole-body controller's call with
 #: its glue (the layers' input, the gripper, the command vector), "rest" is what is left of the
 #: loop: mj_step and the loop's own glue
-SIM_PARTS = ("state", "tree", "controller", "camera", "handlers", "mj_step", "rest")
+SIM_PARTS = ("state", "tree", "controller", "camera", "handlers", "mj_step", "timers", "rest")
 CONTROLLER_PARTS = ("dynamics", "locomotion", "servo", "arm")
 
 
@@ -185,23 +229,38 @@ def main() -> None:
     args = parser.parse_args()
     untimed = None
     if not args.no_untimed:  # first: the headline RTF without the timers' own cost
-        _, _, u_wall, u_cpu, _ = mission_run(
+        _, _, u_wall, u_cpu, u_run = mission_run(
             args.scenario, args.seconds, args.worker, False, args.set
         )
-        untimed = (u_wall, u_cpu)
+        wbc = u_run.sim.controller
+        untimed = (u_wall, u_cpu, wbc.cost_total_s / max(1, wbc.n_ticks))
+    outside, inside = timer_cost()
     buckets, cpu, wall, cpu_total, run = mission_run(
         args.scenario, args.seconds, args.worker, True, args.set
     )
     n = len(run.controls)
     bare, bare_cpu = bare_replay(args.scenario, run.controls)
     camera = run.camera
-    for b, total in ((buckets, wall), (cpu, cpu_total)):
-        b["controller"] = b.pop("wbc", 0.0)
+    calls = {k[len(CALLS) :]: v for k, v in buckets.items() if k.startswith(CALLS)}
+    calls["controller"] = calls.pop("wbc", 0.0)
+    for k in list(buckets):
+        if k.startswith(CALLS):
+            del buckets[k]
+    nested = sum(calls.get(p, 0.0) for p in CONTROLLER_PARTS)
+    for b, total, full, own in ((buckets, wall, outside[0], inside[0]),
+                                (cpu, cpu_total, outside[1], inside[1])):  # fmt: skip
+        b["controller"] = b.pop("wbc", 0.0) - nested * full
+        for part, count in calls.items():  # each timer's own share of its reading
+            b[part] -= count * own
+        b["timers"] = sum(calls.values()) * full
         b["rest"] = total - sum(b[p] for p in SIM_PARTS if p != "rest")
     us = {k: 1e6 * v / n for k, v in buckets.items()}
     us_cpu = {k: 1e6 * v / n for k, v in cpu.items()}
     print(f"scenario {args.scenario}, {args.seconds:.1f} s of sim ({n} ticks)", end="")
     print(f", vision worker: {args.worker}, load average {os.getloadavg()[0]:.2f}")
+    cost = f"{1e6 * outside[0]:.2f} µs wall, {1e6 * outside[1]:.2f} µs CPU"
+    print(f"timer cost per wrapped call: {cost} ({1e6 * inside[1]:.2f} µs of it in its own", end="")
+    print(" reading): taken out of every part")
     print(f"{'part':14} {'wall µs/tick':>12} {'share':>7} {'CPU µs/tick':>12}")
 
     def row(part: str, indent: str = "") -> None:
@@ -226,10 +285,11 @@ def main() -> None:
     print(f"RTF {args.seconds / wall:.2f}   x bare mj_step {wall / bare:.1f}", end="")
     print(f"   (CPU: RTF {args.seconds / cpu_total:.2f}, x bare {cpu_total / bare_cpu:.1f})")
     if untimed is not None:
-        u_wall, u_cpu = untimed
+        u_wall, u_cpu, u_controller = untimed
         rtf, x_bare = args.seconds / u_wall, u_wall / bare
         print(f"untimed run: {1e6 * u_wall / n:.1f} µs/tick, RTF {rtf:.2f}", end="")
         print(f"   x bare mj_step {x_bare:.1f}   (process CPU {1e6 * u_cpu / n:.1f} µs/tick)")
+        print(f"{'':13}controller {1e6 * u_controller:.1f} µs/tick (wall, its own clock)")
 
 
 if __name__ == "__main__":
