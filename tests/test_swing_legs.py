@@ -182,3 +182,19 @@ def test_leg_posture_hold_is_eq5_stance_per_leg() -> None:
         want = pd - dyn.jacobian(int(frame))[:3, cols].T @ np.array([0.0, 0.0, f_z])
         np.testing.assert_allclose(tau[leg], np.clip(want, -limit[leg], limit[leg]), atol=1e-9)
     assert np.abs(tau).max() > 10.0  # the weight term is there
+
+
+def test_only_swinging_legs_are_planned() -> None:
+    """A leg in stance keeps its foothold and reads its lift-off point at zero velocity."""
+    sp = _planner(step_height=0.1)
+    swinging = np.array([True, False, False, True])
+    sp.p_target[:] = -7.0  # a marker the stance legs must keep
+    sp.plan(np.full(4, 0.5), swinging, P_BASE, 0.3, Z3, Z3, 0.0, T_SW, T_ST)
+    np.testing.assert_array_equal(sp.p_target[1:3], -7.0)
+    assert np.all(sp.p_target[[0, 3]] != -7.0)
+    np.testing.assert_array_equal(sp.p_des[1:3], sp.p_start[1:3])
+    np.testing.assert_array_equal(sp.v_des[1:3], 0.0)
+    # the swinging legs: at mid-swing, half-way in x, y and at the apex in z
+    mid = sp.p_start[[0, 3]] + 0.5 * (sp.p_target[[0, 3]] - sp.p_start[[0, 3]])
+    np.testing.assert_allclose(sp.p_des[[0, 3], :2], mid[:, :2], atol=1e-12)
+    np.testing.assert_allclose(sp.p_des[[0, 3], 2], mid[:, 2] + 0.1, atol=1e-12)
