@@ -207,8 +207,8 @@ def bare_replay(scenario_name: str, controls: np.ndarray) -> tuple[float, float]
 
 
 #: the sim thread's parts, in loop order; "controller" is the whole-body controller's call with
-#: its glue (the layers' input, the gripper, the command vector), "rest" is what is left of the
-#: loop: mj_step and the loop's own glue
+#: its glue (the layers' input, the gripper, the command vector), "timers" what the part timers
+#: themselves cost, "rest" what is left of the loop: its own glue
 SIM_PARTS = ("state", "tree", "controller", "camera", "handlers", "mj_step", "timers", "rest")
 CONTROLLER_PARTS = ("dynamics", "locomotion", "servo", "arm")
 
