@@ -23,7 +23,12 @@ BoolArray = NDArray[np.bool_]
 
 #: phase offsets of FL, FR, RL, RR: diagonal pairs share a phase
 TROT_OFFSETS = np.array([0.0, 0.5, 0.5, 0.0])
-_TROT_OFFSETS_F = tuple(TROT_OFFSETS.tolist())
+_O0, _O1, _O2, _O3 = TROT_OFFSETS.tolist()
+
+
+def _leg_phases(phase: float) -> tuple[float, float, float, float]:
+    """``phi_i = (phase + offset_i) mod 1`` of FL, FR, RL, RR, on Python floats."""
+    return (phase + _O0) % 1.0, (phase + _O1) % 1.0, (phase + _O2) % 1.0, (phase + _O3) % 1.0
 
 
 class GaitSchedule:
@@ -53,7 +58,6 @@ class GaitSchedule:
         self.swing_phase = np.zeros(4)
         self.lift_off = np.zeros(4, dtype=bool)
         self.touch_down = np.zeros(4, dtype=bool)
-        self._phis = np.zeros(4)
         # the flags as Python tuples: the arrays above are written only when they change (a
         # list-to-array assignment costs a microsecond; the flags change a few times a second)
         self._stance_t: tuple[bool, ...] = (True,) * 4
@@ -102,15 +106,9 @@ class GaitSchedule:
         return crossed_half or wrapped or self._all_down(new)
 
     def _all_down(self, phase: float) -> bool:
-        phis = self._leg_phases(phase)
+        f0, f1, f2, f3 = _leg_phases(phase)
         duty = self.params.duty
-        return all(phi < duty for phi in phis.tolist())
-
-    def _leg_phases(self, phase: float) -> FloatArray:
-        """``phi_i = (phase + offset_i) mod 1`` (4,), an internal buffer."""
-        np.add(TROT_OFFSETS, phase, out=self._phis)
-        np.remainder(self._phis, 1.0, out=self._phis)
-        return self._phis
+        return f0 < duty and f1 < duty and f2 < duty and f3 < duty
 
     def _update_legs(self) -> None:
         """Per-leg stance flags and swing phases of the four legs (FL, FR, RL, RR).
@@ -121,10 +119,8 @@ class GaitSchedule:
         """
         p0, p1, p2, p3 = prev = self._stance_t
         if self.mode is GaitMode.TROT:
-            phase, duty, share = self.phase, self.params.duty, self._swing_share
-            o0, o1, o2, o3 = _TROT_OFFSETS_F
-            f0, f1, f2 = (phase + o0) % 1.0, (phase + o1) % 1.0, (phase + o2) % 1.0
-            f3 = (phase + o3) % 1.0
+            duty, share = self.params.duty, self._swing_share
+            f0, f1, f2, f3 = _leg_phases(self.phase)
             s0, s1, s2, s3 = stance = (f0 < duty, f1 < duty, f2 < duty, f3 < duty)
             self.swing_phase[:] = (
                 max((f0 - duty) / share, 0.0), max((f1 - duty) / share, 0.0),

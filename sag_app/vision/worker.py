@@ -129,7 +129,7 @@ class VisionCore:
         d.qpos[:] = snap.qpos
         d.mocap_pos[:] = snap.mocap_pos
         d.mocap_quat[:] = snap.mocap_quat
-        start = time.perf_counter()
+        mark = time.perf_counter()  # the snapshot's kinematics count with the render
         mujoco.mj_kinematics(self._model, d)
         mujoco.mj_camlight(self._model, d)
         fresh = self._last_index == snap.index - 1
@@ -142,15 +142,15 @@ class VisionCore:
             frame = self._renderer.render(d, self._detector.roi_region(roi))
             rendered = time.perf_counter()
             det = self._detector.detect_in_roi(frame, roi, R_wb, p_wb)
-            render_s, start = rendered - start, time.perf_counter()
-            detect_s = start - rendered
+            done = time.perf_counter()
+            render_s, detect_s, mark = rendered - mark, done - rendered, done
             roi = None  # searched: a whole frame's search of it would find the same
         roi_only = det is not None
         if det is None:
             frame = self._renderer.render(d)
             rendered = time.perf_counter()
             det = self._detector.detect(frame, R_wb, p_wb, roi=roi)
-            render_s += rendered - start
+            render_s += rendered - mark
             detect_s += time.perf_counter() - rendered
         self._last_bbox = det.bbox if det.visible else None
         self._last_index = snap.index
