@@ -203,8 +203,9 @@ class InlineWorker:
             self._core = None
 
 
-def _serve(conn: Connection, model: mujoco.MjModel, setup: VisionSetup) -> None:
-    """The worker process: build the core, then answer snapshots until told to stop.
+def _serve(conn: Connection) -> None:
+    """The worker process: receive the model, build the core, then answer snapshots until told
+    to stop.
 
     Ctrl-C (and a SIGTERM sent to the process group) reaches the worker too; it ignores both:
     the sim stops it in order (a worker that died first would turn a clean interruption into a
@@ -213,6 +214,7 @@ def _serve(conn: Connection, model: mujoco.MjModel, setup: VisionSetup) -> None:
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     core = None
     try:
+        model, setup = conn.recv()
         core = VisionCore(model, setup)
         conn.send(("ready", None))
         while True:
@@ -229,6 +231,14 @@ def _serve(conn: Connection, model: mujoco.MjModel, setup: VisionSetup) -> None:
             core.close()
 
 
+def _died_starting() -> str:
+    return (
+        "vision worker process died while starting (its error is printed above). A script "
+        "that runs a simulation must do so under `if __name__ == \"__main__\":`: the worker "
+        "is a spawned process, which imports the script's main module again"
+    )
+
+
 class ProcessWorker:
     """Processes snapshots in a spawned process (its own GL context, its own core).
 
@@ -240,13 +250,20 @@ class ProcessWorker:
     def __init__(self, model: mujoco.MjModel, setup: VisionSetup) -> None:
         ctx = mp.get_context("spawn")  # never fork a process that holds threads and GL
         self._conn, child = ctx.Pipe()
+        # The model (~1 MB pickled) goes over our pipe once the process runs, not in the
+        # process's arguments: multiprocessing writes those into a pipe whose read end it keeps
+        # open itself until the write ends, so a child that dies while starting (a script
+        # without a __main__ guard) would block that write, and this constructor, for ever.
         self._proc: mp.process.BaseProcess | None = ctx.Process(
-            target=_serve, args=(child, model, setup),
-            name="sag-vision", daemon=True,
-        )  # fmt: skip
+            target=_serve, args=(child,), name="sag-vision", daemon=True
+        )
         self._proc.start()
         child.close()
         self._in_flight = 0
+        try:
+            self._conn.send((model, setup))
+        except (BrokenPipeError, ConnectionResetError) as exc:
+            raise SimulationError(_died_starting()) from exc
         self._receive("ready", START_TIMEOUT_S)
 
     def submit(self, snap: WorldSnapshot) -> None:
@@ -266,8 +283,9 @@ class ProcessWorker:
             raise SimulationError(f"vision worker did not start within {timeout:.0f} s")
         try:
             kind, payload = self._conn.recv()
-        except EOFError as exc:
-            raise SimulationError("vision worker process died") from exc
+        except (EOFError, ConnectionResetError) as exc:
+            starting = expected == "ready"
+            raise SimulationError(_died_starting() if starting else "vision worker died") from exc
         if kind != expected:
             raise SimulationError(f"vision worker failed:\n{payload}")
         return payload
