@@ -234,7 +234,7 @@ def _serve(conn: Connection) -> None:
 def _died_starting() -> str:
     return (
         "vision worker process died while starting (its error is printed above). A script "
-        "that runs a simulation must do so under `if __name__ == \"__main__\":`: the worker "
+        'that runs a simulation must do so under `if __name__ == "__main__":`: the worker '
         "is a spawned process, which imports the script's main module again"
     )
 
