@@ -16,16 +16,6 @@ pytestmark = pytest.mark.slow  # full closed-loop scenarios: deselect with -m 'n
 SCANS_END_S = 20.5
 
 
-def test_sag_behind_is_found_only_after_the_turn(tmp_path: Path) -> None:
-    scenario = load_scenario("sag_behind", ["sim.duration_s=36"])
-    m = run_scenario(scenario, RunOptions(tmp_path, record=False))
-    assert m["fell"] is False
-    phases = m["phases"]
-    assert [p["name"] for p in phases] == ["Search", "Approach"], phases
-    # nothing was seen by the arc and the scans at A and B: the turn found it
-    assert phases[0]["t_end"] > SCANS_END_S + 1.0
-
-
 def test_sag_behind_is_grasped(tmp_path: Path) -> None:
     m = run_scenario(load_scenario("sag_behind"), RunOptions(tmp_path, record=False))
     assert m["fell"] is False and m["qp_failures"] == 0
@@ -34,7 +24,8 @@ def test_sag_behind_is_grasped(tmp_path: Path) -> None:
     assert m["failure"] is None and m["tree_status"] == "SUCCESS"
     names = [p["name"] for p in m["phases"]]
     assert names[:3] == ["Search", "Approach", "Grasp"] and names[-1] == "Finish", names
-    assert m["phases"][0]["t_end"] > SCANS_END_S + 1.0  # found by the turn
+    # nothing was seen by the arc and the scans at A and B: the turn found it
+    assert m["phases"][0]["t_end"] > SCANS_END_S + 1.0
     later_searches = [p for p in m["phases"][1:] if p["name"] == "Search"]
     assert all(p["t_end"] - p["t_start"] < 2.0 for p in later_searches)  # re-acquired at once
     assert m["max_lift_m"] >= 0.10 and m["time_to_grasp_s"] < 120.0
