@@ -4,6 +4,12 @@ An executor takes the run tasks and yields ``(index, outcome)`` as each run fini
 completion order. An outcome is the metrics the bench keeps, or an ``error`` row: ``simulation``
 when the run raised a :class:`SagError`, ``crash`` when its worker died. Both executors call the
 same :func:`run_one`, in a fresh interpreter, so the same task gives the same ``state_hash``.
+
+When the runs fill the cores (``jobs`` at least the CPUs this process may use, and always on
+Ray, which gives each run one CPU), each run renders its camera frames on its own sim thread
+(``camera.worker=inline``) unless its overrides choose the worker: a vision process per run
+would only share the same cores and add its pipe and its waits (measured: 8-11 % shorter
+sweeps at ``--jobs 2`` on 2 cores). Inline and process workers give the same ``state_hash``.
 """
 
 from __future__ import annotations
@@ -51,12 +57,19 @@ class Task:
 Outcome = dict[str, Any]
 
 
-def run_one(scenario: str, overrides: Sequence[str], out: str) -> Outcome:
-    """One run (in a worker); the metrics that the bench keeps, or a ``simulation`` error row."""
+def run_one(
+    scenario: str, overrides: Sequence[str], out: str, inline_vision: bool = False
+) -> Outcome:
+    """One run (in a worker); the metrics that the bench keeps, or a ``simulation`` error row.
+
+    ``inline_vision``: the camera on the sim thread, unless ``overrides`` set ``camera.worker``
+    (the run's ``replay.json`` then records the override it ran with)."""
     import sag_app  # noqa: F401  (environment before mujoco)
     from sag_app.app import RunOptions, run_scenario
     from sag_app.scenario import load_scenario
 
+    if inline_vision and not any(o.startswith(VISION_WORKER_KEY + "=") for o in overrides):
+        overrides = [*overrides, f"{VISION_WORKER_KEY}=inline"]
     try:
         loaded = load_scenario(scenario, list(overrides))
         options = RunOptions(Path(out), record=False, overrides=tuple(overrides))
@@ -64,6 +77,22 @@ def run_one(scenario: str, overrides: Sequence[str], out: str) -> Outcome:
     except SagError as exc:  # a failed simulation is an outcome, not the bench's end
         return error_row(exc, "simulation")
     return {k: metrics[k] for k in KEPT if k in metrics}
+
+
+VISION_WORKER_KEY = "camera.worker"
+
+
+def runs_fill_the_cores(kind: ExecutorKind, jobs: int) -> bool:
+    """Whether ``jobs`` runs on ``kind`` leave no core to a vision process of their own."""
+    return kind is ExecutorKind.RAY or jobs >= usable_cpus()
+
+
+def usable_cpus() -> int:
+    """The CPUs this process may run on (its affinity mask where the OS has one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
 
 
 ErrorKind = Literal["simulation", "crash"]
@@ -93,7 +122,7 @@ def execute(
         return _ray(ray, tasks, jobs, address) if tasks else iter(())
     if address is not None:
         raise ConfigError("--address needs --executor ray")
-    return _pool(tasks, jobs) if tasks else iter(())
+    return _pool(tasks, jobs, runs_fill_the_cores(kind, jobs)) if tasks else iter(())
 
 
 def is_loopback(address: str) -> bool:
@@ -102,12 +131,13 @@ def is_loopback(address: str) -> bool:
     return host in ("localhost", "::1") or host.startswith("127.")
 
 
-def _pool(tasks: Sequence[Task], jobs: int) -> Iterator[tuple[int, Outcome]]:
+def _pool(tasks: Sequence[Task], jobs: int, inline: bool) -> Iterator[tuple[int, Outcome]]:
     context = multiprocessing.get_context("spawn")  # fresh interpreters: no forked GL state
     pool = ProcessPoolExecutor(max_workers=max(1, jobs), mp_context=context)
+    _log_vision(inline)
     try:
         futures: dict[Future[Outcome], int] = {
-            pool.submit(run_one, t.scenario, t.overrides, t.out_dir): t.index for t in tasks
+            pool.submit(run_one, t.scenario, t.overrides, t.out_dir, inline): t.index for t in tasks
         }
         pending = set(futures)
         while pending:
@@ -116,6 +146,14 @@ def _pool(tasks: Sequence[Task], jobs: int) -> Iterator[tuple[int, Outcome]]:
                 yield futures[future], _pool_outcome(future)
     finally:  # Ctrl-C or an error: start no queued run, let the running ones stop
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _log_vision(inline: bool) -> None:
+    if inline:
+        log.info(
+            "the runs fill the cores: each renders its camera inline (unless it sets %s)",
+            VISION_WORKER_KEY,
+        )
 
 
 def _pool_outcome(future: Future[Outcome]) -> Outcome:
@@ -131,7 +169,8 @@ def _ray(
     _start_ray(ray, jobs, address)
     try:
         remote = ray.remote(num_cpus=1, max_retries=0)(run_one)
-        refs = {remote.remote(t.scenario, t.overrides, t.out_dir): t.index for t in tasks}
+        _log_vision(True)
+        refs = {remote.remote(t.scenario, t.overrides, t.out_dir, True): t.index for t in tasks}
         pending = list(refs)
         while pending:
             done, pending = ray.wait(pending, num_returns=1)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from sag_app.bench import parse_variation, plan_runs
+from sag_app.bench_exec import ExecutorKind, run_one, runs_fill_the_cores, usable_cpus
 from sag_app.bench_stats import summarise, wilson
 from sag_app.cli import main
 from sag_app.errors import ConfigError
@@ -97,6 +98,21 @@ def test_bench_command_runs_replayable_runs(tmp_path: Path) -> None:
     noise = [r["values"]["world.init_joint_noise"] for r in bench["runs"]]
     assert all(isinstance(v, float) and 0.0 <= v <= 0.05 for v in noise)
     assert main(["replay", str(out / "run_001")]) == 0
+
+
+def test_runs_that_fill_the_cores_render_inline_unless_their_overrides_say(
+    tmp_path: Path,
+) -> None:
+    cpus = usable_cpus()
+    assert runs_fill_the_cores(ExecutorKind.POOL, cpus)
+    assert not runs_fill_the_cores(ExecutorKind.POOL, cpus - 1) or cpus == 1
+    assert runs_fill_the_cores(ExecutorKind.RAY, 1)  # Ray gives each run one CPU
+    small = ["sim.duration_s=0.2", "camera.width=64", "camera.height=48"]
+    inline = run_one("settle", small, str(tmp_path / "a"), inline_vision=True)
+    told = run_one("settle", [*small, "camera.worker=process"], str(tmp_path / "b"), True)
+    recorded = [json.loads((tmp_path / d / "replay.json").read_text())["overrides"] for d in "ab"]
+    assert recorded == [[*small, "camera.worker=inline"], [*small, "camera.worker=process"]]
+    assert inline["state_hash"] == told["state_hash"]  # the worker changes no result
 
 
 def test_bench_validates_every_run_before_starting(tmp_path: Path) -> None:
