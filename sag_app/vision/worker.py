@@ -233,9 +233,10 @@ def _serve(conn: Connection) -> None:
 
 def _died_starting() -> str:
     return (
-        "vision worker process died while starting (its error is printed above). A script "
-        'that runs a simulation must do so under `if __name__ == "__main__":`: the worker '
-        "is a spawned process, which imports the script's main module again"
+        "vision worker process died while starting (its error, if any, is printed above). If "
+        "that is multiprocessing's 'bootstrapping phase' error: a script that starts a run must "
+        'do so under `if __name__ == "__main__":`, since the worker is a spawned process, '
+        "which imports the script's main module again"
     )
 
 
@@ -285,7 +286,9 @@ class ProcessWorker:
             kind, payload = self._conn.recv()
         except (EOFError, ConnectionResetError) as exc:
             starting = expected == "ready"
-            raise SimulationError(_died_starting() if starting else "vision worker died") from exc
+            raise SimulationError(
+                _died_starting() if starting else "vision worker process died"
+            ) from exc
         if kind != expected:
             raise SimulationError(f"vision worker failed:\n{payload}")
         return payload
