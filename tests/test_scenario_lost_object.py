@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from suite_runs import vision_overrides
 
 from sag_app.app import RunOptions, run_scenario
 from sag_app.scenario import load_scenario
@@ -13,7 +14,7 @@ pytestmark = pytest.mark.slow  # full closed-loop scenarios: deselect with -m 'n
 
 
 def test_lost_object_is_searched_again_and_grasped_on_its_new_stool(tmp_path: Path) -> None:
-    scenario = load_scenario("lost_object", ["sim.duration_s=90"])
+    scenario = load_scenario("lost_object", ["sim.duration_s=90", *vision_overrides()])
     m = run_scenario(scenario, RunOptions(tmp_path, record=False))
     assert m["fell"] is False and m["qp_failures"] == 0
     assert m["success"] is True, m["phases"]

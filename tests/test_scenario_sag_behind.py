@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from suite_runs import vision_overrides
 
 from sag_app.app import RunOptions, run_scenario
 from sag_app.scenario import load_scenario
@@ -17,7 +18,8 @@ SCANS_END_S = 20.5
 
 
 def test_sag_behind_is_grasped(tmp_path: Path) -> None:
-    m = run_scenario(load_scenario("sag_behind"), RunOptions(tmp_path, record=False))
+    scenario = load_scenario("sag_behind", vision_overrides())
+    m = run_scenario(scenario, RunOptions(tmp_path, record=False))
     assert m["fell"] is False and m["qp_failures"] == 0
     assert m["success"] is True, m["phases"]
     # the run waits for the root's own verdict after the carry's sensed hold

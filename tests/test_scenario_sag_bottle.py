@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from suite_runs import vision_overrides
 
 from sag_app.app import RunOptions, run_scenario
 from sag_app.scenario import load_scenario
@@ -19,9 +20,8 @@ GOLDEN = Path(__file__).parent / "data" / "golden" / "sag_bottle.json"
 
 def test_sag_bottle_grasps_the_bottle_by_friction_as_recorded(tmp_path: Path) -> None:
     golden = json.loads(GOLDEN.read_text())
-    m = run_scenario(
-        load_scenario("sag_bottle", golden["overrides"]), RunOptions(tmp_path, record=False)
-    )
+    scenario = load_scenario("sag_bottle", [*golden["overrides"], *vision_overrides()])
+    m = run_scenario(scenario, RunOptions(tmp_path, record=False))
     phases = m["phases"]
     measured = {
         **m,

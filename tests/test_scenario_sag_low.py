@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from suite_runs import vision_overrides
 
 from sag_app.app import RunOptions, run_scenario
 from sag_app.scenario import load_scenario
@@ -18,7 +19,7 @@ pytestmark = pytest.mark.slow  # full closed-loop scenarios: deselect with -m 'n
 @pytest.fixture(scope="module")
 def metrics(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     out: Path = tmp_path_factory.mktemp("sag_low")
-    return run_scenario(load_scenario("sag_low"), RunOptions(out, record=False))
+    return run_scenario(load_scenario("sag_low", vision_overrides()), RunOptions(out, record=False))
 
 
 def test_sag_low_scenario_is_the_low_seat() -> None:

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from suite_runs import vision_overrides
 
 from sag_app.app import RunOptions, run_scenario
 from sag_app.scenario import load_scenario
@@ -26,7 +27,8 @@ def test_push_metrics_recovery_and_displacement() -> None:
 @pytest.mark.parametrize("compensate", [False, True])
 def test_servo_disturbance_keeps_the_bottle_in_view(tmp_path: Path, compensate: bool) -> None:
     flag = "true" if compensate else "false"
-    scenario = load_scenario("servo_disturbance", [f"arm.ibvs.compensate_camera_motion={flag}"])
+    overrides = [f"arm.ibvs.compensate_camera_motion={flag}", *vision_overrides()]
+    scenario = load_scenario("servo_disturbance", overrides)
     m = run_scenario(scenario, RunOptions(tmp_path, record=False))
     assert m["fell"] is False
     assert m["in_fov_fraction"] >= 0.95  # type: ignore[operator]
@@ -41,7 +43,7 @@ def test_servo_disturbance_keeps_the_bottle_in_view(tmp_path: Path, compensate: 
 def test_walking_servo_keeps_the_bottle_in_view_while_walking_to_it(tmp_path: Path) -> None:
     """IV-A while walking: the camera looks ahead, finds the bottle, and the base walks to
     0.9 m of it behind the camera's heading while the forearm is pushed four times."""
-    scenario = load_scenario("walking_servo")
+    scenario = load_scenario("walking_servo", vision_overrides())
     m = run_scenario(scenario, RunOptions(tmp_path, record=False))
     assert m["success"] is True and m["fell"] is False and m["qp_failures"] == 0
     assert m["time_to_acquire_s"] < 1.0  # type: ignore[operator]

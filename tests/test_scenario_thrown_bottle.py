@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from suite_runs import vision_overrides
 
 from sag_app.app import RunOptions, run_scenario
 from sag_app.scenario import load_scenario
@@ -22,7 +23,7 @@ def test_thrown_bottle_is_tracked_in_flight_and_taken_from_the_hand(
 ) -> None:
     """Either way round: the bottle is found in the thrower's hand before the throw (4 s),
     kept in view in flight, and taken from the catcher's hand."""
-    scenario = load_scenario(name, ["sim.duration_s=45"])
+    scenario = load_scenario(name, ["sim.duration_s=45", *vision_overrides()])
     m = run_scenario(scenario, RunOptions(tmp_path, record=False))
     assert m["fell"] is False
     flight = m["flight_s"]
