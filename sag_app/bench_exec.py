@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from sag_app.bench_stats import SUMMARISED
+from sag_app.config import override_key
 from sag_app.errors import ConfigError, SagError
 
 log = logging.getLogger(__name__)
@@ -68,7 +69,7 @@ def run_one(
     from sag_app.app import RunOptions, run_scenario
     from sag_app.scenario import load_scenario
 
-    if inline_vision and not any(o.startswith(VISION_WORKER_KEY + "=") for o in overrides):
+    if inline_vision and VISION_WORKER_KEY not in map(override_key, overrides):
         overrides = [*overrides, f"{VISION_WORKER_KEY}=inline"]
     try:
         loaded = load_scenario(scenario, list(overrides))
@@ -113,16 +114,22 @@ def execute(
     Raises:
         ConfigError: Ray is not installed, or ``address`` is given for the process pool.
     """
+    inline = runs_fill_the_cores(kind, jobs)
+    if inline and tasks:
+        log.info(
+            "the runs fill the cores: each renders its camera inline (unless it sets %s)",
+            VISION_WORKER_KEY,
+        )
     if kind is ExecutorKind.RAY:
         if address is None or is_loopback(address):
             # Ray otherwise swaps 127.0.0.1 for this machine's network address, for the local
             # node it starts and for the cluster it joins (the switch is read at import)
             os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
         ray = _import_ray()
-        return _ray(ray, tasks, jobs, address) if tasks else iter(())
+        return _ray(ray, tasks, jobs, address, inline) if tasks else iter(())
     if address is not None:
         raise ConfigError("--address needs --executor ray")
-    return _pool(tasks, jobs, runs_fill_the_cores(kind, jobs)) if tasks else iter(())
+    return _pool(tasks, jobs, inline) if tasks else iter(())
 
 
 def is_loopback(address: str) -> bool:
@@ -134,7 +141,6 @@ def is_loopback(address: str) -> bool:
 def _pool(tasks: Sequence[Task], jobs: int, inline: bool) -> Iterator[tuple[int, Outcome]]:
     context = multiprocessing.get_context("spawn")  # fresh interpreters: no forked GL state
     pool = ProcessPoolExecutor(max_workers=max(1, jobs), mp_context=context)
-    _log_vision(inline)
     try:
         futures: dict[Future[Outcome], int] = {
             pool.submit(run_one, t.scenario, t.overrides, t.out_dir, inline): t.index for t in tasks
@@ -148,14 +154,6 @@ def _pool(tasks: Sequence[Task], jobs: int, inline: bool) -> Iterator[tuple[int,
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _log_vision(inline: bool) -> None:
-    if inline:
-        log.info(
-            "the runs fill the cores: each renders its camera inline (unless it sets %s)",
-            VISION_WORKER_KEY,
-        )
-
-
 def _pool_outcome(future: Future[Outcome]) -> Outcome:
     try:
         return future.result()
@@ -164,13 +162,12 @@ def _pool_outcome(future: Future[Outcome]) -> Outcome:
 
 
 def _ray(
-    ray: Any, tasks: Sequence[Task], jobs: int, address: str | None
+    ray: Any, tasks: Sequence[Task], jobs: int, address: str | None, inline: bool
 ) -> Iterator[tuple[int, Outcome]]:
     _start_ray(ray, jobs, address)
     try:
         remote = ray.remote(num_cpus=1, max_retries=0)(run_one)
-        _log_vision(True)
-        refs = {remote.remote(t.scenario, t.overrides, t.out_dir, True): t.index for t in tasks}
+        refs = {remote.remote(t.scenario, t.overrides, t.out_dir, inline): t.index for t in tasks}
         pending = list(refs)
         while pending:
             done, pending = ray.wait(pending, num_returns=1)

@@ -240,11 +240,12 @@ def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str,
     out = _deep_copy(data)
     for item in overrides:
         key, sep, raw = item.partition("=")
+        key = key.strip()
         if not sep or not key:
             raise ConfigError(f"--set {item!r}: expected dotted.key=value")
         value = parse_value(item, raw)
         node = out
-        *parents, leaf = key.strip().split(".")
+        *parents, leaf = key.split(".")
         for part in parents:
             child = node.setdefault(part, {})
             if not isinstance(child, dict):
@@ -252,6 +253,11 @@ def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str,
             node = child
         node[leaf] = value
     return out
+
+
+def override_key(item: str) -> str:
+    """The dotted key an override ``dotted.key=value`` sets, as :func:`apply_overrides` reads it."""
+    return item.partition("=")[0].strip()
 
 
 def parse_value(item: str, raw: str, flag: str = "--set") -> Any:

@@ -12,10 +12,12 @@ from __future__ import annotations
 
 import os
 
-from sag_app.bench_exec import VISION_WORKER_KEY, usable_cpus
+from sag_app.bench_exec import VISION_WORKER_KEY, ExecutorKind, runs_fill_the_cores
 
 
 def vision_overrides() -> list[str]:
     """``["camera.worker=inline"]`` when this suite's xdist workers fill the cores, else []."""
     workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
-    return [f"{VISION_WORKER_KEY}=inline"] if workers >= usable_cpus() else []
+    return (
+        [f"{VISION_WORKER_KEY}=inline"] if runs_fill_the_cores(ExecutorKind.POOL, workers) else []
+    )

@@ -12,6 +12,7 @@ from sag_app.bench import parse_variation, plan_runs
 from sag_app.bench_exec import ExecutorKind, run_one, runs_fill_the_cores, usable_cpus
 from sag_app.bench_stats import summarise, wilson
 from sag_app.cli import main
+from sag_app.config import override_key
 from sag_app.errors import ConfigError
 
 
@@ -120,3 +121,9 @@ def test_bench_validates_every_run_before_starting(tmp_path: Path) -> None:
     bad = ["bench", "settle", "--runs", "3", "--vary", "world.init_joint_noise=0.3:0.5"]
     assert main([*bad, "--out", str(out)]) == 2  # noise above 0.2 is out of range
     assert not out.exists()
+
+
+def test_an_override_names_its_key_as_the_loader_reads_it() -> None:
+    # run_one's "unless the overrides choose camera.worker" reads keys this way
+    assert override_key(" camera.worker = process") == "camera.worker"
+    assert override_key("seed=3") == "seed" and override_key("no_equals") == "no_equals"
