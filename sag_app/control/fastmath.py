@@ -12,6 +12,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from sag_app.control.compiled import kernel
+
 __all__ = ["as_slice", "clip_into", "solve3", "solve3_sym"]
 
 FloatArray = NDArray[np.float64]
@@ -26,14 +28,17 @@ def as_slice(index: NDArray[np.intp] | list[int] | tuple[int, ...]) -> slice | N
     return flat
 
 
+@kernel
 def solve3_sym(
     a: float, d: float, e: float, b: float, f: float, c: float, r0: float, r1: float, r2: float
 ) -> tuple[float, float, float]:
     """``A⁻¹ r`` for the symmetric ``A = [[a, d, e], [d, b, f], [e, f, c]]`` by its adjugate.
 
-    Python floats in and out: at this size the adjugate on scalars costs a fraction of one
-    ``np.linalg.solve`` call (whose wrapper dominates). ``A`` must be well conditioned (the
-    callers add a regularisation to the diagonal).
+    Floats in and out: at this size the adjugate on scalars costs a fraction of one
+    ``np.linalg.solve`` call (whose wrapper dominates). Compiled (numba): called from Python, or
+    from the other compiled kernels of the hot path; IEEE double arithmetic in the written order,
+    no fused multiply-adds, so it gives the bits the same expression gives on Python floats.
+    ``A`` must be well conditioned (the callers add a regularisation to the diagonal).
     """
     c00, c01, c02 = b * c - f * f, e * f - d * c, d * f - e * b
     c11, c12, c22 = a * c - e * e, d * e - a * f, a * b - d * d

@@ -35,6 +35,7 @@ import numpy as np
 import proxsuite
 from numpy.typing import NDArray
 
+from sag_app.control.compiled import kernel
 from sag_app.control.fastmath import solve3_sym
 from sag_app.control.locomotion_params import ForceQPParams
 
@@ -143,8 +144,7 @@ class ForceQP:
         self.closed_form = 0
         self.last_status = _PROXQP.PROXQP_NOT_RUN
         qf, qt, r = params.q_force, params.q_torque, params.r_reg
-        self._reg_f = tuple(r / w for w in qf)  # r Q⁻¹, force rows
-        self._reg_t = tuple(r / w for w in qt)  # and torque rows
+        self._reg = np.array([r / w for w in qf + qt])  # r Q⁻¹: force rows, then torque rows
         # the regularisation ||F||²_R is folded into the least squares as extra rows sqrt(r) I
         self._q = np.array(params.q_force + params.q_torque + (1.0,) * _N)[:, None]
         self._A = np.zeros((6 + _N, _N))
@@ -249,57 +249,12 @@ class ForceQP:
         """Write the unconstrained optimum over the stance feet into ``_F`` and return True
         when it meets every constraint (then it is the QP's solution); else False, ``_F``
         unspecified. Non-finite inputs give False (every comparison with NaN fails)."""
-        flags = stance.tolist()
-        feet = [p for p, s in zip(p_feet.tolist(), flags, strict=True) if s]
-        k = float(len(feet))
-        # K = A_s A_sᵀ + r Q⁻¹ = [[k I + Λ_f, [c]xᵀ], [[c]x, D + Λ_t]] with c = Σ p_i and
-        # D = Σ |p_i|² I − p_i p_iᵀ
-        cx = cy = cz = dxx = dyy = dzz = dxy = dxz = dyz = 0.0
-        for px, py, pz in feet:
-            cx, cy, cz = cx + px, cy + py, cz + pz
-            xx, yy, zz = px * px, py * py, pz * pz
-            dxx, dyy, dzz = dxx + yy + zz, dyy + xx + zz, dzz + xx + yy
-            dxy, dxz, dyz = dxy - px * py, dxz - px * pz, dyz - py * pz
-        (rfx, rfy, rfz), (rtx, rty, rtz) = self._reg_f, self._reg_t
-        ax, ay, az = 1.0 / (k + rfx), 1.0 / (k + rfy), 1.0 / (k + rfz)  # the force block⁻¹
-        wfx, wfy, wfz, wtx, wty, wtz = wrench.tolist()
-        # y_t from the Schur complement S = D + Λ_t − [c]x diag(a) [c]xᵀ,
-        # S y_t = W_t − c × (a ⊙ W_f); then y_f = a ⊙ (W_f + c × y_t)
-        ux, uy, uz = ax * wfx, ay * wfy, az * wfz
-        ytx, yty, ytz = solve3_sym(
-            dxx + rtx - (ay * cz * cz + az * cy * cy),
-            dxy + az * cx * cy,
-            dxz + ay * cx * cz,
-            dyy + rty - (ax * cz * cz + az * cx * cx),
-            dyz + ax * cy * cz,
-            dzz + rtz - (ax * cy * cy + ay * cx * cx),
-            wtx - (cy * uz - cz * uy),
-            wty - (cz * ux - cx * uz),
-            wtz - (cx * uy - cy * ux),
-        )  # fmt: skip
-        yfx = ax * (wfx + cy * ytz - cz * yty)
-        yfy = ay * (wfy + cz * ytx - cx * ytz)
-        yfz = az * (wfz + cx * yty - cy * ytx)
-        # F_i = y_f + y_t × p_i for a stance foot, zero for a swing foot
         p = self.params
-        mu, f_min, f_max = p.mu, p.f_min, p.f_max
-        forces: list[float] = []
-        stance_feet = iter(feet)
-        for flag in flags:
-            if not flag:
-                forces += (0.0, 0.0, 0.0)
-                continue
-            px, py, pz = next(stance_feet)
-            fx = yfx + yty * pz - ytz * py
-            fy = yfy + ytz * px - ytx * pz
-            fz = yfz + ytx * py - yty * px
-            # the constraints the solver gets (friction_pyramid, _set_bounds); the box
-            # |f_x|, |f_y| <= mu f_max follows from the pyramid and f_z <= f_max
-            if not (f_min <= fz <= f_max and abs(fx) <= mu * fz and abs(fy) <= mu * fz):
-                return False
-            forces += (fx, fy, fz)
-        self._F_flat[:] = forces
-        return True
+        return bool(
+            _unconstrained_kernel(
+                wrench, p_feet, stance, self._reg, p.mu, p.f_min, p.f_max, self._F
+            )
+        )
 
     def _fill_cost(self, wrench: FloatArray, p_feet: FloatArray) -> None:
         """H = Aᵀ Q A + R,  g = -Aᵀ Q W (only the wrench rows of A meet W)."""
@@ -351,3 +306,61 @@ class ForceQP:
         self._F[:] = 0.0
         self._F[stance, 2] = fz
         return self._F
+
+
+@kernel
+def _unconstrained_kernel(
+    wrench: FloatArray, p_feet: FloatArray, stance: BoolArray, reg: FloatArray, mu: float,
+    f_min: float, f_max: float, forces: FloatArray,
+) -> bool:  # fmt: skip
+    """:meth:`ForceQP._unconstrained`, compiled (numba): the stance feet's unconstrained optimum
+    into ``forces`` (4, 3) and whether it meets every constraint. Scalar IEEE double arithmetic
+    in the order written (bit-identical to the same sums on Python floats)."""
+    # K = A_s A_sᵀ + r Q⁻¹ = [[k I + Λ_f, [c]xᵀ], [[c]x, D + Λ_t]] with c = Σ p_i and
+    # D = Σ |p_i|² I − p_i p_iᵀ
+    cx = cy = cz = dxx = dyy = dzz = dxy = dxz = dyz = 0.0
+    k = 0.0
+    for i in range(4):
+        if not stance[i]:
+            continue
+        px, py, pz = p_feet[i, 0], p_feet[i, 1], p_feet[i, 2]
+        k += 1.0
+        cx, cy, cz = cx + px, cy + py, cz + pz
+        xx, yy, zz = px * px, py * py, pz * pz
+        dxx, dyy, dzz = dxx + yy + zz, dyy + xx + zz, dzz + xx + yy
+        dxy, dxz, dyz = dxy - px * py, dxz - px * pz, dyz - py * pz
+    rfx, rfy, rfz, rtx, rty, rtz = reg[0], reg[1], reg[2], reg[3], reg[4], reg[5]
+    ax, ay, az = 1.0 / (k + rfx), 1.0 / (k + rfy), 1.0 / (k + rfz)  # the force block⁻¹
+    wfx, wfy, wfz, wtx, wty, wtz = wrench[0], wrench[1], wrench[2], wrench[3], wrench[4], wrench[5]
+    # y_t from the Schur complement S = D + Λ_t − [c]x diag(a) [c]xᵀ,
+    # S y_t = W_t − c × (a ⊙ W_f); then y_f = a ⊙ (W_f + c × y_t)
+    ux, uy, uz = ax * wfx, ay * wfy, az * wfz
+    ytx, yty, ytz = solve3_sym(
+        dxx + rtx - (ay * cz * cz + az * cy * cy),
+        dxy + az * cx * cy,
+        dxz + ay * cx * cz,
+        dyy + rty - (ax * cz * cz + az * cx * cx),
+        dyz + ax * cy * cz,
+        dzz + rtz - (ax * cy * cy + ay * cx * cx),
+        wtx - (cy * uz - cz * uy),
+        wty - (cz * ux - cx * uz),
+        wtz - (cx * uy - cy * ux),
+    )  # fmt: skip
+    yfx = ax * (wfx + cy * ytz - cz * yty)
+    yfy = ay * (wfy + cz * ytx - cx * ytz)
+    yfz = az * (wfz + cx * yty - cy * ytx)
+    # F_i = y_f + y_t × p_i for a stance foot, zero for a swing foot
+    for i in range(4):
+        if not stance[i]:
+            forces[i, 0] = forces[i, 1] = forces[i, 2] = 0.0
+            continue
+        px, py, pz = p_feet[i, 0], p_feet[i, 1], p_feet[i, 2]
+        fx = yfx + yty * pz - ytz * py
+        fy = yfy + ytz * px - ytx * pz
+        fz = yfz + ytx * py - yty * px
+        # the constraints the solver gets (friction_pyramid, _set_bounds); the box
+        # |f_x|, |f_y| <= mu f_max follows from the pyramid and f_z <= f_max
+        if not (f_min <= fz <= f_max and abs(fx) <= mu * fz and abs(fy) <= mu * fz):
+            return False
+        forces[i, 0], forces[i, 1], forces[i, 2] = fx, fy, fz
+    return True

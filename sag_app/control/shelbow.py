@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sag_app.control.arm_params import ShelbowParams
+from sag_app.control.compiled import kernel
 from sag_app.control.fastmath import as_slice, solve3_sym
 from sag_app.control.inputs import ControlInput
 from sag_app.control.references import ArmReference
@@ -56,9 +57,9 @@ class ShelbowController:
         self._q = as_slice(ix.shelbow_q)
         posture = params.q_posture
         self._q0 = np.array(robot.q_home[self._q] if posture is None else posture, dtype=float)
-        self._q0_f = tuple(self._q0.tolist())
-        self._kp = tuple(float(k) for k in params.kp)
-        self._kd = tuple(float(k) for k in params.kd)
+        self._kp = np.array(params.kp, dtype=np.float64)
+        self._kd = np.array(params.kd, dtype=np.float64)
+        self._zero4 = np.zeros(4)
         self.x_h = np.zeros(3)
         self.xd_h = np.zeros(3)
         self.force_h = np.zeros(3)
@@ -86,59 +87,73 @@ class ShelbowController:
         J_h = hf.linear_jacobian(self.frame)
         hf.position_into(self.frame, self.x_h)
         np.matmul(J_h, v, out=self.xd_h)
-        # eq. 6 on Python floats (three forces, four joints: a numpy call costs more than the
-        # arithmetic): spring-damper at WR in H, mapped through J_shᵀ, plus h_sh
-        (kx, ky, kz), (dx, dy, dz) = self._kp, self._kd
-        (px, py, pz), (vx, vy, vz) = ref.p_wr_h.tolist(), ref.v_wr_h.tolist()
-        (xx, xy, xz), (ux, uy, uz) = self.x_h.tolist(), self.xd_h.tolist()
-        fx = kx * (px - xx) + dx * (vx - ux)
-        fy = ky * (py - xy) + dy * (vy - uy)
-        fz = kz * (pz - xz) + dz * (vz - uz)
-        self.force_h[:] = (fx, fy, fz)
-        # J_sh (3, 4): the translational rows, Shelbow columns, as rows a, b, c of floats (the
-        # four joints written out: a comprehension's call costs more than its arithmetic)
-        (a0, a1, a2, a3), (b0, b1, b2, b3), (c0, c1, c2, c3) = J_h[:, self._v].tolist()
-        h0, h1, h2, h3 = inp.dyn.h[self._v].tolist()
-        # J_shᵀ F + h_sh
-        t0, t1 = a0 * fx + b0 * fy + c0 * fz + h0, a1 * fx + b1 * fy + c1 * fz + h1
-        t2, t3 = a2 * fx + b2 * fy + c2 * fz + h2, a3 * fx + b3 * fy + c3 * fz + h3
         p = self.params
-        q0, q1, q2, q3 = q[self._q].tolist()
-        v0, v1, v2, v3 = v[self._v].tolist()
+        moving = q_posture is not None  # τ_0 = k_p (q_p − q) + k_d (q̇_p − q̇)
         if q_posture is None:  # τ_0 = k_p (q_0 − q) − k_d q̇
-            kp, kd = p.kp_null, p.kd_null
-            r0, r1, r2, r3 = self._q0_f
-            n0, n1 = (r0 - q0) * kp - v0 * kd, (r1 - q1) * kp - v1 * kd
-            n2, n3 = (r2 - q2) * kp - v2 * kd, (r3 - q3) * kp - v3 * kd
-        else:  # τ_0 = k_p (q_p − q) + k_d (q̇_p − q̇)
+            q_posture, kp, kd = self._q0, p.kp_null, p.kd_null
+        else:
             kp, kd = p.kp_null_reach, p.kd_null_reach
-            r0, r1, r2, r3 = q_posture.tolist()
-            w0, w1, w2, w3 = (0.0,) * 4 if qd_posture is None else qd_posture.tolist()
-            n0, n1 = (r0 - q0) * kp + (w0 - v0) * kd, (r1 - q1) * kp + (w1 - v1) * kd
-            n2, n3 = (r2 - q2) * kp + (w2 - v2) * kd, (r3 - q3) * kp + (w3 - v3) * kd
-        if not (n0 or n1 or n2 or n3):  # no posture torque: nothing to project
-            out[:] = (t0, t1, t2, t3)
-            return out
-        # tau + N τ_0, the posture torque invisible at WR statically:
-        # N τ_0 = τ_0 − J_shᵀ (J_sh J_shᵀ + μ² I)⁻¹ J_sh τ_0, the projector applied without
-        # forming it; μ² = 1e-8 m² keeps the solve finite at a stretched-arm singularity (no
-        # effect elsewhere)
-        reg = 1e-8
-        y0, y1, y2 = solve3_sym(
-            a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3 + reg,
-            a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3,
-            a0 * c0 + a1 * c1 + a2 * c2 + a3 * c3,
-            b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3 + reg,
-            b0 * c0 + b1 * c1 + b2 * c2 + b3 * c3,
-            c0 * c0 + c1 * c1 + c2 * c2 + c3 * c3 + reg,
-            a0 * n0 + a1 * n1 + a2 * n2 + a3 * n3,
-            b0 * n0 + b1 * n1 + b2 * n2 + b3 * n3,
-            c0 * n0 + c1 * n1 + c2 * n2 + c3 * n3,
+        rate = self._zero4 if qd_posture is None else qd_posture
+        _eq6_kernel(
+            self._kp, self._kd, ref.p_wr_h, ref.v_wr_h, self.x_h, self.xd_h, J_h[:, self._v],
+            inp.dyn.h[self._v], q[self._q], v[self._v], q_posture, rate, kp, kd, moving,
+            self.force_h, out,
         )  # fmt: skip
-        out[:] = (
-            t0 + n0 - (y0 * a0 + y1 * b0 + y2 * c0),
-            t1 + n1 - (y0 * a1 + y1 * b1 + y2 * c1),
-            t2 + n2 - (y0 * a2 + y1 * b2 + y2 * c2),
-            t3 + n3 - (y0 * a3 + y1 * b3 + y2 * c3),
-        )
         return out
+
+
+@kernel
+def _eq6_kernel(
+    k_p: FloatArray, k_d: FloatArray, p_d: FloatArray, v_d: FloatArray, x: FloatArray,
+    xd: FloatArray, J_sh: FloatArray, h_sh: FloatArray, q: FloatArray, v: FloatArray,
+    posture: FloatArray, posture_rate: FloatArray, kp: float, kd: float, moving: bool,
+    force: FloatArray, out: FloatArray,
+) -> None:  # fmt: skip
+    """Eq. 6, compiled (numba): ``τ_sh = J_shᵀ F + h_sh + N τ_0`` into ``out`` (4,), ``F`` into
+    ``force`` (3,). ``τ_0 = k_p (q_p − q) − k_d q̇`` for a fixed posture, ``k_p (q_p − q) +
+    k_d (q̇_p − q̇)`` when ``moving``. Scalar IEEE double arithmetic in the order written."""
+    # spring-damper at WR in H, mapped through J_shᵀ, plus h_sh
+    fx = k_p[0] * (p_d[0] - x[0]) + k_d[0] * (v_d[0] - xd[0])
+    fy = k_p[1] * (p_d[1] - x[1]) + k_d[1] * (v_d[1] - xd[1])
+    fz = k_p[2] * (p_d[2] - x[2]) + k_d[2] * (v_d[2] - xd[2])
+    force[0], force[1], force[2] = fx, fy, fz
+    # J_sh (3, 4): the translational rows, Shelbow columns, as rows a, b, c
+    a0, a1, a2, a3 = J_sh[0, 0], J_sh[0, 1], J_sh[0, 2], J_sh[0, 3]
+    b0, b1, b2, b3 = J_sh[1, 0], J_sh[1, 1], J_sh[1, 2], J_sh[1, 3]
+    c0, c1, c2, c3 = J_sh[2, 0], J_sh[2, 1], J_sh[2, 2], J_sh[2, 3]
+    # J_shᵀ F + h_sh
+    t0, t1 = a0 * fx + b0 * fy + c0 * fz + h_sh[0], a1 * fx + b1 * fy + c1 * fz + h_sh[1]
+    t2, t3 = a2 * fx + b2 * fy + c2 * fz + h_sh[2], a3 * fx + b3 * fy + c3 * fz + h_sh[3]
+    r0, r1, r2, r3 = posture[0], posture[1], posture[2], posture[3]
+    q0, q1, q2, q3 = q[0], q[1], q[2], q[3]
+    v0, v1, v2, v3 = v[0], v[1], v[2], v[3]
+    if not moving:
+        n0, n1 = (r0 - q0) * kp - v0 * kd, (r1 - q1) * kp - v1 * kd
+        n2, n3 = (r2 - q2) * kp - v2 * kd, (r3 - q3) * kp - v3 * kd
+    else:
+        w0, w1, w2, w3 = posture_rate[0], posture_rate[1], posture_rate[2], posture_rate[3]
+        n0, n1 = (r0 - q0) * kp + (w0 - v0) * kd, (r1 - q1) * kp + (w1 - v1) * kd
+        n2, n3 = (r2 - q2) * kp + (w2 - v2) * kd, (r3 - q3) * kp + (w3 - v3) * kd
+    if n0 == 0.0 and n1 == 0.0 and n2 == 0.0 and n3 == 0.0:  # no posture torque
+        out[0], out[1], out[2], out[3] = t0, t1, t2, t3
+        return
+    # tau + N τ_0, the posture torque invisible at WR statically:
+    # N τ_0 = τ_0 − J_shᵀ (J_sh J_shᵀ + μ² I)⁻¹ J_sh τ_0, the projector applied without
+    # forming it; μ² = 1e-8 m² keeps the solve finite at a stretched-arm singularity (no
+    # effect elsewhere)
+    reg = 1e-8
+    y0, y1, y2 = solve3_sym(
+        a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3 + reg,
+        a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3,
+        a0 * c0 + a1 * c1 + a2 * c2 + a3 * c3,
+        b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3 + reg,
+        b0 * c0 + b1 * c1 + b2 * c2 + b3 * c3,
+        c0 * c0 + c1 * c1 + c2 * c2 + c3 * c3 + reg,
+        a0 * n0 + a1 * n1 + a2 * n2 + a3 * n3,
+        b0 * n0 + b1 * n1 + b2 * n2 + b3 * n3,
+        c0 * n0 + c1 * n1 + c2 * n2 + c3 * n3,
+    )  # fmt: skip
+    out[0] = t0 + n0 - (y0 * a0 + y1 * b0 + y2 * c0)
+    out[1] = t1 + n1 - (y0 * a1 + y1 * b1 + y2 * c1)
+    out[2] = t2 + n2 - (y0 * a2 + y1 * b2 + y2 * c2)
+    out[3] = t3 + n3 - (y0 * a3 + y1 * b3 + y2 * c3)

@@ -15,7 +15,7 @@ and swing time ``T``: minimum-jerk blend ``b(s) = 10 s³ - 15 s⁴ + 6 s⁵`` in
     p = p0 + b(s) (p1 - p0) + e_z h_step (1 - cos 2 pi s) / 2
     v = ḃ (p1 - p0) + e_z h_step pi sin(2 pi s) / T,     ḃ = 30 s² (1 - s)² / T
 
-Only the swinging legs are evaluated, each on Python floats (two legs of three coordinates: a
+Only the swinging legs are evaluated, in one compiled kernel (two legs of three coordinates: a
 numpy call costs more than the arithmetic); a leg in stance reads ``p0`` and zero velocity.
 """
 
@@ -26,6 +26,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from sag_app.control.compiled import kernel
 from sag_app.control.locomotion_params import SwingParams
 
 FloatArray = NDArray[np.float64]
@@ -59,7 +60,7 @@ class SwingPlanner:
         self.p_des = self._pv[:, 0]
         self.v_des = self._pv[:, 1]
         self._start_z = self.p_start[:, 2]
-        self._nominal_f = tuple((x, y) for x, y in self.nominal_xy.tolist())
+        self._nominal = self.nominal_xy.copy()  # C-contiguous (4, 2), for the kernel
 
     def lift_off(self, legs: BoolArray, p_feet_w: FloatArray) -> None:
         """Record the lift-off point of the ``legs`` (4,) that start a swing."""
@@ -93,70 +94,18 @@ class SwingPlanner:
         if True not in flags:  # stance legs do not read their trajectory
             return
         p = self.params
-        phases = swing_phase.tolist()
-        replan_until, h = p.replan_until, p.step_height
-        start = self.p_start.tolist()
-        target = self.p_target.tolist()
-        offset: tuple[float, float] | None = None  # base xy + correction, once per tick
-        pv: list[float] = []
-        for leg in range(4):
-            p0 = start[leg]
-            if not flags[leg]:
-                pv += p0
-                pv += (0.0, 0.0, 0.0)
-                continue
-            s = phases[leg]
-            if s <= replan_until:
-                if offset is None:
-                    cx, cy = self._correction(p_base, v_w, v_ref_w, t_stance)
-                    bx, by = p_base[0:2].tolist()
-                    offset = (bx + cx, by + cy)
-                    rvx, rvy = v_ref_w[0:2].tolist()
-                target[leg] = self._foothold(
-                    leg, s, offset, yaw, rvx, rvy, yaw_rate_ref, t_swing, p0[2]
-                )
-                self.p_target[leg] = target[leg]
-            x0, y0, z0 = p0
-            x1, y1, z1 = target[leg]
-            dx, dy, dz = x1 - x0, y1 - y0, z1 - z0
-            s2 = s * s
-            b = s2 * s * (10.0 + s * (6.0 * s - 15.0))  # 10 s³ - 15 s⁴ + 6 s⁵
-            bd = 30.0 * s2 * (1.0 - s) * (1.0 - s) / t_swing
-            angle = _TWO_PI * s
-            bump = 0.5 * h * (1.0 - math.cos(angle))
-            bump_d = h * math.pi * math.sin(angle) / t_swing
-            pv += (x0 + b * dx, y0 + b * dy, z0 + b * dz + bump)
-            pv += (bd * dx, bd * dy, bd * dz + bump_d)
-        self._pv_flat[:] = pv
-
-    def _foothold(
-        self,
-        leg: int,
-        s: float,
-        offset: tuple[float, float],
-        yaw: float,
-        rvx: float,
-        rvy: float,
-        yaw_rate: float,
-        t_swing: float,
-        z_start: float,
-    ) -> list[float]:
-        """Foothold of ``leg``: hip footprint predicted at touchdown plus ``offset``.
-
-        ``p_td = offset + Rz(yaw + yaw_rate t) nominal + v_ref t`` with ``t = (1 - s) T_sw`` the
-        swing time left (reference velocity and yaw rate) and ``offset`` the base position plus
-        the correction (:meth:`_correction`); ``z`` is ``touchdown_depth`` below lift-off.
-        """
-        t = (1.0 - s) * t_swing
-        angle = yaw + yaw_rate * t
-        c, sn = math.cos(angle), math.sin(angle)
-        nx, ny = self._nominal_f[leg]
-        ox, oy = offset
-        return [
-            ox + (c * nx - sn * ny) + rvx * t,
-            oy + (sn * nx + c * ny) + rvy * t,
-            z_start - self.params.touchdown_depth,
-        ]
+        replan_until = p.replan_until
+        ox = oy = rvx = rvy = 0.0  # base xy + correction: only when a foothold is re-planned
+        if any(f and s <= replan_until for f, s in zip(flags, swing_phase.tolist(), strict=True)):
+            cx, cy = self._correction(p_base, v_w, v_ref_w, t_stance)
+            bx, by = p_base[0:2].tolist()
+            ox, oy = bx + cx, by + cy
+            rvx, rvy = v_ref_w[0:2].tolist()
+        _plan_kernel(
+            swing_phase, swinging, self.p_start, self.p_target, self._nominal, ox, oy, yaw,
+            rvx, rvy, yaw_rate_ref, t_swing, replan_until, p.step_height, p.touchdown_depth,
+            self._pv,
+        )  # fmt: skip
 
     def _correction(
         self, p_base: FloatArray, v_w: FloatArray, v_ref_w: FloatArray, t_stance: float
@@ -175,3 +124,44 @@ class SwingPlanner:
         if n > p.max_step:
             cx, cy = cx * (p.max_step / n), cy * (p.max_step / n)
         return cx, cy
+
+
+@kernel
+def _plan_kernel(
+    phase: FloatArray, swinging: BoolArray, start: FloatArray, target: FloatArray,
+    nominal: FloatArray, ox: float, oy: float, yaw: float, rvx: float, rvy: float,
+    yaw_rate: float, t_swing: float, replan_until: float, h: float, depth: float,
+    pv: FloatArray,
+) -> None:  # fmt: skip
+    """:meth:`SwingPlanner.plan`, compiled (numba): re-plan the footholds ``target`` (4, 3) of
+    the swinging legs still before ``replan_until``, then write each leg's desired position and
+    velocity into ``pv`` (4, 2, 3) (a stance leg: its lift-off point ``start`` at rest).
+
+    The foothold ``p_td = (ox, oy) + Rz(yaw + yaw_rate t) nominal + v_ref t``, with ``t =
+    (1 − s) T_sw`` the swing time left and ``(ox, oy)`` the base position plus the correction;
+    its ``z`` is ``depth`` below lift-off. Scalar IEEE double arithmetic in the order written.
+    """
+    for leg in range(4):
+        x0, y0, z0 = start[leg, 0], start[leg, 1], start[leg, 2]
+        if not swinging[leg]:
+            pv[leg, 0, 0], pv[leg, 0, 1], pv[leg, 0, 2] = x0, y0, z0
+            pv[leg, 1, 0] = pv[leg, 1, 1] = pv[leg, 1, 2] = 0.0
+            continue
+        s = phase[leg]
+        if s <= replan_until:
+            t = (1.0 - s) * t_swing
+            angle = yaw + yaw_rate * t
+            c, sn = math.cos(angle), math.sin(angle)
+            nx, ny = nominal[leg, 0], nominal[leg, 1]
+            target[leg, 0] = ox + (c * nx - sn * ny) + rvx * t
+            target[leg, 1] = oy + (sn * nx + c * ny) + rvy * t
+            target[leg, 2] = z0 - depth
+        dx, dy, dz = target[leg, 0] - x0, target[leg, 1] - y0, target[leg, 2] - z0
+        s2 = s * s
+        b = s2 * s * (10.0 + s * (6.0 * s - 15.0))  # 10 s³ - 15 s⁴ + 6 s⁵
+        bd = 30.0 * s2 * (1.0 - s) * (1.0 - s) / t_swing
+        angle = _TWO_PI * s
+        bump = 0.5 * h * (1.0 - math.cos(angle))
+        bump_d = h * math.pi * math.sin(angle) / t_swing
+        pv[leg, 0, 0], pv[leg, 0, 1], pv[leg, 0, 2] = x0 + b * dx, y0 + b * dy, z0 + b * dz + bump
+        pv[leg, 1, 0], pv[leg, 1, 1], pv[leg, 1, 2] = bd * dx, bd * dy, bd * dz + bump_d

@@ -18,6 +18,7 @@ from typing import TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
+from sag_app.control.compiled import kernel
 from sag_app.control.inputs import ControlInput
 from sag_app.control.locomotion_params import TrunkParams
 from sag_app.control.references import BaseReference, GaitMode
@@ -72,28 +73,32 @@ def so3_log(rot: FloatArray, out: FloatArray | None = None) -> FloatArray:
     return res
 
 
+@kernel
 def so3_log_floats(
     r00: float, r01: float, r02: float, r10: float, r11: float, r12: float,
     r20: float, r21: float, r22: float,
 ) -> tuple[float, float, float]:  # fmt: skip
-    """:func:`so3_log` of the rotation given by its nine entries (row-major), on Python floats."""
+    """:func:`so3_log` of the rotation given by its nine entries (row-major), on floats
+    (compiled, like the wrench kernel that calls it)."""
     cos_t = min(1.0, max(-1.0, 0.5 * (r00 + r11 + r22 - 1.0)))
-    vee = (r21 - r12, r02 - r20, r10 - r01)
+    v0, v1, v2 = r21 - r12, r02 - r20, r10 - r01
     theta = math.acos(cos_t)
     if theta < math.pi - 1e-3:
         k = 0.5 if theta < 1e-6 else 0.5 * theta / math.sin(theta)
-        return (vee[0] * k, vee[1] * k, vee[2] * k)
+        return (v0 * k, v1 * k, v2 * k)
     # near pi: sym(rot) = cos(t) I + (1 - cos(t)) a a^T; its largest diagonal entry gives the
     # best-conditioned column a a_k; the sign comes from vee = 2 sin(t) a
-    rot = np.array([[r00, r01, r02], [r10, r11, r12], [r20, r21, r22]])
-    sym = 0.5 * (rot + rot.T)
-    k_col = int(np.argmax(np.diag(sym)))
-    axis = sym[:, k_col] - cos_t * np.eye(3)[k_col]
-    axis /= np.linalg.norm(axis)
-    if axis @ np.array(vee) < 0.0:
-        axis = -axis
-    w0, w1, w2 = (axis * theta).tolist()
-    return (w0, w1, w2)
+    if r00 >= r11 and r00 >= r22:
+        a0, a1, a2 = r00 - cos_t, 0.5 * (r10 + r01), 0.5 * (r20 + r02)
+    elif r11 >= r22:
+        a0, a1, a2 = 0.5 * (r01 + r10), r11 - cos_t, 0.5 * (r21 + r12)
+    else:
+        a0, a1, a2 = 0.5 * (r02 + r20), 0.5 * (r12 + r21), r22 - cos_t
+    n = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+    a0, a1, a2 = a0 / n, a1 / n, a2 / n
+    if a0 * v0 + a1 * v1 + a2 * v2 < 0.0:
+        a0, a1, a2 = -a0, -a1, -a2
+    return (a0 * theta, a1 * theta, a2 * theta)
 
 
 def _step_towards(value: float, target: float, max_step: float) -> float:
@@ -138,10 +143,9 @@ class TrunkController:
         self.pitch_ref = 0.0
         self.wrench = np.zeros(6)
         self._initialised = False
-        self._gains_f = tuple(
-            (float(x), float(y), float(z))
-            for x, y, z in (params.kp_lin, params.kp_rot, params.kd_lin, params.kd_rot)
-        )
+        # rows kp_lin, kp_rot, kd_lin, kd_rot
+        self._gains = np.array([params.kp_lin, params.kp_rot, params.kd_lin, params.kd_rot],
+                               dtype=np.float64)  # fmt: skip
         self._qdd = np.zeros(n_joints)
         self.coupling_mask = np.ones(n_joints)
         self._qdd_masked = np.zeros(n_joints)
@@ -222,68 +226,22 @@ class TrunkController:
             The wrench (owned by the controller, overwritten next call). :attr:`v_w` and
             :attr:`omega_w` then hold the measured base velocity in world axes.
         """
-        hf = inp.hf
-        # scalar maths on the 3-vectors and 3 x 3 rotations (a numpy call on three numbers
-        # costs more than the arithmetic)
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = hf.R_wb.ravel().tolist()
-        vb0, vb1, vb2, wb0, wb1, wb2 = inp.v[0:6].tolist()
-        px, py, pz = hf.p_wb.tolist()
-        # R_wb [v_b, omega_b]: the measured base velocity in world axes
-        vx, vy, vz = r00 * vb0 + r01 * vb1 + r02 * vb2, r10 * vb0 + r11 * vb1 + r12 * vb2, \
-            r20 * vb0 + r21 * vb1 + r22 * vb2  # fmt: skip
-        wx, wy, wz = r00 * wb0 + r01 * wb1 + r02 * wb2, r10 * wb0 + r11 * wb1 + r12 * wb2, \
-            r20 * wb0 + r21 * wb1 + r22 * wb2  # fmt: skip
-        self._meas_flat[:] = (px, py, pz, 0.0, 0.0, 0.0, vx, vy, vz, wx, wy, wz)
-        rpx, rpy, rpz, _, _, _, rvx, rvy, rvz, rwx, rwy, rwz = self._ref_flat.tolist()
-        # the rotation error on SO(3): log(R_d R_wbᵀ), R_d = Rz(yaw_ref) Ry(pitch_ref)
-        cy, sy = math.cos(self.yaw_ref), math.sin(self.yaw_ref)
-        cp, sp = math.cos(self.pitch_ref), math.sin(self.pitch_ref)
-        d00, d01, d02, d10, d11, d12 = cy * cp, -sy, cy * sp, sy * cp, cy, sy * sp
-        d20, d22 = -sp, cp
-        erx, ery, erz = so3_log_floats(
-            d00 * r00 + d01 * r01 + d02 * r02, d00 * r10 + d01 * r11 + d02 * r12,
-            d00 * r20 + d01 * r21 + d02 * r22,
-            d10 * r00 + d11 * r01 + d12 * r02, d10 * r10 + d11 * r11 + d12 * r12,
-            d10 * r20 + d11 * r21 + d12 * r22,
-            d20 * r00 + d22 * r02, d20 * r10 + d22 * r12, d20 * r20 + d22 * r22,
-        )  # fmt: skip
-        # eqs. 3-4 with diagonal gains in the yaw frame R_wh = Rz(ψ): K R_whᵀ e + D R_whᵀ ė,
-        # mapped back by R_wh
-        c, s = hf.cos_yaw, hf.sin_yaw
-        (kpx, kpy, kpz), (krx, kry, krz), (kvx, kvy, kvz), (kwx, kwy, kwz) = self._gains_f
-        epx, epy, epz = rpx - px, rpy - py, rpz - pz
-        evx, evy, evz = rvx - vx, rvy - vy, rvz - vz
-        ewx, ewy, ewz = rwx - wx, rwy - wy, rwz - wz
-        fx = kpx * (c * epx + s * epy) + kvx * (c * evx + s * evy)
-        fy = kpy * (c * epy - s * epx) + kvy * (c * evy - s * evx)
-        tx = krx * (c * erx + s * ery) + kwx * (c * ewx + s * ewy)
-        ty = kry * (c * ery - s * erx) + kwy * (c * ewy - s * ewx)
-        dyn = inp.dyn
+        hf, dyn = inp.hf, inp.dyn
         ff = self._feed_forward(dyn.M[0:6, 6:], dyn.h[0:6], inp.v[6:], dt)
-        if ff is None:  # no model feed-forward: the weight only
-            self.wrench[:] = (c * fx - s * fy, s * fx + c * fy,
-                              kpz * epz + kvz * evz + self.mass * GRAVITY,
-                              c * tx - s * ty, s * tx + c * ty, krz * erz + kwz * ewz)  # fmt: skip
-            return self.wrench
-        f0, f1, f2, f3, f4, f5 = ff
-        # plus the feed-forward in world axes, R_wb [f_b; t_b]
-        self.wrench[:] = (
-            c * fx - s * fy + (r00 * f0 + r01 * f1 + r02 * f2),
-            s * fx + c * fy + (r10 * f0 + r11 * f1 + r12 * f2),
-            kpz * epz + kvz * evz + (r20 * f0 + r21 * f1 + r22 * f2),
-            c * tx - s * ty + (r00 * f3 + r01 * f4 + r02 * f5),
-            s * tx + c * ty + (r10 * f3 + r11 * f4 + r12 * f5),
-            krz * erz + kwz * ewz + (r20 * f3 + r21 * f4 + r22 * f5),
-        )
+        _wrench_kernel(
+            hf.R_wb, inp.v, hf.p_wb, self._ref_flat, self.yaw_ref, self.pitch_ref, hf.cos_yaw,
+            hf.sin_yaw, self._gains, self._ff, ff, self.mass * GRAVITY, self._meas_flat,
+            self.wrench,
+        )  # fmt: skip
         return self.wrench
 
     def _feed_forward(
         self, m_bj: FloatArray, h_b: FloatArray, v_joints: FloatArray, dt: float
-    ) -> list[float] | None:
-        """Whole-body coupling on the base (eq. 1, base rows): h_b + M_bj q̈_j, base axes
-        (None when ``coupling_comp`` is off)."""
+    ) -> bool:
+        """Whole-body coupling on the base (eq. 1, base rows): h_b + M_bj q̈_j, base axes, into
+        ``_ff`` (False, and ``_ff`` untouched, when ``coupling_comp`` is off)."""
         if not self.params.coupling_comp:
-            return None
+            return False
         ff = self._ff
         if self.params.accel_filter_hz > 0.0 and dt > 0.0:
             # first-order low-pass of the finite-difference joint accelerations
@@ -299,5 +257,74 @@ class TrunkController:
         else:
             np.copyto(ff, h_b)
         np.copyto(self._v_prev, v_joints)
-        out: list[float] = ff.tolist()
-        return out
+        return True
+
+
+@kernel
+def _wrench_kernel(
+    R_wb: FloatArray, v: FloatArray, p_wb: FloatArray, ref: FloatArray, yaw_ref: float,
+    pitch_ref: float, c: float, s: float, gains: FloatArray, ff: FloatArray, use_ff: bool,
+    weight: float, meas: FloatArray, wrench: FloatArray,
+) -> None:  # fmt: skip
+    """:meth:`TrunkController.compute_wrench`'s arithmetic, compiled (numba): eqs. 3-4 in the
+    yaw frame ``Rz(ψ)`` (``c``, ``s``), plus the feed-forward ``ff`` (6,) in base axes when
+    ``use_ff`` (else the weight). Writes the measured base pose and twist in world axes into
+    ``meas`` (12,) (rows p, unused, v, ω) and the wrench into ``wrench`` (6,). Scalar IEEE
+    double arithmetic in the order written, as it was on Python floats (bit-identical)."""
+    r00, r01, r02 = R_wb[0, 0], R_wb[0, 1], R_wb[0, 2]
+    r10, r11, r12 = R_wb[1, 0], R_wb[1, 1], R_wb[1, 2]
+    r20, r21, r22 = R_wb[2, 0], R_wb[2, 1], R_wb[2, 2]
+    vb0, vb1, vb2, wb0, wb1, wb2 = v[0], v[1], v[2], v[3], v[4], v[5]
+    px, py, pz = p_wb[0], p_wb[1], p_wb[2]
+    # R_wb [v_b, omega_b]: the measured base velocity in world axes
+    vx = r00 * vb0 + r01 * vb1 + r02 * vb2
+    vy = r10 * vb0 + r11 * vb1 + r12 * vb2
+    vz = r20 * vb0 + r21 * vb1 + r22 * vb2
+    wx = r00 * wb0 + r01 * wb1 + r02 * wb2
+    wy = r10 * wb0 + r11 * wb1 + r12 * wb2
+    wz = r20 * wb0 + r21 * wb1 + r22 * wb2
+    meas[0], meas[1], meas[2] = px, py, pz
+    meas[3], meas[4], meas[5] = 0.0, 0.0, 0.0
+    meas[6], meas[7], meas[8] = vx, vy, vz
+    meas[9], meas[10], meas[11] = wx, wy, wz
+    # the rotation error on SO(3): log(R_d R_wbᵀ), R_d = Rz(yaw_ref) Ry(pitch_ref)
+    cy, sy = math.cos(yaw_ref), math.sin(yaw_ref)
+    cp, sp = math.cos(pitch_ref), math.sin(pitch_ref)
+    d00, d01, d02, d10, d11, d12 = cy * cp, -sy, cy * sp, sy * cp, cy, sy * sp
+    d20, d22 = -sp, cp
+    erx, ery, erz = so3_log_floats(
+        d00 * r00 + d01 * r01 + d02 * r02, d00 * r10 + d01 * r11 + d02 * r12,
+        d00 * r20 + d01 * r21 + d02 * r22,
+        d10 * r00 + d11 * r01 + d12 * r02, d10 * r10 + d11 * r11 + d12 * r12,
+        d10 * r20 + d11 * r21 + d12 * r22,
+        d20 * r00 + d22 * r02, d20 * r10 + d22 * r12, d20 * r20 + d22 * r22,
+    )  # fmt: skip
+    # eqs. 3-4 with diagonal gains in the yaw frame R_wh = Rz(ψ): K R_whᵀ e + D R_whᵀ ė,
+    # mapped back by R_wh
+    kpx, kpy, kpz = gains[0, 0], gains[0, 1], gains[0, 2]
+    krx, kry, krz = gains[1, 0], gains[1, 1], gains[1, 2]
+    kvx, kvy, kvz = gains[2, 0], gains[2, 1], gains[2, 2]
+    kwx, kwy, kwz = gains[3, 0], gains[3, 1], gains[3, 2]
+    epx, epy, epz = ref[0] - px, ref[1] - py, ref[2] - pz
+    evx, evy, evz = ref[6] - vx, ref[7] - vy, ref[8] - vz
+    ewx, ewy, ewz = ref[9] - wx, ref[10] - wy, ref[11] - wz
+    fx = kpx * (c * epx + s * epy) + kvx * (c * evx + s * evy)
+    fy = kpy * (c * epy - s * epx) + kvy * (c * evy - s * evx)
+    tx = krx * (c * erx + s * ery) + kwx * (c * ewx + s * ewy)
+    ty = kry * (c * ery - s * erx) + kwy * (c * ewy - s * ewx)
+    if not use_ff:  # no model feed-forward: the weight only
+        wrench[0] = c * fx - s * fy
+        wrench[1] = s * fx + c * fy
+        wrench[2] = kpz * epz + kvz * evz + weight
+        wrench[3] = c * tx - s * ty
+        wrench[4] = s * tx + c * ty
+        wrench[5] = krz * erz + kwz * ewz
+        return
+    f0, f1, f2, f3, f4, f5 = ff[0], ff[1], ff[2], ff[3], ff[4], ff[5]
+    # plus the feed-forward in world axes, R_wb [f_b; t_b]
+    wrench[0] = c * fx - s * fy + (r00 * f0 + r01 * f1 + r02 * f2)
+    wrench[1] = s * fx + c * fy + (r10 * f0 + r11 * f1 + r12 * f2)
+    wrench[2] = kpz * epz + kvz * evz + (r20 * f0 + r21 * f1 + r22 * f2)
+    wrench[3] = c * tx - s * ty + (r00 * f3 + r01 * f4 + r02 * f5)
+    wrench[4] = s * tx + c * ty + (r10 * f3 + r11 * f4 + r12 * f5)
+    wrench[5] = krz * erz + kwz * ewz + (r20 * f3 + r21 * f4 + r22 * f5)

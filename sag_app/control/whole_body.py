@@ -16,6 +16,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from sag_app.control import compiled
 from sag_app.control.arm import ArmController
 from sag_app.control.fastmath import as_slice
 from sag_app.control.gripper import GripperController
@@ -115,6 +116,7 @@ class WholeBodyController:
         servo: VisualServo | None = None,
         detections: DetectionSource | None = None,
     ) -> None:
+        compiled.start()  # numba's start-up here, not in the first tick
         self.robot = robot
         self.arm = arm
         self.legs = legs

@@ -1,0 +1,39 @@
+"""The compiled kernels of the 1 kHz hot path: numba, with its cache, in one place.
+
+The controller's scalar arithmetic (the trunk wrench, the force QP's closed form, the 3 × 3
+solves) runs as numba-compiled functions: in Python every float operation and every numpy call
+on a 3-vector costs dispatch overhead that dwarfs the arithmetic. The kernels keep the
+arithmetic as written: IEEE double operations in the same order, no fast-math, no fused
+multiply-adds, the same libm calls, and Python's error model (a division by zero raises), so a
+kernel gives the bits its expression gives on Python floats (the scenario hashes did not move
+when they were introduced, and ``tests/test_compiled.py`` checks them against the same
+arithmetic on Python floats).
+
+Compiled machine code is cached beside the sources (``__pycache__``, numba's cache) so that a
+process pays for compilation once per machine; every process still pays numba's start-up (its
+code generator, ~0.5 s, measured) at the first call of any kernel. :func:`start` makes that call
+up front, so that the controller's constructor pays it and the first tick of a run does not.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
+
+from numba import njit
+
+__all__ = ["kernel", "start"]
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def kernel(fn: _F) -> _F:
+    """``fn`` compiled on its first call for the argument types it gets (cached on disk)."""
+    return cast(_F, njit(cache=True)(fn))  # a dispatcher, called as ``fn`` is
+
+
+def start() -> None:
+    """Start numba's code generator now (once per process; later calls cost nothing)."""
+    from sag_app.control.fastmath import solve3_sym
+
+    solve3_sym(1.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0)

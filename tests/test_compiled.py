@@ -1,0 +1,173 @@
+"""The hot path's compiled kernels give the bits their own source gives when interpreted.
+
+Each kernel (``sag_app.control.compiled.kernel``) is called compiled and, through numba's
+``py_func``, as the plain Python function it was compiled from, on the same random inputs; the
+outputs must be bitwise equal. This is what lets the kernels replace Python-float code without
+moving a trajectory: it fails if the compiled code fuses multiply-adds, reorders a sum, uses
+another libm or drops a branch.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pytest
+
+from sag_app.control.fastmath import solve3_sym
+from sag_app.control.force_qp import _unconstrained_kernel
+from sag_app.control.shelbow import _eq6_kernel
+from sag_app.control.swing import _plan_kernel
+from sag_app.control.trunk import _wrench_kernel, rot_zy, so3_log_floats
+
+N_CASES = 400
+
+
+def _bits(x: Any) -> bytes:
+    """Exact bytes of a float, a tuple of floats or an array (so -0.0 != 0.0, NaN == NaN)."""
+    if isinstance(x, np.ndarray):
+        return x.tobytes()
+    if isinstance(x, tuple):
+        return b"".join(_bits(v) for v in x)
+    return np.float64(x).tobytes()
+
+
+def _both(kernel: Any, make: Callable[[], tuple[Any, ...]], outputs: tuple[int, ...]) -> int:
+    """Call ``kernel`` compiled and interpreted on N_CASES fresh argument tuples from ``make``;
+    returns the number of cases compared. ``outputs``: indices of the arguments it writes."""
+    for _ in range(N_CASES):
+        args = make()
+        mine = tuple(a.copy() if isinstance(a, np.ndarray) else a for a in args)
+        ref = tuple(a.copy() if isinstance(a, np.ndarray) else a for a in args)
+        got = kernel(*mine)
+        want = kernel.py_func(*ref)
+        assert _bits(got) == _bits(want), (args, got, want)
+        for k in outputs:
+            assert _bits(mine[k]) == _bits(ref[k]), (k, args, mine[k], ref[k])
+    return N_CASES
+
+
+rng = np.random.default_rng(20261220)
+
+
+def _rotation() -> np.ndarray:
+    yaw, pitch, roll = rng.uniform(-math.pi, math.pi, 3)
+    c, s = math.cos(roll), math.sin(roll)
+    return rot_zy(yaw, pitch) @ np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def test_solve3_sym_compiled_equals_interpreted() -> None:
+    def make() -> tuple[Any, ...]:
+        a = rng.standard_normal((3, 3))
+        m = a @ a.T + 0.1 * np.eye(3)
+        return (m[0, 0], m[0, 1], m[0, 2], m[1, 1], m[1, 2], m[2, 2], *rng.standard_normal(3))
+
+    assert _both(solve3_sym, lambda: tuple(float(x) for x in make()), ()) == N_CASES
+
+
+@pytest.mark.parametrize("near_pi", [False, True])
+def test_so3_log_compiled_equals_interpreted(near_pi: bool) -> None:
+    def make() -> tuple[float, ...]:
+        if near_pi:  # the symmetric-part branch: angles within 1e-3 of pi
+            axis = rng.standard_normal(3)
+            axis /= np.linalg.norm(axis)
+            angle = math.pi - rng.uniform(0.0, 9e-4)
+            k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+            rot = np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * k @ k
+        else:
+            rot = _rotation()
+        return tuple(float(x) for x in rot.ravel())
+
+    assert _both(so3_log_floats, make, ()) == N_CASES
+
+
+@pytest.mark.parametrize("use_ff", [True, False])
+def test_trunk_wrench_compiled_equals_interpreted(use_ff: bool) -> None:
+    def make() -> tuple[Any, ...]:
+        yaw = float(rng.uniform(-4, 4))
+        return (
+            np.asfortranarray(_rotation()),  # the Horizontal Frame's R_wb is a Fortran view
+            rng.standard_normal(27),
+            rng.standard_normal(3),
+            rng.standard_normal(12),
+            float(rng.uniform(-4, 4)),
+            float(rng.uniform(-0.3, 0.3)),
+            math.cos(yaw),
+            math.sin(yaw),
+            rng.uniform(1.0, 5000.0, (4, 3)),
+            rng.standard_normal(6) * 100.0,
+            use_ff,
+            float(rng.uniform(500.0, 2000.0)),
+            np.zeros(12),
+            np.zeros(6),
+        )
+
+    assert _both(_wrench_kernel, make, (12, 13)) == N_CASES
+
+
+def test_force_qp_closed_form_compiled_equals_interpreted() -> None:
+    def make() -> tuple[Any, ...]:
+        feet = np.array([[0.4, 0.3], [0.4, -0.3], [-0.4, 0.3], [-0.4, -0.3]])
+        stance = rng.uniform(size=4) < 0.8
+        wrench = np.array([0.0, 0.0, 1400.0, 0.0, 0.0, 0.0]) + rng.standard_normal(6) * 60.0
+        return (
+            wrench,
+            np.column_stack([feet, np.full(4, -0.5)]) + 0.05 * rng.standard_normal((4, 3)),
+            stance,
+            rng.uniform(1e-6, 1e-3, 6),
+            0.6,
+            20.0,
+            float(rng.uniform(300.0, 1500.0)),  # a low f_max: some cases are infeasible
+            np.zeros((4, 3)),
+        )
+
+    assert _both(_unconstrained_kernel, make, (7,)) == N_CASES
+
+
+@pytest.mark.parametrize("moving", [False, True])
+def test_shelbow_eq6_compiled_equals_interpreted(moving: bool) -> None:
+    def make() -> tuple[Any, ...]:
+        jac = rng.standard_normal((3, 27))
+        h = rng.standard_normal(27)
+        posture = rng.standard_normal(4)
+        q = posture.copy() if rng.uniform() < 0.1 else rng.standard_normal(4)  # no posture torque
+        v = np.zeros(4) if (q == posture).all() else rng.standard_normal(4)
+        return (
+            rng.uniform(100.0, 1000.0, 3),
+            rng.uniform(10.0, 100.0, 3),
+            *(rng.standard_normal(3) for _ in range(4)),
+            jac[:, 20:24],  # the Shelbow columns: a strided view
+            h[20:24],
+            q,
+            v,
+            posture,
+            rng.standard_normal(4) if moving else np.zeros(4),
+            float(rng.uniform(1.0, 50.0)),
+            float(rng.uniform(0.1, 5.0)),
+            moving,
+            np.zeros(3),
+            np.zeros(4),
+        )
+
+    assert _both(_eq6_kernel, make, (15, 16)) == N_CASES
+
+
+def test_swing_plan_compiled_equals_interpreted() -> None:
+    def make() -> tuple[Any, ...]:
+        return (
+            rng.uniform(0.0, 1.0, 4),
+            rng.uniform(size=4) < 0.5,
+            rng.standard_normal((4, 3)),
+            rng.standard_normal((4, 3)),
+            rng.standard_normal((4, 2)),
+            *(float(x) for x in rng.standard_normal(6)),
+            float(rng.uniform(0.2, 0.5)),  # t_swing
+            float(rng.uniform(0.3, 0.9)),  # replan_until
+            0.1,
+            0.02,
+            np.zeros((4, 2, 3)),
+        )
+
+    assert _both(_plan_kernel, make, (3, 15)) == N_CASES
