@@ -18,9 +18,12 @@ import pytest
 
 from sag_app.control.fastmath import solve3_sym
 from sag_app.control.force_qp import _unconstrained_kernel
+from sag_app.control.legs import _finish_kernel, _foot_forces_kernel
 from sag_app.control.shelbow import _eq6_kernel
 from sag_app.control.swing import _plan_kernel
-from sag_app.control.trunk import _wrench_kernel, rot_zy, so3_log_floats
+from sag_app.control.trunk import _filter_kernel, _wrench_kernel, rot_zy, so3_log_floats
+from sag_app.control.wrist import _eq8_kernel
+from sag_app.vision.wrist_reference import _step_kernel
 
 N_CASES = 400
 
@@ -83,8 +86,8 @@ def test_so3_log_compiled_equals_interpreted(near_pi: bool) -> None:
     assert _both(so3_log_floats, make, ()) == N_CASES
 
 
-@pytest.mark.parametrize("use_ff", [True, False])
-def test_trunk_wrench_compiled_equals_interpreted(use_ff: bool) -> None:
+@pytest.mark.parametrize("ff_mode", [0, 1, 2])
+def test_trunk_wrench_compiled_equals_interpreted(ff_mode: int) -> None:
     def make() -> tuple[Any, ...]:
         yaw = float(rng.uniform(-4, 4))
         return (
@@ -98,13 +101,30 @@ def test_trunk_wrench_compiled_equals_interpreted(use_ff: bool) -> None:
             math.sin(yaw),
             rng.uniform(1.0, 5000.0, (4, 3)),
             rng.standard_normal(6) * 100.0,
-            use_ff,
+            rng.standard_normal(27) * 100.0,
+            ff_mode,
             float(rng.uniform(500.0, 2000.0)),
             np.zeros(12),
             np.zeros(6),
         )
 
-    assert _both(_wrench_kernel, make, (12, 13)) == N_CASES
+    assert _both(_wrench_kernel, make, (13, 14)) == N_CASES
+
+
+def test_trunk_acceleration_filter_compiled_equals_interpreted() -> None:
+    def make() -> tuple[Any, ...]:
+        alpha = float(rng.uniform(0.01, 1.0))
+        return (
+            rng.standard_normal(21),
+            rng.standard_normal(21),
+            alpha / 1e-3,
+            1.0 - alpha,
+            rng.standard_normal(21) * 10.0,
+            (rng.uniform(size=21) < 0.5).astype(np.float64),
+            np.zeros(21),
+        )
+
+    assert _both(_filter_kernel, make, (1, 4, 6)) == N_CASES
 
 
 def test_force_qp_closed_form_compiled_equals_interpreted() -> None:
@@ -171,3 +191,66 @@ def test_swing_plan_compiled_equals_interpreted() -> None:
         )
 
     assert _both(_plan_kernel, make, (3, 15)) == N_CASES
+
+
+def test_leg_law_kernels_compiled_equal_interpreted() -> None:
+    def forces() -> tuple[Any, ...]:
+        return (
+            rng.standard_normal((4, 3)) * 300.0,
+            rng.uniform(size=4) < 0.6,
+            rng.standard_normal((4, 3)) * 0.05,
+            rng.standard_normal((4, 3)),
+            rng.uniform(100.0, 3000.0, 3),
+            rng.uniform(1.0, 100.0, 3),
+            np.zeros((4, 3)),
+        )
+
+    def finish() -> tuple[Any, ...]:
+        return (
+            rng.standard_normal((4, 3)) * 150.0,  # some beyond the limits
+            rng.uniform(size=4) < 0.6,
+            rng.standard_normal((4, 3)) * 20.0,
+            rng.standard_normal((4, 3)),
+            bool(rng.uniform() < 0.8),
+            float(rng.choice([0.0, 2.0])),
+            np.array([150.0, 208.0, 249.0]),
+            np.zeros((4, 3)),
+        )
+
+    assert _both(_foot_forces_kernel, forces, (6,)) == N_CASES
+    assert _both(_finish_kernel, finish, (0, 7)) == N_CASES
+
+
+def test_wrist_reference_step_compiled_equals_interpreted() -> None:
+    def make() -> tuple[Any, ...]:
+        n = int(rng.choice([3, 7]))
+        lo = rng.uniform(-3.0, -1.0, n)
+        lo[rng.uniform(size=n) < 0.3] = -np.inf  # continuous joints
+        return (
+            rng.standard_normal(n) * 2.0,  # some beyond the rate bound
+            1e-3 if rng.uniform() < 0.7 else 1.0 / 30.0,
+            lo,
+            -lo,
+            1.2218,
+            rng.uniform(-3.2, 3.2, n),  # some outside the limits
+            np.zeros(n),
+        )
+
+    assert _both(_step_kernel, make, (5, 6)) == N_CASES
+    bad = np.array([0.1, np.nan, 0.2])
+    q = np.zeros(3)
+    assert not _step_kernel(bad, 1e-3, -np.ones(3), np.ones(3), 1.0, q, np.zeros(3))
+    assert not q.any()  # nothing written
+
+
+def test_wrist_eq8_compiled_equals_interpreted() -> None:
+    def make() -> tuple[Any, ...]:
+        return (
+            *(rng.standard_normal(3) for _ in range(4)),
+            rng.standard_normal(27)[24:27],
+            float(rng.uniform(1.0, 100.0)),
+            float(rng.uniform(0.1, 10.0)),
+            np.zeros(3),
+        )
+
+    assert _both(_eq8_kernel, make, (7,)) == N_CASES

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from sag_app.control.compiled import kernel
+from sag_app.compiled import kernel
 
 __all__ = ["as_slice", "clip_into", "solve3", "solve3_sym"]
 

@@ -35,7 +35,7 @@ import numpy as np
 import proxsuite
 from numpy.typing import NDArray
 
-from sag_app.control.compiled import kernel
+from sag_app.compiled import kernel
 from sag_app.control.fastmath import solve3_sym
 from sag_app.control.locomotion_params import ForceQPParams
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from sag_app.compiled import kernel
 from sag_app.control.locomotion_params import LegParams
 
 FloatArray = NDArray[np.float64]
@@ -40,10 +41,8 @@ class LegController:
         self._kp = np.array(params.kp_swing)
         self._kd = np.array(params.kd_swing)
         self._tau_max = np.array(params.tau_max)
-        self._neg_tau_max = -self._tau_max
         self.f_foot = np.zeros((4, 3))
         self._unclipped = np.zeros((4, 3))
-        self._tmp = np.zeros((4, 3))
 
     @property
     def saturated(self) -> BoolArray:
@@ -77,27 +76,44 @@ class LegController:
         Returns:
             ``out``.
         """
-        f = self.f_foot
-        all_stance = False not in stance.tolist()  # standing, double support: no swing PD
-        st = stance[:, None]
-        if all_stance:
-            np.negative(f_ground, out=f)
-        else:
-            np.multiply(self._kp, p_err, out=f)
-            np.multiply(self._kd, v_err, out=self._tmp)
-            f += self._tmp  # swing PD force
-            np.negative(f_ground, out=f, where=st)
-        # tau = J^T f for each leg: (4, 3, 3)^T @ (4, 3, 1)
-        np.matmul(f[:, None, :], j_legs, out=out[:, None, :])
-        if self.params.gravity_comp:
-            out += h_legs
-        if self.params.kd_stance > 0.0:
-            np.multiply(qd_legs, self.params.kd_stance, out=self._tmp)
-            if all_stance:
-                out -= self._tmp
-            else:
-                np.subtract(out, self._tmp, out=out, where=st)
-        np.copyto(self._unclipped, out)  # for :attr:`saturated`, on demand
-        np.minimum(out, self._tau_max, out=out)  # (np.clip costs twice this)
-        np.maximum(out, self._neg_tau_max, out=out)
+        p = self.params
+        _foot_forces_kernel(f_ground, stance, p_err, v_err, self._kp, self._kd, self.f_foot)
+        # tau = J^T f for each leg: (4, 3, 3)^T @ (4, 3, 1), numpy's matmul (its rounding)
+        np.matmul(self.f_foot[:, None, :], j_legs, out=out[:, None, :])
+        _finish_kernel(out, stance, h_legs, qd_legs, p.gravity_comp, p.kd_stance,
+                       self._tau_max, self._unclipped)  # fmt: skip
         return out
+
+
+@kernel
+def _foot_forces_kernel(
+    f_ground: FloatArray, stance: BoolArray, p_err: FloatArray, v_err: FloatArray,
+    kp: FloatArray, kd: FloatArray, f: FloatArray,
+) -> None:  # fmt: skip
+    """The force each foot applies (4, 3) into ``f``: ``−F_g`` in stance, the swing PD
+    ``K_p e_p + K_d e_v`` in swing (compiled, numba; elementwise, bit-identical to numpy's)."""
+    for i in range(4):
+        for c in range(3):
+            if stance[i]:
+                f[i, c] = -f_ground[i, c]
+            else:
+                f[i, c] = kp[c] * p_err[i, c] + kd[c] * v_err[i, c]
+
+
+@kernel
+def _finish_kernel(
+    tau: FloatArray, stance: BoolArray, h_legs: FloatArray, qd_legs: FloatArray,
+    gravity_comp: bool, kd_stance: float, tau_max: FloatArray, unclipped: FloatArray,
+) -> None:  # fmt: skip
+    """``tau`` (4, 3) ``+= h_l`` (with ``gravity_comp``), ``−= k_d,st q̇`` on stance legs, kept
+    unclipped in ``unclipped``, then clipped to ``±tau_max`` (compiled, numba; elementwise)."""
+    for i in range(4):
+        for c in range(3):
+            t = tau[i, c]
+            if gravity_comp:
+                t += h_legs[i, c]
+            if kd_stance > 0.0 and stance[i]:
+                t -= qd_legs[i, c] * kd_stance
+            unclipped[i, c] = t
+            t = min(t, tau_max[c])
+            tau[i, c] = max(t, -tau_max[c])

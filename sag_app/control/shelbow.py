@@ -24,8 +24,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from sag_app.compiled import kernel
 from sag_app.control.arm_params import ShelbowParams
-from sag_app.control.compiled import kernel
 from sag_app.control.fastmath import as_slice, solve3_sym
 from sag_app.control.inputs import ControlInput
 from sag_app.control.references import ArmReference

@@ -26,7 +26,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from sag_app.control.compiled import kernel
+from sag_app.compiled import kernel
 from sag_app.control.locomotion_params import SwingParams
 
 FloatArray = NDArray[np.float64]

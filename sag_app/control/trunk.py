@@ -18,7 +18,7 @@ from typing import TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
-from sag_app.control.compiled import kernel
+from sag_app.compiled import kernel
 from sag_app.control.inputs import ControlInput
 from sag_app.control.locomotion_params import TrunkParams
 from sag_app.control.references import BaseReference, GaitMode
@@ -227,48 +227,43 @@ class TrunkController:
             :attr:`omega_w` then hold the measured base velocity in world axes.
         """
         hf, dyn = inp.hf, inp.dyn
-        ff = self._feed_forward(dyn.M[0:6, 6:], dyn.h[0:6], inp.v[6:], dt)
+        ff = self._feed_forward(dyn.M[0:6, 6:], inp.v[6:], dt)
         _wrench_kernel(
             hf.R_wb, inp.v, hf.p_wb, self._ref_flat, self.yaw_ref, self.pitch_ref, hf.cos_yaw,
-            hf.sin_yaw, self._gains, self._ff, ff, self.mass * GRAVITY, self._meas_flat,
+            hf.sin_yaw, self._gains, self._ff, dyn.h, ff, self.mass * GRAVITY, self._meas_flat,
             self.wrench,
         )  # fmt: skip
         return self.wrench
 
-    def _feed_forward(
-        self, m_bj: FloatArray, h_b: FloatArray, v_joints: FloatArray, dt: float
-    ) -> bool:
-        """Whole-body coupling on the base (eq. 1, base rows): h_b + M_bj q̈_j, base axes, into
-        ``_ff`` (False, and ``_ff`` untouched, when ``coupling_comp`` is off)."""
+    def _feed_forward(self, m_bj: FloatArray, v_joints: FloatArray, dt: float) -> int:
+        """Whole-body coupling on the base (eq. 1, base rows), ``h_b + M_bj q̈_j``: its ``M_bj
+        q̈_j`` into ``_ff``, with ``q̈_j`` a first-order low-pass of the finite-difference joint
+        accelerations. Returns what the wrench adds: 0 nothing (``coupling_comp`` off: the
+        weight instead), 1 ``h_b`` alone (no filter or no time step), 2 ``h_b + _ff``."""
         if not self.params.coupling_comp:
-            return False
-        ff = self._ff
+            return 0
+        mode = 1
         if self.params.accel_filter_hz > 0.0 and dt > 0.0:
-            # first-order low-pass of the finite-difference joint accelerations
             alpha = min(1.0, 2.0 * math.pi * self.params.accel_filter_hz * dt)
             tmp = self._qdd_masked
-            np.subtract(v_joints, self._v_prev, out=tmp)
-            tmp *= alpha / dt
-            self._qdd *= 1.0 - alpha
-            self._qdd += tmp
-            np.multiply(self._qdd, self.coupling_mask, out=tmp)
-            np.matmul(m_bj, tmp, out=ff)
-            ff += h_b
-        else:
-            np.copyto(ff, h_b)
+            _filter_kernel(v_joints, self._v_prev, alpha / dt, 1.0 - alpha, self._qdd,
+                           self.coupling_mask, tmp)  # fmt: skip
+            np.matmul(m_bj, tmp, out=self._ff)  # numpy's matmul (its rounding)
+            mode = 2
         np.copyto(self._v_prev, v_joints)
-        return True
+        return mode
 
 
 @kernel
 def _wrench_kernel(
     R_wb: FloatArray, v: FloatArray, p_wb: FloatArray, ref: FloatArray, yaw_ref: float,
-    pitch_ref: float, c: float, s: float, gains: FloatArray, ff: FloatArray, use_ff: bool,
-    weight: float, meas: FloatArray, wrench: FloatArray,
+    pitch_ref: float, c: float, s: float, gains: FloatArray, ff: FloatArray, h: FloatArray,
+    ff_mode: int, weight: float, meas: FloatArray, wrench: FloatArray,
 ) -> None:  # fmt: skip
     """:meth:`TrunkController.compute_wrench`'s arithmetic, compiled (numba): eqs. 3-4 in the
-    yaw frame ``Rz(ψ)`` (``c``, ``s``), plus the feed-forward ``ff`` (6,) in base axes when
-    ``use_ff`` (else the weight). Writes the measured base pose and twist in world axes into
+    yaw frame ``Rz(ψ)`` (``c``, ``s``), plus the feed-forward in base axes: by ``ff_mode``
+    (:meth:`TrunkController._feed_forward`) the weight (0), ``h`` (1, the base rows of the
+    nonlinear effects) or ``ff + h`` (2). Writes the measured base pose and twist in world axes into
     ``meas`` (12,) (rows p, unused, v, ω) and the wrench into ``wrench`` (6,). Scalar IEEE
     double arithmetic in the order written, as it was on Python floats (bit-identical)."""
     r00, r01, r02 = R_wb[0, 0], R_wb[0, 1], R_wb[0, 2]
@@ -312,7 +307,7 @@ def _wrench_kernel(
     fy = kpy * (c * epy - s * epx) + kvy * (c * evy - s * evx)
     tx = krx * (c * erx + s * ery) + kwx * (c * ewx + s * ewy)
     ty = kry * (c * ery - s * erx) + kwy * (c * ewy - s * ewx)
-    if not use_ff:  # no model feed-forward: the weight only
+    if ff_mode == 0:  # no model feed-forward: the weight only
         wrench[0] = c * fx - s * fy
         wrench[1] = s * fx + c * fy
         wrench[2] = kpz * epz + kvz * evz + weight
@@ -320,7 +315,11 @@ def _wrench_kernel(
         wrench[4] = s * tx + c * ty
         wrench[5] = krz * erz + kwz * ewz
         return
-    f0, f1, f2, f3, f4, f5 = ff[0], ff[1], ff[2], ff[3], ff[4], ff[5]
+    if ff_mode == 2:
+        f0, f1, f2 = ff[0] + h[0], ff[1] + h[1], ff[2] + h[2]
+        f3, f4, f5 = ff[3] + h[3], ff[4] + h[4], ff[5] + h[5]
+    else:
+        f0, f1, f2, f3, f4, f5 = h[0], h[1], h[2], h[3], h[4], h[5]
     # plus the feed-forward in world axes, R_wb [f_b; t_b]
     wrench[0] = c * fx - s * fy + (r00 * f0 + r01 * f1 + r02 * f2)
     wrench[1] = s * fx + c * fy + (r10 * f0 + r11 * f1 + r12 * f2)
@@ -328,3 +327,15 @@ def _wrench_kernel(
     wrench[3] = c * tx - s * ty + (r00 * f3 + r01 * f4 + r02 * f5)
     wrench[4] = s * tx + c * ty + (r10 * f3 + r11 * f4 + r12 * f5)
     wrench[5] = krz * erz + kwz * ewz + (r20 * f3 + r21 * f4 + r22 * f5)
+
+
+@kernel
+def _filter_kernel(
+    v: FloatArray, v_prev: FloatArray, scale: float, keep: float, qdd: FloatArray,
+    mask: FloatArray, out: FloatArray,
+) -> None:  # fmt: skip
+    """The joint-acceleration low-pass of the feed-forward, compiled (numba; elementwise):
+    ``q̈ ← keep q̈ + scale (v − v_prev)``, ``out = mask ⊙ q̈``."""
+    for k in range(v.shape[0]):
+        qdd[k] = qdd[k] * keep + (v[k] - v_prev[k]) * scale
+        out[k] = qdd[k] * mask[k]

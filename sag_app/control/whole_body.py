@@ -16,7 +16,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from sag_app.control import compiled
+from sag_app import compiled
 from sag_app.control.arm import ArmController
 from sag_app.control.fastmath import as_slice
 from sag_app.control.gripper import GripperController

@@ -21,6 +21,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from sag_app.compiled import kernel
 from sag_app.control.arm_params import WristParams
 from sag_app.control.fastmath import as_slice
 from sag_app.control.horizontal_frame import HorizontalFrame
@@ -165,16 +166,9 @@ class WristController:
         qd_d: FloatArray,
         out: FloatArray,
     ) -> None:
-        """Eq. 8 with h, on Python floats (three joints)."""
+        """Eq. 8 with h (compiled: three joints)."""
         kp, kd = self._kp_kd
-        (r0, r1, r2), (q0, q1, q2) = q_d.tolist(), q[self._q].tolist()
-        (w0, w1, w2), (v0, v1, v2) = qd_d.tolist(), v[self._v].tolist()
-        h0, h1, h2 = h[self._v].tolist()
-        out[:] = (
-            (r0 - q0) * kp + (w0 - v0) * kd + h0,
-            (r1 - q1) * kp + (w1 - v1) * kd + h1,
-            (r2 - q2) * kp + (w2 - v2) * kd + h2,
-        )
+        _eq8_kernel(q_d, q[self._q], qd_d, v[self._v], h[self._v], kp, kd, out)
 
     def _joint(
         self, q: FloatArray, v: FloatArray, q_d: FloatArray, qd_d: FloatArray, out: FloatArray
@@ -252,3 +246,14 @@ def solve_reach(
     lo, hi = robot.pin.lowerPositionLimit[arm_q], robot.pin.upperPositionLimit[arm_q]
     out: FloatArray = np.clip(qi[arm_q], lo, hi)
     return out
+
+
+@kernel
+def _eq8_kernel(
+    q_d: FloatArray, q: FloatArray, qd_d: FloatArray, v: FloatArray, h: FloatArray,
+    kp: float, kd: float, out: FloatArray,
+) -> None:  # fmt: skip
+    """Eq. 8 with h, ``k_p (q_d − q) + k_d (q̇_d − q̇) + h``, elementwise into ``out``
+    (compiled, numba)."""
+    for k in range(out.shape[0]):
+        out[k] = (q_d[k] - q[k]) * kp + (qd_d[k] - v[k]) * kd + h[k]

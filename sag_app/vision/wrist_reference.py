@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from sag_app.compiled import kernel
 from sag_app.errors import ConfigError
 from sag_app.vision.errors import IbvsError
 
@@ -63,7 +64,6 @@ class WristReferenceIntegrator:
         hi = np.asarray(limits.q_max, dtype=np.float64)
         self._lo = np.where(np.isfinite(lo), lo + limits.margin, -np.inf)
         self._hi = np.where(np.isfinite(hi), hi - limits.margin, np.inf)
-        self._lo_f, self._hi_f = tuple(self._lo.tolist()), tuple(self._hi.tolist())
         n = lo.shape[0]
         self._q = np.zeros(n)
         self._qdot = np.zeros(n)
@@ -97,33 +97,29 @@ class WristReferenceIntegrator:
         Raises:
             IbvsError: non-finite rate or non-positive ``dt`` (the reference is left unchanged).
         """
-        rk_all = qdot.tolist()
-        if not (dt > 0.0 and math.isfinite(sum(rk_all))):  # the sum is NaN/inf if any entry is
+        if not (dt > 0.0 and _step_kernel(qdot, dt, self._lo, self._hi, self.limits.max_rate,
+                                          self._q, self._qdot)):  # fmt: skip
             raise IbvsError(f"bad wrist rate step: dt={dt}, qdot={qdot}")
-        rate = self.limits.max_rate
-        # elementwise on Python floats (n = 3 or 7: cheaper than nine numpy calls; same maths)
-        q_old = self._q.tolist()
-        if len(q_old) == 3:  # the wrist, every tick: written out (a loop's zips cost more)
-            (q0, q1, q2), (r0, r1, r2) = q_old, rk_all
-            (lo0, lo1, lo2), (hi0, hi1, hi2) = self._lo_f, self._hi_f
-            n0 = _advance(q0, r0, lo0, hi0, rate, dt)
-            n1 = _advance(q1, r1, lo1, hi1, rate, dt)
-            n2 = _advance(q2, r2, lo2, hi2, rate, dt)
-            self._q[:] = (n0, n1, n2)
-            self._qdot[:] = ((n0 - q0) / dt, (n1 - q1) / dt, (n2 - q2) / dt)
-            return self._q_view
-        q_new, rates = [], []
-        bounds = zip(self._lo_f, self._hi_f, strict=True)
-        for qk, rk, (lo, hi) in zip(q_old, rk_all, bounds, strict=True):
-            qn = _advance(qk, rk, lo, hi, rate, dt)
-            q_new.append(qn)
-            rates.append((qn - qk) / dt)
-        self._q[:] = q_new
-        self._qdot[:] = rates
         return self._q_view
 
 
-def _advance(q: float, rate: float, lo: float, hi: float, max_rate: float, dt: float) -> float:
-    """One joint's Euler step: the rate clipped to ``±max_rate``, the result into [lo, hi]."""
-    step = max(min(rate, max_rate), -max_rate) * dt
-    return max(min(q + step, hi), lo)
+@kernel
+def _step_kernel(
+    qdot: FloatArray, dt: float, lo: FloatArray, hi: FloatArray, max_rate: float,
+    q: FloatArray, rate: FloatArray,
+) -> bool:  # fmt: skip
+    """:meth:`WristReferenceIntegrator.step`, compiled (numba): each joint's Euler step with
+    its rate clipped to ``±max_rate`` and the result clamped into ``[lo, hi]``, written into
+    ``q``, and the rate applied into ``rate``. False, and nothing written, if a rate is not
+    finite."""
+    total = 0.0
+    for k in range(qdot.shape[0]):
+        total += qdot[k]
+    if not math.isfinite(total):  # NaN or inf if any entry is
+        return False
+    for k in range(qdot.shape[0]):
+        q_old = q[k]
+        step = max(min(qdot[k], max_rate), -max_rate) * dt
+        q[k] = max(min(q_old + step, hi[k]), lo[k])
+        rate[k] = (q[k] - q_old) / dt
+    return True

@@ -1,13 +1,12 @@
 """The compiled kernels of the 1 kHz hot path: numba, with its cache, in one place.
 
-The controller's scalar arithmetic (the trunk wrench, the force QP's closed form, the 3 × 3
-solves) runs as numba-compiled functions: in Python every float operation and every numpy call
-on a 3-vector costs dispatch overhead that dwarfs the arithmetic. The kernels keep the
-arithmetic as written: IEEE double operations in the same order, no fast-math, no fused
-multiply-adds, the same libm calls, and Python's error model (a division by zero raises), so a
-kernel gives the bits its expression gives on Python floats (the scenario hashes did not move
-when they were introduced, and ``tests/test_compiled.py`` checks them against the same
-arithmetic on Python floats).
+The controller's scalar arithmetic (the trunk wrench, the force QP's closed form, eq. 6, the
+swing trajectories, the wrist references, the 3 × 3 solves) runs as numba-compiled functions:
+in Python every float operation and every numpy call on a 3-vector costs dispatch overhead that
+dwarfs the arithmetic. The kernels keep the arithmetic as written: IEEE double operations in the
+same order, no fast-math, no fused multiply-adds, the same libm calls, and Python's error model
+(a division by zero raises), so a kernel gives the bits its expression gives on Python floats
+(``tests/test_compiled.py`` checks every kernel against its own source run interpreted).
 
 Compiled machine code is cached beside the sources (``__pycache__``, numba's cache) so that a
 process pays for compilation once per machine; every process still pays numba's start-up (its
@@ -34,6 +33,9 @@ def kernel(fn: _F) -> _F:
 
 def start() -> None:
     """Start numba's code generator now (once per process; later calls cost nothing)."""
-    from sag_app.control.fastmath import solve3_sym
+    _first(1.0)
 
-    solve3_sym(1.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+
+@kernel
+def _first(x: float) -> float:
+    return x + 1.0
