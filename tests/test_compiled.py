@@ -16,8 +16,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from sag_app.control.fastmath import solve3_sym
+from sag_app.control.fastmath import _clip_kernel, clip_into, solve3_sym
 from sag_app.control.force_qp import _unconstrained_kernel
+from sag_app.control.horizontal_frame import _linear_rows_kernel
 from sag_app.control.legs import _finish_kernel, _foot_forces_kernel
 from sag_app.control.shelbow import _eq6_kernel
 from sag_app.control.swing import _plan_kernel
@@ -254,3 +255,31 @@ def test_wrist_eq8_compiled_equals_interpreted() -> None:
         )
 
     assert _both(_eq8_kernel, make, (7,)) == N_CASES
+
+
+def test_horizontal_frame_rows_compiled_equal_interpreted() -> None:
+    def make() -> tuple[Any, ...]:
+        return (
+            rng.standard_normal((6, 27)),
+            _rotation(),
+            rng.standard_normal(3),
+            rng.standard_normal(3),
+            rng.standard_normal(27),
+            np.zeros((6, 27)),
+        )
+
+    assert _both(_linear_rows_kernel, make, (5,)) == N_CASES
+
+
+def test_clip_compiled_equals_interpreted_and_keeps_nan() -> None:
+    def make() -> tuple[Any, ...]:
+        x = rng.standard_normal(7) * 100.0
+        x[rng.uniform(size=7) < 0.1] = np.nan
+        return (x, np.full(7, -40.0), np.full(7, 40.0))
+
+    assert _both(_clip_kernel, make, (0,)) == N_CASES
+    x = np.array([np.nan, 50.0, -50.0, 1.0])
+    np.testing.assert_array_equal(
+        clip_into(x, np.full(4, -40.0), np.full(4, 40.0)),
+        np.clip(np.array([np.nan, 50.0, -50.0, 1.0]), -40.0, 40.0),
+    )

@@ -3,8 +3,8 @@
 A numpy call on a 3- or 4-vector costs about a microsecond of dispatch whatever it computes, and
 the ``np.linalg`` and ``np.clip`` wrappers several; at 1 kHz with a hundred such calls per tick
 that overhead is the controller's cost. These helpers keep the arithmetic and drop the overhead:
-contiguous joint indices become slices (views, no gather), a symmetric 3 × 3 solve is done on
-Python floats, and clipping is two ufuncs into a preallocated output.
+contiguous joint indices become slices (views, no gather), and a symmetric 3 × 3 solve and
+clipping are compiled kernels (:mod:`sag_app.compiled`).
 """
 
 from __future__ import annotations
@@ -59,7 +59,12 @@ def solve3(A: FloatArray, b: FloatArray, reg: float) -> FloatArray:
 
 
 def clip_into(x: FloatArray, lo: FloatArray, hi: FloatArray) -> FloatArray:
-    """``x`` clipped to ``[lo, hi]`` in place (same result as ``np.clip``, a third of its cost)."""
-    np.minimum(x, hi, out=x)
-    np.maximum(x, lo, out=x)
+    """``x`` clipped to ``[lo, hi]`` in place (the same result as ``np.clip``, NaN kept)."""
+    _clip_kernel(x, lo, hi)
     return x
+
+
+@kernel
+def _clip_kernel(x: FloatArray, lo: FloatArray, hi: FloatArray) -> None:
+    for k in range(x.shape[0]):
+        x[k] = max(min(x[k], hi[k]), lo[k])  # a NaN stays (min and max return their first)

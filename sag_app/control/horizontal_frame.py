@@ -22,6 +22,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from sag_app.compiled import kernel
 from sag_app.errors import SagError
 from sag_app.robot.dynamics import RobotDynamics
 
@@ -55,16 +56,12 @@ class HorizontalFrame:
         self._lin_stamp: dict[int, int] = {}
         self._stamp = 0
         self._work = np.zeros((6, nv))  # J_w with the base-column terms of J_h applied
-        # views on the buffers, made once: the linear and angular rows of the work array, its
-        # base block, the block the yaw terms correct, R_whᵀ and the ω_w columns of ∂ψ/∂v
+        # views on the buffers, made once: the linear and angular rows of the work array, R_whᵀ
+        # and the ω_w columns of ∂ψ/∂v
         self._work_lin, self._work_ang = self._work[:3], self._work[3:]
-        self._work_base, self._work_corr = self._work[:3, 0:3], self._work[0:2, 3:6]
         self._R_hw = self.R_wh.T
         self._yaw_row_w = self.yaw_row[3:6]
         self._corr_yaw = np.zeros(3)  # the base term of ω_h's z row, −∂ψ/∂ω_b
-        self._corr_lin = np.zeros((2, 3))  # their linear rows (linear_jacobian)
-        self._corr_lin_flat = self._corr_lin.reshape(6)
-        self._yaw_w = (0.0, 0.0, 0.0)  # ∂ψ/∂ω_b, the non-zero entries of yaw_row
         self._dyn: RobotDynamics | None = None
 
     def update(self, dyn: RobotDynamics) -> None:
@@ -85,7 +82,6 @@ class HorizontalFrame:
         self._row_w[0:2] = (-a2 * a0 / n2, -a2 * a1 / n2)
         np.matmul(self._row_w, self._R_wb, out=self._yaw_row_w)
         y0, y1, y2 = self._yaw_row_w.tolist()
-        self._yaw_w = (y0, y1, y2)
         self._corr_yaw[:] = (-y0, -y1, -y2)  # ω_h: −e_z ∂ψ/∂v, the same for every frame
         self._dyn = dyn
         self._stamp += 1
@@ -166,17 +162,32 @@ class HorizontalFrame:
     def _linear_rows_into(self, dyn: RobotDynamics, frame: int, J_w: FloatArray) -> None:
         """The work array's linear rows (3, nv) = those of ``J_w`` less the base terms, in world
         axes: the base origin's velocity ``R_wb v_b`` and ``[e_z]x p_rel ∂ψ/∂v`` (module doc)."""
-        np.copyto(self._work_lin, J_w[:3])
-        base = self._work_base
-        np.subtract(base, self._R_wb, out=base)  # base origin velocity R_wb v_b
-        fx, fy, _ = dyn.frame_position(frame).tolist()
-        bx, by, _ = self.p_wb.tolist()
-        px, py = fx - bx, fy - by
-        y0, y1, y2 = self._yaw_w
-        self._corr_lin_flat[:] = (py * y0, py * y1, py * y2, -px * y0, -px * y1, -px * y2)
-        self._work_corr += self._corr_lin  # -[e_z]x p_rel ∂ψ/∂v (flat: no nested conversion)
+        _linear_rows_kernel(J_w, self._R_wb, dyn.frame_position(frame), self.p_wb,
+                            self.yaw_row, self._work)  # fmt: skip
 
     def _require(self) -> RobotDynamics:
         if self._dyn is None:
             raise SagError("HorizontalFrame.update() must be called first")
         return self._dyn
+
+
+@kernel
+def _linear_rows_kernel(
+    J_w: FloatArray, R_wb: FloatArray, p_frame: FloatArray, p_wb: FloatArray,
+    yaw_row: FloatArray, work: FloatArray,
+) -> None:  # fmt: skip
+    """:meth:`HorizontalFrame._linear_rows_into`, compiled (numba; elementwise): ``work[:3] =
+    J_w[:3]`` less ``R_wb`` in the base's linear columns and less ``[e_z]x p_rel ∂ψ/∂ω_b`` in
+    its angular columns (``∂ψ/∂ω_b`` = ``yaw_row[3:6]``, ``p_rel`` the frame's position
+    relative to the base)."""
+    for r in range(3):
+        for c in range(J_w.shape[1]):
+            work[r, c] = J_w[r, c]
+    for r in range(3):
+        for c in range(3):
+            work[r, c] = work[r, c] - R_wb[r, c]  # base origin velocity R_wb v_b
+    px, py = p_frame[0] - p_wb[0], p_frame[1] - p_wb[1]
+    for c in range(3):
+        y = yaw_row[3 + c]
+        work[0, 3 + c] += py * y
+        work[1, 3 + c] += -px * y
