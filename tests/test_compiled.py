@@ -23,6 +23,7 @@ from sag_app.control.legs import _finish_kernel, _foot_forces_kernel
 from sag_app.control.shelbow import _eq6_kernel
 from sag_app.control.swing import _plan_kernel
 from sag_app.control.trunk import _filter_kernel, _wrench_kernel, rot_zy, so3_log_floats
+from sag_app.control.visual_servo import _least_squares3_kernel
 from sag_app.control.wrist import _eq8_kernel
 from sag_app.vision.wrist_reference import _step_kernel
 
@@ -283,3 +284,10 @@ def test_clip_compiled_equals_interpreted_and_keeps_nan() -> None:
         clip_into(x, np.full(4, -40.0), np.full(4, 40.0)),
         np.clip(np.array([np.nan, 50.0, -50.0, 1.0]), -40.0, 40.0),
     )
+
+
+def test_compensation_least_squares_compiled_equals_interpreted() -> None:
+    def make() -> tuple[Any, ...]:
+        return (rng.standard_normal((3, 3)), rng.standard_normal(3), 1e-8, np.zeros(3))
+
+    assert _both(_least_squares3_kernel, make, (3,)) == N_CASES

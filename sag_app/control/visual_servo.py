@@ -36,6 +36,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from sag_app.compiled import kernel
 from sag_app.control.arm_params import ArmMode, IbvsLaw, IbvsParams
 from sag_app.control.fastmath import as_slice, solve3, solve3_sym
 from sag_app.control.inputs import ControlInput
@@ -277,26 +278,30 @@ class VisualServo:
             out: FloatArray = -A.T @ solve3(A @ A.T, e_dot, 1e-8)
             return out
         # −Aᵀ (A Aᵀ + μ² I)⁻¹ ė_o on the nine entries of A
-        (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = A.tolist()
-        e0, e1, e2 = e_dot.tolist()
-        reg = 1e-8
-        y0, y1, y2 = solve3_sym(
-            a00 * a00 + a01 * a01 + a02 * a02 + reg,
-            a00 * a10 + a01 * a11 + a02 * a12,
-            a00 * a20 + a01 * a21 + a02 * a22,
-            a10 * a10 + a11 * a11 + a12 * a12 + reg,
-            a10 * a20 + a11 * a21 + a12 * a22,
-            a20 * a20 + a21 * a21 + a22 * a22 + reg,
-            e0, e1, e2,
-        )  # fmt: skip
-        comp = self._comp
-        comp[:] = (
-            -(a00 * y0 + a10 * y1 + a20 * y2),
-            -(a01 * y0 + a11 * y1 + a21 * y2),
-            -(a02 * y0 + a12 * y1 + a22 * y2),
-        )
-        return comp
+        _least_squares3_kernel(A, e_dot, 1e-8, self._comp)
+        return self._comp
 
     def _record(self, det: Detection, qdot: FloatArray) -> None:
         e = self.last_features.copy()
         self.samples.append(ServoSample(det.t, det.visible, e, det.depth, qdot.copy()))
+
+
+@kernel
+def _least_squares3_kernel(A: FloatArray, e: FloatArray, reg: float, out: FloatArray) -> None:
+    """``out = −Aᵀ (A Aᵀ + reg I)⁻¹ e`` for a 3 × 3 ``A`` (the decoupled compensation), compiled
+    (numba): the normal equations written out, solved by :func:`solve3_sym`."""
+    a00, a01, a02 = A[0, 0], A[0, 1], A[0, 2]
+    a10, a11, a12 = A[1, 0], A[1, 1], A[1, 2]
+    a20, a21, a22 = A[2, 0], A[2, 1], A[2, 2]
+    y0, y1, y2 = solve3_sym(
+        a00 * a00 + a01 * a01 + a02 * a02 + reg,
+        a00 * a10 + a01 * a11 + a02 * a12,
+        a00 * a20 + a01 * a21 + a02 * a22,
+        a10 * a10 + a11 * a11 + a12 * a12 + reg,
+        a10 * a20 + a11 * a21 + a12 * a22,
+        a20 * a20 + a21 * a21 + a22 * a22 + reg,
+        e[0], e[1], e[2],
+    )  # fmt: skip
+    out[0] = -(a00 * y0 + a10 * y1 + a20 * y2)
+    out[1] = -(a01 * y0 + a11 * y1 + a21 * y2)
+    out[2] = -(a02 * y0 + a12 * y1 + a22 * y2)

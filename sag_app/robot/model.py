@@ -80,6 +80,7 @@ class RobotModel:
         qvel: FloatArray,
         q_out: FloatArray | None = None,
         v_out: FloatArray | None = None,
+        scratch: tuple[FloatArray, FloatArray] | None = None,
     ) -> tuple[FloatArray, FloatArray]:
         """Robot configuration and velocity in pinocchio's convention from world ``qpos, qvel``.
 
@@ -88,6 +89,7 @@ class RobotModel:
             qvel: MuJoCo world velocity (mj.nv,).
             q_out: optional preallocated (pin.nq,) output.
             v_out: optional preallocated (pin.nv,) output.
+            scratch: optional two (4,) work arrays (the caller's own: no allocation).
 
         Returns:
             ``(q, v)``: base position [m], unit quaternion xyzw, joints [rad | m]; base linear
@@ -98,13 +100,16 @@ class RobotModel:
         v = np.empty(self.pin.nv) if v_out is None else v_out
         a, b = ix.root_qpos, ix.root_qvel
         jq, jv = self._joint_slices
-        quat = np.array(qpos[a + 3 : a + 7])
+        quat, conj = (np.empty(4), np.empty(4)) if scratch is None else scratch
+        quat[:] = qpos[a + 3 : a + 7]
         mujoco.mju_normalize4(quat)
         w, x, y, z = quat.tolist()
-        q[0:7] = (*qpos[a : a + 3].tolist(), x, y, z, w)
+        q[0:3] = qpos[a : a + 3]
+        q[3:7] = (x, y, z, w)
         q[7:] = qpos[jq]
         # R^T v: v_world rotated by the conjugate quaternion (w, -x, -y, -z)
-        mujoco.mju_rotVecQuat(v[0:3], qvel[b : b + 3], np.array((w, -x, -y, -z)))
+        conj[:] = (w, -x, -y, -z)
+        mujoco.mju_rotVecQuat(v[0:3], qvel[b : b + 3], conj)
         v[3:6] = qvel[b + 3 : b + 6]
         v[6:] = qvel[jv]
         return q, v
