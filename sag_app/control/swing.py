@@ -56,7 +56,6 @@ class SwingPlanner:
         self.p_start = np.zeros((4, 3))
         self.p_target = np.zeros((4, 3))
         self._pv = np.zeros((4, 2, 3))  # per leg: rows p_des, v_des
-        self._pv_flat = self._pv.reshape(24)
         self.p_des = self._pv[:, 0]
         self.v_des = self._pv[:, 1]
         self._start_z = self.p_start[:, 2]

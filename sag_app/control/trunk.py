@@ -227,11 +227,11 @@ class TrunkController:
             :attr:`omega_w` then hold the measured base velocity in world axes.
         """
         hf, dyn = inp.hf, inp.dyn
-        ff = self._feed_forward(dyn.M[0:6, 6:], inp.v[6:], dt)
+        ff_mode = self._feed_forward(dyn.M[0:6, 6:], inp.v[6:], dt)
         _wrench_kernel(
             hf.R_wb, inp.v, hf.p_wb, self._ref_flat, self.yaw_ref, self.pitch_ref, hf.cos_yaw,
-            hf.sin_yaw, self._gains, self._ff, dyn.h, ff, self.mass * GRAVITY, self._meas_flat,
-            self.wrench,
+            hf.sin_yaw, self._gains, self._ff, dyn.h, ff_mode, self.mass * GRAVITY,
+            self._meas_flat, self.wrench,
         )  # fmt: skip
         return self.wrench
 
