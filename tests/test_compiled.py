@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from sag_app.control.fastmath import _clip_kernel, clip_into, solve3_sym
+from sag_app.control.fastmath import _clip_kernel, clip_into, solve3_sym, solve_gram3
 from sag_app.control.force_qp import _unconstrained_kernel
 from sag_app.control.horizontal_frame import _linear_rows_kernel
 from sag_app.control.legs import _finish_kernel, _foot_forces_kernel
@@ -291,3 +291,14 @@ def test_compensation_least_squares_compiled_equals_interpreted() -> None:
         return (rng.standard_normal((3, 3)), rng.standard_normal(3), 1e-8, np.zeros(3))
 
     assert _both(_least_squares3_kernel, make, (3,)) == N_CASES
+
+
+@pytest.mark.parametrize("n", [3, 4, 7])
+def test_gram_solve_compiled_equals_interpreted_and_solves(n: int) -> None:
+    def make() -> tuple[Any, ...]:
+        return (rng.standard_normal((3, 27))[:, 20 : 20 + n], *rng.standard_normal(3), 1e-8)
+
+    assert _both(solve_gram3, make, ()) == N_CASES
+    A, r = rng.standard_normal((3, n)), rng.standard_normal(3)
+    expected = np.linalg.solve(A @ A.T + 1e-8 * np.eye(3), r)
+    np.testing.assert_allclose(solve_gram3(A, *r, 1e-8), expected, rtol=1e-9, atol=1e-12)

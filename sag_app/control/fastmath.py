@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from sag_app.compiled import kernel
 
-__all__ = ["as_slice", "clip_into", "solve3", "solve3_sym"]
+__all__ = ["as_slice", "clip_into", "solve3", "solve3_sym", "solve_gram3"]
 
 FloatArray = NDArray[np.float64]
 
@@ -48,6 +48,23 @@ def solve3_sym(
         (c01 * r0 + c11 * r1 + c12 * r2) * inv_det,
         (c02 * r0 + c12 * r1 + c22 * r2) * inv_det,
     )
+
+
+@kernel
+def solve_gram3(
+    A: FloatArray, r0: float, r1: float, r2: float, reg: float
+) -> tuple[float, float, float]:
+    """``(A Aᵀ + reg I)⁻¹ r`` for a 3-row ``A`` (3, n): the damped normal equations that the
+    Shelbow's null-space projector and the compensation's least squares both solve, by
+    :func:`solve3_sym` (compiled). Each Gram entry is summed over the columns in order, from the
+    first product on, as the written-out sums ``a0 b0 + a1 b1 + ...`` were."""
+    a, b, c = A[0, 0], A[1, 0], A[2, 0]
+    g00, g01, g02, g11, g12, g22 = a * a, a * b, a * c, b * b, b * c, c * c
+    for k in range(1, A.shape[1]):
+        a, b, c = A[0, k], A[1, k], A[2, k]
+        g00, g01, g02 = g00 + a * a, g01 + a * b, g02 + a * c
+        g11, g12, g22 = g11 + b * b, g12 + b * c, g22 + c * c
+    return solve3_sym(g00 + reg, g01, g02, g11 + reg, g12, g22 + reg, r0, r1, r2)
 
 
 def solve3(A: FloatArray, b: FloatArray, reg: float) -> FloatArray:

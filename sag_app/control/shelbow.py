@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from sag_app.compiled import kernel
 from sag_app.control.arm_params import ShelbowParams
-from sag_app.control.fastmath import as_slice, solve3_sym
+from sag_app.control.fastmath import as_slice, solve_gram3
 from sag_app.control.inputs import ControlInput
 from sag_app.control.references import ArmReference
 from sag_app.robot.model import RobotModel
@@ -141,18 +141,13 @@ def _eq6_kernel(
     # N τ_0 = τ_0 − J_shᵀ (J_sh J_shᵀ + μ² I)⁻¹ J_sh τ_0, the projector applied without
     # forming it; μ² = 1e-8 m² keeps the solve finite at a stretched-arm singularity (no
     # effect elsewhere)
-    reg = 1e-8
-    y0, y1, y2 = solve3_sym(
-        a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3 + reg,
-        a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3,
-        a0 * c0 + a1 * c1 + a2 * c2 + a3 * c3,
-        b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3 + reg,
-        b0 * c0 + b1 * c1 + b2 * c2 + b3 * c3,
-        c0 * c0 + c1 * c1 + c2 * c2 + c3 * c3 + reg,
+    y0, y1, y2 = solve_gram3(
+        J_sh,
         a0 * n0 + a1 * n1 + a2 * n2 + a3 * n3,
         b0 * n0 + b1 * n1 + b2 * n2 + b3 * n3,
         c0 * n0 + c1 * n1 + c2 * n2 + c3 * n3,
-    )  # fmt: skip
+        1e-8,
+    )
     out[0] = t0 + n0 - (y0 * a0 + y1 * b0 + y2 * c0)
     out[1] = t1 + n1 - (y0 * a1 + y1 * b1 + y2 * c1)
     out[2] = t2 + n2 - (y0 * a2 + y1 * b2 + y2 * c2)

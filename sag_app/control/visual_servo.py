@@ -38,7 +38,7 @@ from numpy.typing import NDArray
 
 from sag_app.compiled import kernel
 from sag_app.control.arm_params import ArmMode, IbvsLaw, IbvsParams
-from sag_app.control.fastmath import as_slice, solve3, solve3_sym
+from sag_app.control.fastmath import as_slice, solve3, solve_gram3
 from sag_app.control.inputs import ControlInput
 from sag_app.control.look_at import look_features
 from sag_app.control.references import ArmReference, WristMode
@@ -289,19 +289,7 @@ class VisualServo:
 @kernel
 def _least_squares3_kernel(A: FloatArray, e: FloatArray, reg: float, out: FloatArray) -> None:
     """``out = −Aᵀ (A Aᵀ + reg I)⁻¹ e`` for a 3 × 3 ``A`` (the decoupled compensation), compiled
-    (numba): the normal equations written out, solved by :func:`solve3_sym`."""
-    a00, a01, a02 = A[0, 0], A[0, 1], A[0, 2]
-    a10, a11, a12 = A[1, 0], A[1, 1], A[1, 2]
-    a20, a21, a22 = A[2, 0], A[2, 1], A[2, 2]
-    y0, y1, y2 = solve3_sym(
-        a00 * a00 + a01 * a01 + a02 * a02 + reg,
-        a00 * a10 + a01 * a11 + a02 * a12,
-        a00 * a20 + a01 * a21 + a02 * a22,
-        a10 * a10 + a11 * a11 + a12 * a12 + reg,
-        a10 * a20 + a11 * a21 + a12 * a22,
-        a20 * a20 + a21 * a21 + a22 * a22 + reg,
-        e[0], e[1], e[2],
-    )  # fmt: skip
-    out[0] = -(a00 * y0 + a10 * y1 + a20 * y2)
-    out[1] = -(a01 * y0 + a11 * y1 + a21 * y2)
-    out[2] = -(a02 * y0 + a12 * y1 + a22 * y2)
+    (numba): the normal equations by :func:`solve_gram3`."""
+    y0, y1, y2 = solve_gram3(A, e[0], e[1], e[2], reg)
+    for k in range(3):
+        out[k] = -(A[0, k] * y0 + A[1, k] * y1 + A[2, k] * y2)
