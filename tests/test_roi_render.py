@@ -216,3 +216,34 @@ def test_labelling_the_masks_bounding_box_gives_the_whole_images_blob() -> None:
         if area >= det.config.min_area_px:
             np.testing.assert_array_equal(got.depth, z)
     assert found > 150 and ties > 20, (found, ties)
+
+
+def test_depth_points_come_back_in_the_base_frame_on_their_frames(
+    world: tuple[mujoco.MjModel, mujoco.MjData],
+) -> None:
+    """Every ``points_every``-th frame returns its thinned depth in the base frame: put in the
+    world through the true base pose, the floor points lie on z = 0 and the rest on the stool
+    or the bottle (none below the floor); the detections are those of a core without points."""
+    model, data = world
+    trunk = model.body(names.TRUNK_BODY).id
+    d = _with_bottle(model, data, _in_view(data, 0.9, 0.0, 0.0))
+    cores = [VisionCore(model, VisionSetup(W, H, points_every=k)) for k in (2, 0)]
+    try:
+        for k in range(4):
+            snap = WorldSnapshot(
+                k, 0.01 * k, d.qpos.copy(), d.mocap_pos.copy(), d.mocap_quat.copy(), False
+            )
+            sampled, plain = (core.process(snap) for core in cores)
+            _same(sampled.detection, plain.detection)
+            assert plain.points_b is None
+            if k % 2:
+                assert sampled.points_b is None
+                continue
+            assert sampled.points_b is not None and len(sampled.points_b) > 100
+            R_wb, p_wb = d.xmat[trunk].reshape(3, 3), d.xpos[trunk]
+            z = (sampled.points_b.astype(np.float64) @ R_wb.T + p_wb)[:, 2]
+            assert z.min() > -0.01
+            assert np.count_nonzero(np.abs(z) < 0.01) > 0.2 * len(z)  # the floor
+    finally:
+        for core in cores:
+            core.close()

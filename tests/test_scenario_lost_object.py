@@ -13,12 +13,6 @@ from sag_app.scenario import load_scenario
 pytestmark = pytest.mark.slow  # full closed-loop scenarios: deselect with -m 'not slow'
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="with the defaults, realistic sensing and the torque monitor, the Grasp on the second "
-    "stool (from 64.58 s) does not hold the bottle by 110 s; held at 76.32 s before the monitor "
-    "and the squeezing check changed (open in the changelog)",
-)
 def test_lost_object_is_searched_again_and_grasped_on_its_new_stool(tmp_path: Path) -> None:
     scenario = load_scenario("lost_object", ["sim.duration_s=90", *vision_overrides()])
     m = run_scenario(scenario, RunOptions(tmp_path, record=False))
@@ -35,7 +29,10 @@ def test_lost_object_is_searched_again_and_grasped_on_its_new_stool(tmp_path: Pa
     assert first_approach["t_end"] - hidden_from < 3.0  # short re-acquire, then Search
     # found again only once it was back in the open; grasped from the second stool
     assert phases[3]["t_start"] > hidden_to
-    # the requirement is a success within 120 s; the bottle is held at 57-59 s (changes to the
-    # controller have moved it by 2 s), so 60 s would be a margin under 3 s: the bound is 85 s.
+    # the requirement is a success within 120 s; the bottle is held at 54.4 s: the bound is 85 s.
     # The run ends 3 s after the 2 s hold.
     assert m["placed_s"] < m["time_to_grasp_s"] < 85.0
+    # the empty stool, mapped from the depth while the bottle stood on it, is kept clear of:
+    # no robot body touches it (nor anything else but the bottle and the floor)
+    assert m["obstacle_map"]["slowed_walks"] > 0
+    assert m["collided_s"] is None, m["collisions"]

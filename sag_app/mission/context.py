@@ -10,6 +10,7 @@ from numpy.typing import NDArray
 
 from sag_app.mission.events import EventLog
 from sag_app.mission.geometry import SearchCircle
+from sag_app.mission.obstacle_map import ObstacleMap
 from sag_app.mission.params import MissionParams
 from sag_app.mission.perception import ObjectTracker
 from sag_app.robot.dynamics import RobotDynamics
@@ -94,6 +95,8 @@ class MissionContext:
             ``losses_to_switch``).
         approach_side: the current Approach's side, latched at its start: +1 the object on the
             left (or ahead, or behind with the wrist at A), -1 on the right.
+        obstacles: the obstacles seen in the depth images (None: not mapped); the walks keep
+            the body clear of them (:meth:`clear_walk`).
     """
 
     params: MissionParams
@@ -107,6 +110,7 @@ class MissionContext:
     sighting: Sighting | None = None
     approach_losses: int = 0
     approach_side: float = 1.0
+    obstacles: ObstacleMap | None = None
     _wr_cmd: FloatArray | None = None
     _wr_t: float | None = None
 
@@ -190,6 +194,15 @@ class MissionContext:
             and float(arm[:4].max()) < p.still_arm_rate
             and float(arm[4:].max()) < p.still_wrist_rate
         )
+
+    def clear_walk(self, v_forward: float, v_lateral: float) -> tuple[float, float]:
+        """A walk's velocity (heading frame [m/s]) slowed so as not to walk into a mapped
+        obstacle (:meth:`ObstacleMap.clear_walk`); as it is without a map."""
+        if self.obstacles is None:
+            return v_forward, v_lateral
+        p_base, yaw = self.base_pose()
+        target = self.tracker.p_w
+        return self.obstacles.clear_walk(p_base[:2], yaw, v_forward, v_lateral, target)
 
     def q_wrist(self) -> FloatArray:
         """Measured wrist joint angles J5..J7 [rad] (3,)."""

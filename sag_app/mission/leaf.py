@@ -119,5 +119,11 @@ class MissionLeaf(py_trees.behaviour.Behaviour):
         self.write_base(v_forward=0.0, v_lateral=0.0, yaw_rate=0.0)
 
     def trot(self, **changes: typing.Any) -> None:
-        """Trot with the given velocity / heading fields."""
+        """Trot with the given velocity / heading fields; the walk's velocity slowed where it
+        would take the body into a mapped obstacle (:meth:`MissionContext.clear_walk`)."""
+        if "v_forward" in changes or "v_lateral" in changes:
+            base: BaseReference = self.owner.read(ReferencePart.BASE)
+            v_f = changes.get("v_forward", base.v_forward)
+            v_l = changes.get("v_lateral", base.v_lateral)
+            changes["v_forward"], changes["v_lateral"] = self.ctx.clear_walk(v_f, v_l)
         self.write_base(gait=GaitMode.TROT, **changes)

@@ -22,6 +22,36 @@ class SearchLaw(enum.Enum):
 
 
 @dataclass(frozen=True)
+class ObstacleParams:
+    """The ``[mission.obstacles]`` table: the obstacle map the robot builds from its depth
+    images, and the guard that keeps its footprint off what the map holds
+    (:mod:`sag_app.mission.obstacle_map`)."""
+
+    enabled: bool = param(True, doc="map obstacles and keep the body clear of them")
+    cell_m: float = param(0.05, lo=0.01, hi=0.5, doc="grid cell [m]")
+    extent_m: float = param(12.0, lo=2.0, hi=100.0, doc="the grid covers |x|, |y| below this [m]")
+    min_height_m: float = param(0.08, lo=0.0, hi=1.0, doc="a point above the floor by this is an "
+                                "obstacle [m]")  # fmt: skip
+    max_height_m: float = param(1.5, lo=0.1, hi=3.0, doc="... and below this [m]")
+    floor_height_m: float = param(
+        0.04, lo=0.0, hi=0.5, doc="a point below this sees free floor [m]"
+    )
+    occupied_evidence: int = param(3, lo=1, hi=100, doc="a cell is occupied from this evidence")
+    max_evidence: int = param(8, lo=1, hi=1000, doc="evidence saturates here (forgetting time)")
+    target_clear_m: float = param(
+        0.35,
+        lo=0.0,
+        hi=2.0,
+        doc="points this close to the target (it and its support) are not obstacles [m]",
+    )
+    body_half_m: tuple[float, float] = param(
+        (0.72, 0.40), lo=0.1, hi=2.0, doc="the robot's footprint half-length, half-width [m]"
+    )
+    margin_m: float = param(0.10, lo=0.0, hi=1.0, doc="clearance kept around the footprint [m]")
+    horizon_s: float = param(0.6, lo=0.05, hi=5.0, doc="the walk's look-ahead [s]")
+
+
+@dataclass(frozen=True)
 class MissionParams:
     """Search path, approach and grasp settings (the paper gives none of these numbers)."""
 
@@ -124,3 +154,4 @@ class MissionParams:
     held_max_depth: float = param(0.12, lo=0.02, hi=0.5, doc="depth of the object in hand [m]")
     held_frame_age_s: float = param(0.2, lo=0.03, hi=2.0, doc="newest frame at most this old")
     backoff: float = param(0.15, lo=0.0, hi=0.4, doc="wrist back-off after a miss [m]")
+    obstacles: ObstacleParams = param(ObstacleParams())

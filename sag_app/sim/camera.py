@@ -14,9 +14,10 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
+from numpy.typing import NDArray
 
 from sag_app.robot.frames import rot_of_quat_xyzw
 from sag_app.robot.state import RobotState
@@ -68,6 +69,7 @@ class CameraSensor(Handler):
         self.images_every = images_every
         self.latest_detection: Detection | None = None
         self.latest: RgbdFrame | None = None
+        self.latest_points: DepthPoints | None = None
         self.n_frames = 0
         self.n_roi_only = 0
         self.render_s = 0.0
@@ -78,7 +80,8 @@ class CameraSensor(Handler):
         self._latency_ticks = 0
         self._due: deque[int] = deque()  # publication ticks of the frames in flight
         # with sensing on: the robot's own base estimate at each frame in flight, which places
-        # the detection in the world (the worker's p_w uses the true camera pose)
+        # the detection in the world (the worker's p_w uses the true camera pose); without it
+        # the true state, for the depth points only
         self._believed: deque[RobotState] = deque()
         self._sensing = False
         #: what reaches the robot of each result at its publication time [s] (faults, noise
@@ -97,7 +100,8 @@ class CameraSensor(Handler):
         self._latency_ticks = round(p.latency_frames * self._period_ticks)
         self._sensing = sim.sensing is not None
         kind = ProcessWorker if p.worker is VisionWorkerKind.PROCESS else InlineWorker
-        setup = VisionSetup(p.width, p.height, self._detector, p.roi_render, self.noise)
+        points = (p.points_every, p.points_stride, (0.3, p.points_max_range_m))
+        setup = VisionSetup(p.width, p.height, self._detector, p.roi_render, self.noise, *points)
         self._worker = kind(sim.model, setup)
 
     def after_step(self, sim: Simulation) -> None:
@@ -110,8 +114,7 @@ class CameraSensor(Handler):
         if sim.tick % self._period_ticks != 0:
             return
         self._worker.submit(self._snapshot(sim))
-        if self._sensing:
-            self._believed.append(sim.state)
+        self._believed.append(sim.state)
         self.n_frames += 1
         self._due.append(sim.tick + self._latency_ticks)
         if self._latency_ticks == 0:
@@ -134,7 +137,7 @@ class CameraSensor(Handler):
         )  # fmt: skip
 
     def _publish(self, result: FrameResult, t: float) -> None:
-        believed = self._believed.popleft() if self._sensing else None
+        believed = self._believed.popleft()
         if self._timing is not None and self._timing.fate(result.index).dropped:
             self.n_dropped += 1
             return
@@ -147,11 +150,28 @@ class CameraSensor(Handler):
         self.detect_s += result.detect_s
         self.n_roi_only += result.roi_only
         detection = result.detection
-        if believed is not None:
+        if self._sensing:
             detection = _in_believed_world(detection, believed)
         self.latest_detection = detection
+        if result.points_b is not None:
+            self.latest_points = DepthPoints(detection.t, result.points_b, believed)
         if result.frame is not None:
             self.latest = result.frame
+
+
+@dataclass(frozen=True, slots=True)
+class DepthPoints:
+    """A frame's thinned depth as the robot has it.
+
+    Attributes:
+        t: the frame's time [s]; points_b: points in the base frame [m] (N, 3) float32;
+        state: the robot's state (its estimate, with sensing) at the frame's time, which
+        places the points in the world.
+    """
+
+    t: float
+    points_b: NDArray[np.float32]
+    state: RobotState
 
 
 def _in_believed_world(detection: Detection, believed: RobotState) -> Detection:

@@ -89,6 +89,17 @@ class CameraParams:
         doc="render only the detection's region of interest when it settles the detection "
         "(the same detections, bit for bit; false renders every frame whole)",
     )
+    points_every: int = param(
+        5,
+        lo=0,
+        hi=120,
+        doc="every n-th frame is rendered whole and its depth comes back as "
+        "points for the obstacle map (0: never)",
+    )
+    points_stride: int = param(8, lo=1, hi=64, doc="pixel stride of the depth's thinning")
+    points_max_range_m: float = param(
+        4.0, lo=0.5, hi=10.0, doc="depths beyond this are not mapped [m]"
+    )
 
 
 @dataclass(frozen=True)

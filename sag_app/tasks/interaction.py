@@ -147,3 +147,59 @@ class ArmContactPeak(Handler):
     def metrics(self) -> dict[str, object]:
         """``peak_contact_force_n`` [N] and ``peak_contact_t_s`` [s] (None: no contact)."""
         return {"peak_contact_force_n": self.peak_n, "peak_contact_t_s": self.peak_t}
+
+
+class BodyCollisions(Handler):
+    """Contacts of any robot body with the world's things (stools, people, props): not the
+    floor (bodies of the world body's own geoms) and not the target object (which the hand
+    and, falling, anything may touch). Ground truth, for metrics only.
+
+    Args:
+        model: the world model.
+        robot: the robot (its trunk is the root of its bodies).
+        target_body: the target object's body id, or -1.
+    """
+
+    def __init__(self, model: mujoco.MjModel, robot: RobotModel, target_body: int) -> None:
+        body = model.geom_bodyid
+        robot_geom = subtree(model, robot.index.trunk_body)[body]
+        thing = ~robot_geom & (body != 0) & (body != target_body)
+        self._things = frozenset(np.flatnonzero(thing).tolist())
+        self._robot = robot_geom
+        self._model = model
+        self.first_s: float | None = None
+        self.ticks = 0
+        self.dt = model.opt.timestep
+        self.pairs: dict[str, float] = {}  # "robot body | thing body" -> first contact [s]
+
+    def after_step(self, sim: Simulation) -> None:
+        """Note this tick's robot-thing contacts (a set test on most ticks)."""
+        contacts = sim.contact_pairs
+        if self._things.isdisjoint(chain.from_iterable(contacts)):
+            return
+        touching = False
+        for g0, g1 in contacts:
+            thing = g1 if g0 not in self._things else g0
+            other = g0 if thing == g1 else g1
+            if thing not in self._things or not self._robot[other]:
+                continue
+            touching = True
+            key = f"{self._body_name(other)} | {self._body_name(thing)}"
+            self.pairs.setdefault(key, sim.time)
+        if touching:
+            self.ticks += 1
+            if self.first_s is None:
+                self.first_s = sim.time
+
+    def _body_name(self, geom: int) -> str:
+        body = int(self._model.geom_bodyid[geom])
+        return mujoco.mj_id2name(self._model, mujoco.mjtObj.mjOBJ_BODY, body) or str(body)
+
+    def metrics(self) -> dict[str, object]:
+        """``collided_s``: the first robot-thing contact [s] (None: none); ``collision_s``:
+        how long the robot touched things in all [s]; ``collisions``: each pair's first time."""
+        return {
+            "collided_s": self.first_s,
+            "collision_s": round(self.ticks * self.dt, 6),
+            "collisions": dict(sorted(self.pairs.items(), key=lambda kv: kv[1])),
+        }

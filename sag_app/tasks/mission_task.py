@@ -11,16 +11,18 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
+import mujoco
 import numpy as np
 
 from sag_app.control.visual_servo import ServoSample
 from sag_app.mission.context import ArmGeometry, MissionContext
 from sag_app.mission.failure import classify_failure
+from sag_app.mission.obstacle_map import ObstacleMap
 from sag_app.sim.consumer import ConsumerPort
 from sag_app.sim.loop import Handler
 from sag_app.tasks.base import TaskContext, TaskParts
 from sag_app.tasks.grasp_monitor import GraspMonitor
-from sag_app.tasks.interaction import ArmContactPeak
+from sag_app.tasks.interaction import ArmContactPeak, BodyCollisions
 from sag_app.tasks.mission_figures import MissionFigures
 from sag_app.tasks.mission_log import MissionLog
 from sag_app.tasks.servo_signals import ServoFeed
@@ -40,6 +42,8 @@ def build(ctx: TaskContext) -> TaskParts:
     stack = build_servo_stack(ctx)
     servo, legs = stack.servo, stack.legs
     mission = MissionContext(scenario.mission, ArmGeometry.of(robot))
+    if scenario.mission.obstacles.enabled and stack.camera.params.points_every > 0:
+        mission.obstacles = ObstacleMap(scenario.mission.obstacles)
     driver = TreeDriver(robot, mission, stack.camera)
     driver.setup(ctx.refs)
     period = round(scenario.sim.tree_period_s / scenario.sim.timestep_s)
@@ -49,6 +53,8 @@ def build(ctx: TaskContext) -> TaskParts:
         ctx.model, robot, ctx.people_holding, end_after, robot_done=lambda: driver.ticker.done
     )
     contacts = ArmContactPeak(ctx.model, robot)
+    bottle = mujoco.mj_name2id(ctx.model, mujoco.mjtObj.mjOBJ_BODY, "bottle")
+    collisions = BodyCollisions(ctx.model, robot, bottle)
 
     def score(common: Mapping[str, object]) -> dict[str, object]:
         out = monitor.metrics()
@@ -68,13 +74,21 @@ def build(ctx: TaskContext) -> TaskParts:
         required = common.get("flight_required_rate")
         if isinstance(required, float):  # can the wrist's rated speed follow this flight at all
             out["flight_within_reach"] = required <= scenario.arm.ibvs.max_rate
+        if mission.obstacles is not None:
+            obstacles = mission.obstacles
+            out["obstacle_map"] = {
+                "frames": obstacles.frames,
+                "occupied_cells": int(obstacles.occupied.sum()),
+                "slowed_walks": obstacles.blocked_walks,
+            }
         out["ibvs_frames"] = len(servo.samples)
         out["feature_err_rms"] = visible_feature_rms(servo.samples)
         out.update(contacts.metrics())
+        out.update(collisions.metrics())
         out.update(legs.metrics)
         return out
 
-    handlers: list[Handler] = [monitor, contacts]
+    handlers: list[Handler] = [monitor, contacts, collisions]
     if ctx.recorder is not None:
         handlers.append(MissionLog(ctx.recorder, ServoFeed.of(servo, stack.camera), driver))
     if ctx.out_dir is not None:

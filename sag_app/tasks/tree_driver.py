@@ -30,6 +30,7 @@ class TreeDriver:
         self.phases = PhaseLog(PHASES)
         last = [n for n in self.ticker.root.iterate() if n.name == PHASES[-1]]
         self._last_phase = last[0] if last else None
+        self._points_t = -1.0  # time of the last depth frame put into the obstacle map [s]
 
     def setup(self, refs: object) -> None:
         """Hand the leaves their handles."""
@@ -49,6 +50,10 @@ class TreeDriver:
         detection = self.camera.latest_detection  # read once: the camera publishes on the sim
         if detection is not None:  # thread (realtime: concurrently)
             ctx.tracker.update(detection)
+        points = self.camera.latest_points
+        if ctx.obstacles is not None and points is not None and points.t > self._points_t:
+            self._points_t = points.t
+            ctx.obstacles.insert(points.points_b, points.state)
         pin.framesForwardKinematics(self.robot.pin, self._data, state.q)
         oMf = self._data.oMf
         p_base, yaw = state.base_pos, yaw_of_quat_xyzw(state.base_quat_xyzw)

@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 from sag_app.errors import SimulationError
 from sag_app.robot.names import CAMERA, TRUNK_BODY
 from sag_app.vision.camera_model import RgbdFrame
+from sag_app.vision.depth_points import DepthSampler
 from sag_app.vision.detector import ColourDetector, Detection, DetectorConfig
 from sag_app.vision.renderer import EyeInHandRenderer
 from sag_app.vision.rgbd_noise import RgbdNoise
@@ -80,7 +81,9 @@ class FrameResult:
     Attributes:
         index: frame number; detection: the detection; frame: the frame with its images, or
         None; render_s, detect_s: wall time the worker spent rendering and detecting [s];
-        roi_only: only the detection's region of interest was rendered.
+        roi_only: only the detection's region of interest was rendered; points_b: the
+        frame's thinned depth as points in the base frame [m] (N, 3) float32, on the frames
+        that sample it (:attr:`VisionSetup.points_every`), else None.
     """
 
     index: int
@@ -89,6 +92,7 @@ class FrameResult:
     render_s: float = 0.0
     detect_s: float = 0.0
     roi_only: bool = False
+    points_b: NDArray[np.float32] | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -99,6 +103,9 @@ class VisionSetup:
         width, height: image size [px]; detector: detector thresholds (None: the blue target);
         roi_render: render just the region of interest when it may settle the detection.
         noise: the camera's noise model (None or ``ideal``: the rendered images as they are).
+        points_every: every n-th frame is rendered whole and its depth comes back thinned to
+            points (:class:`~sag_app.vision.depth_points.DepthSampler`), 0: never;
+        points_stride: the thinning's pixel stride; points_range: the depths kept [m].
     """
 
     width: int
@@ -106,6 +113,9 @@ class VisionSetup:
     detector: DetectorConfig | None = None
     roi_render: bool = True
     noise: CameraNoiseParams | None = None
+    points_every: int = 0
+    points_stride: int = 8
+    points_range: tuple[float, float] = (0.3, 4.0)
 
 
 class VisionCore:
@@ -135,6 +145,9 @@ class VisionCore:
             None if noise is None or noise.ideal else RgbdNoise(noise, setup.width, setup.height)
         )
         self._trunk = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, TRUNK_BODY))
+        self._points_every = setup.points_every
+        self._sampler = DepthSampler(self._renderer.intrinsics, setup.points_stride,
+                                     *setup.points_range)  # fmt: skip
         self._last_bbox: tuple[int, int, int, int] | None = None
         self._last_index = -2
 
@@ -154,7 +167,8 @@ class VisionCore:
         p_wb = d.xpos[self._trunk].copy()
         det: Detection | None = None
         render_s = detect_s = 0.0
-        if roi is not None and self._roi_render and not snap.images:
+        sample = self._points_every > 0 and snap.index % self._points_every == 0
+        if roi is not None and self._roi_render and not snap.images and not sample:
             frame = self._noisy(self._renderer.render(d, self._detector.roi_region(roi)), snap)
             rendered = time.perf_counter()
             det = self._detector.detect_in_roi(frame, roi, R_wb, p_wb)
@@ -170,10 +184,21 @@ class VisionCore:
             detect_s += time.perf_counter() - rendered
         self._last_bbox = det.bbox if det.visible else None
         self._last_index = snap.index
+        points = self._points_b(frame, R_wb, p_wb) if sample else None
         if not snap.images:  # the mask (W H bytes) only goes back with the images it outlines
             return FrameResult(snap.index, replace(det, mask=None), None, render_s, detect_s,
-                               roi_only)  # fmt: skip
-        return FrameResult(snap.index, det, frame, render_s, detect_s, roi_only)
+                               roi_only, points)  # fmt: skip
+        return FrameResult(snap.index, det, frame, render_s, detect_s, roi_only, points)
+
+    def _points_b(
+        self, frame: RgbdFrame, R_wb: FloatArray, p_wb: FloatArray
+    ) -> NDArray[np.float32]:
+        """The frame's thinned depth in the base frame [m] (N, 3): relative to the base, as
+        the arm's joints carry the camera (the robot places it in the world by its estimate)."""
+        p_c = self._sampler.points(frame.depth)
+        R_bc = R_wb.T @ frame.R_wc
+        t_bc = R_wb.T @ (frame.p_wc - p_wb)
+        return (p_c @ R_bc.T.astype(np.float32) + t_bc.astype(np.float32)).astype(np.float32)
 
     def _noisy(self, frame: RgbdFrame, snap: WorldSnapshot) -> RgbdFrame:
         """The frame as the camera delivers it (noise drawn for frame ``snap.index``)."""

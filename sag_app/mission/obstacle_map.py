@@ -1,0 +1,153 @@
+"""The obstacles the robot has seen, on a grid of the floor, and a guard for its walks.
+
+The map is built only from what the robot senses: the eye-in-hand camera's depth, thinned to
+points in the base frame by the vision worker (:class:`~sag_app.sim.camera.DepthPoints`), put
+in the world through the robot's own estimate of its base pose. No ground truth of the
+obstacles is read.
+
+Each depth frame gives a cell of the grid (``cell_m``, world-fixed, ``|x|, |y| < extent_m``)
+evidence:
+
+* **+2** when a point above the floor (``min_height_m < z < max_height_m``) falls in it: an
+  obstacle's surface;
+* **-1** when only floor points (``z < floor_height_m``) fall in it: the ray reached the floor
+  there, so nothing stands on it now (people and the robot's own shadow move on).
+
+Evidence saturates at ``0 .. max_evidence``; a cell is *occupied* from ``occupied_evidence``.
+Points inside the robot's own footprint (its legs seen from the hand) are not evidence of an
+obstacle. Everything else is mapped, the target's support too: the cells within
+``target_clear_m`` of the target's *current* estimate (the object and what it stands on, which
+the robot must come close to) are left out when the guard reads the map, so a stool the
+object is taken from is an obstacle from then on.
+
+:meth:`ObstacleMap.clear_walk` is the walk's guard: the footprint (``body_half_m`` plus
+``margin_m``), moved along the commanded velocity for ``horizon_s``, must not cover more
+occupied cells than it covers now; the velocity is halved until it does, down to a stand. A
+robot already touching something may so always walk out of it, never further in.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sag_app.mission.params import ObstacleParams
+from sag_app.robot.frames import rot_of_quat_xyzw
+from sag_app.robot.state import RobotState
+
+__all__ = ["ObstacleMap"]
+
+FloatArray = NDArray[np.float64]
+
+#: the guard's velocity scalings, tried in order; the last is a stand
+_SCALES = (1.0, 0.5, 0.25, 0.0)
+
+
+class ObstacleMap:
+    """An evidence grid of the floor (module doc).
+
+    Attributes:
+        evidence: (n, n) int16 evidence per cell, row = y, column = x.
+        frames: depth frames inserted so far; blocked_walks: guard calls that slowed a walk.
+    """
+
+    def __init__(self, params: ObstacleParams) -> None:
+        self.params = params
+        self.n = int(math.ceil(2.0 * params.extent_m / params.cell_m))
+        self.evidence = np.zeros((self.n, self.n), dtype=np.int16)
+        self._flat = self.evidence.reshape(-1)
+        self.frames = 0
+        self.blocked_walks = 0
+        half = np.asarray(params.body_half_m) + params.margin_m
+        xs = np.arange(-half[0], half[0] + 1e-9, 0.5 * params.cell_m)
+        ys = np.arange(-half[1], half[1] + 1e-9, 0.5 * params.cell_m)
+        gx, gy = np.meshgrid(xs, ys)
+        #: sample points covering the footprint with its margin, base frame [m] (2, N)
+        self._footprint = np.stack([gx.ravel(), gy.ravel()])
+        self._body_half = np.asarray(params.body_half_m, dtype=np.float64)
+
+    # --- building ---------------------------------------------------------------------------
+
+    def insert(self, points_b: NDArray[np.float32], state: RobotState) -> None:
+        """Add one depth frame's points (base frame [m] (N, 3)) seen from ``state`` (the robot's
+        estimate at the frame's time)."""
+        p = self.params
+        pts = np.asarray(points_b, dtype=np.float64)
+        inside = (np.abs(pts[:, 0]) < self._body_half[0]) & (np.abs(pts[:, 1]) < self._body_half[1])
+        pts = pts[~inside]
+        R_wb = rot_of_quat_xyzw(state.base_quat_xyzw)
+        p_w = pts @ R_wb.T + state.base_pos
+        z = p_w[:, 2]
+        cells = self._cells(p_w[:, 0], p_w[:, 1])
+        valid = cells >= 0
+        hit = valid & (z > p.min_height_m) & (z < p.max_height_m)
+        floor = valid & (z < p.floor_height_m)
+        occupied = np.unique(cells[hit])
+        free = np.setdiff1d(np.unique(cells[floor]), occupied, assume_unique=True)
+        ev = self._flat
+        ev[occupied] = np.minimum(ev[occupied] + 2, p.max_evidence)
+        ev[free] = np.maximum(ev[free] - 1, 0)
+        self.frames += 1
+
+    def _cells(self, x: FloatArray, y: FloatArray) -> NDArray[np.intp]:
+        """Flat cell indices of world points [m]; -1 outside the grid."""
+        p = self.params
+        ix = np.floor((x + p.extent_m) / p.cell_m).astype(np.intp)
+        iy = np.floor((y + p.extent_m) / p.cell_m).astype(np.intp)
+        ok = (ix >= 0) & (ix < self.n) & (iy >= 0) & (iy < self.n)
+        return np.where(ok, iy * self.n + ix, -1)
+
+    # --- reading ----------------------------------------------------------------------------
+
+    @property
+    def occupied(self) -> NDArray[np.bool_]:
+        """(n, n) cells held to be occupied."""
+        return self.evidence >= self.params.occupied_evidence
+
+    def occupied_points(self) -> FloatArray:
+        """Centres of the occupied cells in the world [m] (M, 2), for plots and the recording."""
+        iy, ix = np.nonzero(self.occupied)
+        c, e = self.params.cell_m, self.params.extent_m
+        return np.stack([(ix + 0.5) * c - e, (iy + 0.5) * c - e], axis=1)
+
+    def footprint_hits(self, xy: FloatArray, yaw: float, target_w: FloatArray | None = None) -> int:
+        """How many of the footprint's sample points (with the margin) fall on occupied cells,
+        the base at world ``xy`` [m] (2,) facing ``yaw`` [rad]; the points within
+        ``target_clear_m`` of ``target_w`` [m] (the target's estimate) are not counted."""
+        c, s = math.cos(yaw), math.sin(yaw)
+        fx, fy = self._footprint
+        x, y = xy[0] + c * fx - s * fy, xy[1] + s * fx + c * fy
+        cells = self._cells(x, y)
+        hit = (cells >= 0) & (self._flat[cells] >= self.params.occupied_evidence)
+        if target_w is not None:
+            hit &= np.hypot(x - target_w[0], y - target_w[1]) >= self.params.target_clear_m
+        return int(np.count_nonzero(hit))
+
+    def clear_walk(
+        self,
+        xy: FloatArray,
+        yaw: float,
+        v_forward: float,
+        v_lateral: float,
+        target_w: FloatArray | None = None,
+    ) -> tuple[float, float]:
+        """The commanded base velocity (heading frame [m/s]) scaled down until the footprint,
+        moved along it for ``horizon_s``, covers no more occupied cells than it covers now
+        (the target's surroundings left out, :meth:`footprint_hits`)."""
+        if v_forward == 0.0 and v_lateral == 0.0:
+            return v_forward, v_lateral
+        now = self.footprint_hits(xy, yaw, target_w)
+        c, s, h = math.cos(yaw), math.sin(yaw), self.params.horizon_s
+        dx, dy = c * v_forward - s * v_lateral, s * v_forward + c * v_lateral
+        for scale in _SCALES:
+            if scale == 0.0:
+                break
+            ahead = np.array([xy[0] + scale * h * dx, xy[1] + scale * h * dy])
+            if self.footprint_hits(ahead, yaw, target_w) <= now:
+                if scale < 1.0:
+                    self.blocked_walks += 1
+                return scale * v_forward, scale * v_lateral
+        self.blocked_walks += 1
+        return 0.0, 0.0

@@ -1,0 +1,112 @@
+"""The obstacle map from depth points, and the walk's guard against what it holds."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sag_app.mission.obstacle_map import ObstacleMap
+from sag_app.mission.params import ObstacleParams
+from sag_app.robot.state import RobotState
+from sag_app.vision.camera_model import Intrinsics
+from sag_app.vision.depth_points import DepthSampler
+
+
+def _state(x: float = 0.0, y: float = 0.0, yaw: float = 0.0, z: float = 0.5) -> RobotState:
+    q = np.zeros(7)
+    q[:3] = (x, y, z)
+    q[3:7] = (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2))
+    return RobotState(0.0, q, np.zeros(6), np.zeros(0), np.zeros(4, dtype=bool))
+
+
+def _box_points(centre_w: tuple[float, float], half: float, top: float) -> np.ndarray:
+    """Points on a box's faces and top, in the world [m] (N, 3)."""
+    s = np.linspace(-half, half, 9)
+    z = np.linspace(0.0, top, 9)
+    cx, cy = centre_w
+    faces = [np.stack([np.full_like(zz, cx + sgn * half), cy + ss, zz], -1)
+             for sgn in (-1, 1) for ss, zz in [np.meshgrid(s, z)]]  # fmt: skip
+    gx, gy = np.meshgrid(s, s)
+    top_face = np.stack([cx + gx, cy + gy, np.full_like(gx, top)], -1)
+    return np.concatenate([f.reshape(-1, 3) for f in [*faces, top_face]])
+
+
+def _floor_points(centre_w: tuple[float, float], half: float) -> np.ndarray:
+    g = np.arange(-half, half, 0.02)
+    gx, gy = np.meshgrid(centre_w[0] + g, centre_w[1] + g)
+    return np.stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)], -1)
+
+
+def _to_base(points_w: np.ndarray, state: RobotState) -> np.ndarray:
+    yaw = 2.0 * math.atan2(state.q[5], state.q[6])
+    c, s = math.cos(yaw), math.sin(yaw)
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return ((points_w - state.base_pos) @ R).astype(np.float32)
+
+
+def test_the_depth_sampler_back_projects_every_kept_pixel() -> None:
+    k = Intrinsics.from_fovy(42.0, 64, 48)
+    depth = np.full((48, 64), 2.0, dtype=np.float32)
+    depth[0:8, :] = 10.0  # beyond range: dropped
+    depth[:, 0:8] = 0.0  # holes: dropped
+    pts = DepthSampler(k, 4, 0.3, 4.0).points(depth)
+    assert pts.shape == ((48 - 8) // 4 * ((64 - 8) // 4), 3)
+    assert np.all(pts[:, 2] == 2.0)
+    u, v = 8, 8  # the first kept pixel
+    assert np.allclose(pts[0], k.back_project(u, v, 2.0), atol=1e-6)
+
+
+def test_a_box_seen_twice_is_occupied_and_floor_seen_later_clears_it() -> None:
+    m = ObstacleMap(ObstacleParams())
+    state = _state()
+    box = _box_points((2.0, 0.0), 0.15, 0.5)
+    for _ in range(2):
+        m.insert(_to_base(box, state), state)
+    occ = m.occupied_points()
+    assert len(occ) > 0
+    assert np.all(np.abs(occ[:, 0] - 2.0) < 0.25) and np.all(np.abs(occ[:, 1]) < 0.25)
+    for _ in range(8):  # the box is gone: the floor there is seen
+        m.insert(_to_base(_floor_points((2.0, 0.0), 0.4), state), state)
+    assert len(m.occupied_points()) == 0
+
+
+def test_the_robots_own_legs_seen_from_the_hand_are_not_obstacles() -> None:
+    m = ObstacleMap(ObstacleParams())
+    state = _state()
+    legs = _box_points((0.4, 0.2), 0.05, 0.4)
+    for _ in range(5):
+        m.insert(_to_base(legs, state), state)
+    assert len(m.occupied_points()) == 0
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.7])
+def test_the_guard_stops_a_walk_into_an_obstacle_and_lets_it_walk_away(yaw: float) -> None:
+    m = ObstacleMap(ObstacleParams())
+    state = _state(yaw=yaw)
+    ahead = 1.15  # the box's near face 1.0 m ahead: 0.18 m beyond the margin
+    centre = (ahead * math.cos(yaw), ahead * math.sin(yaw))
+    for _ in range(3):
+        m.insert(_to_base(_box_points(centre, 0.15, 0.5), state), state)
+    xy = state.base_pos[:2]
+    assert m.clear_walk(xy, yaw, 0.1, 0.0) == (0.1, 0.0)  # slowly: 6 cm in the look-ahead
+    slowed = m.clear_walk(xy, yaw, 0.5, 0.0)  # 30 cm would reach it: slowed
+    assert slowed == (0.25, 0.0) if yaw == 0.0 else 0.0 < slowed[0] < 0.5
+    assert m.clear_walk(xy, yaw, 2.0, 0.0) == (0.0, 0.0)  # even a quarter of it reaches it
+    assert m.clear_walk(xy, yaw, -0.5, 0.0) == (-0.5, 0.0)  # backwards is free
+    assert m.clear_walk(xy, yaw, 0.0, 0.4) == (0.0, 0.4)  # sideways is free
+    # the object on the box is the target: the box is its support, no obstacle
+    target = np.array([centre[0], centre[1], 0.6])
+    assert m.clear_walk(xy, yaw, 2.0, 0.0, target) == (2.0, 0.0)
+
+
+def test_a_robot_touching_an_obstacle_may_walk_out_but_not_further_in() -> None:
+    m = ObstacleMap(ObstacleParams())
+    state = _state()
+    for _ in range(3):
+        m.insert(_to_base(_box_points((0.95, 0.0), 0.15, 0.5), state), state)
+    xy = state.base_pos[:2]
+    assert m.footprint_hits(xy, 0.0) > 0
+    assert m.clear_walk(xy, 0.0, 0.3, 0.0) == (0.0, 0.0)
+    assert m.clear_walk(xy, 0.0, -0.3, 0.0) == (-0.3, 0.0)
