@@ -76,9 +76,24 @@ class Sighting:
     p_wr_h: FloatArray
 
 
+@dataclass(frozen=True)
+class GaitStop:
+    """The legs stopped for a motor: the locomotion controller's latched torque monitor
+    (:mod:`sag_app.control.torque_monitor`), robot-side state the tree senses.
+
+    Attributes:
+        joint: the leg joint whose motor fell short of its command.
+        t: when the monitor latched [s].
+    """
+
+    joint: str
+    t: float
+
+
 @dataclass
 class MissionContext:
-    """What the leaves read. The tree consumer refreshes ``state`` and ``camera_yaw`` every tick.
+    """What the leaves read. The tree consumer refreshes ``state``, ``camera_yaw`` and
+    ``gait_stop`` every tick.
 
     Attributes:
         params: mission parameters.
@@ -94,6 +109,8 @@ class MissionContext:
             ``losses_to_switch``).
         approach_side: the current Approach's side, latched at its start: +1 the object on the
             left (or ahead, or behind with the wrist at A), -1 on the right.
+        gait_stop: set once the legs have stopped for a motor that fell short (latched), None
+            while the gait runs.
     """
 
     params: MissionParams
@@ -107,6 +124,7 @@ class MissionContext:
     sighting: Sighting | None = None
     approach_losses: int = 0
     approach_side: float = 1.0
+    gait_stop: GaitStop | None = None
     _wr_cmd: FloatArray | None = None
     _wr_t: float | None = None
 

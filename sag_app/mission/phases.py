@@ -7,6 +7,7 @@ from collections.abc import Sequence
 PHASES = ("Search", "Approach", "Grasp")  # the SubTree node names of trees/sag.xml
 FINISH = "Finish"  # after the last phase: the carry
 PHASE_ORDER = (*PHASES, FINISH)  # the phases in mission order
+SAFE_STOP = "SafeStop"  # the SubTree that folds the arm once the legs stopped for a motor
 
 
 class PhaseLog:

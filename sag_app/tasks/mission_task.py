@@ -40,7 +40,7 @@ def build(ctx: TaskContext) -> TaskParts:
     stack = build_servo_stack(ctx)
     servo, legs = stack.servo, stack.legs
     mission = MissionContext(scenario.mission, ArmGeometry.of(robot))
-    driver = TreeDriver(robot, mission, stack.camera)
+    driver = TreeDriver(robot, mission, stack.camera, lambda: legs.monitor.tripped)
     driver.setup(ctx.refs)
     period = round(scenario.sim.tree_period_s / scenario.sim.timestep_s)
     tree = ConsumerPort("tree", driver, period, lockstep=not scenario.sim.realtime)

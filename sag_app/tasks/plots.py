@@ -26,7 +26,13 @@ FloatArray = NDArray[np.float64]
 DPI = 100
 SERIES_SIZE_IN = (9.0, 3.6)  # → 900 x 360 px
 MISSION_SIZE_IN = (8.0, 9.0)  # → 800 x 900 px
-PHASE_COLOURS = {"Search": "#f0c419", "Approach": "#3b82c4", "Grasp": "#2e9e4f", "Finish": "#999"}
+PHASE_COLOURS = {
+    "Search": "#f0c419",
+    "Approach": "#3b82c4",
+    "Grasp": "#2e9e4f",
+    "Finish": "#999",
+    "SafeStop": "#d62728",
+}
 MISSING = (
     "plots skipped: matplotlib, a dependency of sag-app, is missing from this environment "
     "(reinstall with pip install -e .)"

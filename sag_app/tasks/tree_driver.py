@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import pinocchio as pin
 from py_trees.common import Status
 
-from sag_app.mission.context import MissionContext
+from sag_app.mission.context import GaitStop, MissionContext
 from sag_app.mission.leaf_registry import build_registry
-from sag_app.mission.phases import PHASES, PhaseLog
+from sag_app.mission.phases import PHASES, SAFE_STOP, PhaseLog
 from sag_app.resources import data_path
 from sag_app.robot.frames import camera_yaw, world_to_h, yaw_of_quat_xyzw
 from sag_app.robot.model import RobotModel
@@ -16,18 +18,42 @@ from sag_app.sim.camera import CameraSensor
 from sag_app.tree.loader import load_tree
 from sag_app.tree.ticker import TreeTicker
 
+#: the robot's own report that its legs stopped for a motor: (joint, time [s]) or None
+GaitStopped = Callable[[], tuple[str, float] | None]
+
+
+def _gait_runs() -> tuple[str, float] | None:
+    return None
+
 
 class TreeDriver:
-    """The tree consumer: refresh the mission context from the snapshot, tick the tree."""
+    """The tree consumer: refresh the mission context from the snapshot, tick the tree.
 
-    def __init__(self, robot: RobotModel, ctx: MissionContext, camera: CameraSensor) -> None:
+    Args:
+        robot: the robot model (frame ids, the pinocchio model).
+        ctx: the mission context the leaves read.
+        camera: the camera whose latest detection feeds the object tracker.
+        gait_stopped: the locomotion controller's latched torque monitor
+            (``TorqueMonitor.tripped``), read at every tick into ``ctx.gait_stop``; robot-side
+            state like the camera's detections (in realtime mode read from the tree's thread:
+            one attribute, set once).
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        ctx: MissionContext,
+        camera: CameraSensor,
+        gait_stopped: GaitStopped = _gait_runs,
+    ) -> None:
         self.robot, self.ctx, self.camera = robot, ctx, camera
+        self._gait_stopped = gait_stopped
         # frame poses only, at the tree's snapshot (the controller's terms are a tick older
         # when the tree is served, and belong to the sim thread in realtime mode)
         self._data = robot.pin.createData()
         registry = build_registry()
         self.ticker = TreeTicker(load_tree(data_path(ctx.params.tree), registry))
-        self.phases = PhaseLog(PHASES)
+        self.phases = PhaseLog((*PHASES, SAFE_STOP))
         last = [n for n in self.ticker.root.iterate() if n.name == PHASES[-1]]
         self._last_phase = last[0] if last else None
 
@@ -56,3 +82,7 @@ class TreeDriver:
         ctx.p_ee_h = world_to_h(oMf[ix.frame_ee].translation, p_base, yaw)
         ctx.camera_yaw = camera_yaw(oMf[ix.frame_camera].rotation)
         ctx.note_sighting()
+        if ctx.gait_stop is None:
+            stopped = self._gait_stopped()
+            if stopped is not None:
+                ctx.gait_stop = GaitStop(*stopped)
