@@ -20,6 +20,7 @@ from sag_app.mission.grasp import (
 )
 from sag_app.mission.held import GraspHeld
 from sag_app.mission.recover import BackOff, LookForObject
+from sag_app.mission.safe_stop import GaitRunning
 from sag_app.mission.search import ArmPosture, EndEffectorScan, Posture, Side, TurnBase, WristArc
 from sag_app.tree.ports import Port, PortDirection
 from sag_app.tree.registry import LeafFactory, LeafKind, Registry
@@ -50,6 +51,13 @@ def build_registry() -> Registry:
         (_target(PortDirection.OUT), Port("grace_msec", int, 0, low=0, high=10000)),
         kind=LeafKind.CONDITION,
         description="the object was seen recently; publishes its position",
+    )
+    r.register(
+        "GaitRunning",
+        GaitRunning,
+        (),
+        kind=LeafKind.CONDITION,
+        description="the legs walk on command: no leg motor fell short (the torque monitor)",
     )
     r.register("ArmPosture", ArmPosture, (Port("posture", Posture),))
     r.register(

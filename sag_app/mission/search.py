@@ -16,6 +16,7 @@ from py_trees.common import Status
 
 from sag_app.control.references import WristMode
 from sag_app.mission.geometry import pointing_target
+from sag_app.mission.held import fingers_blocked, squeezing
 from sag_app.mission.leaf import MissionLeaf
 from sag_app.mission.params import SearchLaw
 from sag_app.mission.reference_owner import ReferencePart
@@ -43,6 +44,7 @@ class Posture(enum.Enum):
     HOME = "home"  # wrist point at the front of the search circle, camera ahead and down
     CARRY = "carry"  # object lifted, held close above the trunk front
     HOLD = "hold"  # stay where the arm is, no payload feed-forward (before letting go)
+    FOLD = "fold"  # HOME's reference, the payload fed forward if the hand holds (a safe stop)
 
 
 LOOK_DISTANCE_M = 2.5  # the virtual point the camera looks at while searching [m]
@@ -91,6 +93,10 @@ class ArmPosture(ArmLeaf):
     next does not release a Shelbow spring stretched towards a lift or a payload's weight
     (measured: the hand sprang 0.35 m up and threw the bottle off the stool). SUCCESS after
     the settle time.
+    FOLD (the safe stop, once the legs stopped for a motor): HOME's wrist point and camera, the
+    expected payload's weight fed forward if the fingers are blocked and squeezing when it
+    starts (:mod:`~sag_app.mission.held`'s cues of the hand; the gripper keeps its reference,
+    so what it holds stays held). SUCCESS as HOME.
     """
 
     def __init__(self, name: str, posture: Posture) -> None:
@@ -99,6 +105,7 @@ class ArmPosture(ArmLeaf):
         self._target = np.zeros(3)
         self._q_wrist = np.zeros(3)
         self._lift = 0.0
+        self._payload = False  # FOLD: the hand held something when it started
 
     def carry_lift(self) -> float:
         """``mission.lift``, or (none) from the measured end-effector's height above the
@@ -123,6 +130,14 @@ class ArmPosture(ArmLeaf):
             self._q_wrist = self.ctx.q_wrist()
         else:
             self._target = self.ctx.circle.point(0.0)
+            self._payload = self.posture is Posture.FOLD and self._hand_holds()
+
+    def _hand_holds(self) -> bool:
+        """The fingers are blocked by something and squeeze it (the hand's own cues)."""
+        ctx = self.ctx
+        assert ctx.state is not None
+        p, opening = ctx.params, ctx.state.q[ctx.arm.finger_q]
+        return fingers_blocked(opening, p) and squeezing(ctx.state.finger_force, p)
 
     def update(self) -> Status:
         """Hold the posture; SUCCESS once reached and settled."""
@@ -135,6 +150,10 @@ class ArmPosture(ArmLeaf):
             self.write_arm(wr, WristMode.HOLD, q_wr_d=self._q_wrist)
         else:
             self.look(wr, 0.0, self.ctx.params.look_depression_deg)
+            if self._payload:
+                arm = self.owner.read(ReferencePart.ARM)
+                weight = self.ctx.payload_weight_h()
+                self.owner.write(ReferencePart.ARM, replace(arm, f_ee_h=weight))
         self.stand()
         if self.posture is Posture.CARRY:
             return Status.SUCCESS if self._lifted() else Status.RUNNING
