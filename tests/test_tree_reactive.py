@@ -583,6 +583,7 @@ class Posture(enum.Enum):
     HOME = "home"
     CARRY = "carry"
     HOLD = "hold"
+    FOLD = "fold"
 
 
 class Loss(enum.Enum):
@@ -633,7 +634,14 @@ def _sag_stub_registry() -> Registry:
         (Port("on_loss", Loss, Loss.DROPPED),),
         kind=LeafKind.CONDITION,
     )
+    registry.register(  # the legs never stop here (the safe stop: test_tree_safe_stop)
+        "GaitRunning", _gait_runs, (), kind=LeafKind.CONDITION
+    )
     return registry
+
+
+def _gait_runs(name: str) -> py_trees.behaviour.Behaviour:
+    return py_trees.behaviours.Success(name=name)
 
 
 def _always_held(name: str, on_loss: Loss) -> py_trees.behaviour.Behaviour:
@@ -666,7 +674,8 @@ def test_sag_tree_returns_to_search_when_the_object_is_lost_and_then_grasps() ->
     _set_flag("/visible", False)
     ticker.tick(0.0)
     _run_until(ticker, "scan_at_B")
-    assert ticker.active_path()[:4] == (
+    assert ticker.active_path()[:5] == (
+        "sag",
         "mission_attempts",
         "search_approach_grasp_carry",
         "Search",

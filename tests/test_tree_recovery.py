@@ -351,3 +351,65 @@ def test_a_back_off_that_cannot_get_there_still_reacquires() -> None:
     h.tick_until(lambda: h.nodes["reacquire"].status == R, limit=300)
     assert h.nodes["back_off"].status == INV and h.nodes["backed_off"].status == S
     assert h.clock() >= 4.0
+
+
+# --- the safe stop: the legs stopped for a motor ---------------------------------------------
+
+OPENERS = ("open_gripper", "release", "open_after_loss")  # the Gripper leaves that open
+FOLD_LIMIT_S = 6.0  # fold_time_limit in trees/sag.xml
+
+
+def test_a_gait_stop_while_walking_halts_the_mission_folds_the_arm_and_fails() -> None:
+    h = Harness()
+    h.leaf("walk_to_object").play("R", then="R")
+    h.leaf("gait_running").play("S,S", then="F")
+    h.leaf("fold_arm").play("R,R", then="S")
+    for _ in range(2):
+        expect(h.tick(), sag=R, gait_running=S, SafeStop=INV, Approach=R, walk_to_object=R)
+    h.history.clear()
+    expect(
+        h.tick(),
+        sag=R,
+        gait_or_safe_stop=R,
+        gait_running=F,
+        SafeStop=R,
+        safe_stop=R,
+        fold_time_limit=R,
+        fold_arm=R,
+        mission_attempts=INV,
+        Approach=INV,
+        walk_to_object=INV,
+    )
+    calls = [(e.leaf, e.what) for e in h.history]
+    # the fold writes its references before the walk is halted (its terminate then owns nothing)
+    assert calls.index(("fold_arm", "update")) < calls.index(("walk_to_object", "terminate"))
+    expect(h.tick(), sag=R, fold_arm=R, mission_attempts=INV)
+    final = h.tick()
+    expect(final, sag=F, gait_or_safe_stop=F, SafeStop=F, safe_stop=F, fold_arm=S)
+    assert R not in final.values() and S not in (final["sag"], final["mission_attempts"])
+    assert h.count("gait_running", "update") == 1  # since the stop: the Fallback resumes the fold
+    assert not [e for e in h.history if e.leaf in OPENERS]  # the gripper is never opened
+    assert h.tick()["sag"] == F  # and the tree stays failed
+
+
+def test_a_gait_stop_during_the_carry_hold_is_never_a_success() -> None:
+    h = Harness()
+    h.leaf("carry_posture").play("S")
+    h.leaf("gait_running").play("S," * (CARRY_HOLD_TICKS // 2), then="F")
+    h.leaf("fold_arm").play("S")
+    statuses = [h.tick() for _ in range(CARRY_HOLD_TICKS // 2 + 1)]
+    assert statuses[-2]["hold_in_carry"] == R
+    expect(statuses[-1], sag=F, mission_attempts=INV, hold_in_carry=INV, still_held=INV)
+    assert all(st["sag"] != S for st in statuses)
+    assert h.count("open_after_loss", "initialise") == h.count("release", "initialise") == 0
+
+
+def test_a_fold_that_never_settles_still_ends_the_tree_in_failure() -> None:
+    h = Harness()
+    h.leaf("walk_to_object").play("R", then="R")
+    h.leaf("gait_running").play("F", then="F")
+    h.leaf("fold_arm").play("R", then="R")
+    h.tick_until(lambda: h.root.status == F, limit=round(FOLD_LIMIT_S / 0.02) + 5)
+    assert FOLD_LIMIT_S <= h.clock() <= FOLD_LIMIT_S + 0.06
+    assert h.nodes["fold_arm"].status == INV and h.count("fold_arm", "terminate") == 1
+    assert h.count("walk_to_object", "initialise") == 0  # the mission never started

@@ -21,17 +21,40 @@
   succeeds only after Carry, with the object sensed in the hand for 2 s in the carry posture
   (the hold the success metric asks for); after 5 failed mission
   attempts it fails (metrics.json "failure" says why: sag_app/mission/failure.py).
+
+  Safe stop: every tick first asks GaitRunning (the locomotion controller's torque monitor,
+  sag_app/mission/safe_stop.py). Once a leg motor has fallen short the legs stand, lowered,
+  whatever the tree asks; the mission is halted, the arm folds and the root fails (never
+  SUCCESS after it; "failure" motor_fault).
 -->
 <root BTCPP_format="4" main_tree_to_execute="SAG">
   <BehaviorTree ID="SAG">
-    <RetryUntilSuccessful name="mission_attempts" num_attempts="5">
-      <Sequence name="search_approach_grasp_carry">
-        <SubTree ID="Search" name="Search" target="{object}"/>
-        <SubTree ID="Approach" name="Approach" target="{object}"/>
-        <SubTree ID="Grasp" name="Grasp" target="{object}"/>
-        <SubTree ID="Carry" name="Carry" target="{object}"/>
-      </Sequence>
-    </RetryUntilSuccessful>
+    <ReactiveSequence name="sag">
+      <Fallback name="gait_or_safe_stop">
+        <GaitRunning name="gait_running"/>
+        <SubTree ID="SafeStop" name="SafeStop"/>
+      </Fallback>
+      <RetryUntilSuccessful name="mission_attempts" num_attempts="5">
+        <Sequence name="search_approach_grasp_carry">
+          <SubTree ID="Search" name="Search" target="{object}"/>
+          <SubTree ID="Approach" name="Approach" target="{object}"/>
+          <SubTree ID="Grasp" name="Grasp" target="{object}"/>
+          <SubTree ID="Carry" name="Carry" target="{object}"/>
+        </Sequence>
+      </RetryUntilSuccessful>
+    </ReactiveSequence>
+  </BehaviorTree>
+
+  <!-- The legs stopped for a motor (GaitRunning fails, latched): the mission is halted (the
+       ReactiveSequence), the arm folds to the Search's home reference (the gripper keeps its
+       reference: what it holds stays held; the legs hold their lowered stand) and the root
+       fails. Bounded: a fold that does not settle in 6 s ends the tree all the same. -->
+  <BehaviorTree ID="SafeStop">
+    <ForceFailure name="safe_stop">
+      <Timeout name="fold_time_limit" msec="6000">
+        <ArmPosture name="fold_arm" posture="fold"/>
+      </Timeout>
+    </ForceFailure>
   </BehaviorTree>
 
   <!-- III-A: arm home; wrist along its circle to A, end-effector backward scan; the same at B;
