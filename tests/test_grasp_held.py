@@ -175,6 +175,35 @@ def test_failure_taxonomy(
     assert classify_failure(success, fell, log, sensed) is want
 
 
+STOPPED = [*SAG[:2], *phases(("SafeStop", 10.0))]  # the legs stopped while approaching
+
+
+@pytest.mark.parametrize(
+    ("success", "fell", "log", "sensed", "want"),
+    [
+        (False, False, STOPPED, events(), Failure.MOTOR_FAULT),
+        (False, False, phases(("Search", 0.0), ("SafeStop", 3.0)), events(), Failure.MOTOR_FAULT),
+        (  # carrying, not held 2 s yet
+            False,
+            False,
+            [*SAG, *phases(("SafeStop", 30.0))],
+            events((29.0, HELD)),
+            Failure.MOTOR_FAULT,
+        ),
+        (False, True, STOPPED, events(), Failure.FELL),  # a fall is worse than a stop
+        (True, False, SAG, events((29.0, HELD)), None),  # held 2 s before the legs stopped
+    ],
+)
+def test_a_motor_that_stopped_the_legs_is_the_failure(
+    success: bool,
+    fell: bool,
+    log: list[dict[str, object]],
+    sensed: list[EventEntry],
+    want: Failure | None,
+) -> None:
+    assert classify_failure(success, fell, log, sensed, motor_fault=True) is want
+
+
 def test_back_off_moves_the_wrist_away_from_the_object_and_up() -> None:
     from sag_app.control.references import References, WristMode
     from sag_app.mission.recover import BACKOFF_RISE_M, BackOff

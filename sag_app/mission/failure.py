@@ -1,21 +1,24 @@
 """Why a mission run failed (``failure`` in metrics.json), from what the run logged.
 
-Inputs: the ground-truth outcome (``success`` of the grasp monitor, ``fell``), the phase log
-(``phases``: Search, Approach, Grasp, Finish in time order) and the grasp events the tree sensed
+Inputs: the ground-truth outcome (``success`` of the grasp monitor, ``fell``), whether the legs
+stopped for a motor (``gait_stopped``: the torque monitor latched), the phase log (``phases``:
+Search, Approach, Grasp, Finish, SafeStop in time order) and the grasp events the tree sensed
 (``grasp_events``: held, missed, dropped). The rules, first match wins:
 
 1. ``success`` → None.
 2. the robot fell → ``fell``.
-3. no phase after Search (the object was never seen long enough to approach) →
+3. the legs stopped for a motor that fell short → ``motor_fault`` (the tree's guard then
+   folds the arm and fails the mission: ``trees/sag.xml``, SafeStop).
+4. no phase after Search (the object was never seen long enough to approach) →
    ``never_found``.
-4. the last *loss* decides, if nothing was held after it. Losses are the sensed ``missed``
+5. the last *loss* decides, if nothing was held after it. Losses are the sensed ``missed``
    (→ ``grasp_missed``; also logged when the open-loop reach is halted by its time limit)
    and ``dropped`` (→ ``dropped``), and every step back of the phase log to an earlier
    phase: out of Approach → ``lost_in_approach``; out of Grasp → ``grasp_missed`` if a miss
    was logged in that Grasp, else ``lost_in_approach`` (the object was lost while the
    servoed part of the Grasp walked and pitched towards it); out of Finish (carrying) →
    ``dropped``.
-5. otherwise (no loss, or held at the end) the run ran out of time → ``timeout``.
+6. otherwise (no loss, or held at the end) the run ran out of time → ``timeout``.
 
 An exhausted mission (tree FAILURE) and one still running at the end are classified alike: by
 what went wrong last.
@@ -39,6 +42,7 @@ class Failure(enum.Enum):
     DROPPED = "dropped"
     TIMEOUT = "timeout"
     FELL = "fell"
+    MOTOR_FAULT = "motor_fault"
 
 
 Loss = tuple[float, Failure]
@@ -49,12 +53,17 @@ def classify_failure(
     fell: bool,
     phases: Sequence[Mapping[str, object]],
     events: Sequence[EventEntry],
+    *,
+    motor_fault: bool = False,
 ) -> Failure | None:
-    """The failure of a run, by the rules of this module (None on success)."""
+    """The failure of a run, by the rules of this module (None on success); ``motor_fault``:
+    the legs stopped for a motor (``gait_stopped`` in metrics.json)."""
     if success:
         return None
     if fell:
         return Failure.FELL
+    if motor_fault:
+        return Failure.MOTOR_FAULT
     names = [str(p["name"]) for p in phases]
     if not any(n != "Search" for n in names):
         return Failure.NEVER_FOUND

@@ -58,7 +58,8 @@ def build(ctx: TaskContext) -> TaskParts:
         out["tree_snapshot"] = driver.ticker.snapshot()
         out["grasp_events"] = mission.events.as_list()
         fell = bool(common.get("fell", False))
-        failure = classify_failure(bool(out["success"]), fell, phases, mission.events.entries)
+        events, stopped = mission.events.entries, legs.monitor.tripped is not None
+        failure = classify_failure(bool(out["success"]), fell, phases, events, motor_fault=stopped)
         out["failure"] = None if failure is None else failure.value
         out["in_fov_fraction"] = servo.in_fov_fraction()
         if ctx.people is not None and ctx.people.flight is not None:
