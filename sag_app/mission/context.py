@@ -77,9 +77,24 @@ class Sighting:
     p_wr_h: FloatArray
 
 
+@dataclass(frozen=True)
+class GaitStop:
+    """The legs stopped for a motor: the locomotion controller's latched torque monitor
+    (:mod:`sag_app.control.torque_monitor`), robot-side state the tree senses.
+
+    Attributes:
+        joint: the leg joint whose motor fell short of its command.
+        t: when the monitor latched [s].
+    """
+
+    joint: str
+    t: float
+
+
 @dataclass
 class MissionContext:
-    """What the leaves read. The tree consumer refreshes ``state`` and ``camera_yaw`` every tick.
+    """What the leaves read. The tree consumer refreshes ``state``, ``camera_yaw`` and
+    ``gait_stop`` every tick.
 
     Attributes:
         params: mission parameters.
@@ -97,6 +112,8 @@ class MissionContext:
             left (or ahead, or behind with the wrist at A), -1 on the right.
         obstacles: the obstacles seen in the depth images (None: not mapped); the walks keep
             the body clear of them (:meth:`clear_walk`).
+        gait_stop: set once the legs have stopped for a motor that fell short (latched), None
+            while the gait runs.
     """
 
     params: MissionParams
@@ -111,6 +128,7 @@ class MissionContext:
     approach_losses: int = 0
     approach_side: float = 1.0
     obstacles: ObstacleMap | None = None
+    gait_stop: GaitStop | None = None
     _wr_cmd: FloatArray | None = None
     _wr_t: float | None = None
 

@@ -44,7 +44,7 @@ def build(ctx: TaskContext) -> TaskParts:
     mission = MissionContext(scenario.mission, ArmGeometry.of(robot))
     if scenario.mission.obstacles.enabled and stack.camera.params.points_every > 0:
         mission.obstacles = ObstacleMap(scenario.mission.obstacles)
-    driver = TreeDriver(robot, mission, stack.camera)
+    driver = TreeDriver(robot, mission, stack.camera, lambda: legs.monitor.tripped)
     driver.setup(ctx.refs)
     period = round(scenario.sim.tree_period_s / scenario.sim.timestep_s)
     tree = ConsumerPort("tree", driver, period, lockstep=not scenario.sim.realtime)
@@ -64,7 +64,8 @@ def build(ctx: TaskContext) -> TaskParts:
         out["tree_snapshot"] = driver.ticker.snapshot()
         out["grasp_events"] = mission.events.as_list()
         fell = bool(common.get("fell", False))
-        failure = classify_failure(bool(out["success"]), fell, phases, mission.events.entries)
+        events, stopped = mission.events.entries, legs.monitor.tripped is not None
+        failure = classify_failure(bool(out["success"]), fell, phases, events, motor_fault=stopped)
         out["failure"] = None if failure is None else failure.value
         out["in_fov_fraction"] = servo.in_fov_fraction()
         if ctx.people is not None and ctx.people.flight is not None:
