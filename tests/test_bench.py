@@ -127,3 +127,15 @@ def test_an_override_names_its_key_as_the_loader_reads_it() -> None:
     # run_one's "unless the overrides choose camera.worker" reads keys this way
     assert override_key(" camera.worker = process") == "camera.worker"
     assert override_key("seed=3") == "seed" and override_key("no_equals") == "no_equals"
+
+
+def test_a_plan_that_sets_record_enabled_records_and_verifies_each_run(tmp_path: Path) -> None:
+    """Benches write no recording unless the plan sets ``record.enabled = true``; then each
+    run's ``run.rrd`` is checked with ``rerun rrd verify`` and the row says so."""
+    plain = run_one("stand", ["sim.duration_s=0.2"], str(tmp_path / "plain"))
+    assert "recording_verified" not in plain and not (tmp_path / "plain" / "run.rrd").exists()
+    recorded = run_one(
+        "stand", ["sim.duration_s=0.2", "record.enabled=true"], str(tmp_path / "rec")
+    )
+    assert (tmp_path / "rec" / "run.rrd").is_file()
+    assert recorded["recording_verified"] is True

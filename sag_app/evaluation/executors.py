@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import logging
 import os
+import subprocess
+import sys
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from enum import Enum
@@ -38,7 +40,12 @@ KEPT = ("success", "failure", "interrupted", "fell", "qp_failures", "state_hash"
         "peak_contact_force_n",
         "flight_within_reach",
         # the run's scheduled faults and the motor that stopped its gait: ``sag report``
-        "faults", "gait_stopped")  # fmt: skip
+        "faults", "gait_stopped",
+        # body-world contacts (ground truth) and the recording's check, when the plan records
+        "collided_s", "recording_verified")  # fmt: skip
+
+#: a plan that sets this key true records each run's ``run.rrd`` (benches do not, by default)
+RECORD_KEY = "record.enabled"
 
 
 class ExecutorKind(Enum):
@@ -67,21 +74,44 @@ def run_one(
     """One run (in a worker); the metrics that the bench keeps, or a ``simulation`` error row.
 
     ``inline_vision``: the camera on the sim thread, unless ``overrides`` set ``camera.worker``
-    (the run's ``replay.json`` then records the override it ran with)."""
+    (the run's ``replay.json`` then records the override it ran with). A run records its
+    ``run.rrd`` only where the overrides set ``record.enabled = true`` (:data:`RECORD_KEY`);
+    the recording is then checked with ``rerun rrd verify`` (``recording_verified``), also
+    after a failed simulation."""
     from sag_app.app import RunOptions, run_scenario  # sag_app's environment before mujoco
     from sag_app.scenario import load_scenario
 
     if inline_vision and VISION_WORKER_KEY not in map(override_key, overrides):
         overrides = [*overrides, f"{VISION_WORKER_KEY}=inline"]
+    record = RECORD_KEY in map(override_key, overrides)
     try:
         loaded = load_scenario(scenario, list(overrides))
-        options = RunOptions(Path(out), record=False, overrides=tuple(overrides))
+        options = RunOptions(Path(out), record=record, overrides=tuple(overrides))
         metrics = run_scenario(loaded, options)
     except SagError as exc:  # a failed simulation is an outcome, not the bench's end
-        return error_row(exc, "crash" if is_environmental(exc) else "simulation")
+        row = error_row(exc, "crash" if is_environmental(exc) else "simulation")
+        return {**row, **_verified(Path(out), record)}
     except MemoryError as exc:  # the machine's limit, not the scenario's: run it again later
         return error_row(exc, "crash")
-    return {k: metrics[k] for k in KEPT if k in metrics}
+    kept = {k: metrics[k] for k in KEPT if k in metrics}
+    return {**kept, **_verified(Path(out), record and loaded.record.enabled)}
+
+
+def _verified(out: Path, recorded: bool) -> dict[str, Any]:
+    """``recording_verified``: whether ``rerun rrd verify`` accepts the run's ``run.rrd``
+    (False: missing or refused); nothing when the run did not record."""
+    if not recorded:
+        return {}
+    rrd = out / "run.rrd"
+    if not rrd.is_file():
+        return {"recording_verified": False}
+    exe = Path(sys.executable).with_name("rerun")
+    cmd = [str(exe) if exe.exists() else "rerun", "rrd", "verify", str(rrd)]
+    try:
+        proc = subprocess.run(cmd, capture_output=True, timeout=300, check=False)
+    except (OSError, subprocess.TimeoutExpired):
+        return {"recording_verified": False}
+    return {"recording_verified": proc.returncode == 0}
 
 
 VISION_WORKER_KEY = "camera.worker"
