@@ -11,6 +11,7 @@ from py_trees.common import Status
 from sag_app.control.references import WristMode
 from sag_app.mission.geometry import approach_speed, shoulder_distance
 from sag_app.mission.leaf import MissionLeaf
+from sag_app.mission.route import Route
 from sag_app.mission.sensed import front_side
 from sag_app.robot.frames import world_to_h, wrap_angle
 from sag_app.tree.ports import BlackboardRef, read_port
@@ -204,11 +205,25 @@ class AlignHeading(ApproachStep):
 
 class WalkToObject(ApproachStep):
     """Walk forward, heading along the camera (the wrist 'acts as a helm'), until the object is
-    ``distance_m`` from the shoulder; then stand."""
+    ``distance_m`` from the shoulder; then stand.
+
+    Where the straight walk would take the body into a mapped obstacle, the walk follows a
+    planned route to a clear stance instead (:class:`~sag_app.mission.route.Route`), still
+    heading along the camera (the base faces the object, the route's direction is walked
+    forward and sideways)."""
 
     def __init__(self, name: str, target: BlackboardRef, distance_m: float = 0.7) -> None:
         super().__init__(name, target)
         self.distance = distance_m
+        self.route: Route | None = None
+
+    def initialise(self) -> None:
+        """A new walk: a new route."""
+        super().initialise()
+        if self.route is None and self.ctx.obstacles is not None:
+            self.route = Route(self.ctx.obstacles, float(self.ctx.arm.shoulder_b[0]))
+        if self.route is not None:
+            self.route.reset()
 
     def update(self) -> Status:
         """SUCCESS once close enough."""
@@ -220,5 +235,14 @@ class WalkToObject(ApproachStep):
             return Status.SUCCESS
         v_max = p.careful_walk_speed if self.ctx.careful else p.walk_speed
         speed = approach_speed(remaining, v_max)
+        route = self.route
+        if route is not None:
+            p_base, yaw = self.ctx.base_pose()
+            route.update(self.ctx.now, p_base[:2], np.asarray(read_port(self.target)),
+                         self.distance)  # fmt: skip
+            if route.waypoints:
+                v_f, v_l = route.velocity(p_base[:2], yaw, max(speed, 0.5 * v_max))
+                self.trot(v_forward=v_f, v_lateral=v_l, heading=self.ctx.camera_yaw)
+                return Status.RUNNING
         self.trot(v_forward=speed, v_lateral=0.0, heading=self.ctx.camera_yaw)
         return Status.RUNNING

@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sag_app.mission.params import ObstacleParams
+from sag_app.mission.path_planner import GridWindow
 from sag_app.robot.frames import rot_of_quat_xyzw
 from sag_app.robot.state import RobotState
 
@@ -111,6 +112,35 @@ class ObstacleMap:
         iy, ix = np.nonzero(self.occupied)
         c, e = self.params.cell_m, self.params.extent_m
         return np.stack([(ix + 0.5) * c - e, (iy + 0.5) * c - e], axis=1)
+
+    def window(self, target_w: FloatArray | None = None) -> GridWindow:
+        """The occupied cells as a planner's grid, the target's surroundings left out."""
+        occupied = self.occupied.copy()
+        p = self.params
+        if target_w is not None:
+            r = int(math.ceil(p.target_clear_m / p.cell_m))
+            ix = int((target_w[0] + p.extent_m) / p.cell_m)
+            iy = int((target_w[1] + p.extent_m) / p.cell_m)
+            yy, xx = np.mgrid[iy - r : iy + r + 1, ix - r : ix + r + 1]
+            ok = (yy >= 0) & (yy < self.n) & (xx >= 0) & (xx < self.n)
+            centres = ((xx + 0.5) * p.cell_m - p.extent_m, (yy + 0.5) * p.cell_m - p.extent_m)
+            near = ok & (np.hypot(centres[0] - target_w[0], centres[1] - target_w[1])
+                         < p.target_clear_m)  # fmt: skip
+            occupied[yy[near], xx[near]] = False
+        return GridWindow(occupied, p.cell_m, (-p.extent_m, -p.extent_m))
+
+    def segment_clear(
+        self, a: FloatArray, b: FloatArray, yaw: float, target_w: FloatArray | None = None
+    ) -> bool:
+        """Whether the footprint, facing ``yaw``, covers no occupied cell anywhere on the
+        straight walk from ``a`` to ``b`` [m] (2,) (sampled every half footprint width)."""
+        length = float(np.hypot(b[0] - a[0], b[1] - a[1]))
+        n = max(1, int(math.ceil(length / self._body_half[1])))
+        for k in range(n + 1):
+            xy = a + (b - a) * (k / n)
+            if self.footprint_hits(xy, yaw, target_w) > 0:
+                return False
+        return True
 
     def footprint_hits(self, xy: FloatArray, yaw: float, target_w: FloatArray | None = None) -> int:
         """How many of the footprint's sample points (with the margin) fall on occupied cells,

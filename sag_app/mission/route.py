@@ -1,0 +1,97 @@
+"""The Approach's way to its stance: straight at the object, or around what the map holds.
+
+The stance is where the base stands when the Approach ends: ``distance`` [m] from the shoulder
+to the object, facing it. It is first sought on the line from the base to the object (the
+paper's straight Approach). When the footprint, walked straight there, would cover a mapped
+obstacle (:meth:`~sag_app.mission.obstacle_map.ObstacleMap.segment_clear`), the stance is
+sought around the object (:data:`STANCE_TURNS`, the smallest turn first) and a path to it
+planned (:func:`~sag_app.mission.path_planner.plan_path`, keeping the footprint's half-diagonal
+with the margin from every obstacle: the base faces the object while it walks the route, so the
+body may lie any way round on it). The route is renewed every :data:`REPLAN_S` as the map grows.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from sag_app.mission.obstacle_map import ObstacleMap
+from sag_app.mission.path_planner import plan_path
+
+__all__ = ["Route"]
+
+FloatArray = NDArray[np.float64]
+
+#: the stance's turns about the object tried in order [deg] (0: on the line from the base)
+STANCE_TURNS = (0.0, 30.0, -30.0, 60.0, -60.0, 90.0, -90.0, 120.0, -120.0)
+REPLAN_S = 1.0  # the route is renewed this often [s]
+REACHED_M = 0.15  # a waypoint is passed within this distance [m]
+
+
+class Route:
+    """The current route of one Approach: None (straight) or the waypoints still ahead.
+
+    Args:
+        obstacles: the robot's obstacle map.
+        shoulder_x: the shoulder's forward offset from the base [m].
+    """
+
+    def __init__(self, obstacles: ObstacleMap, shoulder_x: float) -> None:
+        self.obstacles = obstacles
+        self.shoulder_x = shoulder_x
+        self.waypoints: list[FloatArray] | None = None
+        self.blocked = False  # no stance and path found at the last planning
+        self.plans = 0
+        self._t_plan = -math.inf
+
+    def reset(self) -> None:
+        """Forget the route (a new Approach)."""
+        self.waypoints, self.blocked, self._t_plan = None, False, -math.inf
+
+    def update(
+        self, now: float, base_xy: FloatArray, target_w: FloatArray, distance: float
+    ) -> None:
+        """Renew the route if it is due."""
+        if now - self._t_plan < REPLAN_S:
+            self._drop_reached(base_xy)
+            return
+        self._t_plan = now
+        target = np.asarray(target_w[:2], dtype=np.float64)
+        rel = target - base_xy
+        bearing = math.atan2(rel[1], rel[0])
+        reach = distance + self.shoulder_x
+        straight = target - reach * np.array([math.cos(bearing), math.sin(bearing)])
+        if self.obstacles.segment_clear(base_xy, straight, bearing, target_w):
+            self.waypoints, self.blocked = None, False
+            return
+        # the base faces the object, not the route: the footprint with its margin, any way
+        # round, within a disc of its half-diagonal (and a cell, the map's resolution)
+        p = self.obstacles.params
+        clearance = math.hypot(*(np.asarray(p.body_half_m) + p.margin_m)) + p.cell_m
+        grid = self.obstacles.window(target_w)
+        for turn in STANCE_TURNS:
+            side = bearing + math.radians(turn)
+            stance = target - reach * np.array([math.cos(side), math.sin(side)])
+            if self.obstacles.footprint_hits(stance, side, target_w) > 0:
+                continue
+            path = plan_path(grid, base_xy, stance, clearance)
+            if path is not None:
+                self.plans += 1
+                self.waypoints, self.blocked = path[1:], False
+                return
+        self.waypoints, self.blocked = None, True
+
+    def _drop_reached(self, base_xy: FloatArray) -> None:
+        while self.waypoints and len(self.waypoints) > 1:
+            if float(np.hypot(*(self.waypoints[0] - base_xy))) > REACHED_M:
+                break
+            self.waypoints.pop(0)
+
+    def velocity(self, base_xy: FloatArray, yaw: float, speed: float) -> tuple[float, float]:
+        """The heading-frame velocity [m/s] towards the next waypoint at ``speed``."""
+        assert self.waypoints
+        d = self.waypoints[0] - base_xy
+        direction = math.atan2(d[1], d[0]) - yaw
+        return speed * math.cos(direction), speed * math.sin(direction)
