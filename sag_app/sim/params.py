@@ -7,41 +7,19 @@ that :mod:`sag_app.scenario` composes into a scenario; the sim builds its world 
 from __future__ import annotations
 
 import enum
-import functools
-import re
-from collections.abc import Iterable
 from dataclasses import dataclass
-from xml.etree import ElementTree
 
 from sag_app.config import param
 from sag_app.errors import ConfigError
-from sag_app.resources import data_dir
-
-#: a person's name: it prefixes MuJoCo element names (<name>, <name>_hand, <name>_grip)
-PERSON_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,31}")
-
-
-#: MuJoCo model files whose element names a person's must not shadow (person.xml is renamed)
-_NAMED_MODEL_FILES = ("robot.xml", "scene.xml", "props/bottle.xml", "props/stool.xml")
-
-
-_PROP_NAMES = ("world", "stool2")  # names the world builder itself uses
-
-
-@functools.cache
-def model_element_names() -> frozenset[str]:
-    """Every ``name`` attribute of the robot, scene and prop files (our own trusted MJCF)."""
-    names: set[str] = set(_PROP_NAMES)
-    for rel in _NAMED_MODEL_FILES:
-        root = ElementTree.parse(data_dir("models") / rel).getroot()
-        names.update(e.attrib["name"] for e in root.iter() if "name" in e.attrib)
-    return frozenset(names)
-
-
-def name_collision(name: str, others: Iterable[str]) -> str | None:
-    """The first of ``others`` that ``name``'s elements would clash with (equal or ``name_…``)."""
-    return next((o for o in sorted(others) if o == name or o.startswith(f"{name}_")), None)
-
+from sag_app.sim.element_names import name_collision, name_error
+from sag_app.sim.footprint import Disc, Footprint
+from sag_app.sim.obstacle_params import (
+    PERSON_RADIUS_M,
+    STOOL_RADIUS_M,
+    ObstacleSpec,
+    obstacle_in_the_way,
+    robot_start,
+)
 
 @dataclass(frozen=True)
 class SimParams:
@@ -152,13 +130,9 @@ class PersonParams:
     hand: tuple[float, float, float] = param((2.3, 0.9, 1.1), lo=-50.0, hi=50.0, doc="[m]")
 
     def __post_init__(self) -> None:
-        if not PERSON_NAME.fullmatch(self.name):
-            raise ConfigError(
-                f"name {self.name!r}: a person's name is a letter, then letters, digits or _"
-            )
-        clash = name_collision(self.name, model_element_names())
-        if clash is not None:
-            raise ConfigError(f"name {self.name!r} collides with the model's element {clash!r}")
+        error = name_error(self.name, "a person")
+        if error is not None:
+            raise ConfigError(error)
 
 
 @dataclass(frozen=True)
@@ -229,6 +203,7 @@ class WorldParams:
     throw: ThrowParams = param(ThrowParams())
     handover: HandoverParams = param(HandoverParams())
     relocate: RelocateParams = param(RelocateParams())
+    obstacles: tuple[ObstacleSpec, ...] = param((), doc="boxes, cylinders, walls")
 
     def __post_init__(self) -> None:
         names = [p.name for p in self.people]
@@ -236,6 +211,7 @@ class WorldParams:
             clash = name_collision(name, names[:i] + names[i + 1 :])
             if clash is not None:
                 raise ConfigError(f"people: names {name!r} and {clash!r} collide")
+        self._check_obstacles()
         held = self.bottle.held_by
         if held is not None and held not in names:
             raise ConfigError(f"bottle.held_by {held!r} is not one of the people {names}")
@@ -250,6 +226,36 @@ class WorldParams:
                 raise ConfigError("relocate needs the bottle on the stool and second_stool enabled")
             if held is not None or self.throw.enabled:
                 raise ConfigError("relocate cannot be combined with bottle.held_by or throw")
+
+    def _check_obstacles(self) -> None:
+        """Unique names (people's too), and no obstacle where the robot, a stool or a person
+        stands."""
+        names = [p.name for p in self.people] + [o.name for o in self.obstacles]
+        for i in range(len(self.people), len(names)):
+            others = names[:i] + names[i + 1 :]
+            clash = name_collision(names[i], others)
+            if clash is None:  # a person's elements named after an obstacle's name
+                clash = next((o for o in others if name_collision(o, [names[i]])), None)
+            if clash == names[i]:
+                raise ConfigError(f"obstacles: the name {clash!r} is used twice")
+            if clash is not None:
+                raise ConfigError(
+                    f"obstacles: names {names[i]!r} and {clash!r} collide (element names "
+                    "start with a person's or obstacle's name and _)"
+                )
+        problem = obstacle_in_the_way(self.obstacles, self.keep_clear())
+        if problem is not None:
+            raise ConfigError(problem)
+
+    def keep_clear(self) -> dict[str, Footprint]:
+        """The floor no obstacle may cover: the robot's start, the stools, the people."""
+        clear: dict[str, Footprint] = {"the robot's start": robot_start(self.robot_yaw)}
+        for key, stool in (("world.stool", self.stool), ("world.second_stool", self.second_stool)):
+            if stool.enabled:
+                clear[key] = Disc(stool.pos, STOOL_RADIUS_M)
+        for person in self.people:
+            clear[f"person {person.name!r}"] = Disc(person.pos, PERSON_RADIUS_M)
+        return clear
 
 
 @dataclass(frozen=True)

@@ -2,11 +2,14 @@
 
 Props are small MJCF files in ``models/props/`` attached with :class:`mujoco.MjSpec`, so the
 robot file itself stays self-contained for pinocchio. Their names are kept (``bottle``,
-``stool``; the second stool's start with ``stool2``), so code finds them by name.
+``stool``; the second stool's start with ``stool2``), so code finds them by name. Obstacles
+(``world.obstacles``) are made here, after every prop: a body and a geom named after each, and
+a free joint of that name for one with a mass.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -14,6 +17,8 @@ import mujoco
 
 from sag_app.robot.model import SCENE_XML
 from sag_app.sim.fault_params import FaultKind, FaultSpec
+from sag_app.sim.footprint import Rect
+from sag_app.sim.obstacle_params import ObstacleSpec
 from sag_app.sim.params import PersonParams, WorldParams
 
 PROPS_DIR = SCENE_XML.parent / "props"
@@ -57,6 +62,8 @@ def build_world(
         _attach(spec, PROPS_DIR / "bottle.xml", "bottle", bottle_start(world))
         for person in world.people:
             _add_grip(spec, person.name, active=world.bottle.held_by == person.name)
+    for obstacle in world.obstacles:  # last: the props' ids do not move
+        _add_obstacle(spec, obstacle)
     model = spec.compile()
     model.vis.map.znear = CAMERA_NEAR_M / model.stat.extent
     model.vis.map.zfar = CAMERA_FAR_M / model.stat.extent
@@ -158,3 +165,30 @@ def _add_stool(
     _attach_body(
         spec, child, "stool", (xy[0], xy[1], 0.0), rename=None if name == "stool" else name
     )
+
+
+def _add_obstacle(spec: mujoco.MjSpec, obstacle: ObstacleSpec) -> None:
+    """A box (box, wall) or cylinder standing on the floor; free when it has a mass.
+
+    The body frame is on the floor at the footprint's centre, turned by its yaw; the geom's
+    friction is its contacts' (``priority`` over the floor's and the feet's).
+    """
+    fp = obstacle.footprint()
+    yaw = fp.yaw if isinstance(fp, Rect) else 0.0
+    quat = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
+    body = spec.worldbody.add_body(name=obstacle.name, pos=[*fp.centre, 0.0], quat=quat)
+    geom = body.add_geom(name=obstacle.name)
+    half_height = obstacle.top_m / 2
+    if isinstance(fp, Rect):
+        geom.type = mujoco.mjtGeom.mjGEOM_BOX
+        geom.size = [*fp.half, half_height]
+    else:
+        geom.type = mujoco.mjtGeom.mjGEOM_CYLINDER
+        geom.size = [fp.radius, half_height, 0.0]
+    geom.pos = [0.0, 0.0, half_height]
+    geom.rgba = [*obstacle.colour, 1.0]
+    geom.friction = [obstacle.friction, 0.005, 0.0001]
+    geom.priority = 1
+    if obstacle.mass is not None:
+        body.add_freejoint(name=obstacle.name)
+        geom.mass = obstacle.mass  # the inertia follows from the shape
