@@ -176,8 +176,8 @@ def schema_markdown() -> str:
         "the command line with its dotted name: `--set locomotion.trunk.kp_z=2500`.",
         "",
         "A key's dotted name is its table's name and the key, e.g. `camera.rate_hz`. Arrays of",
-        "tables (`[[disturbances]]`, `[[base_schedule]]`, `[[world.people]]`) are replaced whole",
-        "by a scenario that `extends` another.",
+        "tables (`[[disturbances]]`, `[[base_schedule]]`, `[[world.people]]`,",
+        "`[[world.obstacles]]`) are replaced whole by a scenario that `extends` another.",
         "",
     ]
     for key, cls, array in scenario_tables():

@@ -66,24 +66,30 @@ class ObstacleSpec:
     world), with it a free body resting on the floor.
     """
 
-    name: str = param("", doc="unique name: a letter, then letters, digits or _ (its body, geom)")
+    name: str = param(
+        "", doc="required, unique: a letter, then letters, digits or _ (names its body, geom)"
+    )
     kind: ObstacleKind = param(ObstacleKind.BOX)
     pos: tuple[float, float] | None = param(
-        None, lo=-50.0, hi=50.0, doc="box, cylinder: centre on the floor x, y [m]"
+        None, lo=-50.0, hi=50.0, doc="box, cylinder (required): centre on the floor x, y [m]"
     )
     size: tuple[float, float, float] | None = param(
-        None, lo=0.01, hi=10.0, doc="box: length (along yaw), width, height [m]"
+        None, lo=0.01, hi=10.0, doc="box (required): length (along yaw), width, height [m]"
     )
-    yaw: float | None = param(None, lo=-3.1416, hi=3.1416, doc="box: heading of its length [rad]")
-    radius: float | None = param(None, lo=0.01, hi=5.0, doc="cylinder: [m]")
-    height: float | None = param(None, lo=0.01, hi=5.0, doc="cylinder, wall: [m]")
+    yaw: float | None = param(
+        None, lo=-3.1416, hi=3.1416, doc="box: heading of its length [rad]; none: 0"
+    )
+    radius: float | None = param(None, lo=0.01, hi=5.0, doc="cylinder (required) [m]")
+    height: float | None = param(
+        None, lo=0.01, hi=5.0, doc="cylinder (required), wall (none: 1.0) [m]"
+    )
     start: tuple[float, float] | None = param(
-        None, lo=-50.0, hi=50.0, doc="wall: one end of its centre line x, y [m]"
+        None, lo=-50.0, hi=50.0, doc="wall (required): one end of its centre line x, y [m]"
     )
     end: tuple[float, float] | None = param(
-        None, lo=-50.0, hi=50.0, doc="wall: the other end x, y [m]"
+        None, lo=-50.0, hi=50.0, doc="wall (required): the other end x, y [m]"
     )
-    thickness: float | None = param(None, lo=0.01, hi=1.0, doc="wall: [m]")
+    thickness: float | None = param(None, lo=0.01, hi=1.0, doc="wall [m]; none: 0.1")
     colour: tuple[float, float, float] = param(
         DEFAULT_COLOUR, lo=0.0, hi=1.0, doc="RGB 0..1 (blue is what the target detector sees)"
     )
@@ -116,7 +122,9 @@ class ObstacleSpec:
         has = f"a {kind} has {', '.join(own)}"
         missing = [k for k in NEEDS[self.kind] if getattr(self, k) is None]
         if missing:
-            raise ConfigError(f"obstacle {self.name!r}: a {kind} needs {', '.join(missing)} ({has})")
+            raise ConfigError(
+                f"obstacle {self.name!r}: a {kind} needs {', '.join(missing)} ({has})"
+            )
         foreign = [k for k in SHAPE_KEYS if k not in own and getattr(self, k) is not None]
         if foreign:
             raise ConfigError(f"obstacle {self.name!r}: {foreign[0]} is not a {kind} key ({has})")

@@ -21,6 +21,7 @@ from sag_app.sim.obstacle_params import (
     robot_start,
 )
 
+
 @dataclass(frozen=True)
 class SimParams:
     """Clock and pacing."""
