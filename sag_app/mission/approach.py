@@ -224,6 +224,7 @@ class WalkToObject(ApproachStep):
             self.route = Route(self.ctx.obstacles, float(self.ctx.arm.shoulder_b[0]))
         if self.route is not None:
             self.route.reset()
+            self.ctx.route = self.route
 
     def update(self) -> Status:
         """SUCCESS once close enough."""

@@ -13,6 +13,7 @@ from sag_app.mission.geometry import SearchCircle
 from sag_app.mission.obstacle_map import ObstacleMap
 from sag_app.mission.params import MissionParams
 from sag_app.mission.perception import ObjectTracker
+from sag_app.mission.route import Route
 from sag_app.robot.dynamics import RobotDynamics
 from sag_app.robot.frames import yaw_of_quat_xyzw
 from sag_app.robot.model import RobotModel
@@ -112,6 +113,7 @@ class MissionContext:
             left (or ahead, or behind with the wrist at A), -1 on the right.
         obstacles: the obstacles seen in the depth images (None: not mapped); the walks keep
             the body clear of them (:meth:`clear_walk`).
+        route: the last Approach walk's route (None before the first, or without a map).
         gait_stop: set once the legs have stopped for a motor that fell short (latched), None
             while the gait runs.
     """
@@ -128,6 +130,7 @@ class MissionContext:
     approach_losses: int = 0
     approach_side: float = 1.0
     obstacles: ObstacleMap | None = None
+    route: Route | None = None
     gait_stop: GaitStop | None = None
     _wr_cmd: FloatArray | None = None
     _wr_t: float | None = None

@@ -43,12 +43,14 @@ class Route:
         self.shoulder_x = shoulder_x
         self.waypoints: list[FloatArray] | None = None
         self.blocked = False  # no stance and path found at the last planning
-        self.plans = 0
+        self.plans = 0  # paths planned so far
+        self.walks = 0  # walks (resets) so far
         self._t_plan = -math.inf
 
     def reset(self) -> None:
         """Forget the route (a new Approach)."""
         self.waypoints, self.blocked, self._t_plan = None, False, -math.inf
+        self.walks += 1
 
     def update(
         self, now: float, base_xy: FloatArray, target_w: FloatArray, distance: float

@@ -30,6 +30,8 @@ class MissionFigures(Handler):
         self._circle: np.ndarray | None = None
         self._grasp: np.ndarray | None = None
         self._next_t = 0.0
+        self._routes: list[np.ndarray] = []
+        self._walk = 0  # the last walk whose first planned route was kept
 
     def after_step(self, sim: Simulation) -> None:
         """Sample the base; keep the circle at the first Search tick, the EE during Grasp."""
@@ -44,10 +46,15 @@ class MissionFigures(Handler):
             self._circle = circle_world(self.driver.ctx.circle, state.base_pos, yaw)[:, :2]
         if phase == GRASP_PHASE:
             self._grasp = sim.data.site_xpos[sim.robot.index.site_ee][:2].copy()
+        route = self.driver.ctx.route
+        if route is not None and route.waypoints and route.walks > self._walk:
+            self._walk = route.walks  # a walk's first plan, from the base's estimate
+            self._routes.append(np.array([sim.state.base_pos[:2], *route.waypoints]))
 
     def close(self, sim: Simulation) -> None:
         """Write the figure."""
         p_obj = self.driver.ctx.tracker.p_w
+        obstacles = self.driver.ctx.obstacles
         figure = MissionFigure(
             base_xy=np.array(self._xy).reshape(-1, 2),
             circle_xy=self._circle,
@@ -55,5 +62,7 @@ class MissionFigures(Handler):
             grasp_xy=self._grasp,
             phases=self.driver.phases.as_list(),
             t_end=sim.time,
+            obstacles_xy=None if obstacles is None else obstacles.occupied_points(),
+            routes_xy=tuple(self._routes),
         )
         write_mission_figure(self.path, figure)

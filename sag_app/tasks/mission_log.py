@@ -23,9 +23,13 @@ from sag_app.tasks.tree_driver import TreeDriver
 TREE_LOG_PERIOD_S = 0.5  # the tree's unicode snapshot, at most this often [s]
 STATUS_PERIOD_S = 0.02  # node statuses are compared this often (the tree's rate) [s]
 GEOMETRY_PERIOD_S = 0.1  # search circle and object estimate [s]
+MAP_PERIOD_S = 1.0  # the obstacle map and the Approach's route [s]
+MAP_Z = 0.01  # the map's cells are drawn this high above the floor [m]
 CIRCLE_POINTS = 48
 #: what the search geometry is drawn from: circle, base position [m], yaw [rad], object [m]
 Geometry = tuple[SearchCircle, np.ndarray, float, np.ndarray | None]
+#: the obstacle map's occupied cells [m] (M, 2) and the route from the base [m] (K, 2) or None
+MapView = tuple[np.ndarray, np.ndarray | None]
 
 
 def node_entities(root: Behaviour) -> list[tuple[str, Behaviour]]:
@@ -57,7 +61,8 @@ class MissionLog(ServoSignals):
         self._next_tree_t = 0.0
         self._next_status_t = 0.0
         self._next_geometry_t = 0.0
-        self._next_due = 0.0  # the earliest of the three above
+        self._next_map_t = 0.0 if driver.ctx.obstacles is not None else np.inf
+        self._next_due = 0.0  # the earliest of the four above
         self._nodes = node_entities(driver.ticker.root)
         self._status: dict[str, Status] = {}
 
@@ -82,8 +87,25 @@ class MissionLog(ServoSignals):
         if t >= self._next_tree_t:
             self._next_tree_t = t + TREE_LOG_PERIOD_S
             tree = self.driver.ticker.snapshot()
-        self._next_due = min(self._next_status_t, self._next_geometry_t, self._next_tree_t)
-        self.writer.submit(self._write_mission, t, new_phase, statuses, geometry, tree)
+        view = None
+        if t >= self._next_map_t:
+            self._next_map_t = t + MAP_PERIOD_S
+            view = self._take_map(sim)
+        self._next_due = min(
+            self._next_status_t, self._next_geometry_t, self._next_tree_t, self._next_map_t
+        )
+        self.writer.submit(self._write_mission, t, new_phase, statuses, geometry, tree, view)
+
+    def _take_map(self, sim: Simulation) -> MapView | None:
+        """Copies of the map's occupied cells and of the route ahead of the (estimated) base."""
+        ctx = self.driver.ctx
+        if ctx.obstacles is None:
+            return None
+        route = ctx.route
+        path = None
+        if route is not None and route.waypoints:
+            path = np.array([sim.state.base_pos[:2], *route.waypoints])
+        return ctx.obstacles.occupied_points(), path
 
     def _changed_statuses(self) -> list[tuple[str, str]]:
         changed = []
@@ -109,6 +131,7 @@ class MissionLog(ServoSignals):
         statuses: list[tuple[str, str]],
         geometry: Geometry | None,
         tree: str | None,
+        view: MapView | None = None,
     ) -> None:
         self.rec.set_time(TIMELINE, duration=t)
         if phase is not None:
@@ -120,6 +143,18 @@ class MissionLog(ServoSignals):
             self._log_geometry(*geometry)
         if tree is not None:
             self.rec.log(TREE_TEXT, rr.TextDocument(tree))
+        if view is not None:
+            self._log_map(*view)
+
+    def _log_map(self, cells: np.ndarray, route: np.ndarray | None) -> None:
+        """The robot's obstacle map (its estimate's world) and the route it walks."""
+        at = np.column_stack([cells, np.full(len(cells), MAP_Z)])
+        self.rec.log("world/map/obstacles", rr.Points3D(at, radii=0.025, colors=[255, 140, 0]))
+        if route is None:
+            self.rec.log("world/map/route", rr.Clear(recursive=False))
+            return
+        line = np.column_stack([route, np.full(len(route), MAP_Z)])
+        self.rec.log("world/map/route", rr.LineStrips3D([line], radii=0.015, colors=[0, 200, 255]))
 
     def _log_geometry(
         self, circle: SearchCircle, p_base: np.ndarray, yaw: float, p_obj: np.ndarray | None

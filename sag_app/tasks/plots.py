@@ -101,6 +101,8 @@ class MissionFigure:
         grasp_xy: the end-effector where the grasp closed (2,) [m], or None.
         phases: ``[{name, t_start, t_end}, ...]`` as in metrics.json.
         t_end: the run's end [s] (closes an open phase).
+        obstacles_xy: the obstacle map's occupied cells at the end (K, 2) [m], or None.
+        routes_xy: the Approach's planned routes, each (L, 2) [m], as first planned.
     """
 
     base_xy: FloatArray
@@ -109,6 +111,8 @@ class MissionFigure:
     grasp_xy: FloatArray | None
     phases: list[dict[str, object]]
     t_end: float
+    obstacles_xy: FloatArray | None = None
+    routes_xy: tuple[FloatArray, ...] = ()
 
 
 def write_mission_figure(path: Path, fig_data: MissionFigure) -> bool:
@@ -126,6 +130,12 @@ def write_mission_figure(path: Path, fig_data: MissionFigure) -> bool:
 
 
 def _top_view(ax: Any, d: MissionFigure) -> None:
+    if d.obstacles_xy is not None and len(d.obstacles_xy):
+        ax.plot(d.obstacles_xy[:, 0], d.obstacles_xy[:, 1], "s", color="#8c6d46", ms=2.5,
+                alpha=0.7, label="obstacle map (sensed)")  # fmt: skip
+    for k, route in enumerate(d.routes_xy):
+        ax.plot(route[:, 0], route[:, 1], "--", color="#17becf", lw=1.2,
+                label="planned route" if k == 0 else None)  # fmt: skip
     if len(d.base_xy):
         ax.plot(d.base_xy[:, 0], d.base_xy[:, 1], color="#3b82c4", lw=1.5, label="base path")
         ax.plot(*d.base_xy[0], "o", color="#3b82c4", label="start")
