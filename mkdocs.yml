@@ -92,11 +92,13 @@ nav:
       - Swing and foothold laws: departures/swing.md
       - Gains the paper does not give: departures/gains.md
       - Camera latency: departures/camera-latency.md
+      - Obstacles and the route around: departures/obstacle-map.md
       - Coupled baseline: departures/coupled-baseline.md
   - Behaviour trees: trees.md
   - Evaluation:
       - evaluation.md
       - Ablation: ablation.md
+      - "Ablation: sensing": ablation_sensing.md
   - Performance: performance.md
   - Reproducibility: reproducibility.md
   - API reference: reference/index.md

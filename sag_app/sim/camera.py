@@ -164,9 +164,10 @@ class DepthPoints:
     """A frame's thinned depth as the robot has it.
 
     Attributes:
-        t: the frame's time [s]; points_b: points in the base frame [m] (N, 3) float32;
-        state: the robot's state (its estimate, with sensing) at the frame's time, which
-        places the points in the world.
+        t: the frame's time [s].
+        points_b: points in the base frame [m] (N, 3) float32.
+        state: the robot's state (its estimate, with sensing) at the frame's time: it places
+            the points in the world.
     """
 
     t: float

@@ -22,7 +22,8 @@ class DepthSampler:
     Args:
         intrinsics: the image's pinhole intrinsics.
         stride: keep every ``stride``-th pixel along both axes.
-        min_range, max_range: the depths [m] kept (``min_range < d < max_range``).
+        min_range: the depths kept are above this [m] ...
+        max_range: ... and below this [m].
     """
 
     def __init__(

@@ -81,9 +81,9 @@ class FrameResult:
     Attributes:
         index: frame number; detection: the detection; frame: the frame with its images, or
         None; render_s, detect_s: wall time the worker spent rendering and detecting [s];
-        roi_only: only the detection's region of interest was rendered; points_b: the
-        frame's thinned depth as points in the base frame [m] (N, 3) float32, on the frames
-        that sample it (:attr:`VisionSetup.points_every`), else None.
+        roi_only: only the detection's region of interest was rendered.
+        points_b: the frame's thinned depth as points in the base frame [m] (N, 3) float32,
+            on the frames that sample it (:attr:`VisionSetup.points_every`), else None.
     """
 
     index: int
