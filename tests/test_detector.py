@@ -353,3 +353,31 @@ def test_prop_bottle_with_neck_within_2cm(position: tuple) -> None:
     log.info("prop bottle at %s: |p_comp - centre| %.4f m", position, err)
     assert det.visible
     assert err < 0.02
+
+
+def test_among_blobs_of_its_colour_the_target_is_the_one_of_its_size() -> None:
+    """A bottle-sized blob (0.07 x 0.235 m) and a larger box-sized one (0.3 x 0.3 m) of the
+    same blue at the same depth: the size cue picks the bottle, wherever the box is; by area
+    alone (``target_size_m = None``) the box would be taken. One blob is taken as it is."""
+    w, h = 320, 240
+    K = Intrinsics.from_fovy(60.0, w, h)
+    z = 1.5
+
+    def box(rgb: np.ndarray, u: int, v: int, width_m: float, height_m: float) -> tuple[int, ...]:
+        bw, bh = round(width_m * K.fx / z), round(height_m * K.fy / z)
+        rgb[v : v + bh, u : u + bw] = (10, 40, 230)
+        return (u, v, u + bw - 1, v + bh - 1)
+
+    for box_u in (20, 200):
+        rgb = np.full((h, w, 3), 120, np.uint8)
+        bottle_u = 150 if box_u == 20 else 40
+        bottle = box(rgb, bottle_u, 80, 0.07, 0.235)
+        decoy = box(rgb, box_u, 60, 0.3, 0.3)
+        frame = RgbdFrame(0.0, rgb, np.full((h, w), z, np.float32), K, np.zeros(3), np.eye(3))
+        assert ColourDetector(K).detect(frame).bbox == bottle
+        by_area = ColourDetector(K, DetectorConfig(target_size_m=None)).detect(frame)
+        assert by_area.bbox == decoy
+    alone = np.full((h, w, 3), 120, np.uint8)
+    only = box(alone, 20, 60, 0.3, 0.3)
+    frame = RgbdFrame(0.0, alone, np.full((h, w), z, np.float32), K, np.zeros(3), np.eye(3))
+    assert ColourDetector(K).detect(frame).bbox == only

@@ -279,3 +279,17 @@ def test_the_reach_ends_only_once_the_hand_has_come_to_rest() -> None:
         statuses.append(reach.status)
     assert statuses.index(Status.SUCCESS) == 60  # k = 61: the first tick at rest (k = 55 on:
     # within tolerance, but moving)
+
+
+@pytest.mark.parametrize(
+    ("touch", "expected"), [("hand", Failure.WRONG_OBJECT), ("body", Failure.COLLIDED)]
+)
+def test_touching_an_obstacle_fails_the_run_even_after_a_grasp(
+    touch: str, expected: Failure
+) -> None:
+    """The hand on a distractor is a wrong object, any other body on an obstacle a collision:
+    both fail the run, whatever was lifted."""
+    phases = [{"name": "Search", "t_start": 0.0, "t_end": 1.0},
+              {"name": "Approach", "t_start": 1.0, "t_end": None}]  # fmt: skip
+    assert classify_failure(True, False, phases, [], obstacle_touch=touch) is expected
+    assert classify_failure(True, False, phases, []) is None

@@ -23,7 +23,7 @@ from sag_app.robot.model import load_robot  # noqa: E402
 from sag_app.scenario import load_scenario  # noqa: E402
 from sag_app.sim.world import build_world  # noqa: E402
 from sag_app.vision.camera_model import Intrinsics, RgbdFrame  # noqa: E402
-from sag_app.vision.detector import ColourDetector, Detection  # noqa: E402
+from sag_app.vision.detector import ColourDetector, Detection, DetectorConfig  # noqa: E402
 from sag_app.vision.renderer import EyeInHandRenderer  # noqa: E402
 from sag_app.vision.worker import VisionCore, VisionSetup, WorldSnapshot  # noqa: E402
 
@@ -186,7 +186,7 @@ def test_labelling_the_masks_bounding_box_gives_the_whole_images_blob() -> None:
     even offsets and on the border, over grey: the detector equals the plain pipeline."""
     w, h = 96, 72
     K = Intrinsics.from_fovy(60.0, w, h)
-    det = ColourDetector(K)
+    det = ColourDetector(K, DetectorConfig(target_size_m=None))  # the largest blob, by area
     rng = np.random.default_rng(2)
     ties = found = 0
     for _ in range(300):

@@ -5,20 +5,23 @@ stopped for a motor (``gait_stopped``: the torque monitor latched), the phase lo
 Search, Approach, Grasp, Finish, SafeStop in time order) and the grasp events the tree sensed
 (``grasp_events``: held, missed, dropped). The rules, first match wins:
 
-1. ``success`` → None.
-2. the robot fell → ``fell``.
-3. the legs stopped for a motor that fell short → ``motor_fault`` (the tree's guard then
+1. the hand touched one of the world's obstacles (``world.obstacles``: a distractor, never
+   the target) → ``wrong_object``; any other robot body touched one → ``collided`` (ground
+   truth: even a run that then lifted the object fails).
+2. ``success`` → None.
+3. the robot fell → ``fell``.
+4. the legs stopped for a motor that fell short → ``motor_fault`` (the tree's guard then
    folds the arm and fails the mission: ``trees/sag.xml``, SafeStop).
-4. no phase after Search (the object was never seen long enough to approach) →
+5. no phase after Search (the object was never seen long enough to approach) →
    ``never_found``.
-5. the last *loss* decides, if nothing was held after it. Losses are the sensed ``missed``
+6. the last *loss* decides, if nothing was held after it. Losses are the sensed ``missed``
    (→ ``grasp_missed``; also logged when the open-loop reach is halted by its time limit)
    and ``dropped`` (→ ``dropped``), and every step back of the phase log to an earlier
    phase: out of Approach → ``lost_in_approach``; out of Grasp → ``grasp_missed`` if a miss
    was logged in that Grasp, else ``lost_in_approach`` (the object was lost while the
    servoed part of the Grasp walked and pitched towards it); out of Finish (carrying) →
    ``dropped``.
-6. otherwise (no loss, or held at the end) the run ran out of time → ``timeout``.
+7. otherwise (no loss, or held at the end) the run ran out of time → ``timeout``.
 
 An exhausted mission (tree FAILURE) and one still running at the end are classified alike: by
 what went wrong last.
@@ -43,6 +46,8 @@ class Failure(enum.Enum):
     TIMEOUT = "timeout"
     FELL = "fell"
     MOTOR_FAULT = "motor_fault"
+    WRONG_OBJECT = "wrong_object"
+    COLLIDED = "collided"
 
 
 Loss = tuple[float, Failure]
@@ -55,9 +60,13 @@ def classify_failure(
     events: Sequence[EventEntry],
     *,
     motor_fault: bool = False,
+    obstacle_touch: str | None = None,
 ) -> Failure | None:
     """The failure of a run, by the rules of this module (None on success); ``motor_fault``:
-    the legs stopped for a motor (``gait_stopped`` in metrics.json)."""
+    the legs stopped for a motor (``gait_stopped`` in metrics.json); ``obstacle_touch``: which
+    robot part touched an obstacle (``"hand"`` or ``"body"``), or None."""
+    if obstacle_touch is not None:
+        return Failure.WRONG_OBJECT if obstacle_touch == "hand" else Failure.COLLIDED
     if success:
         return None
     if fell:

@@ -149,6 +149,10 @@ class ArmContactPeak(Handler):
         return {"peak_contact_force_n": self.peak_n, "peak_contact_t_s": self.peak_t}
 
 
+#: the gripper's bodies are named so (models/robot.xml): the hand, for ``wrong_object``
+HAND_PREFIX = "gripper"
+
+
 class BodyCollisions(Handler):
     """Contacts of any robot body with the world's things (stools, people, props): not the
     floor (bodies of the world body's own geoms) and not the target object (which the hand
@@ -194,6 +198,15 @@ class BodyCollisions(Handler):
     def _body_name(self, geom: int) -> str:
         body = int(self._model.geom_bodyid[geom])
         return mujoco.mj_id2name(self._model, mujoco.mjtObj.mjOBJ_BODY, body) or str(body)
+
+    def touched(self, things: Sequence[str]) -> str | None:
+        """Which robot part touched one of the named world bodies: ``"hand"`` (the gripper's
+        bodies), else ``"body"``; None if none did."""
+        parts = [pair.split(" | ") for pair in self.pairs]
+        hits = [robot for robot, thing in parts if thing in set(things)]
+        if not hits:
+            return None
+        return "hand" if any(r.startswith(HAND_PREFIX) for r in hits) else "body"
 
     def metrics(self) -> dict[str, object]:
         """``collided_s``: the first robot-thing contact [s] (None: none); ``collision_s``:

@@ -65,8 +65,13 @@ def build(ctx: TaskContext) -> TaskParts:
         out["grasp_events"] = mission.events.as_list()
         fell = bool(common.get("fell", False))
         events, stopped = mission.events.entries, legs.monitor.tripped is not None
-        failure = classify_failure(bool(out["success"]), fell, phases, events, motor_fault=stopped)
+        touch = collisions.touched([o.name for o in scenario.world.obstacles])
+        failure = classify_failure(
+            bool(out["success"]), fell, phases, events, motor_fault=stopped, obstacle_touch=touch
+        )
         out["failure"] = None if failure is None else failure.value
+        if touch is not None:  # a run that touched an obstacle fails, whatever it then lifted
+            out["success"] = False
         out["in_fov_fraction"] = servo.in_fov_fraction()
         if ctx.people is not None and ctx.people.flight is not None:
             t0, t1 = ctx.people.flight

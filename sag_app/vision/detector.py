@@ -19,6 +19,7 @@ Not seeing the target is a status (:class:`DetectionStatus`), never an exception
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass, field, replace
 
 import cv2
@@ -57,6 +58,11 @@ class DetectorConfig:
         min_depth_m: depths below this are "too close" [m] (D435i min-Z ≈ 0.1–0.2 m).
         max_depth_m: depths at or above this are invalid (no return / far plane) [m].
         reject_border: report a blob touching the image border as not visible.
+        target_size_m: the target's width and height [m] (a bottle's 0.07 x 0.235 m), or
+            None. With two or more blobs of at least ``min_area_px`` in the image (the target
+            among things of its colour), the blob whose metric size (its box's pixels times its
+            median depth over the focal length) is nearest this, on a log scale, is the
+            target, not the largest. One blob is the target whatever its size.
     """
 
     hsv_low: tuple[int, int, int] = (100, 120, 40)
@@ -66,6 +72,7 @@ class DetectorConfig:
     min_depth_m: float = 0.15
     max_depth_m: float = 10.0
     reject_border: bool = False
+    target_size_m: tuple[float, float] | None = (0.07, 0.235)
 
     def __post_init__(self) -> None:
         limits = (180, 256, 256)
@@ -183,9 +190,10 @@ class ColourDetector:
         self._check(frame)
         if frame.region is not None:
             raise ConfigError("detect() needs a whole frame; use detect_in_roi() on a region")
-        blob = self._blob_in_roi(frame.rgb, self.roi_region(roi)) if roi is not None else None
+        region = self.roi_region(roi) if roi is not None else None
+        blob = self._blob_in_roi(frame.rgb, region, frame.depth) if region is not None else None
         if blob is None:
-            blob = self._largest_blob(frame.rgb)
+            blob = self._largest_blob(frame.rgb, frame.depth)
         return self._finish(frame, blob, R_wb, p_wb)
 
     def roi_region(self, roi: tuple[int, int, int, int]) -> tuple[int, int, int, int]:
@@ -217,7 +225,7 @@ class ColourDetector:
             (u0, v0, u1, v1), (r0, s0, r1, s1) = region, frame.region
             if u0 < r0 or v0 < s0 or u1 > r1 or v1 > s1:
                 raise ConfigError(f"frame region {frame.region} misses the ROI {region}")
-        blob = self._blob_in_roi(frame.rgb, region)
+        blob = self._blob_in_roi(frame.rgb, region, frame.depth)
         return None if blob is None else self._finish(frame, blob, R_wb, p_wb)
 
     def _check(self, frame: RgbdFrame) -> None:
@@ -254,10 +262,10 @@ class ColourDetector:
         return self._located(frame, blob_only, bbox, z, R_wb, p_wb)
 
     def _largest_blob(
-        self, rgb: NDArray[np.uint8]
+        self, rgb: NDArray[np.uint8], depth: NDArray[np.float32] | None = None
     ) -> tuple[NDArray[np.uint8], tuple[int, int, int, int], int] | None:
-        """Threshold, clean up and keep the largest 8-connected component."""
-        found = self._segment(rgb, self._hsv, self._raw, self._tmp)
+        """Threshold, clean up and keep the target's 8-connected component (:meth:`_segment`)."""
+        found = self._segment(rgb, self._hsv, self._raw, self._tmp, depth)
         if found is None:
             return None
         labels, best, (left, top, bw, bh, area), (ox, oy) = found
@@ -267,7 +275,10 @@ class ColourDetector:
         return mask, (left, top, left + bw - 1, top + bh - 1), area
 
     def _blob_in_roi(
-        self, rgb: NDArray[np.uint8], region: tuple[int, int, int, int]
+        self,
+        rgb: NDArray[np.uint8],
+        region: tuple[int, int, int, int],
+        depth: NDArray[np.float32] | None = None,
     ) -> tuple[NDArray[np.uint8], tuple[int, int, int, int], int] | None:
         """The largest blob inside ``region`` (a grown ROI, :meth:`roi_region`), or None if it
         may differ from the full frame's (it comes within ``2 kernel_px`` of a cut edge) or
@@ -278,7 +289,8 @@ class ColourDetector:
         shape = sub.shape[:2]
         hsv = np.empty((*shape, 3), np.uint8)
         raw, tmp = np.empty(shape, np.uint8), np.empty(shape, np.uint8)
-        found = self._segment(sub, hsv, raw, tmp)
+        sub_depth = None if depth is None else depth[v0 : v1 + 1, u0 : u1 + 1]
+        found = self._segment(sub, hsv, raw, tmp, sub_depth)
         if found is None:
             return None
         labels, best, (left, top, bw, bh, area), (ox, oy) = found
@@ -302,11 +314,13 @@ class ColourDetector:
         hsv: NDArray[np.uint8],
         raw: NDArray[np.uint8],
         tmp: NDArray[np.uint8],
+        depth: NDArray[np.float32] | None = None,
     ) -> tuple[NDArray[np.int32], int, tuple[int, int, int, int, int], tuple[int, int]] | None:
-        """Colour threshold, opening + closing, the largest 8-connected component: the labels
-        of a rectangle holding every blob, the largest one's label, its (left, top, width,
-        height, area) in ``rgb``'s pixels and the rectangle's origin ``(u, v)``; None if there
-        is no blob."""
+        """Colour threshold, opening + closing, the target's 8-connected component (the
+        largest, or by size among several, :attr:`DetectorConfig.target_size_m`; ``depth``
+        aligned with ``rgb``): the labels of a rectangle holding every blob, the chosen one's
+        label, its (left, top, width, height, area) in ``rgb``'s pixels and the rectangle's
+        origin ``(u, v)``; None if there is no blob."""
         cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV, dst=hsv)
         cv2.inRange(hsv, self._low, self._high, dst=raw)
         # an empty mask stays empty through both morphologies: no blob, without them
@@ -330,8 +344,38 @@ class ColourDetector:
         if n <= 1:
             return None
         best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+        if depth is not None and self.config.target_size_m is not None:
+            best = self._by_size(labels, stats, depth[oy : oy + ch, ox : ox + cw], best)
         left, top, bw, bh, area = (int(s) for s in stats[best])
         return labels, best, (ox + left, oy + top, bw, bh, area), (ox, oy)
+
+    def _by_size(
+        self, labels: NDArray[np.int32], stats: NDArray[np.int32], depth: NDArray[np.float32],
+        largest: int,
+    ) -> int:  # fmt: skip
+        """Among the blobs of at least ``min_area_px``, the label whose metric size is nearest
+        the target's (``largest`` when there is only one, or no depth under the others)."""
+        big = [
+            k for k in range(1, len(stats)) if stats[k, cv2.CC_STAT_AREA] >= self.config.min_area_px
+        ]
+        if len(big) < 2:
+            return largest
+        assert self.config.target_size_m is not None
+        w_t, h_t = self.config.target_size_m
+        best, best_score = largest, math.inf
+        for k in big:
+            left, top, bw, bh, _ = (int(v) for v in stats[k])
+            box = (slice(top, top + bh), slice(left, left + bw))
+            d = depth[box][labels[box] == k]
+            d = d[(d > 0.0) & (d < self.config.max_depth_m)]
+            if not d.size:
+                continue
+            z = float(np.median(d))
+            w_m, h_m = bw * z / self.intrinsics.fx, bh * z / self.intrinsics.fy
+            score = abs(math.log(w_m / w_t)) + abs(math.log(h_m / h_t))
+            if score < best_score:
+                best, best_score = k, score
+        return best
 
     def _median_depth(
         self,
