@@ -50,7 +50,7 @@ def test_btcpp_document_keeps_every_line_and_drops_only_leaf_ports() -> None:
     assert _elements(rewritten) == _elements(root)
     text = btcpp.btcpp_document(root, registry)
     assert 'posture="carry"' not in text and 'name="carry_posture"' in text
-    assert 'num_attempts="-1"' in text and 'target="{object}"' in text  # built-in, SubTree
+    assert 'num_attempts="8"' in text and 'target="{object}"' in text  # built-in, SubTree
 
 
 @pytest.mark.parametrize("use_btcpp", [True, False])

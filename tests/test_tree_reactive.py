@@ -602,6 +602,7 @@ SAG_LEAVES: dict[str, tuple[Port, ...]] = {
     "WristArc": (Port("to", Side),),
     "EndEffectorScan": (Port("at", Side),),
     "TurnBase": (Port("angle_deg", float, low=-360.0, high=360.0),),
+    "MoveToVantage": (Port("step_m", float, 1.5, low=0.2), Port("timeout_s", float, 12.0)),
     "WristToSearchCircle": (_target(),),
     "AlignHeading": (_target(), Port("tolerance_deg", float, low=0.1)),
     "WalkToObject": (_target(), Port("distance_m", float, low=0.3)),
@@ -684,7 +685,7 @@ def test_sag_tree_returns_to_search_when_the_object_is_lost_and_then_grasps() ->
     _set_flag("/visible", True)
     ticker.tick(ticker.clock() + TICK_S)  # detection pre-empts the scan; Approach starts at once
     assert ticker.active_path()[-3:] == ("approach", "approach_steps", "wrist_toward_object")
-    assert (nodes["object_found"].status, nodes["scan_forever"].status) == (S, INV)
+    assert (nodes["object_found"].status, nodes["scan_passes"].status) == (S, INV)
     assert nodes["scan_at_B"].status == INV
     _run_until(ticker, "align_heading")
     _set_flag("/visible", False)  # lost during Approach

@@ -289,7 +289,7 @@ def test_grasp_attempts_exhausted_falls_back_to_search() -> None:
         mission_attempts=R,
         Search=R,
         object_found=F,
-        scan_forever=R,
+        scan_passes=R,
         arm_home=R,
         Approach=INV,
         Grasp=INV,

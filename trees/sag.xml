@@ -58,11 +58,14 @@
   </BehaviorTree>
 
   <!-- III-A: arm home; wrist along its circle to A, end-effector backward scan; the same at B;
-       nothing found: home, turn the base 180 deg, start again. Detection pre-empts it all. -->
+       nothing found: home, turn the base 180 deg, start again. Detection pre-empts it all.
+       After every full circle (two passes) seen from one place, walk 1.5 m to a new vantage
+       point the obstacle map leaves clear (something may hide the object from here); the
+       Search fails after 8 passes (4 vantage points), and the mission starts over. -->
   <BehaviorTree ID="Search">
     <ReactiveFallback name="search">
       <ObjectDetected name="object_found" target="{target}" grace_msec="0"/>
-      <RetryUntilSuccessful name="scan_forever" num_attempts="-1">
+      <RetryUntilSuccessful name="scan_passes" num_attempts="8">
         <ForceFailure name="scan_again">
           <Sequence name="scan">
             <ArmPosture name="arm_home" posture="home"/>
@@ -73,6 +76,7 @@
             <EndEffectorScan name="scan_at_B" at="B"/>
             <ArmPosture name="arm_home_again" posture="home"/>
             <TurnBase name="turn_around" angle_deg="180"/>
+            <MoveToVantage name="new_vantage" step_m="1.5" timeout_s="12"/>
           </Sequence>
         </ForceFailure>
       </RetryUntilSuccessful>

@@ -22,6 +22,7 @@ from sag_app.mission.held import GraspHeld
 from sag_app.mission.recover import BackOff, LookForObject
 from sag_app.mission.safe_stop import GaitRunning
 from sag_app.mission.search import ArmPosture, EndEffectorScan, Posture, Side, TurnBase, WristArc
+from sag_app.mission.vantage import MoveToVantage
 from sag_app.tree.ports import Port, PortDirection
 from sag_app.tree.registry import LeafFactory, LeafKind, Registry
 
@@ -69,6 +70,15 @@ def build_registry() -> Registry:
     r.register("WristArc", WristArc, (Port("to", Side),))
     r.register("EndEffectorScan", EndEffectorScan, (Port("at", Side),))
     r.register("TurnBase", TurnBase, (Port("angle_deg", float, low=-360.0, high=360.0),))
+    r.register(
+        "MoveToVantage",
+        MoveToVantage,
+        (
+            Port("step_m", float, 1.5, low=0.2, high=5.0),
+            Port("timeout_s", float, 12.0, low=1.0, high=120.0),
+        ),  # fmt: skip
+        description="after a full circle scanned: walk to a new vantage point the map leaves clear",
+    )
     r.register("WristToSearchCircle", WristToSearchCircle, (_target(),))
     r.register(
         "AlignHeading", AlignHeading, (_target(), Port("tolerance_deg", float, low=0.1, high=45.0))
