@@ -27,9 +27,10 @@ def test_lost_object_is_searched_again_and_grasped_on_its_new_stool(tmp_path: Pa
     hidden_from, hidden_to = m["hidden_s"]
     assert first_approach["t_start"] < hidden_from < first_approach["t_end"] < hidden_to
     assert first_approach["t_end"] - hidden_from < 3.0  # short re-acquire, then Search
-    # found again only once it was back in the open; grasped from the second stool
-    assert phases[3]["t_start"] > hidden_to
-    # the requirement is a success within 120 s; the bottle is held at 54.4 s: the bound is 85 s.
+    # the Approach that led to the Grasp began once the bottle stood on the second stool (it
+    # may be glimpsed in the person's hand before: the Approaches then lose it again)
+    assert phases[-3]["t_start"] > m["placed_s"] > hidden_to
+    # the requirement is a success within 120 s; the bottle is held at 72.7 s: the bound is 85 s.
     # The run ends 3 s after the 2 s hold.
     assert m["placed_s"] < m["time_to_grasp_s"] < 85.0
     # the empty stool, mapped from the depth while the bottle stood on it, is kept clear of:
