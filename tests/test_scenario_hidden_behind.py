@@ -17,7 +17,7 @@ pytestmark = pytest.mark.slow  # full closed-loop scenarios: deselect with -m 'n
 def test_a_moving_search_finds_the_hidden_bottle_and_grasps_it_around_the_cabinet(
     tmp_path: Path,
 ) -> None:
-    scenario = load_scenario("hidden_behind", ["sim.duration_s=119", *vision_overrides()])
+    scenario = load_scenario("hidden_behind", ["sim.duration_s=121", *vision_overrides()])
     m = run_scenario(scenario, RunOptions(tmp_path, record=False))
     assert m["fell"] is False and m["qp_failures"] == 0
     first = m["phases"][0]
@@ -26,4 +26,4 @@ def test_a_moving_search_finds_the_hidden_bottle_and_grasps_it_around_the_cabine
     assert m["collided_s"] is None, m["collisions"]  # never touched the cabinet
     # held at 117.4 s (measured); the issue's bound for a new scenario is 150 s
     assert m["success"] is True, m["phases"]
-    assert m["time_to_grasp_s"] < 119.0
+    assert m["time_to_grasp_s"] < 119.0  # and held 2 s: the success needs 121 s of sim
