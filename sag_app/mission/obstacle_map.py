@@ -42,8 +42,8 @@ __all__ = ["ObstacleMap"]
 
 FloatArray = NDArray[np.float64]
 
-#: the guard's velocity scalings, tried in order; the last is a stand
-_SCALES = (1.0, 0.5, 0.25, 0.0)
+#: the guard's velocity scalings, tried in order; when none is clear, a stand
+_SCALES = (1.0, 0.5, 0.25)
 
 
 class ObstacleMap:
@@ -51,7 +51,7 @@ class ObstacleMap:
 
     Attributes:
         evidence: (n, n) int16 evidence per cell, row = y, column = x.
-        frames: depth frames inserted so far; blocked_walks: guard calls that slowed a walk.
+        frames: depth frames inserted so far; slowed_walks: guard calls that slowed a walk.
     """
 
     def __init__(self, params: ObstacleParams) -> None:
@@ -60,13 +60,15 @@ class ObstacleMap:
         self.evidence = np.zeros((self.n, self.n), dtype=np.int16)
         self._flat = self.evidence.reshape(-1)
         self.frames = 0
-        self.blocked_walks = 0
+        self.slowed_walks = 0
         half = np.asarray(params.body_half_m) + params.margin_m
         xs = np.arange(-half[0], half[0] + 1e-9, 0.5 * params.cell_m)
         ys = np.arange(-half[1], half[1] + 1e-9, 0.5 * params.cell_m)
         gx, gy = np.meshgrid(xs, ys)
         #: sample points covering the footprint with its margin, base frame [m] (2, N)
         self._footprint = np.stack([gx.ravel(), gy.ravel()])
+        #: the footprint's samples lie within this many cells of the base's cell, any yaw
+        self._reach_cells = int(math.ceil(float(np.hypot(*half)) / params.cell_m)) + 1
         self._body_half = np.asarray(params.body_half_m, dtype=np.float64)
 
     # --- building ---------------------------------------------------------------------------
@@ -145,7 +147,12 @@ class ObstacleMap:
     def footprint_hits(self, xy: FloatArray, yaw: float, target_w: FloatArray | None = None) -> int:
         """How many of the footprint's sample points (with the margin) fall on occupied cells,
         the base at world ``xy`` [m] (2,) facing ``yaw`` [rad]; the points within
-        ``target_clear_m`` of ``target_w`` [m] (the target's estimate) are not counted."""
+        ``target_clear_m`` of ``target_w`` [m] (the target's estimate) are not counted.
+
+        Nothing occupied in the square of cells the footprint can reach (most calls, away
+        from everything) is 0 at once, without placing the samples."""
+        if not self._any_occupied_near(xy):
+            return 0
         c, s = math.cos(yaw), math.sin(yaw)
         fx, fy = self._footprint
         x, y = xy[0] + c * fx - s * fy, xy[1] + s * fx + c * fy
@@ -154,6 +161,13 @@ class ObstacleMap:
         if target_w is not None:
             hit &= np.hypot(x - target_w[0], y - target_w[1]) >= self.params.target_clear_m
         return int(np.count_nonzero(hit))
+
+    def _any_occupied_near(self, xy: FloatArray) -> bool:
+        p, r = self.params, self._reach_cells
+        ix = int(math.floor((xy[0] + p.extent_m) / p.cell_m))
+        iy = int(math.floor((xy[1] + p.extent_m) / p.cell_m))
+        near = self.evidence[max(iy - r, 0) : iy + r + 1, max(ix - r, 0) : ix + r + 1]
+        return bool((near >= p.occupied_evidence).any())
 
     def clear_walk(
         self,
@@ -172,12 +186,10 @@ class ObstacleMap:
         c, s, h = math.cos(yaw), math.sin(yaw), self.params.horizon_s
         dx, dy = c * v_forward - s * v_lateral, s * v_forward + c * v_lateral
         for scale in _SCALES:
-            if scale == 0.0:
-                break
             ahead = np.array([xy[0] + scale * h * dx, xy[1] + scale * h * dy])
             if self.footprint_hits(ahead, yaw, target_w) <= now:
                 if scale < 1.0:
-                    self.blocked_walks += 1
+                    self.slowed_walks += 1
                 return scale * v_forward, scale * v_lateral
-        self.blocked_walks += 1
+        self.slowed_walks += 1
         return 0.0, 0.0

@@ -43,7 +43,6 @@ class Route:
         self.shoulder_x = shoulder_x
         self.waypoints: list[FloatArray] | None = None
         self.blocked = False  # no stance and path found at the last planning
-        self.plans = 0  # paths planned so far
         self.walks = 0  # walks (resets) so far
         self._t_plan = -math.inf
 
@@ -80,7 +79,6 @@ class Route:
                 continue
             path = plan_path(grid, base_xy, stance, clearance)
             if path is not None:
-                self.plans += 1
                 self.waypoints, self.blocked = path[1:], False
                 return
         self.waypoints, self.blocked = None, True

@@ -170,11 +170,13 @@ class BodyCollisions(Handler):
         thing = ~robot_geom & (body != 0) & (body != target_body)
         self._things = frozenset(np.flatnonzero(thing).tolist())
         self._robot = robot_geom
+        self._body = body
         self._model = model
         self.first_s: float | None = None
         self.ticks = 0
         self.dt = model.opt.timestep
-        self.pairs: dict[str, float] = {}  # "robot body | thing body" -> first contact [s]
+        #: (robot body, thing body) ids -> first contact [s]; named in :meth:`metrics`
+        self.pairs: dict[tuple[int, int], float] = {}
 
     def after_step(self, sim: Simulation) -> None:
         """Note this tick's robot-thing contacts (a set test on most ticks)."""
@@ -188,22 +190,20 @@ class BodyCollisions(Handler):
             if thing not in self._things or not self._robot[other]:
                 continue
             touching = True
-            key = f"{self._body_name(other)} | {self._body_name(thing)}"
-            self.pairs.setdefault(key, sim.time)
+            self.pairs.setdefault((int(self._body[other]), int(self._body[thing])), sim.time)
         if touching:
             self.ticks += 1
             if self.first_s is None:
                 self.first_s = sim.time
 
-    def _body_name(self, geom: int) -> str:
-        body = int(self._model.geom_bodyid[geom])
+    def _name(self, body: int) -> str:
         return mujoco.mj_id2name(self._model, mujoco.mjtObj.mjOBJ_BODY, body) or str(body)
 
     def touched(self, things: Sequence[str]) -> str | None:
         """Which robot part touched one of the named world bodies: ``"hand"`` (the gripper's
         bodies), else ``"body"``; None if none did."""
-        parts = [pair.split(" | ") for pair in self.pairs]
-        hits = [robot for robot, thing in parts if thing in set(things)]
+        named = set(things)
+        hits = [self._name(robot) for robot, thing in self.pairs if self._name(thing) in named]
         if not hits:
             return None
         return "hand" if any(r.startswith(HAND_PREFIX) for r in hits) else "body"
@@ -214,5 +214,8 @@ class BodyCollisions(Handler):
         return {
             "collided_s": self.first_s,
             "collision_s": round(self.ticks * self.dt, 6),
-            "collisions": dict(sorted(self.pairs.items(), key=lambda kv: kv[1])),
+            "collisions": {
+                f"{self._name(robot)} | {self._name(thing)}": t
+                for (robot, thing), t in sorted(self.pairs.items(), key=lambda kv: kv[1])
+            },
         }

@@ -85,7 +85,7 @@ def build(ctx: TaskContext) -> TaskParts:
             out["obstacle_map"] = {
                 "frames": obstacles.frames,
                 "occupied_cells": int(obstacles.occupied.sum()),
-                "slowed_walks": obstacles.blocked_walks,
+                "slowed_walks": obstacles.slowed_walks,
             }
         out["ibvs_frames"] = len(servo.samples)
         out["feature_err_rms"] = visible_feature_rms(servo.samples)
