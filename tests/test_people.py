@@ -118,3 +118,27 @@ def test_flight_sight_needs_a_faster_camera_for_a_nearer_flight(
         sight.update(data, np.array([distance, -1.0 + 4.0 * t, 0.0]), float(t))
     assert np.degrees(sight.sweep) == pytest.approx(sweep_deg, abs=0.05)
     assert rate_lo <= sight.required_rate <= rate_hi
+
+
+def test_flight_sight_counts_the_smaller_vertical_field_of_view() -> None:
+    """A bottle rising 2 m in 0.5 s, 3 m in front: the elevation sweeps 2 atan(1 / 3) = 36.9°,
+    beyond the ±21.25° vertical half field of view, while the same crossing sideways stays
+    within the ±27.5° horizontal one for longer: the vertical one asks for the faster turn,
+    max_t (e(t) - 21.25°) / t = 0.545 rad/s (direct computation), against 0.327 sideways."""
+    camera = '<camera name="c" fovy="42.5" resolution="640 480"/>'
+    model = mujoco.MjModel.from_xml_string(f"<mujoco><worldbody>{camera}</worldbody></mujoco>")
+    data = mujoco.MjData(model)
+    rates = []
+    for axis in (1, 2):  # across, up
+        sight = FlightSight(model, 0)
+        start = np.array([3.0, 0.0, 0.0])
+        start[axis] = -1.0
+        sight.start(data, start, 0.0)
+        for t in np.linspace(0.0, 0.5, 501)[1:]:
+            p = start.copy()
+            p[axis] += 4.0 * t
+            sight.update(data, p, float(t))
+        assert np.degrees(sight.sweep) == pytest.approx(36.87, abs=0.05)
+        rates.append(sight.required_rate)
+    assert 0.30 <= rates[0] <= 0.36
+    assert 0.52 <= rates[1] <= 0.57

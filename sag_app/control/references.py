@@ -49,6 +49,8 @@ class BaseReference:
         heading: absolute yaw target in the world [rad], or None to integrate ``yaw_rate``.
         height: base height above the ground [m].
         pitch: base pitch, positive nose down (rotation about +y) [rad] (eq. 14).
+        turn_scale: the yaw rate's cap (tracking ``heading``) or ``yaw_rate`` times this
+            (``1``: as given; the mission slows the turn while the wrist cannot keep up).
     """
 
     gait: GaitMode = GaitMode.STAND
@@ -58,6 +60,7 @@ class BaseReference:
     heading: float | None = None
     height: float = 0.5
     pitch: float = 0.0
+    turn_scale: float = 1.0
 
 
 @dataclass(frozen=True)

@@ -150,6 +150,16 @@ class VisualServo:
         self.last_features = np.full(3, np.nan)
         self.look_error = np.full(3, np.nan)
         self.samples: list[ServoSample] = []
+        self._demand = 0.0
+        lo_q, hi_q = self.integrator.bounds
+        self._q_lo, self._q_hi = lo_q, hi_q
+
+    def take_demand(self) -> float:
+        """The largest ratio of the servoed joints' commanded rate to their bound since the last
+        call (IBVS only; a joint held at its limit in the direction it is asked to go does not
+        count), and start again from 0."""
+        demand, self._demand = self._demand, 0.0
+        return demand
 
     def compute(
         self, inp: ControlInput, ref: ArmReference, detection: Detection | None
@@ -246,6 +256,9 @@ class VisualServo:
             np.add(self._qdot_frame, self._compensation(inp), out=self._qdot)
         else:
             np.copyto(self._qdot, self._qdot_frame)
+        if not look:
+            demand = _demand_kernel(self._qdot, self.integrator.q_d, self._q_lo, self._q_hi)
+            self._demand = max(self._demand, demand / self.params.max_rate)
         self.integrator.step(self._qdot, self._dt if hold_rate else self._frame_period)
         self._step_pending = False
 
@@ -257,13 +270,7 @@ class VisualServo:
         Preallocated buffers; the 3 × 3 least squares on floats (decoupled mode).
         """
         dyn, v, M, L = inp.dyn, inp.v, self._M, self._L
-        J = dyn.jacobian(self._camera)
-        # R_wc = R_wf R_MJCAM_OPT: the frame's columns with signs flipped (exact)
-        np.multiply(dyn.frame_rotation(self._camera), _OPT_SIGNS, out=self._R_wc)
-        R_cw = self._R_wc.T
-        np.matmul(L[:, :3], R_cw, out=M[:, :3])
-        np.matmul(L[:, 3:], R_cw, out=M[:, 3:])
-        J_s = J[:, self._servo_v]
+        J, J_s, R_cw = self._feature_jacobian(inp)
         w6, w6s, e_dot = self._w6, self._w6s, self._e_dot
         np.matmul(J, v, out=w6)
         np.matmul(J_s, v[self._servo_v], out=w6s)
@@ -273,13 +280,27 @@ class VisualServo:
         np.matmul(R_cw, self._w3, out=self._w3b)
         e_dot[2] -= L[2, 3:] @ self._w3b
         A = self._A
-        np.matmul(M, J_s, out=A)
         if A.shape[1] != 3:  # coupled: 7 joints
             out: FloatArray = -A.T @ solve3(A @ A.T, e_dot, 1e-8)
             return out
         # −Aᵀ (A Aᵀ + μ² I)⁻¹ ė_o on the nine entries of A
         _least_squares3_kernel(A, e_dot, 1e-8, self._comp)
         return self._comp
+
+    def _feature_jacobian(self, inp: ControlInput) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """This tick's feature Jacobian of the servoed joints, ``A = M J_s`` into ``self._A``
+        (``M = L blockdiag(R_cw, R_cw)`` into ``self._M``); returns the camera Jacobian, its
+        servoed columns and ``R_cw``."""
+        dyn, M, L = inp.dyn, self._M, self._L
+        J = dyn.jacobian(self._camera)
+        # R_wc = R_wf R_MJCAM_OPT: the frame's columns with signs flipped (exact)
+        np.multiply(dyn.frame_rotation(self._camera), _OPT_SIGNS, out=self._R_wc)
+        R_cw = self._R_wc.T
+        np.matmul(L[:, :3], R_cw, out=M[:, :3])
+        np.matmul(L[:, 3:], R_cw, out=M[:, 3:])
+        J_s = J[:, self._servo_v]
+        np.matmul(M, J_s, out=self._A)
+        return J, J_s, R_cw
 
     def _record(self, det: Detection, qdot: FloatArray) -> None:
         e = self.last_features.copy()
@@ -293,3 +314,15 @@ def _least_squares3_kernel(A: FloatArray, e: FloatArray, reg: float, out: FloatA
     y0, y1, y2 = solve_gram3(A, e[0], e[1], e[2], reg)
     for k in range(3):
         out[k] = -(A[0, k] * y0 + A[1, k] * y1 + A[2, k] * y2)
+
+
+@kernel
+def _demand_kernel(qdot: FloatArray, q: FloatArray, lo: FloatArray, hi: FloatArray) -> float:
+    """``max |q̇_k|`` over the joints not held at a limit in their rate's direction (compiled)."""
+    top = 0.0
+    for k in range(qdot.shape[0]):
+        r = qdot[k]
+        if (r > 0.0 and q[k] >= hi[k]) or (r < 0.0 and q[k] <= lo[k]):
+            continue
+        top = max(top, abs(r))
+    return top

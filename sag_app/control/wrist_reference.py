@@ -73,6 +73,11 @@ class WristReferenceIntegrator:
         self.reset(q0)
 
     @property
+    def bounds(self) -> tuple[FloatArray, FloatArray]:
+        """The references' range ``(lo, hi)`` [rad] (n,) each, the margin inside the limits."""
+        return self._lo, self._hi
+
+    @property
     def q_d(self) -> FloatArray:
         """Current joint reference [rad] (n,), read-only view."""
         return self._q_view

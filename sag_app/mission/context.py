@@ -116,6 +116,8 @@ class MissionContext:
         route: the last Approach walk's route (None before the first, or without a map).
         gait_stop: set once the legs have stopped for a motor that fell short (latched), None
             while the gait runs.
+        motion_scale: the base's walk and turn are slowed by this factor while the wrist
+            servo cannot keep up with the image (:meth:`yield_to_wrist`).
     """
 
     params: MissionParams
@@ -132,6 +134,7 @@ class MissionContext:
     obstacles: ObstacleMap | None = None
     route: Route | None = None
     gait_stop: GaitStop | None = None
+    motion_scale: float = 1.0
     _wr_cmd: FloatArray | None = None
     _wr_t: float | None = None
 
@@ -161,6 +164,8 @@ class MissionContext:
         step = np.asarray(goal_h, dtype=float) - self._wr_cmd
         dist = float(np.linalg.norm(step))
         limit = (self.params.wr_speed if speed is None else speed) * dt
+        if self.motion_scale != 1.0:  # the wrist cannot keep up: the Shelbow slows too
+            limit *= self.motion_scale
         self._wr_cmd = self._wr_cmd + (step if dist <= limit else step * (limit / dist))
         return self._wr_cmd.copy()
 
@@ -215,6 +220,19 @@ class MissionContext:
             and float(arm[:4].max()) < p.still_arm_rate
             and float(arm[4:].max()) < p.still_wrist_rate
         )
+
+    def yield_to_wrist(self, demand: float, dt: float) -> None:
+        """Update :attr:`motion_scale` from the wrist servo's ``demand`` (its largest commanded
+        rate over its bound in the last tree period): ``1 / demand`` beyond the bound, at least
+        ``yield_to_wrist[0]``; it drops at once and recovers at ``yield_to_wrist[1]`` per
+        second. The base's own motion is what the camera-motion feed-forward asks the wrist
+        to cancel: slowing it leaves the wrist the rate the image needs."""
+        lowest, recovery = self.params.yield_to_wrist
+        goal = 1.0 if demand <= 1.0 else max(lowest, 1.0 / demand)
+        if goal < self.motion_scale:
+            self.motion_scale = goal
+        else:
+            self.motion_scale = min(goal, self.motion_scale + recovery * dt)
 
     def clear_walk(self, v_forward: float, v_lateral: float) -> tuple[float, float]:
         """A walk's velocity (heading frame [m/s]) slowed so as not to walk into a mapped

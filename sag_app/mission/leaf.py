@@ -120,10 +120,14 @@ class MissionLeaf(py_trees.behaviour.Behaviour):
 
     def trot(self, **changes: typing.Any) -> None:
         """Trot with the given velocity / heading fields; the walk's velocity slowed where it
-        would take the body into a mapped obstacle (:meth:`MissionContext.clear_walk`)."""
+        would take the body into a mapped obstacle (:meth:`MissionContext.clear_walk`), and the
+        walk and turn slowed while the wrist cannot keep up (``ctx.motion_scale``)."""
+        scale = self.ctx.motion_scale
         if "v_forward" in changes or "v_lateral" in changes:
             base: BaseReference = self.owner.read(ReferencePart.BASE)
             v_f = changes.get("v_forward", base.v_forward)
             v_l = changes.get("v_lateral", base.v_lateral)
+            if scale != 1.0:
+                v_f, v_l = v_f * scale, v_l * scale
             changes["v_forward"], changes["v_lateral"] = self.ctx.clear_walk(v_f, v_l)
-        self.write_base(gait=GaitMode.TROT, **changes)
+        self.write_base(gait=GaitMode.TROT, turn_scale=scale, **changes)

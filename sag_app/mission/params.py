@@ -94,6 +94,14 @@ class MissionParams:
     wr_to_ee: float = param(0.288, lo=0.05, hi=0.5, doc="wrist point to end-effector [m]")
     seen_max_age_s: float = param(0.6, lo=0.05, hi=5.0, doc="object counts as visible [s]")
     walk_speed: float = param(0.3, lo=0.05, hi=0.8, doc="approach walking speed [m/s]")
+    yield_to_wrist: tuple[float, float] = param(
+        (0.25, 1.0),
+        lo=0.0,
+        hi=10.0,
+        doc="while the wrist servo asks for more than its rate bound, the base walks and turns "
+        "at (bound / asked), at least the first number, and recovers at the second [1/s]; "
+        "[1, 0] = never slowed",
+    )
     losses_to_switch: int = param(
         2, lo=1, hi=10, doc="Approach losses after which the next Approach changes strategy"
     )

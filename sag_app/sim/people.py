@@ -9,12 +9,14 @@ All decisions depend on sim time and state only, so runs stay deterministic.
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
+from sag_app.robot.frames import wrap_angle
 from sag_app.robot.model import RobotModel
 from sag_app.robot.names import CAMERA
 from sag_app.sim.contacts import TouchProbe
@@ -121,15 +123,17 @@ class Relocation:
 
 class FlightSight:
     """Ground truth for the metrics only: how fast a camera must turn to keep the flying bottle
-    in view. The line of sight camera -> bottle centre turns by ``theta(t)`` from where it was at
-    the release; a camera centred on the bottle at the release keeps it within its horizontal
-    half field of view ``hfov`` up to ``t`` only if it has turned by at least ``theta(t) - hfov``
-    since, so no camera slower than ``required_rate = max_t (theta(t) - hfov) / (t - t0)`` keeps
-    it in view for the whole flight (a bound that ignores the bottle's size and that the motion
-    also has a vertical part, where the half field of view is smaller).
+    in view. The line of sight camera -> bottle centre turns from where it was at the release:
+    by ``theta(t)`` in all, by ``a(t)`` in azimuth (about the world's vertical) and by ``e(t)``
+    in elevation. A camera centred on the bottle at the release, its image x axis level (the
+    roll feature keeps it so), keeps it within the horizontal half field of view ``hfov`` and
+    the vertical one ``vfov`` up to ``t`` only if it has turned by at least ``|a(t)| - hfov``
+    across and ``|e(t)| - vfov`` up or down since, so no camera slower than
+    ``required_rate = max_t max(|a(t)| - hfov, |e(t)| - vfov) / (t - t0)`` keeps it in view for
+    the whole flight (a bound that ignores the bottle's size).
 
     Attributes:
-        required_rate: that rate [rad/s], 0 while the bottle never left the half field of view.
+        required_rate: that rate [rad/s], 0 while the bottle never left the field of view.
         sweep: ``theta`` at the catch [rad].
     """
 
@@ -138,27 +142,38 @@ class FlightSight:
         fovy = np.radians(float(model.cam_fovy[camera]))
         width, height = (int(v) for v in model.cam_resolution[camera])
         self.hfov = float(np.arctan(np.tan(fovy / 2.0) * width / max(height, 1)))
+        self.vfov = float(fovy / 2.0)
         self._t0 = 0.0
         self._u0 = np.zeros(3)
+        self._angles0 = (0.0, 0.0)
         self.required_rate = 0.0
         self.sweep = 0.0
 
     def start(self, data: mujoco.MjData, bottle: np.ndarray, t: float) -> None:
         """At the release: the line of sight then."""
         self._t0, self._u0 = t, self._unit(data, bottle)
+        self._angles0 = _azimuth_elevation(self._u0)
         self.required_rate, self.sweep = 0.0, 0.0
 
     def update(self, data: mujoco.MjData, bottle: np.ndarray, t: float) -> None:
         """One step of the flight."""
-        cos = float(np.clip(self._u0 @ self._unit(data, bottle), -1.0, 1.0))
-        self.sweep = float(np.arccos(cos))
-        if t > self._t0 and self.sweep > self.hfov:
-            rate = (self.sweep - self.hfov) / (t - self._t0)
+        u = self._unit(data, bottle)
+        self.sweep = float(np.arccos(float(np.clip(self._u0 @ u, -1.0, 1.0))))
+        azimuth, elevation = _azimuth_elevation(u)
+        across = abs(wrap_angle(azimuth - self._angles0[0])) - self.hfov
+        up = abs(elevation - self._angles0[1]) - self.vfov
+        if t > self._t0 and max(across, up) > 0.0:
+            rate = max(across, up) / (t - self._t0)
             self.required_rate = max(self.required_rate, rate)
 
     def _unit(self, data: mujoco.MjData, bottle: np.ndarray) -> np.ndarray:
         r = bottle - data.cam_xpos[self._camera]
         return r / max(float(np.linalg.norm(r)), 1e-9)
+
+
+def _azimuth_elevation(u: np.ndarray) -> tuple[float, float]:
+    """Azimuth about the world's vertical and elevation of the unit vector ``u`` [rad]."""
+    return math.atan2(u[1], u[0]), math.atan2(u[2], math.hypot(u[0], u[1]))
 
 
 class People(Handler):

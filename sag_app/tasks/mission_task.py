@@ -44,7 +44,10 @@ def build(ctx: TaskContext) -> TaskParts:
     mission = MissionContext(scenario.mission, ArmGeometry.of(robot))
     if scenario.mission.obstacles.enabled and stack.camera.params.points_every > 0:
         mission.obstacles = ObstacleMap(scenario.mission.obstacles)
-    driver = TreeDriver(robot, mission, stack.camera, lambda: legs.monitor.tripped)
+    driver = TreeDriver(
+        robot, mission, stack.camera, lambda: legs.monitor.tripped, servo.take_demand,
+        scenario.sim.tree_period_s,
+    )  # fmt: skip
     driver.setup(ctx.refs)
     period = round(scenario.sim.tree_period_s / scenario.sim.timestep_s)
     tree = ConsumerPort("tree", driver, period, lockstep=not scenario.sim.realtime)

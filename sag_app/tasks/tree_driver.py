@@ -22,8 +22,16 @@ from sag_app.tree.ticker import TreeTicker
 GaitStopped = Callable[[], tuple[str, float] | None]
 
 
+#: the wrist servo's largest commanded rate over its bound since the last call
+WristDemand = Callable[[], float]
+
+
 def _gait_runs() -> tuple[str, float] | None:
     return None
+
+
+def _no_demand() -> float:
+    return 0.0
 
 
 class TreeDriver:
@@ -37,6 +45,9 @@ class TreeDriver:
             (``TorqueMonitor.tripped``), read at every tick into ``ctx.gait_stop``; robot-side
             state like the camera's detections (in realtime mode read from the tree's thread:
             one attribute, set once).
+        wrist_demand: the visual servo's rate demand (``VisualServo.take_demand``), read at
+            every tick into ``ctx.motion_scale`` (:meth:`MissionContext.yield_to_wrist`).
+        period_s: the tree's tick period [s].
     """
 
     def __init__(
@@ -45,9 +56,12 @@ class TreeDriver:
         ctx: MissionContext,
         camera: CameraSensor,
         gait_stopped: GaitStopped = _gait_runs,
+        wrist_demand: WristDemand = _no_demand,
+        period_s: float = 0.02,
     ) -> None:
         self.robot, self.ctx, self.camera = robot, ctx, camera
         self._gait_stopped = gait_stopped
+        self._wrist_demand, self._period = wrist_demand, period_s
         # frame poses only, at the tree's snapshot (the controller's terms are a tick older
         # when the tree is served, and belong to the sim thread in realtime mode)
         self._data = robot.pin.createData()
@@ -87,6 +101,7 @@ class TreeDriver:
         ctx.p_ee_h = world_to_h(oMf[ix.frame_ee].translation, p_base, yaw)
         ctx.camera_yaw = camera_yaw(oMf[ix.frame_camera].rotation)
         ctx.note_sighting()
+        ctx.yield_to_wrist(self._wrist_demand(), self._period)
         if ctx.gait_stop is None:
             stopped = self._gait_stopped()
             if stopped is not None:
