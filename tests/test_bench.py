@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -99,6 +100,13 @@ def test_bench_command_runs_replayable_runs(tmp_path: Path) -> None:
     noise = [r["values"]["world.init_joint_noise"] for r in bench["runs"]]
     assert all(isinstance(v, float) and 0.0 <= v <= 0.05 for v in noise)
     assert main(["replay", str(out / "run_001")]) == 0
+    speed = bench["throughput"]  # the two runs' 0.4 s of simulation over the bench's wall
+    assert speed["runs"] == 2 and speed["sim_s"] == pytest.approx(0.4, abs=0.01)
+    assert speed["cores"] == min(2, os.cpu_count() or 1)
+    per_core = speed["sim_s"] / (speed["wall_s"] * speed["cores"])
+    assert speed["sim_s_per_wall_s_per_core"] == pytest.approx(per_core, rel=1e-3)
+    assert main(["report", str(out), "--no-plots"]) == 0
+    assert "| throughput |" in (out / "report.md").read_text()
 
 
 def test_runs_that_fill_the_cores_render_inline_unless_their_overrides_say(

@@ -11,8 +11,9 @@ Outputs in ``OUT/``: ``plan.json`` (the plan, written first), ``runs.jsonl`` (on
 finished run, appended as each run finishes, in completion order; a row holds the overrides,
 the sampled ``values`` as numbers, the kept metrics, or an ``error``), ``run_NNN/`` (each run's
 ``metrics.json`` and ``replay.json``, for ``sag replay``) and ``bench.json`` (the final summary:
-plan, rows by run index, statistics with ``success_ci95``). ``--resume`` keeps the rows of a
-previous bench of the same plan and runs only the others.
+plan, rows by run index, statistics with ``success_ci95``, and the ``throughput`` of the runs
+this invocation ran: their simulated seconds per second of wall per core used). ``--resume``
+keeps the rows of a previous bench of the same plan and runs only the others.
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ from __future__ import annotations
 import json
 import logging
 import math
+import os
+import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -181,17 +184,33 @@ def run_bench(
     out_dir.mkdir(parents=True, exist_ok=True)
     write_plan(out_dir, scenario, records, kept=list(rows.values()))
     log.info("%d runs to do, %d done before", len(todo), len(rows))
+    started, ran = time.perf_counter(), []
     with (out_dir / "runs.jsonl").open("a") as stream:
         for index, outcome in results:
             rows[index] = {**records[index], **outcome}
+            ran.append(rows[index])
             stream.write(json.dumps(rows[index]) + "\n")
             stream.flush()
             if report is not None:
                 report(rows[index])
     ordered = [rows[i] for i in sorted(rows)]
     summary = {"scenario": scenario, "runs": ordered, "stats": summarise(ordered)}
+    summary["throughput"] = throughput(ran, time.perf_counter() - started, jobs, executor)
     write_json(out_dir / "bench.json", summary)
     return summary
+
+
+def throughput(
+    rows: Sequence[Mapping[str, Any]], wall_s: float, jobs: int, executor: ExecutorKind
+) -> dict[str, Any]:
+    """Simulated seconds per second of wall per core of the runs in ``rows``, which took
+    ``wall_s`` with ``jobs`` parallel runs: cores used = ``jobs``, at most the machine's cores
+    for the local pool (a Ray cluster's are its own)."""
+    sim_s = sum(float(r.get("sim_time_s") or 0.0) for r in rows)
+    cores = jobs if executor is not ExecutorKind.POOL else min(jobs, os.cpu_count() or 1)
+    per_core = sim_s / (wall_s * cores) if wall_s > 0.0 and cores > 0 else None
+    return {"runs": len(rows), "sim_s": round(sim_s, 3), "wall_s": round(wall_s, 3),
+            "cores": cores, "sim_s_per_wall_s_per_core": per_core}  # fmt: skip
 
 
 def _task(scenario: str, run: PlannedRun, out_dir: Path) -> Task:

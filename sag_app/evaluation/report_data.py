@@ -29,6 +29,7 @@ class Bench:
     scenario: str
     rows: tuple[dict[str, Any], ...]
     stats: dict[str, Any]
+    throughput: dict[str, Any] | None = None
 
 
 @dataclass(frozen=True)
@@ -48,17 +49,17 @@ def load_bench(path: Path) -> Bench:
     """
     rows = read_rows(path / ROWS)
     summary_path = path / "bench.json"
-    scenario = None
+    scenario, throughput = None, None
     if summary_path.exists():
         summary = json.loads(summary_path.read_text())
-        scenario = summary.get("scenario")
+        scenario, throughput = summary.get("scenario"), summary.get("throughput")
         rows = rows or list(summary.get("runs", []))
     if not rows:
         raise ConfigError(f"{path}: no runs (expected {ROWS} or bench.json from 'sag bench')")
     if scenario is None and (path / "plan.json").exists():
         scenario = json.loads((path / "plan.json").read_text()).get("scenario")
     ordered = tuple(sorted(rows, key=lambda r: int(r["run"])))
-    return Bench(path, str(scenario or path.name), ordered, summarise(ordered))
+    return Bench(path, str(scenario or path.name), ordered, summarise(ordered), throughput)
 
 
 def parameter_columns(rows: Sequence[dict[str, Any]]) -> dict[str, list[float | None]]:

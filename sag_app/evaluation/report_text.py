@@ -41,10 +41,22 @@ def report_markdown(bench: Bench, figures: Mapping[str, Path]) -> str:
     lines = [f"# Bench report: {bench.scenario}", "", f"Directory: `{bench.path}`", "",
              "| | |", "| --- | --- |", f"| runs | {stats['n']} |",
              f"| errors | {stats['errors']} ({stats['crashes']} crashed workers) |",
-             f"| fell | {stats['fell']} |", f"| success | {success_text(stats)} |", ""]  # fmt: skip
+             f"| fell | {stats['fell']} |", f"| success | {success_text(stats)} |"]  # fmt: skip
+    lines += [*_throughput(bench.throughput), ""]
     lines += _failures(stats) + _faults(bench) + _ttg(bench, figures.get(TTG)) + _flight(bench)
     lines += _parameters(bench, figures)
     return "\n".join(lines) + "\n"
+
+
+def _throughput(throughput: Mapping[str, Any] | None) -> list[str]:
+    """The table row of the bench's throughput, if it ran any run (not a report of a bench that
+    ``bench.json`` does not yet summarise)."""
+    if not throughput or throughput.get("sim_s_per_wall_s_per_core") is None:
+        return []
+    t = throughput
+    return [f"| throughput | {t['sim_s_per_wall_s_per_core']:.2f} s of simulation per second of "
+            f"wall per core ({t['runs']} runs, {t['sim_s']:.0f} s simulated in {t['wall_s']:.0f} s"
+            f" on {t['cores']} cores) |"]  # fmt: skip
 
 
 def _flight(bench: Bench) -> list[str]:
