@@ -141,7 +141,10 @@ def assemble(scenario: Scenario, options: RunOptions) -> Run:
             noise = dataclasses.replace(scenario.sensing.camera, seed=scenario.seed)
         camera = CameraSensor(scenario.camera, images_every=every if recording else 0, noise=noise)
     rng = np.random.default_rng([scenario.seed, 1])
-    people = People(model, scenario.world, robot) if _has_people(scenario) else None
+    people = None
+    if _has_people(scenario):  # a camera cannot react to a throw before its first image arrives
+        reaction = scenario.camera.latency_frames / scenario.camera.rate_hz
+        people = People(model, scenario.world, robot, reaction_s=reaction)
     recorder = None
     if recording:
         rec_id = recording_id(scenario.name, scenario.seed, json.dumps(to_dict(scenario)))

@@ -142,3 +142,17 @@ def test_flight_sight_counts_the_smaller_vertical_field_of_view() -> None:
         rates.append(sight.required_rate)
     assert 0.30 <= rates[0] <= 0.36
     assert 0.52 <= rates[1] <= 0.57
+
+
+def test_flight_sight_waits_for_the_cameras_reaction() -> None:
+    """The crossing at 3 m with a camera that reacts 0.1 s after the release: the excess over
+    the half field of view is turned in 0.1 s less, max_t (theta(t) - 27.5°) / (t - 0.1) =
+    0.409 rad/s (direct computation), against 0.327 for an instant reaction."""
+    camera = '<camera name="c" fovy="42.5" resolution="640 480"/>'
+    model = mujoco.MjModel.from_xml_string(f"<mujoco><worldbody>{camera}</worldbody></mujoco>")
+    data = mujoco.MjData(model)
+    sight = FlightSight(model, 0, reaction_s=0.1)
+    sight.start(data, np.array([3.0, -1.0, 0.0]), 0.0)
+    for t in np.linspace(0.0, 0.5, 501)[1:]:
+        sight.update(data, np.array([3.0, -1.0 + 4.0 * t, 0.0]), float(t))
+    assert 0.39 <= sight.required_rate <= 0.43

@@ -121,6 +121,9 @@ class Relocation:
         self._people.log(t, f"{self.params.by} puts the bottle on the second stool")
 
 
+REACTION_FLOOR_S = 0.001  # the least time to turn a flight's required rate is taken over [s]
+
+
 class FlightSight:
     """Ground truth for the metrics only: how fast a camera must turn to keep the flying bottle
     in view. The line of sight camera -> bottle centre turns from where it was at the release:
@@ -128,17 +131,20 @@ class FlightSight:
     in elevation. A camera centred on the bottle at the release, its image x axis level (the
     roll feature keeps it so), keeps it within the horizontal half field of view ``hfov`` and
     the vertical one ``vfov`` up to ``t`` only if it has turned by at least ``|a(t)| - hfov``
-    across and ``|e(t)| - vfov`` up or down since, so no camera slower than
-    ``required_rate = max_t max(|a(t)| - hfov, |e(t)| - vfov) / (t - t0)`` keeps it in view for
-    the whole flight (a bound that ignores the bottle's size).
+    across and ``|e(t)| - vfov`` up or down since. A camera steered by its own images cannot
+    start to turn before the first image after the release has reached its controller,
+    ``reaction_s`` after it (the detections' delivery latency), so no camera slower than
+    ``required_rate = max_t max(|a(t)| - hfov, |e(t)| - vfov) / (t - t0 - reaction_s)`` keeps
+    it in view for the whole flight (a bound that ignores the bottle's size; a bottle out of the
+    field of view before ``t0 + reaction_s`` asks for the excess over one millisecond).
 
     Attributes:
         required_rate: that rate [rad/s], 0 while the bottle never left the field of view.
         sweep: ``theta`` at the catch [rad].
     """
 
-    def __init__(self, model: mujoco.MjModel, camera: int) -> None:
-        self._camera = camera
+    def __init__(self, model: mujoco.MjModel, camera: int, reaction_s: float = 0.0) -> None:
+        self._camera, self.reaction_s = camera, reaction_s
         fovy = np.radians(float(model.cam_fovy[camera]))
         width, height = (int(v) for v in model.cam_resolution[camera])
         self.hfov = float(np.arctan(np.tan(fovy / 2.0) * width / max(height, 1)))
@@ -163,7 +169,7 @@ class FlightSight:
         across = abs(wrap_angle(azimuth - self._angles0[0])) - self.hfov
         up = abs(elevation - self._angles0[1]) - self.vfov
         if t > self._t0 and max(across, up) > 0.0:
-            rate = max(across, up) / (t - self._t0)
+            rate = max(across, up) / max(t - self._t0 - self.reaction_s, REACTION_FLOOR_S)
             self.required_rate = max(self.required_rate, rate)
 
     def _unit(self, data: mujoco.MjData, bottle: np.ndarray) -> np.ndarray:
@@ -183,9 +189,17 @@ class People(Handler):
         holder: name of the person holding the bottle now, or None.
         events: ``(t [s], what)`` in order, e.g. ``(6.0, "alice throws")``.
         flight: ``(t_release, t_catch)`` of the throw, t_catch None until caught.
+        sight: the flight's required camera rate (ground truth, metrics only), for a camera
+            that reacts ``reaction_s`` after the release (:class:`FlightSight`).
     """
 
-    def __init__(self, model: mujoco.MjModel, world: WorldParams, robot: RobotModel) -> None:
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        world: WorldParams,
+        robot: RobotModel,
+        reaction_s: float = 0.0,
+    ) -> None:
         self._world = world
         self._throw = world.throw
         eq_kind, body_kind = mujoco.mjtObj.mjOBJ_EQUALITY, mujoco.mjtObj.mjOBJ_BODY
@@ -204,7 +218,8 @@ class People(Handler):
         self.flight: tuple[float, float | None] | None = None
         self._squeeze_since: float | None = None
         self._centre = _id(model, mujoco.mjtObj.mjOBJ_SITE, "bottle_centre")
-        self.sight = FlightSight(model, _id(model, mujoco.mjtObj.mjOBJ_CAMERA, CAMERA))
+        camera = _id(model, mujoco.mjtObj.mjOBJ_CAMERA, CAMERA)
+        self.sight = FlightSight(model, camera, reaction_s)
         self.relocation: Relocation | None = None
         if world.relocate.enabled:
             self.relocation = Relocation(self, world.relocate, world.second_stool)
