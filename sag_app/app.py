@@ -47,6 +47,7 @@ from sag_app.sim.fault_log import FaultLog  # noqa: E402
 from sag_app.sim.faults import FaultInjector  # noqa: E402
 from sag_app.sim.loop import Handler, Simulation  # noqa: E402
 from sag_app.sim.monitor import FallMonitor  # noqa: E402
+from sag_app.sim.object_params import detector_config  # noqa: E402
 from sag_app.sim.people import People  # noqa: E402
 from sag_app.sim.recorder import RerunRecorder, StateHasher, recording_id  # noqa: E402
 from sag_app.sim.runner import ProgressFn, RunTiming, SimRunner  # noqa: E402
@@ -139,7 +140,12 @@ def assemble(scenario: Scenario, options: RunOptions) -> Run:
         noise = None  # the camera's noise and dropped frames draw from the run's seed
         if not scenario.sensing.ideal:
             noise = dataclasses.replace(scenario.sensing.camera, seed=scenario.seed)
-        camera = CameraSensor(scenario.camera, images_every=every if recording else 0, noise=noise)
+        camera = CameraSensor(
+            scenario.camera,
+            images_every=every if recording else 0,
+            detector=detector_config(scenario.target),
+            noise=noise,
+        )
     rng = np.random.default_rng([scenario.seed, 1])
     people = People(model, scenario.world, robot) if _has_people(scenario) else None
     recorder = None

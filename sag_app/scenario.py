@@ -24,6 +24,8 @@ from sag_app.profiles import Profile, profile_table
 from sag_app.resources import data_dir
 from sag_app.sensing.params import SensingParams
 from sag_app.sim.fault_params import FaultSpec
+from sag_app.sim.object_params import TargetParams
+from sag_app.sim.objects import target_problem
 from sag_app.sim.params import (
     ActuatorParams,
     CameraParams,
@@ -66,6 +68,9 @@ class Scenario:
     sim: SimParams = param(SimParams())
     camera: CameraParams = param(CameraParams())
     record: RecordParams = param(RecordParams())
+    target: TargetParams = param(
+        TargetParams(), doc="what the robot looks for: a kind and a colour (world.bottle is blue)"
+    )
     world: WorldParams = param(WorldParams())
     disturbances: tuple[ForceWindow, ...] = param(())
     faults: tuple[FaultSpec, ...] = param(())
@@ -86,6 +91,9 @@ class Scenario:
                 f"name {self.name!r}: a scenario name is letters, digits, _ and - (at most 64; "
                 "it names the output directory, so it is not a path)"
             )
+        problem = target_problem(self.world, self.target)
+        if problem is not None:
+            raise ConfigError(problem)
 
 
 def scenario_names(directory: Path = SCENARIO_DIR) -> list[str]:

@@ -13,6 +13,7 @@ from sag_app.config import param
 from sag_app.errors import ConfigError
 from sag_app.sim.element_names import name_collision, name_error
 from sag_app.sim.footprint import Disc, Footprint
+from sag_app.sim.object_params import ObjectSpec
 from sag_app.sim.obstacle_params import (
     PERSON_RADIUS_M,
     STOOL_RADIUS_M,
@@ -20,6 +21,7 @@ from sag_app.sim.obstacle_params import (
     obstacle_in_the_way,
     robot_start,
 )
+from sag_app.sim.supports import check_objects
 
 
 @dataclass(frozen=True)
@@ -205,6 +207,9 @@ class WorldParams:
     handover: HandoverParams = param(HandoverParams())
     relocate: RelocateParams = param(RelocateParams())
     obstacles: tuple[ObstacleSpec, ...] = param((), doc="boxes, cylinders, walls")
+    objects: tuple[ObjectSpec, ...] = param(
+        (), doc="graspable objects on the floor, the stool or an obstacle's top"
+    )
 
     def __post_init__(self) -> None:
         names = [p.name for p in self.people]
@@ -213,6 +218,7 @@ class WorldParams:
             if clash is not None:
                 raise ConfigError(f"people: names {name!r} and {clash!r} collide")
         self._check_obstacles()
+        check_objects(self)
         held = self.bottle.held_by
         if held is not None and held not in names:
             raise ConfigError(f"bottle.held_by {held!r} is not one of the people {names}")

@@ -19,6 +19,7 @@ from sag_app.robot.model import RobotModel
 from sag_app.robot.names import CAMERA
 from sag_app.sim.contacts import TouchProbe
 from sag_app.sim.loop import Handler, Simulation
+from sag_app.sim.objects import BOTTLE_BODY
 from sag_app.sim.params import RelocateParams, StoolParams, WorldParams
 from sag_app.sim.world import BOTTLE_GRIP_HEIGHT, grip_name
 
@@ -179,7 +180,7 @@ class People(Handler):
             p.name: int(model.body_mocapid[_id(model, body_kind, f"{p.name}_hand")])
             for p in world.people
         }
-        bottle = _id(model, mujoco.mjtObj.mjOBJ_BODY, "bottle")
+        bottle = _id(model, mujoco.mjtObj.mjOBJ_BODY, BOTTLE_BODY)
         self._bottle = bottle
         self._bottle_qvel = int(model.jnt_dofadr[model.body_jntadr[bottle]])
         bottle_geoms = np.flatnonzero(model.geom_bodyid == bottle)

@@ -4,7 +4,8 @@ Props are small MJCF files in ``models/props/`` attached with :class:`mujoco.MjS
 robot file itself stays self-contained for pinocchio. Their names are kept (``bottle``,
 ``stool``; the second stool's start with ``stool2``), so code finds them by name. Obstacles
 (``world.obstacles``) are made here, after every prop: a body and a geom named after each, and
-a free joint of that name for one with a mass.
+a free joint of that name for one with a mass. The graspable objects (``world.objects``,
+:mod:`sag_app.sim.objects`) come last.
 """
 
 from __future__ import annotations
@@ -18,8 +19,10 @@ import mujoco
 from sag_app.robot.model import SCENE_XML
 from sag_app.sim.fault_params import FaultKind, FaultSpec
 from sag_app.sim.footprint import Rect
+from sag_app.sim.objects import BOTTLE_BODY, add_object
 from sag_app.sim.obstacle_params import ObstacleSpec
 from sag_app.sim.params import PersonParams, WorldParams
+from sag_app.sim.supports import support_top_m
 
 PROPS_DIR = SCENE_XML.parent / "props"
 STOOL_SEAT_HALF = 0.015  # half thickness of the seat [m]
@@ -59,11 +62,13 @@ def build_world(
     for person in world.people:
         _add_person(spec, person)
     if world.bottle.enabled:
-        _attach(spec, PROPS_DIR / "bottle.xml", "bottle", bottle_start(world))
+        _attach(spec, PROPS_DIR / "bottle.xml", BOTTLE_BODY, bottle_start(world))
         for person in world.people:
             _add_grip(spec, person.name, active=world.bottle.held_by == person.name)
-    for obstacle in world.obstacles:  # last: the props' ids do not move
+    for obstacle in world.obstacles:  # after the props: their ids do not move
         _add_obstacle(spec, obstacle)
+    for obj in world.objects:  # last
+        add_object(spec, obj, support_top_m(world, obj.support))
     model = spec.compile()
     model.vis.map.znear = CAMERA_NEAR_M / model.stat.extent
     model.vis.map.zfar = CAMERA_FAR_M / model.stat.extent
@@ -98,7 +103,7 @@ def _add_grip(spec: mujoco.MjSpec, person: str, *, active: bool) -> None:
     eq.type = mujoco.mjtEq.mjEQ_WELD
     eq.objtype = mujoco.mjtObj.mjOBJ_BODY
     eq.name1 = f"{person}_hand"
-    eq.name2 = "bottle"
+    eq.name2 = BOTTLE_BODY
     eq.active = active
     # anchor (3), pose of the bottle in the hand frame (3 + quat 4), torque scale
     eq.data[0:11] = [0, 0, 0, 0, 0, -BOTTLE_GRIP_HEIGHT, 1, 0, 0, 0, 1]

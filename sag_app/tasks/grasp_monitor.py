@@ -1,5 +1,6 @@
-"""Success of a grasp: the bottle lifted >= 10 cm above its support and held by the gripper's
-friction (both pads touching it, nobody else holding it) for 2 s without interruption."""
+"""Success of a grasp: the target (the bottle, or the object ``target`` names) lifted >= 10 cm
+above its support and held by the gripper's friction (both pads touching it, nobody else
+holding it) for 2 s without interruption."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import numpy as np
 from sag_app.robot.model import RobotModel
 from sag_app.sim.contacts import TouchProbe
 from sag_app.sim.loop import Handler, Simulation
+from sag_app.sim.objects import BOTTLE_BODY
 
 LIFT_M = 0.10
 HOLD_S = 2.0
@@ -29,6 +31,7 @@ class GraspMonitor(Handler):
         robot_done: ...and once this says the robot has finished too (the mission tree's
             root no longer RUNNING: its own verdict, from what it senses, comes after the
             carry's hold), if given; the scenario's duration bounds the wait.
+        target: the body name of the object the task asks for (:func:`target_body`).
 
     Attributes:
         support_z: height of the bottle's bottom when it was last at rest on something [m].
@@ -43,10 +46,11 @@ class GraspMonitor(Handler):
         someone_holds: Callable[[], bool],
         end_after_s: float | None = None,
         robot_done: Callable[[], bool] | None = None,
+        target: str = BOTTLE_BODY,
     ) -> None:
         self._end_after = end_after_s
         self._robot_done = robot_done
-        self._bottle = int(model.body("bottle").id)
+        self._bottle = int(model.body(target).id)
         bottle_geoms = np.flatnonzero(model.geom_bodyid == self._bottle)
         self._gripped = TouchProbe(model, np.asarray(robot.index.pad_geoms), bottle_geoms)
         self._someone_holds = someone_holds

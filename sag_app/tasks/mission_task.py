@@ -11,7 +11,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-import mujoco
 import numpy as np
 
 from sag_app.control.visual_servo import ServoSample
@@ -20,6 +19,7 @@ from sag_app.mission.failure import classify_failure
 from sag_app.mission.obstacle_map import ObstacleMap
 from sag_app.sim.consumer import ConsumerPort
 from sag_app.sim.loop import Handler
+from sag_app.sim.objects import target_body
 from sag_app.tasks.base import TaskContext, TaskParts
 from sag_app.tasks.grasp_monitor import GraspMonitor
 from sag_app.tasks.interaction import ArmContactPeak, BodyCollisions
@@ -49,12 +49,14 @@ def build(ctx: TaskContext) -> TaskParts:
     period = round(scenario.sim.tree_period_s / scenario.sim.timestep_s)
     tree = ConsumerPort("tree", driver, period, lockstep=not scenario.sim.realtime)
     end_after = scenario.mission.end_after_success_s
+    target = target_body(scenario.world, scenario.target)
     monitor = GraspMonitor(
-        ctx.model, robot, ctx.people_holding, end_after, robot_done=lambda: driver.ticker.done
+        ctx.model, robot, ctx.people_holding, end_after, lambda: driver.ticker.done, target
     )
     contacts = ArmContactPeak(ctx.model, robot)
-    bottle = mujoco.mj_name2id(ctx.model, mujoco.mjtObj.mjOBJ_BODY, "bottle")
-    collisions = BodyCollisions(ctx.model, robot, bottle)
+    collisions = BodyCollisions(ctx.model, robot, int(ctx.model.body(target).id))
+    things = [o.name for o in scenario.world.obstacles]
+    things += [o.name for o in scenario.world.objects if o.name != target]
 
     def score(common: Mapping[str, object]) -> dict[str, object]:
         out = monitor.metrics()
@@ -65,7 +67,7 @@ def build(ctx: TaskContext) -> TaskParts:
         out["grasp_events"] = mission.events.as_list()
         fell = bool(common.get("fell", False))
         events, stopped = mission.events.entries, legs.monitor.tripped is not None
-        touch = collisions.touched([o.name for o in scenario.world.obstacles])
+        touch = collisions.touched(things)
         failure = classify_failure(
             bool(out["success"]), fell, phases, events, motor_fault=stopped, obstacle_touch=touch
         )
