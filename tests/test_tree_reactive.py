@@ -612,7 +612,10 @@ SAG_LEAVES: dict[str, tuple[Port, ...]] = {
     "PitchToObject": (_target(),),
     "ComputeGraspPose": (_target(), Port("pose", object, direction=PortDirection.OUT)),
     "ReachGraspPose": (Port("pose", object),),
-    "PitchBase": (Port("pitch_deg", float, low=-30.0, high=30.0),),
+    "PitchBase": (
+        Port("pitch_deg", float, low=-30.0, high=30.0),
+        Port("keep_nose_up", bool, False),
+    ),
     "BackOff": (_target(),),
     "LookForObject": (_target(), Port("return_to_sighting", bool, True)),
 }

@@ -122,7 +122,7 @@
             <Timeout name="close_time_limit" msec="2000">
               <Gripper name="close_gripper" opening_m="0.0"/>
             </Timeout>
-            <PitchBase name="level_base" pitch_deg="0"/>
+            <PitchBase name="level_base" pitch_deg="0" keep_nose_up="true"/>
             <GraspHeld name="grasp_held" on_loss="missed"/>
           </Sequence>
           <ForceFailure name="next_attempt">

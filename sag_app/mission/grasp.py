@@ -311,14 +311,29 @@ class ReachGraspPose(MissionLeaf):
 
 
 class PitchBase(MissionLeaf):
-    """Command a base pitch; SUCCESS once reached."""
+    """Command a base pitch; SUCCESS once reached.
 
-    def __init__(self, name: str, pitch_deg: float) -> None:
+    With ``keep_nose_up``, a base pitched nose up (a high grasp) when the leaf starts holds
+    that pitch instead: levelling it turns the arm, its joints held, forward and down about
+    the trunk, and the closed hand with it, into the object's support (measured in
+    ``shelf_box``: the carton came down 0.2 m, the wrist onto the shelf). A nose-down pitch
+    (a low grasp) levels, which lifts the hand.
+    """
+
+    def __init__(self, name: str, pitch_deg: float, keep_nose_up: bool = False) -> None:
         super().__init__(name)
         self.pitch = math.radians(pitch_deg)
+        self.keep_nose_up = keep_nose_up
+        self._goal = self.pitch
+
+    def initialise(self) -> None:
+        """The goal: ``pitch_deg``, or the nose-up pitch the base has now (``keep_nose_up``)."""
+        super().initialise()
+        now = self.ctx.base_pitch()
+        self._goal = now if self.keep_nose_up and now < self.pitch else self.pitch
 
     def update(self) -> Status:
         """Hold the pitch."""
-        self.write_base(pitch=self.pitch)
-        reached = abs(self.ctx.base_pitch() - self.pitch) < 0.03
+        self.write_base(pitch=self._goal)
+        reached = abs(self.ctx.base_pitch() - self._goal) < 0.03
         return Status.SUCCESS if reached and self.elapsed > 0.5 else Status.RUNNING

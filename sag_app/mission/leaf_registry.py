@@ -96,7 +96,14 @@ def build_registry() -> Registry:
         (_target(), Port("pose", object, direction=PortDirection.OUT)),
     )
     r.register("ReachGraspPose", ReachGraspPose, (Port("pose", object),))
-    r.register("PitchBase", PitchBase, (Port("pitch_deg", float, low=-30.0, high=30.0),))
+    r.register(
+        "PitchBase",
+        PitchBase,
+        (
+            Port("pitch_deg", float, low=-30.0, high=30.0),
+            Port("keep_nose_up", bool, default=False),
+        ),
+    )
     r.register(
         "GraspHeld",
         GraspHeld,
