@@ -116,6 +116,8 @@ class MissionContext:
         route: the last Approach walk's route (None before the first, or without a map).
         gait_stop: set once the legs have stopped for a motor that fell short (latched), None
             while the gait runs.
+        object_width_m: the object's width measured by the last grasp pose's frames [m]
+            (None before one, or without a clear silhouette): the reach's gripper opening.
     """
 
     params: MissionParams
@@ -132,6 +134,7 @@ class MissionContext:
     obstacles: ObstacleMap | None = None
     route: Route | None = None
     gait_stop: GaitStop | None = None
+    object_width_m: float | None = None
     _wr_cmd: FloatArray | None = None
     _wr_t: float | None = None
 

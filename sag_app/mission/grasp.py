@@ -29,7 +29,7 @@ from sag_app.mission.geometry import (
 )
 from sag_app.mission.leaf import MissionLeaf
 from sag_app.mission.reference_owner import ReferencePart
-from sag_app.mission.sensed import measured_radius, surface_to_axis
+from sag_app.mission.sensed import grasp_opening, measured_radius, measured_width, surface_to_axis
 from sag_app.robot.frames import world_to_h
 from sag_app.tree.ports import BlackboardRef, read_port
 from sag_app.vision.detector import Detection, DetectionStatus
@@ -212,6 +212,7 @@ class ComputeGraspPose(_PrepareLeaf):
         if len(self._samples) < ctx.params.grasp_fuse_frames:
             return Status.RUNNING
         self.pose.set(self._on_axis(np.mean(self._samples, axis=0)))
+        ctx.object_width_m = measured_width(self._detections)
         return Status.SUCCESS
 
     def surface_to_axis(self) -> float:
@@ -272,6 +273,9 @@ class ReachGraspPose(MissionLeaf):
             self._goal = (obj - p.wr_to_ee * u, obj)
         wr, ee = self._goal
         self.write_arm(wr, WristMode.REACH, ee)
+        self.owner.write(
+            ReferencePart.GRIPPER, GripperReference(opening=grasp_opening(ctx.object_width_m))
+        )
         self.write_base(v_forward=0.0, v_lateral=0.0, yaw_rate=0.0, heading=self._heading)
         p_ee = ctx.p_ee_h
         on_target = np.linalg.norm(p_ee - ee) < p.reach_tol and self._settled(p_ee)

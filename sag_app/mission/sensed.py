@@ -4,6 +4,7 @@ Each function takes measured quantities only (the camera's detections, joint kin
 the world's ground truth:
 
 * the grasp depth: the object's radius from its apparent width in the depth image;
+* the gripper's opening for the reach: that width with a margin, within the stroke;
 * the lift: from how high the hand closed on the object, relative to the shoulder;
 * the side of the Approach's wrist point on its circle: from the object's bearing.
 """
@@ -45,6 +46,32 @@ def measured_radius(detections: Iterable[Detection], bounds: tuple[float, float]
         if d.visible and not d.touches_border and math.isfinite(d.width_n * d.depth)
     ]
     return float(np.median(radii)) if radii else None
+
+
+#: the open pads keep this much clear of the measured object on each side [m] ...
+OPENING_MARGIN_M = 0.01
+#: ... within the gripper's stroke (models/robot.xml: two fingers, 0..0.0425 m each) [m]
+GRIPPER_STROKE_M = 0.085
+
+
+def grasp_opening(width_m: float | None) -> float:
+    """The pads' opening [m] for the reach onto an object ``width_m`` wide (measured from the
+    depth image; None: not measured): the width with :data:`OPENING_MARGIN_M` on each side,
+    within the stroke (the whole stroke when the width is unknown or too wide)."""
+    if width_m is None or not math.isfinite(width_m):
+        return GRIPPER_STROKE_M
+    return float(min(GRIPPER_STROKE_M, width_m + 2.0 * OPENING_MARGIN_M))
+
+
+def measured_width(detections: Iterable[Detection]) -> float | None:
+    """The object's width [m]: the median over the usable ``detections`` off the image border
+    of the mask's width times its depth over the focal length (None if there is none)."""
+    widths = [
+        d.width_n * d.depth
+        for d in detections
+        if d.visible and not d.touches_border and math.isfinite(d.width_n * d.depth)
+    ]
+    return float(np.median(widths)) if widths else None
 
 
 def surface_to_axis(radius: float) -> float:

@@ -86,11 +86,14 @@ DEFAULT_FRICTION = {
 }
 MUG_HANDLE_M = (0.03, 0.012, 0.06)  # how far the handle sticks out, its thickness, height [m]
 
-#: what the detector's size cue expects of each kind: apparent width and height [m], seen
-#: side-on (a mug with its handle)
+#: what the detector's size cue expects of each kind: apparent width and height [m] seen from
+#: the side, a mug with its handle and a box from a heading it does not know: a square prism
+#: ``a`` wide shows ``a (|cos| + |sin|)`` of its heading, ``4 a / pi`` on the mean
 NOMINAL_SIZE_M: dict[ObjectKind, tuple[float, float]] = {
-    kind: (size[0] + (MUG_HANDLE_M[0] if kind is ObjectKind.MUG else 0.0), size[-1])
-    for kind, size in DEFAULT_SIZE_M.items()
+    ObjectKind.BOTTLE: DEFAULT_SIZE_M[ObjectKind.BOTTLE],  # as DetectorConfig's default
+    ObjectKind.CAN: DEFAULT_SIZE_M[ObjectKind.CAN],
+    ObjectKind.BOX: (4.0 / math.pi * DEFAULT_SIZE_M[ObjectKind.BOX][0], 0.15),
+    ObjectKind.MUG: (DEFAULT_SIZE_M[ObjectKind.MUG][0] + MUG_HANDLE_M[0], 0.095),
 }
 
 #: the pads' stroke (models/robot.xml: two fingers, 0..0.0425 m each) [m] ...

@@ -1,0 +1,85 @@
+"""What the camera tells of the world's objects, on rendered frames: the target's size cue picks
+it over an object of its colour and another kind, whichever of the two is asked for, and the
+mask's width times its depth measures the object's width (the gripper's opening)."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from sag_app.app import initial_data  # noqa: E402
+from sag_app.mission.sensed import GRIPPER_STROKE_M, grasp_opening, measured_width  # noqa: E402
+from sag_app.robot.model import load_robot  # noqa: E402
+from sag_app.scenario import load_scenario  # noqa: E402
+from sag_app.sim.object_params import ObjectKind, TargetParams, detector_config  # noqa: E402
+from sag_app.sim.world import build_world  # noqa: E402
+from sag_app.vision.detector import Detection, DetectorConfig  # noqa: E402
+from sag_app.vision.worker import VisionCore, VisionSetup, WorldSnapshot  # noqa: E402
+
+#: a blue bottle, a blue can and a blue carton on the floor side by side, all in the start's
+#: camera frame
+WORLD = [
+    "world.stool.enabled=false",
+    "world.bottle.on_stool=false",
+    "world.bottle.pos=[1.7, 0.3, 0.0]",
+    "world.objects=[{name='soda', kind='can', pos=[1.7, -0.05]},"
+    " {name='carton', kind='box', pos=[1.7, -0.35]}]",
+]
+
+
+BODY = {ObjectKind.BOTTLE: "bottle", ObjectKind.CAN: "soda", ObjectKind.BOX: "carton"}
+
+
+def _detect(
+    target: TargetParams, config: DetectorConfig | None = None
+) -> tuple[Detection, np.ndarray]:
+    """The start's detection with the target's detector (or ``config``), and where the
+    target's body is."""
+    kind = target.kind.value
+    scenario = load_scenario("sag_bottle", [*WORLD, f"target={{kind='{kind}', colour='blue'}}"])
+    model = build_world(scenario.world, scenario.sim.timestep_s)
+    data = initial_data(model, load_robot(model), scenario)
+    snap = WorldSnapshot(
+        0, 0.0, data.qpos.copy(), data.mocap_pos.copy(), data.mocap_quat.copy(), False
+    )
+    core = VisionCore(model, VisionSetup(640, 480, detector=config or detector_config(target)))
+    try:
+        det = core.process(snap).detection
+    finally:
+        core.close()
+    return det, data.xpos[model.body(BODY[target.kind]).id].copy()
+
+
+@pytest.mark.parametrize("kind", [ObjectKind.CAN, ObjectKind.BOX])
+def test_the_size_cue_picks_the_target_kind_among_blue_objects(kind: ObjectKind) -> None:
+    det, where = _detect(TargetParams(kind))
+    assert det.visible
+    np.testing.assert_allclose(det.p_w[:2], where[:2], atol=0.06)
+
+
+def test_the_size_cue_picks_the_bottle_over_a_blue_can_and_box() -> None:
+    det, where = _detect(TargetParams())
+    assert det.visible
+    np.testing.assert_allclose(det.p_w[:2], where[:2], atol=0.06)
+
+
+def test_the_width_from_the_depth_sets_the_opening() -> None:
+    """A can's silhouette is its diameter; a box's lies between its side and its diagonal."""
+    can, _ = _detect(TargetParams(ObjectKind.CAN))
+    assert measured_width([can]) == pytest.approx(0.066, rel=0.1)
+    assert grasp_opening(measured_width([can])) == GRIPPER_STROKE_M  # 0.086 > the stroke
+    box, _ = _detect(TargetParams(ObjectKind.BOX))
+    width = measured_width([box])
+    assert width is not None and 0.06 <= width <= 1.1 * 0.06 * np.sqrt(2.0)
+    assert grasp_opening(width) == pytest.approx(min(width + 0.02, GRIPPER_STROKE_M))
+
+
+def test_the_opening_keeps_the_margin_within_the_stroke() -> None:
+    assert grasp_opening(None) == GRIPPER_STROKE_M  # not measured: wide open
+    assert grasp_opening(0.05) == pytest.approx(0.07)
+    assert grasp_opening(0.07) == GRIPPER_STROKE_M  # the bottle: the whole stroke, as before
+    assert grasp_opening(float("nan")) == GRIPPER_STROKE_M

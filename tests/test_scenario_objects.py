@@ -1,0 +1,36 @@
+"""Objects of other kinds on other supports: a box on a 1.1 m shelf (the highest grasp), and
+the bottle on a table behind a chair among distractors (one of its colour). The robot is told
+only the target's kind and colour; it grasps the target and touches nothing else (ground
+truth: no collision, no wrong object)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from suite_runs import vision_overrides
+
+from sag_app.app import RunOptions, run_scenario
+from sag_app.scenario import load_scenario
+
+pytestmark = pytest.mark.slow  # full closed-loop scenarios: deselect with -m 'not slow'
+
+
+def _run(name: str, duration_s: float, tmp_path: Path) -> dict:
+    scenario = load_scenario(name, [f"sim.duration_s={duration_s}", *vision_overrides()])
+    m = run_scenario(scenario, RunOptions(tmp_path, record=False))
+    assert m["fell"] is False and m["qp_failures"] == 0
+    assert m["success"] is True and m["failure"] is None, m["phases"]
+    assert m["collided_s"] is None, m["collisions"]  # not the shelf, the chair, a distractor
+    return m
+
+
+def test_the_box_on_the_shelf_is_grasped_with_the_base_pitched_nose_up(tmp_path: Path) -> None:
+    m = _run("shelf_box", 24.0, tmp_path)  # held from 19.8 s (measured)
+    assert m["time_to_grasp_s"] < 22.0
+
+
+def test_the_bottle_behind_the_chair_is_grasped_among_the_distractors(tmp_path: Path) -> None:
+    m = _run("room_clutter", 42.0, tmp_path)  # held from 38.1 s (measured)
+    assert m["obstacle_map"]["occupied_cells"] > 50  # the chair and the table are mapped
+    assert m["time_to_grasp_s"] < 40.0
