@@ -90,8 +90,8 @@ MUG_HANDLE_M = (0.03, 0.012, 0.06)  # how far the handle sticks out, its thickne
 #: the side, a mug with its handle and a box from a heading it does not know: a square prism
 #: ``a`` wide shows ``a (|cos| + |sin|)`` of its heading, ``4 a / pi`` on the mean
 NOMINAL_SIZE_M: dict[ObjectKind, tuple[float, float]] = {
-    ObjectKind.BOTTLE: DEFAULT_SIZE_M[ObjectKind.BOTTLE],  # as DetectorConfig's default
-    ObjectKind.CAN: DEFAULT_SIZE_M[ObjectKind.CAN],
+    ObjectKind.BOTTLE: (0.07, 0.235),  # DEFAULT_SIZE_M's (and DetectorConfig's default)
+    ObjectKind.CAN: (0.066, 0.122),
     ObjectKind.BOX: (4.0 / math.pi * DEFAULT_SIZE_M[ObjectKind.BOX][0], 0.15),
     ObjectKind.MUG: (DEFAULT_SIZE_M[ObjectKind.MUG][0] + MUG_HANDLE_M[0], 0.095),
 }
