@@ -1,5 +1,6 @@
-"""Objects of other kinds on other supports: a box on a 1.1 m shelf (the highest grasp), and
-the bottle on a table behind a chair among distractors (one of its colour). The robot is told
+"""Objects of other kinds on other supports: a box on a 1.1 m shelf (the highest grasp), a can
+on a 0.3 m crate (the lowest reached), and the bottle on a table behind a chair among
+distractors (one of its colour). The robot is told
 only the target's kind and colour; it grasps the target and touches nothing else (ground
 truth: no collision, no wrong object)."""
 
@@ -34,3 +35,8 @@ def test_the_bottle_behind_the_chair_is_grasped_among_the_distractors(tmp_path: 
     m = _run("room_clutter", 42.0, tmp_path)  # held from 38.1 s (measured)
     assert m["obstacle_map"]["occupied_cells"] > 50  # the chair and the table are mapped
     assert m["time_to_grasp_s"] < 40.0
+
+
+def test_the_can_on_the_low_crate_is_grasped(tmp_path: Path) -> None:
+    m = _run("low_can", 28.0, tmp_path)  # held from 25.1 s (measured)
+    assert m["time_to_grasp_s"] < 26.0
