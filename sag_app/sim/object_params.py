@@ -140,7 +140,10 @@ class ObjectSpec:
         FLOOR, doc="'floor', 'stool' (world.stool) or a box or cylinder obstacle's name"
     )
     size: tuple[float, ...] | None = param(
-        None, lo=0.01, hi=0.5, doc="[diameter, height] or, a box, [length, width, height] [m]"
+        None,
+        lo=0.01,
+        hi=0.5,
+        doc="diameter, height; a box: length, width, height [m]; none: the kind's",
     )
     yaw: float = param(
         0.0, lo=-3.1416, hi=3.1416, doc="heading [rad] (a box's length, a mug's handle)"
