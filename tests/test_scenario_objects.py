@@ -1,6 +1,6 @@
 """Objects of other kinds on other supports: a box on a 1.1 m shelf (the highest grasp), a can
-on a 0.3 m crate (the lowest reached), and the bottle on a table behind a chair among
-distractors (one of its colour). The robot is told
+on the floor (the lowest: the base crouches), a can on a 0.3 m crate, and the bottle on a table
+behind a chair among distractors (one of its colour). The robot is told
 only the target's kind and colour; it grasps the target and touches nothing else (ground
 truth: no collision, no wrong object)."""
 
@@ -40,3 +40,9 @@ def test_the_bottle_behind_the_chair_is_grasped_among_the_distractors(tmp_path: 
 def test_the_can_on_the_low_crate_is_grasped(tmp_path: Path) -> None:
     m = _run("low_can", 28.0, tmp_path)  # held from 25.1 s (measured)
     assert m["time_to_grasp_s"] < 26.0
+
+
+def test_the_can_on_the_floor_is_grasped_with_the_base_crouched(tmp_path: Path) -> None:
+    m = _run("floor_can", 29.0, tmp_path)  # held from 25.6 s (measured)
+    assert m["time_to_grasp_s"] < 27.0
+    assert m["min_base_height_m"] < 0.40  # crouched (0.36 m), not pitched

@@ -18,6 +18,13 @@ from py_trees.common import Status
 
 from sag_app.control.references import ArmReference, GaitMode, GripperReference, WristMode
 from sag_app.mission.approach import TargetLeaf
+from sag_app.mission.crouch import (
+    CROUCH_DIP_MAX,
+    CROUCH_M,
+    STAND_HEIGHT_M,
+    crouch_reach,
+    needs_crouch,
+)
 from sag_app.mission.events import GraspEvent
 from sag_app.mission.geometry import (
     approach_unit,
@@ -29,7 +36,13 @@ from sag_app.mission.geometry import (
 )
 from sag_app.mission.leaf import MissionLeaf
 from sag_app.mission.reference_owner import ReferencePart
-from sag_app.mission.sensed import grasp_opening, measured_radius, measured_width, surface_to_axis
+from sag_app.mission.sensed import (
+    grasp_opening,
+    measured_radius,
+    measured_width,
+    radius_from_width,
+    surface_to_axis,
+)
 from sag_app.robot.frames import world_to_h
 from sag_app.tree.ports import BlackboardRef, read_port
 from sag_app.vision.detector import Detection, DetectionStatus
@@ -64,6 +77,22 @@ class Gripper(MissionLeaf):
 
 
 class _PrepareLeaf(TargetLeaf):
+    def low_grasp(self) -> float | None:
+        """The grasp height above the floor [m] when it is below what the standing base
+        reaches (:func:`~sag_app.mission.crouch.needs_crouch`: the base will crouch); None
+        for the paper's grasp."""
+        p_base, _ = self.ctx.base_pose()
+        z = float(self.object_h()[2] + p_base[2]) - self.ctx.params.grasp_below_centre
+        return z if needs_crouch(z, self.ctx.arm.shoulder_b, self.ctx.params) else None
+
+    def surface_offset(self) -> float:
+        """How far in front of the object's axis its estimate lies [m], from the latest
+        image's width (:func:`~sag_app.mission.sensed.surface_to_axis`)."""
+        p, det = self.ctx.params, self.ctx.tracker.latest
+        if det is None or not math.isfinite(det.width_n * det.depth):
+            return surface_to_axis(0.5 * (p.radius_bounds[0] + p.radius_bounds[1]))
+        return surface_to_axis(radius_from_width(det.width_n, det.depth, p.radius_bounds))
+
     def shoulder_h(self) -> np.ndarray:
         """The shoulder in H with the base at its measured pitch [m] (3,)."""
         return rot_y_v(self.ctx.arm.shoulder_b, self.ctx.base_pitch())
@@ -97,6 +126,8 @@ PREPARE_TOL_M = 0.05
 #: ... or, after PREPARE_PATIENCE_S [s], within this one [m]
 PREPARE_LOOSE_TOL_M = 0.10
 PREPARE_PATIENCE_S = 5.0
+#: the crouched base counts as down within this of its height reference [m]
+CROUCH_TOL_M = 0.02
 #: the walk into the workspace ends within this distance of its goal [m]
 WALK_TOL_M = 0.03
 
@@ -128,14 +159,18 @@ class WalkIntoWorkspace(_PrepareLeaf):
         self.prepare_wrist()
         p = self.ctx.params
         z_obj = float(self.object_h()[2]) - p.grasp_below_centre
-        goal = grasp_distance(
-            self.ctx.arm.shoulder_b,
-            z_obj,
-            p.wr_to_ee,
-            p.grasp_wr_reach,
-            p.pitch_gain,
-            p.pitch_limit,
-        )
+        low = self.low_grasp()
+        if low is not None:  # the distance is the axis's, the estimate on the near surface
+            goal = crouch_reach(low, self.ctx.arm.shoulder_b, p.wr_to_ee) - self.surface_offset()
+        else:
+            goal = grasp_distance(
+                self.ctx.arm.shoulder_b,
+                z_obj,
+                p.wr_to_ee,
+                p.grasp_wr_reach,
+                p.pitch_gain,
+                p.pitch_limit,
+            )
         remaining = self.shoulder_distance() - goal
         if abs(remaining) <= WALK_TOL_M:
             self.stand()
@@ -158,8 +193,13 @@ class PitchToObject(_PrepareLeaf):
         rel = self.object_h() - self.ctx.arm.shoulder_b
         x_so = float(np.hypot(rel[0], rel[1]))
         pitch = grasp_pitch(np.array([x_so, 0.0, rel[2]]), p.pitch_gain, p.pitch_limit)
-        self.write_base(gait=GaitMode.STAND, v_forward=0.0, v_lateral=0.0, pitch=pitch)
-        reached = abs(self.ctx.base_pitch() - pitch) < 0.03 and self.at_prepared(wr)
+        crouch = self.low_grasp() is not None  # crouch, level, instead of pitching
+        height = STAND_HEIGHT_M - CROUCH_M if crouch else STAND_HEIGHT_M
+        pitch = 0.0 if crouch else pitch
+        stand = {"v_forward": 0.0, "v_lateral": 0.0, "pitch": pitch, "height": height}
+        self.write_base(gait=GaitMode.STAND, **stand)
+        down = not crouch or abs(float(self.ctx.base_pose()[0][2]) - height) < CROUCH_TOL_M
+        reached = abs(self.ctx.base_pitch() - pitch) < 0.03 and self.at_prepared(wr) and down
         return Status.SUCCESS if self.held_for(reached) else Status.RUNNING
 
 
@@ -268,6 +308,8 @@ class ReachGraspPose(MissionLeaf):
             pitch = ctx.base_pitch()
             shoulder = rot_y_v(ctx.arm.shoulder_b, pitch)
             lo, hi = math.radians(p.grasp_dip_deg), math.radians(p.grasp_dip_max_deg)
+            if p_base[2] < STAND_HEIGHT_M - 0.5 * CROUCH_M:  # crouched: a grasp from above
+                hi = CROUCH_DIP_MAX
             self.dip = grasp_dip(obj, shoulder, pitch, p.wr_to_ee, lo, max(lo, hi))
             u = approach_unit(shoulder, obj, self.dip)
             self._goal = (obj - p.wr_to_ee * u, obj)
@@ -337,7 +379,7 @@ class PitchBase(MissionLeaf):
         self._goal = now if self.keep_nose_up and now < self.pitch else self.pitch
 
     def update(self) -> Status:
-        """Hold the pitch."""
-        self.write_base(pitch=self._goal)
+        """Hold the pitch, the base at its standing height (a crouched base stands up)."""
+        self.write_base(pitch=self._goal, height=STAND_HEIGHT_M)
         reached = abs(self.ctx.base_pitch() - self._goal) < 0.03
         return Status.SUCCESS if reached and self.elapsed > 0.5 else Status.RUNNING

@@ -9,6 +9,7 @@ from py_trees.common import Status
 from sag_app.control.references import WristMode
 from sag_app.mission.approach import TargetLeaf
 from sag_app.mission.context import SIGHTING_CENTRE
+from sag_app.mission.crouch import STAND_HEIGHT_M
 from sag_app.mission.geometry import approach_unit
 from sag_app.robot.frames import world_to_h, wrap_angle
 from sag_app.tree.ports import BlackboardRef
@@ -41,6 +42,7 @@ class BackOff(TargetLeaf):
         """Hold the goal; SUCCESS once reached."""
         self.write_arm(self._goal, WristMode.HOLD, q_wr_d=self._q_wrist)
         self.stand()
+        self.write_base(height=STAND_HEIGHT_M)  # a crouched base stands up
         close = np.linalg.norm(self.ctx.p_wr_h - self._goal) < BACKOFF_TOL_M
         return Status.SUCCESS if self.held_for(bool(close)) else Status.RUNNING
 
