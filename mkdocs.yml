@@ -82,6 +82,7 @@ nav:
       - Wrist point while preparing the grasp: departures/prepare-point.md
       - Base pitch of eq. 14: departures/base-pitch.md
       - Grasp approach's dip: departures/grasp-dip.md
+      - A grasp near the floor: departures/crouch.md
       - Object estimate for the reach: departures/reach-estimate.md
       - End of the open-loop reach: departures/reach-settle.md
       - Payload feed-forward: departures/payload.md
