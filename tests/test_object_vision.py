@@ -15,7 +15,7 @@ from sag_app.app import initial_data  # noqa: E402
 from sag_app.mission.sensed import GRIPPER_STROKE_M, grasp_opening, measured_width  # noqa: E402
 from sag_app.robot.model import load_robot  # noqa: E402
 from sag_app.scenario import load_scenario  # noqa: E402
-from sag_app.sim.object_params import ObjectKind, TargetParams, detector_config  # noqa: E402
+from sag_app.sim.object_params import Colour, ObjectKind, TargetParams, detector_config  # noqa: E402
 from sag_app.sim.world import build_world  # noqa: E402
 from sag_app.vision.detector import Detection, DetectorConfig  # noqa: E402
 from sag_app.vision.worker import VisionCore, VisionSetup, WorldSnapshot  # noqa: E402
@@ -83,3 +83,25 @@ def test_the_opening_keeps_the_margin_within_the_stroke() -> None:
     assert grasp_opening(0.05) == pytest.approx(0.07)
     assert grasp_opening(0.07) == GRIPPER_STROKE_M  # the bottle: the whole stroke, as before
     assert grasp_opening(float("nan")) == GRIPPER_STROKE_M
+
+
+@pytest.mark.parametrize("colour", ["red", "green", "yellow"])
+def test_each_colours_range_finds_its_object_only(colour: str) -> None:
+    """A mug of the colour among the blue objects, the stool and the robot in the frame."""
+    mug = f"{{name='cup', kind='mug', colour='{colour}', pos=[1.7, 0.65]}}"
+    objects = WORLD[-1].replace("world.objects=[", f"world.objects=[{mug}, ")
+    target = TargetParams(ObjectKind.MUG, Colour(colour))
+    over = [*WORLD[:-1], objects, f"target={{kind='mug', colour='{colour}'}}"]
+    scenario = load_scenario("sag_bottle", over)
+    model = build_world(scenario.world, scenario.sim.timestep_s)
+    data = initial_data(model, load_robot(model), scenario)
+    snap = WorldSnapshot(
+        0, 0.0, data.qpos.copy(), data.mocap_pos.copy(), data.mocap_quat.copy(), False
+    )
+    core = VisionCore(model, VisionSetup(640, 480, detector=detector_config(target)))
+    try:
+        det = core.process(snap).detection
+    finally:
+        core.close()
+    assert det.visible
+    np.testing.assert_allclose(det.p_w[:2], data.xpos[model.body("cup").id][:2], atol=0.08)

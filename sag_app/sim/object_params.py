@@ -54,7 +54,7 @@ class Colour(enum.Enum):
 
 _RGB = {
     Colour.BLUE: (0.05, 0.2, 0.9),  # models/props/bottle.xml
-    Colour.RED: (0.85, 0.08, 0.1),
+    Colour.RED: (0.85, 0.12, 0.05),  # hue 5 deg: above 0, where the range does not wrap
     Colour.GREEN: (0.1, 0.7, 0.2),
     Colour.YELLOW: (0.9, 0.8, 0.1),
 }
