@@ -118,6 +118,8 @@ class MissionContext:
             while the gait runs.
         motion_scale: the base's walk and turn are slowed by this factor while the wrist
             servo cannot keep up with the image (:meth:`yield_to_wrist`).
+        object_width_m: the object's width measured by the last grasp pose's frames [m]
+            (None before one, or without a clear silhouette): the reach's gripper opening.
     """
 
     params: MissionParams
@@ -135,6 +137,7 @@ class MissionContext:
     route: Route | None = None
     gait_stop: GaitStop | None = None
     motion_scale: float = 1.0
+    object_width_m: float | None = None
     _wr_cmd: FloatArray | None = None
     _wr_t: float | None = None
 
