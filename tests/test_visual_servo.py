@@ -97,6 +97,11 @@ CASES = {
     "feature_jacobian": ArmParams(ibvs=IbvsParams(law=IbvsLaw.FEATURE_JACOBIAN)),
     "coupled": ArmParams(mode=ArmMode.COUPLED),
     "hold_reference_between_frames": ArmParams(ibvs=IbvsParams(hold_rate_between_frames=False)),
+    "target_motion": ArmParams(
+        ibvs=IbvsParams(
+            law=IbvsLaw.FEATURE_JACOBIAN, compensate_camera_motion=True, target_motion=True
+        )
+    ),
 }
 
 
@@ -120,6 +125,8 @@ def test_features_decay_near_lambda_and_converge(scene, case: str) -> None:
     assert e0 > 0.15  # really started off-centre
     assert 0.6 * LAM < rate < 1.4 * LAM
     assert tail.max() < 0.02
+    if CASES[case].ibvs.target_motion:  # the bottle stands still: its own motion is ~0
+        assert np.abs(servo.target_rate[:2]).max() < 0.05
 
 
 def test_lost_target_holds_the_reference() -> None:

@@ -116,6 +116,11 @@ class IbvsParams:
     compensate_camera_motion: bool = param(
         True, doc="cancel the measured feature motion caused by the Shelbow and base"
     )
+    target_motion: bool = param(
+        False,
+        doc="feed forward the target's own image motion, estimated from consecutive frames "
+        "less what the camera's motion explains (needs compensate_camera_motion)",
+    )
 
 
 @dataclass(frozen=True)

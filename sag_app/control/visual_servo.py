@@ -54,6 +54,9 @@ FloatArray = NDArray[np.float64]
 
 LOOK_RATE_HZ = 100.0  # the look-at law is evaluated this often (its rate is held in between)
 _SERVOED = (WristMode.IBVS, WristMode.LOOK)
+TARGET_FRAMES_MAX = 1.6  # target motion from frames at most this many periods apart
+TARGET_RATE_FILTER = 0.5  # the estimate keeps this much of its last value at each frame
+TARGET_RATE_MAX = 4.0  # |ẋ_t|, |ẏ_t| bound [1/s]
 _OPT_SIGNS = np.diag(R_MJCAM_OPT).copy()  # R_MJCAM_OPT is diagonal: a column sign flip
 
 
@@ -138,6 +141,13 @@ class VisualServo:
         self._w3, self._w3b, self._e_dot = np.zeros(3), np.zeros(3), np.zeros(3)
         self._A = np.zeros((3, n))
         self._comp = np.zeros(n)
+        # the target's own image motion: the camera-explained feature change since the last
+        # frame, the last visible frame's features and time, and the filtered estimate [1/s]
+        self._cam_change = np.zeros(3)
+        self._e_prev = np.zeros(3)
+        self._t_prev = -np.inf
+        self.target_rate = np.zeros(3)
+        self._target_ff = np.zeros(n)
         self._L_valid = False
         self._step_pending = False
         self._active: WristMode | None = None
@@ -208,6 +218,8 @@ class VisualServo:
             if servoing:
                 self._qdot_frame.fill(0.0)
             self.last_features = np.full(3, np.nan)
+            self._t_prev = -np.inf
+            self.target_rate.fill(0.0)
             self._record(det, self._zero)
             return
         dyn = inp.dyn
@@ -217,6 +229,8 @@ class VisualServo:
         ibvs.stacked_interaction_matrix(det.x, det.y, det.depth, R_cb, out=self._L)  # eq. 10
         self._L_valid = True
         self.last_features = e
+        if self.params.target_motion:
+            self._estimate_target_rate(e, det.t)
         if not servoing:
             self._record(det, self._zero)
             return
@@ -254,6 +268,8 @@ class VisualServo:
             return
         if not look and self.params.compensate_camera_motion and self._L_valid:
             np.add(self._qdot_frame, self._compensation(inp), out=self._qdot)
+            if self.params.target_motion and self._A.shape[1] == 3:
+                self._qdot += self._target_feed_forward(inp)
         else:
             np.copyto(self._qdot, self._qdot_frame)
         if not look:
@@ -286,6 +302,33 @@ class VisualServo:
         # −Aᵀ (A Aᵀ + μ² I)⁻¹ ė_o on the nine entries of A
         _least_squares3_kernel(A, e_dot, 1e-8, self._comp)
         return self._comp
+
+    def _estimate_target_rate(self, e: FloatArray, t: float) -> None:
+        """The target's own image motion from two consecutive visible frames: their feature
+        change less the change the camera's measured motion explains, over their interval;
+        low-passed (:data:`TARGET_RATE_FILTER`) and bounded (:data:`TARGET_RATE_MAX`)."""
+        dt = t - self._t_prev
+        if dt <= TARGET_FRAMES_MAX * self._frame_period:
+            for k in range(2):
+                raw = (e[k] - self._e_prev[k] - self._cam_change[k]) / dt
+                raw = min(TARGET_RATE_MAX, max(-TARGET_RATE_MAX, raw))
+                self.target_rate[k] += (1.0 - TARGET_RATE_FILTER) * (raw - self.target_rate[k])
+        else:
+            self.target_rate.fill(0.0)
+        self._e_prev[:] = e
+        self._t_prev = t
+        self._cam_change.fill(0.0)
+
+    def _target_feed_forward(self, inp: ControlInput) -> FloatArray:
+        """``−A⁻¹ [ẋ_t, ẏ_t, 0]``: the wrist rate that moves the image point with the target;
+        and the camera-explained feature change of this tick, for the next estimate."""
+        np.matmul(self._A, inp.v[self._servo_v], out=self._w3)
+        for k in range(2):
+            self._cam_change[k] += (self._e_dot[k] + self._w3[k]) * self._dt
+        self._w3b[:2] = self.target_rate[:2]
+        self._w3b[2] = 0.0
+        _least_squares3_kernel(self._A, self._w3b, 1e-8, self._target_ff)
+        return self._target_ff
 
     def _feature_jacobian(self, inp: ControlInput) -> tuple[FloatArray, FloatArray, FloatArray]:
         """This tick's feature Jacobian of the servoed joints, ``A = M J_s`` into ``self._A``
