@@ -87,6 +87,8 @@ nav:
       - End of the open-loop reach: departures/reach-settle.md
       - Payload feed-forward: departures/payload.md
       - Approach circle offset: departures/circle-offset.md
+      - The base yields to the wrist: departures/yield-to-wrist.md
+      - "The target's own motion (a switch)": departures/target-motion.md
       - Grasp verification and retries: departures/grasp-verification.md
       - Re-acquire after a miss: departures/reacquire.md
       - Letting go: departures/let-go.md
