@@ -146,7 +146,7 @@ def assemble(scenario: Scenario, options: RunOptions) -> Run:
     if recording:
         rec_id = recording_id(scenario.name, scenario.seed, json.dumps(to_dict(scenario)))
         recorder = RerunRecorder(options.out_dir / "run.rrd", scenario.record, camera, rec_id,
-                                 default_blueprint(), spawn=options.rerun_viewer)  # fmt: skip
+                                 default_blueprint, spawn=options.rerun_viewer)  # fmt: skip
     ctx = TaskContext(scenario, model, robot, refs, camera, rng, people, recorder, options.out_dir)
     parts = TASKS[scenario.task](ctx)
     hasher, falls = StateHasher(), FallMonitor()

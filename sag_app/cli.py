@@ -187,19 +187,8 @@ class _Terminated(BaseException):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Parse the command line and run the command (what ``sag`` runs).
-
-    A recording whose file writer died (a full disk, a file-size limit) leaves rerun's writer
-    thread waiting for ever, and the interpreter's exit with it: then the process ends here
-    with its exit code, its outputs already written and its streams flushed.
-    """
-    code = _main(argv)
-    recorder = sys.modules.get("sag_app.sim.recorder")  # loaded only if a run recorded
-    if recorder is not None and recorder.abandoned_streams():
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(code)
-    return code
+    """Parse the command line and run the command (what ``sag`` runs)."""
+    return _main(argv)
 
 
 def _main(argv: Sequence[str] | None) -> int:

@@ -9,6 +9,7 @@ from sag_app.robot.model import load_robot
 from sag_app.sim.fault_log import FAULT_LOG, FaultLog
 from sag_app.sim.fault_params import FaultKind, FaultSpec
 from sag_app.sim.faults import FaultInjector
+from sag_app.sim.record_writer import RecordWriter
 
 
 class _Rec:
@@ -29,8 +30,9 @@ def test_starts_and_ends_are_logged_once_on_the_writer() -> None:
         FaultSpec(FaultKind.CAMERA_BLACKOUT, 0.0105, 0.0002),  # shorter than a tick
     ]
     rec, jobs = _Rec(), []
-    writer = SimpleNamespace(submit=lambda job, *args: jobs.append((job, args)))
-    log = FaultLog(SimpleNamespace(rec=rec, writer=writer), FaultInjector(load_robot(), specs, 0))  # type: ignore[arg-type]
+    inline = RecordWriter.inline(rec)  # type: ignore[arg-type]
+    writer = SimpleNamespace(submit=lambda job, *args: jobs.append((job, args)), sink=inline.sink)
+    log = FaultLog(SimpleNamespace(writer=writer), FaultInjector(load_robot(), specs, 0))  # type: ignore[arg-type]
     for k in range(50):
         log.after_step(SimpleNamespace(time=k * 0.001))  # type: ignore[arg-type]
     assert not rec.lines  # nothing written on the sim thread

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import logging
 import operator
 import re
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -21,7 +21,7 @@ from sag_app.app import RunOptions, assemble, run_scenario
 from sag_app.errors import SimulationError
 from sag_app.scenario import load_scenario
 from sag_app.sim.loop import Handler, Simulation
-from sag_app.sim.record_writer import RecordingError, RecordWriter
+from sag_app.sim.record_writer import RecordingError, RecordWriter, StreamSpec
 from sag_app.sim.recorder import recording_id
 from sag_app.sim.runner import SimRunner
 from sag_app.sim.scene3d import geom_archetype, log_static_scene
@@ -139,14 +139,14 @@ class FakeStream:
 
 
 def test_the_base_path_grows_by_bounded_segments() -> None:
-    from sag_app.sim.params import RecordParams
-    from sag_app.sim.recorder import BASE_PATH, PATH_SEGMENT_PTS, RerunRecorder
+    from sag_app.sim.recorder import BASE_PATH, PATH_SEGMENT_PTS, RecordingSink
+    from sag_app.sim.scene3d import BodyPoses
 
-    recorder = RerunRecorder(Path("unused.rrd"), RecordParams(), None, "test")
     fake = FakeStream()
-    recorder.rec = fake  # type: ignore[assignment]
+    writer = RecordWriter.inline(fake)  # type: ignore[arg-type]
+    sink = writer.sink(RecordingSink(writer, writer.sink(BodyPoses([])), 70))
     for k in range(3 * PATH_SEGMENT_PTS):
-        recorder._log_path(np.array([0.1 * k, 0.0, 0.5]))
+        sink._log_path(np.array([0.1 * k, 0.0, 0.5]))
     sizes = [len(a.strips.as_arrow_array().to_pylist()[0]) for _, a in fake.logged]  # type: ignore[attr-defined]
     assert max(sizes) <= PATH_SEGMENT_PTS + 1  # never the whole path again
     entities = [e for e, _ in fake.logged]
@@ -163,8 +163,8 @@ def test_an_overlay_is_logged_only_with_the_image_of_its_detection() -> None:
     from sag_app.tasks.servo_signals import ServoFeed, ServoSignals
 
     fake = FakeStream()
-    # a writer never started runs each job at once
-    recorder = SimpleNamespace(rec=fake, on_image=[], writer=RecordWriter(fake))  # type: ignore[arg-type]
+    # an inline writer runs each job at once
+    recorder = SimpleNamespace(on_image=[], writer=RecordWriter.inline(fake))  # type: ignore[arg-type]
     mask = np.zeros((48, 64), np.uint8)
     mask[10:20, 30:40] = 255
     det = SimpleNamespace(t=0.2, visible=True, bbox=(30, 10, 39, 19), mask=mask)
@@ -248,27 +248,40 @@ def test_a_run_that_fails_leaves_a_verified_recording_with_its_buffered_rows(
     assert rows["/world/bodies/trunk"][0] == 35
 
 
-def test_closing_a_stuck_writer_waits_a_bounded_time_and_says_so(
-    caplog: pytest.LogCaptureFixture,
-) -> None:
-    release = threading.Event()
-    writer = RecordWriter(FakeStream())  # type: ignore[arg-type]
+def _process_writer(tmp_path: Path) -> RecordWriter:
+    writer = RecordWriter(StreamSpec(tmp_path / "w.rrd", "test"))
     writer.start()
-    writer.submit(release.wait, 30.0)
+    return writer
+
+
+def test_closing_a_stuck_writer_waits_a_bounded_time_and_says_so(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    writer = _process_writer(tmp_path)
+    writer.submit(time.sleep, 30.0)
     start = time.perf_counter()
     with caplog.at_level(logging.ERROR):
-        writer.close(0.3)
-    assert time.perf_counter() - start < 2.0
+        writer.close(2.0)
+    assert time.perf_counter() - start < 10.0
     assert "did not finish within" in caplog.text
-    release.set()
 
 
-def test_a_failed_job_is_raised_at_close_after_the_later_jobs_ran() -> None:
-    done: list[int] = []
-    writer = RecordWriter(FakeStream())  # type: ignore[arg-type]
-    writer.start()
+def test_a_failed_job_is_raised_at_close_after_the_later_jobs_ran(tmp_path: Path) -> None:
+    writer = _process_writer(tmp_path)
     writer.submit(operator.truediv, 1, 0)
-    writer.submit(done.append, 1)
+    writer.submit((tmp_path / "later").touch)
     with pytest.raises(RecordingError, match="ZeroDivisionError"):
-        writer.close(10.0)
-    assert done == [1]
+        writer.close(30.0)
+    assert (tmp_path / "later").exists()
+
+
+def test_the_writer_process_writes_what_its_sinks_buffered(tmp_path: Path) -> None:
+    writer = RecordWriter(StreamSpec(tmp_path / "w.rrd", "test"))
+    rows = writer.rows("series/x", rr.Scalars)
+    for k in range(5):  # before and after the start: both reach the file
+        if k == 2:
+            writer.start()
+        writer.submit(functools.partial(rows.add, scalars=np.array([float(k)])), 0.01 * k)
+    writer.close(30.0)
+    assert writer.incomplete is None
+    assert recording_rows(rrd_print(tmp_path / "w.rrd"))["/series/x"][0] == 5

@@ -1,8 +1,8 @@
 """Each scheduled fault's start and end in the recording: a ``faults/log`` text entry.
 
 The windows are the scenario's (``[t_start_s, t_end_s)``), noticed on the sim thread at the
-first tick inside and after them; the entries are written by the recorder's writer thread,
-like every other logger's.
+first tick inside and after them; the entries are written by the recorder's writer
+(:class:`FaultSink`), like every other logger's.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import rerun as rr
 
 from sag_app.sim.faults import FaultInjector
 from sag_app.sim.loop import Handler, Simulation
-from sag_app.sim.record_writer import TIMELINE
+from sag_app.sim.record_writer import TIMELINE, Sink
 from sag_app.sim.recorder import RerunRecorder
 
 FAULT_LOG = "faults/log"
@@ -21,7 +21,8 @@ class FaultLog(Handler):
     """Logs ``"<kind> [<joint>] starts"`` / ``"... ends"`` once per fault, at the tick it does."""
 
     def __init__(self, recorder: RerunRecorder, faults: FaultInjector) -> None:
-        self.rec, self.writer = recorder.rec, recorder.writer
+        self.writer = recorder.writer
+        self._out = self.writer.sink(FaultSink())
         self._faults = faults.faults
         self._state = [0] * len(self._faults)  # 0 before, 1 during, 2 after the window
 
@@ -35,10 +36,15 @@ class FaultLog(Handler):
             spec = fault.spec
             what = spec.kind.value + (f" {spec.joint}" if spec.joint else "")
             if self._state[i] == 0 and now == 2:  # a window shorter than a tick
-                self.writer.submit(self._write, t, f"{what} starts")
+                self.writer.submit(self._out.write, t, f"{what} starts")
             self._state[i] = now
-            self.writer.submit(self._write, t, f"{what} {'starts' if now == 1 else 'ends'}")
+            self.writer.submit(self._out.write, t, f"{what} {'starts' if now == 1 else 'ends'}")
 
-    def _write(self, t: float, text: str) -> None:
+
+class FaultSink(Sink):
+    """The fault log's writer side."""
+
+    def write(self, t: float, text: str) -> None:
+        """A ``faults/log`` entry at ``t`` [s]."""
         self.rec.set_time(TIMELINE, duration=t)
         self.rec.log(FAULT_LOG, rr.TextLog(text, level=rr.TextLogLevel.WARN))

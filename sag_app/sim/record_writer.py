@@ -1,27 +1,45 @@
-"""The recording's own thread: the sim thread hands it plain values, it talks to rerun.
+"""The recording's own process: the sim thread hands it plain values, it talks to rerun.
 
-The sim thread only copies what it logs (a few small arrays per logged tick) and puts a job,
-a writer method and its arguments, on a bounded queue; the writer thread runs the jobs in the
-order they came, builds the archetypes and sends them. High-rate entities are buffered as
-:class:`Rows` and sent as columns (``send_columns``, one chunk per ``rows_per_chunk`` rows),
-which costs a fraction of one ``log`` call per row. Jobs never see ``MjData`` or anything
-the simulation may change later, so the recording cannot feed back into the trajectory.
+The sim thread only copies what it logs (a few small arrays per logged tick) and collects jobs,
+a writer-side method and its arguments; every ``jobs_per_put`` jobs it pickles them and a
+sender thread pipes the bytes to the writer process, which runs the jobs in the order they came,
+builds the archetypes and sends them to rerun. Nothing of the recording shares the sim's
+interpreter lock: rerun's archetype building, the JPEG encoding and rerun's own threads run in
+the other process (a writer *thread* would hold the lock while the sim waits for it, and on a
+loaded machine a descheduled writer holding it stalls the sim for a whole time slice).
 
-A writer that was never started runs every job at once in the caller's thread (tests), where
-an error is raised at once; on the thread, errors are logged and raised by :meth:`close`.
+The writer-side state lives in :class:`Sink` objects (a logger's buffers and ``write_*``
+methods): made on the sim side, registered with :meth:`RecordWriter.sink`, moved to the writer
+process by value, and referenced by the jobs after that. High-rate entities are buffered as
+:class:`Rows` and sent as columns (``send_columns``, one chunk per ``rows_per_chunk`` rows).
+Jobs never see ``MjData`` or anything the simulation may change later, so the recording
+cannot feed back into the trajectory.
+
+A writer made with a stream (:meth:`RecordWriter.inline`, tests) runs every job at once in the
+caller's thread, where an error is raised at once; in the process, errors are logged there and
+raised by :meth:`RecordWriter.close`.
 """
 
 from __future__ import annotations
 
 import logging
+import multiprocessing as mp
+import os
+import pickle
 import queue
+import signal
 import threading
 import time
+import traceback
 from collections.abc import Callable, Sequence
-from typing import Any
+from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from pathlib import Path
+from typing import Any, TypeVar
 
 import numpy as np
 import rerun as rr
+import rerun.blueprint as rrb
 
 from sag_app.errors import SagError
 
@@ -29,9 +47,13 @@ log = logging.getLogger(__name__)
 
 TIMELINE = "sim_time"
 ROWS_PER_CHUNK = 1000  # rows of one entity per column chunk written to a file
-JOBS_PER_PUT = 64  # jobs the sim thread collects before it wakes the writer
+JOBS_PER_PUT = 64  # jobs the sim thread collects before it hands them over
 MAX_PUTS = 500  # job lists waiting at most (then the sim thread waits for the writer)
+VIEWER_FLUSH_TIMEOUT_S = 5.0  # how long the end of a run waits for a live viewer [s]
+FILE_FLUSH_TIMEOUT_S = 10.0  # how long the end of a run waits for the file's last bytes [s]
+FILE_BATCHING = rr.ChunkBatcherConfig(flush_tick=30.0, flush_num_bytes=4 * 1024 * 1024)
 Job = tuple[Callable[..., object], tuple[Any, ...]]
+_S = TypeVar("_S", bound="Sink")
 
 
 def sim_time_column(t_s: Sequence[float]) -> rr.TimeColumn:
@@ -42,12 +64,39 @@ def sim_time_column(t_s: Sequence[float]) -> rr.TimeColumn:
 
 
 class RecordingError(SagError):
-    """Writing the recording failed (the first error is chained)."""
+    """Writing the recording failed (the first error is named)."""
 
     exit_code = 3
 
 
-class Rows:
+#: the sinks of the writer process, by key (empty elsewhere)
+_SINKS: dict[int, Sink] = {}
+
+
+def _sink_at(key: int) -> Sink:
+    return _SINKS[key]
+
+
+class Sink:
+    """A logger's writer side: plain state and the methods that talk to rerun (``rec``).
+
+    Once registered (:meth:`RecordWriter.sink`), a sink pickles as a reference to its copy in
+    the writer process, so a job ``(sink.write_x, args)`` runs on that copy.
+    """
+
+    rec: rr.RecordingStream
+    _sink_key: int = -1
+
+    def __reduce__(self) -> tuple[Callable[[int], Sink], tuple[int]]:
+        if self._sink_key < 0:
+            raise pickle.PicklingError(f"{type(self).__name__} was never registered")
+        return _sink_at, (self._sink_key,)
+
+    def flush(self) -> None:
+        """Send what is buffered (when the writer closes)."""
+
+
+class Rows(Sink):
     """One entity's rows over ``sim_time``, sent as columns (one chunk per flush).
 
     Each row holds the ``varying`` components given to :meth:`add` (arrays with a leading
@@ -56,7 +105,6 @@ class Rows:
     A row is exactly what one ``rec.log(path, archetype(**varying, **fixed))`` would write.
 
     Args:
-        rec: the recording.
         path: the entity path.
         archetype: the rerun archetype class (``rr.Scalars``, ``rr.Points3D``, ...).
         fixed: component name -> its instances on every row (a sequence).
@@ -64,21 +112,16 @@ class Rows:
     """
 
     def __init__(
-        self,
-        rec: rr.RecordingStream,
-        path: str,
-        archetype: Any,
-        fixed: dict[str, Sequence[Any]],
-        rows_per_chunk: int,
+        self, path: str, archetype: Any, fixed: dict[str, Sequence[Any]], rows_per_chunk: int
     ) -> None:
-        self.rec, self.path, self.archetype = rec, path, archetype
+        self.path, self.archetype = path, archetype
         self.fixed = {name: list(value) for name, value in fixed.items()}
         self.rows_per_chunk = rows_per_chunk
         self._t: list[float] = []
         self._values: dict[str, list[np.ndarray]] = {}
 
     def add(self, t: float, **varying: np.ndarray) -> None:
-        """Buffer one row at sim time ``t`` [s] (writer thread)."""
+        """Buffer one row at sim time ``t`` [s] (writer side)."""
         self._t.append(t)
         for name, value in varying.items():
             self._values.setdefault(name, []).append(np.atleast_1d(value))
@@ -101,14 +144,122 @@ class Rows:
         self._t, self._values = [], {}
 
 
-class RecordWriter:
-    """Runs the recording's jobs on its own thread, in the order they were submitted.
+@dataclass(frozen=True)
+class StreamSpec:
+    """Where a recording goes: opened, and closed, in the writer process.
 
-    The sim thread collects ``jobs_per_put`` jobs before it puts them on the queue (waking
-    the writer, and taking the GIL from the sim, once per list instead of once per job).
+    Attributes:
+        path: the ``.rrd`` file; recording_id: the stream's id; blueprint: makes the default
+        layout (None: none); spawn: also stream to a spawned rerun viewer.
+    """
+
+    path: Path
+    recording_id: str
+    blueprint: Callable[[], rrb.Blueprint] | None = None
+    spawn: bool = False
+
+    def open(self) -> rr.RecordingStream:
+        """The stream, saving to :attr:`path` (and to a spawned viewer)."""
+        # a file wants few large chunks (each chunk carries ~1 KiB of metadata); a live viewer
+        # wants them often
+        batching = rr.ChunkBatcherConfig.LOW_LATENCY() if self.spawn else FILE_BATCHING
+        rec = rr.RecordingStream("sag", recording_id=self.recording_id, batcher_config=batching)
+        blueprint = None if self.blueprint is None else self.blueprint()
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        if self.spawn:
+            rec.spawn(connect=False)  # launches the viewer process only
+            rec.set_sinks(rr.FileSink(str(self.path)), rr.GrpcSink(), default_blueprint=blueprint)
+        else:
+            rec.save(str(self.path), default_blueprint=blueprint)
+        return rec
+
+    def close(self, rec: rr.RecordingStream) -> str | None:
+        """Flush and disconnect (closing writes the footer ``rerun rrd verify`` checks).
+
+        Returns:
+            Why the file is incomplete (a full disk, a file-size limit), else None. Then the
+            stream cannot be disconnected (that would wait for its dead file writer for ever):
+            the writer process ends without it.
+        """
+        if not self.spawn:
+            try:  # a full disk (or a file-size limit) stops rerun's file writer: its flush
+                # then never completes, hence the bound
+                rec.flush(timeout_sec=FILE_FLUSH_TIMEOUT_S)
+            except RuntimeError as exc:
+                return f"the recording {self.path.name} is incomplete ({exc})"
+            rec.disconnect()
+            return None
+        try:  # a closed or crashed live viewer must not hold or fail the run
+            rec.flush(timeout_sec=VIEWER_FLUSH_TIMEOUT_S)
+        except RuntimeError as exc:
+            log.warning("the rerun viewer did not take the whole stream (%s); see %s", exc,
+                        self.path)  # fmt: skip
+        rec.disconnect()
+        return None
+
+
+class _Jobs:
+    """Runs jobs, keeping the first error and counting the failures."""
+
+    def __init__(self) -> None:
+        self.n_failed = 0
+        self.first: str | None = None
+
+    def run(self, job: Job) -> None:
+        fn, args = job
+        try:
+            fn(*args)
+        except Exception as exc:  # noqa: BLE001 - kept, raised at close; the run goes on
+            self.n_failed += 1
+            if self.first is None:
+                self.first = repr(exc)
+                log.error("recording job %s failed:\n%s", getattr(fn, "__qualname__", fn),
+                          traceback.format_exc())  # fmt: skip
+
+
+def _register(rec: rr.RecordingStream, entries: list[tuple[int, type[Sink], bytes]]) -> None:
+    """Make the sinks of one message (all first: their states may refer to each other)."""
+    for key, cls, _ in entries:
+        _SINKS[key] = cls.__new__(cls)
+    for key, _, state in entries:
+        sink = _SINKS[key]
+        sink.__dict__.update(pickle.loads(state))
+        sink.rec = rec
+
+
+def _serve(conn: Connection, spec: StreamSpec) -> None:
+    """The writer process: open the stream, run the jobs until told to close, flush, report.
+
+    Ctrl-C and SIGTERM reach it too; it ignores both (the sim closes it in order). A parent
+    that dies closes the pipe, which ends it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    jobs = _Jobs()
+    rec = spec.open()
+    try:
+        while (msg := pickle.loads(conn.recv_bytes()))[0] != "close":
+            kind, payload = msg
+            if kind == "sinks":
+                jobs.run((_register, (rec, payload)))
+            else:
+                for job in payload:
+                    jobs.run(job)
+    except EOFError:
+        return
+    for sink in list(_SINKS.values()):
+        jobs.run((sink.flush, ()))
+    incomplete = spec.close(rec)
+    conn.send((jobs.n_failed, jobs.first, incomplete))
+    if incomplete is not None:
+        os._exit(0)  # the stream's dead file writer would hold the interpreter's exit for ever
+
+
+class RecordWriter:
+    """Runs the recording's jobs in order: in a writer process, or inline on a given stream.
 
     Args:
-        rec: the recording.
+        spec: where the writer process records (None: inline, on ``rec``).
+        rec: the stream of an inline writer.
         rows_per_chunk: rows per column chunk of every :class:`Rows` made by :meth:`rows`.
         jobs_per_put: jobs handed over together (1 for a live viewer).
         max_puts: queue bound (job lists); a sim thread that gets this far ahead waits.
@@ -116,101 +267,145 @@ class RecordWriter:
 
     def __init__(
         self,
-        rec: rr.RecordingStream,
+        spec: StreamSpec | None = None,
+        rec: rr.RecordingStream | None = None,
         rows_per_chunk: int = ROWS_PER_CHUNK,
         jobs_per_put: int = JOBS_PER_PUT,
         max_puts: int = MAX_PUTS,
     ) -> None:
-        self.rec = rec
+        if (spec is None) == (rec is None):
+            raise ValueError("a RecordWriter records to a spec (a process) or to a stream")
+        self.spec, self._rec = spec, rec
         self.rows_per_chunk = rows_per_chunk
         self.jobs_per_put = jobs_per_put
+        self.incomplete: str | None = None  # why the file is not whole, once closed
+        self._sinks: list[Sink] = []
+        self._new: list[tuple[int, type[Sink], bytes]] = []
         self._pending: list[Job] = []
-        self._jobs: queue.Queue[list[Job] | None] = queue.Queue(max_puts)
-        self._thread: threading.Thread | None = None
-        self._buffers: list[Rows] = []
-        self._flushers: list[Callable[[], None]] = []
-        self._error: BaseException | None = None
-        self._n_failed = 0
+        self._blobs: queue.Queue[bytes | None] = queue.Queue(max_puts)
+        self._proc: mp.process.BaseProcess | None = None
+        self._conn: Connection | None = None
+        self._sender: threading.Thread | None = None
+        self._send_error: BaseException | None = None
+
+    @classmethod
+    def inline(cls, rec: rr.RecordingStream, rows_per_chunk: int = ROWS_PER_CHUNK) -> RecordWriter:
+        """A writer that runs each job at once on ``rec`` in the caller's thread."""
+        return cls(rec=rec, rows_per_chunk=rows_per_chunk)
+
+    def sink(self, sink: _S) -> _S:
+        """Register ``sink``: its state goes to the writer with the next jobs handed over."""
+        sink._sink_key = len(self._sinks)
+        self._sinks.append(sink)
+        if self._rec is not None:
+            sink.rec = self._rec
+        else:
+            self._new.append((sink._sink_key, type(sink), pickle.dumps(vars(sink), -1)))
+        return sink
 
     def rows(self, path: str, archetype: Any, **fixed: Sequence[Any]) -> Rows:
-        """A :class:`Rows` buffer of this writer (sent when full and when the writer closes)."""
-        buffer = Rows(self.rec, path, archetype, fixed, self.rows_per_chunk)
-        self._buffers.append(buffer)
-        return buffer
-
-    def on_close(self, flush: Callable[[], None]) -> None:
-        """Also call ``flush`` on the writer thread when it closes (other buffers)."""
-        self._flushers.append(flush)
+        """A registered :class:`Rows` buffer (sent when full and when the writer closes)."""
+        return self.sink(Rows(path, archetype, fixed, self.rows_per_chunk))
 
     def start(self) -> None:
-        """Start the writer thread (until then, jobs run at once in the caller's thread)."""
-        if self._thread is None:
-            self._thread = threading.Thread(target=self._main, name="sag-recorder", daemon=True)
-            self._thread.start()
+        """Start the writer process (jobs submitted until then are kept for it)."""
+        if self.spec is None or self._proc is not None:
+            return
+        ctx = mp.get_context("spawn")  # never fork a process that holds threads and GL
+        self._conn, child = ctx.Pipe()
+        self._proc = ctx.Process(target=_serve, args=(child, self.spec), name="sag-recorder",
+                                 daemon=True)  # fmt: skip
+        self._proc.start()
+        child.close()
+        self._sender = threading.Thread(target=self._send, name="sag-recorder-pipe", daemon=True)
+        self._sender.start()
+        self._hand_over()
 
     def submit(self, job: Callable[..., object], *args: Any) -> None:
         """Hand ``job(*args)`` to the writer (sim thread: the arguments must be copies)."""
-        if self._thread is None:
+        if self._rec is not None:
             job(*args)  # errors surface at once here
             return
         self._pending.append((job, args))
-        if len(self._pending) >= self.jobs_per_put:
-            self._jobs.put(self._pending)
-            self._pending = []
+        if len(self._pending) >= self.jobs_per_put and self._proc is not None:
+            self._hand_over()
 
     def close(self, timeout_s: float) -> None:
-        """Run what is queued, flush the buffers and stop the thread, waiting ``timeout_s``
-        at most.
+        """Run what is queued, flush the buffers and stop the writer, waiting ``timeout_s``
+        at most; :attr:`incomplete` then says whether the file is whole.
 
         Raises:
-            RecordingError: a job failed (after everything else was written).
+            RecordingError: a job failed (after everything else was written), or the writer
+                process died.
         """
-        thread, self._thread = self._thread, None
-        if thread is None:
-            self._flush_all()
-        else:
-            self._join(thread, timeout_s)
-        if self._error is not None:
-            raise RecordingError(
-                f"{self._n_failed} recording job(s) failed, the first: {self._error!r}"
-            ) from self._error
-
-    def _join(self, thread: threading.Thread, timeout_s: float) -> None:
+        if self._rec is not None:
+            failures = _Jobs()
+            for sink in self._sinks:
+                failures.run((sink.flush, ()))
+            self._raise(failures.n_failed, failures.first)
+            return
+        proc, self._proc = self._proc, None
+        if proc is None:
+            return
         start = time.perf_counter()
-        backlog = self._jobs.qsize() * self.jobs_per_put + len(self._pending)
+        report = self._finish(timeout_s)
+        if report is None:
+            if proc.is_alive():
+                log.error("the recorder process did not finish within %.0f s: the recording is "
+                          "closed without what it still had", timeout_s)  # fmt: skip
+                proc.kill()
+            proc.join(timeout=5.0)
+            if proc.exitcode not in (0, -signal.SIGKILL):
+                raise RecordingError(f"the recorder process died (exit code {proc.exitcode})")
+            return
+        proc.join(timeout=5.0)
+        n_failed, first, self.incomplete = report
+        log.debug("recorder closed in %.2f s", time.perf_counter() - start)
+        self._raise(n_failed, first)
+
+    def _finish(self, timeout_s: float) -> tuple[int, str | None, str | None] | None:
+        """Hand over the rest and the close; the writer's report, or None in ``timeout_s``."""
+        assert self._conn is not None and self._sender is not None
+        deadline = time.perf_counter() + timeout_s
         try:
-            self._jobs.put(self._pending, timeout=timeout_s)
-            self._pending = []
-            self._jobs.put(None, timeout=max(0.0, timeout_s - (time.perf_counter() - start)))
-            thread.join(max(0.0, timeout_s - (time.perf_counter() - start)))
+            self._hand_over()
+            self._blobs.put(pickle.dumps(("close", None)), timeout=timeout_s)
+            self._blobs.put(None, timeout=max(0.0, deadline - time.perf_counter()))
         except queue.Full:
-            pass
-        if thread.is_alive():
-            log.error(
-                "the recorder thread did not finish within %.0f s (~%d jobs still queued): the "
-                "recording is closed without them",
-                timeout_s,
-                self._jobs.qsize() * self.jobs_per_put + len(self._pending),
-            )
-        else:
-            log.debug("recorder drained %d jobs in %.2f s", backlog, time.perf_counter() - start)
-
-    def _main(self) -> None:
-        while (jobs := self._jobs.get()) is not None:
-            for job in jobs:
-                self._run(job)
-        self._flush_all()
-
-    def _flush_all(self) -> None:
-        for flush in [b.flush for b in self._buffers] + self._flushers:
-            self._run((flush, ()))
-
-    def _run(self, job: Job) -> None:
-        fn, args = job
+            return None
+        self._sender.join(max(0.0, deadline - time.perf_counter()))
         try:
-            fn(*args)
-        except Exception as exc:  # noqa: BLE001 - kept, raised by close(); the run goes on
-            self._n_failed += 1
-            if self._error is None:
-                self._error = exc
-                log.exception("recording job %s failed", getattr(fn, "__qualname__", fn))
+            if self._conn.poll(max(0.0, deadline - time.perf_counter())):
+                report: tuple[int, str | None, str | None] = self._conn.recv()
+                return report
+        except (EOFError, OSError):
+            pass
+        finally:
+            self._conn.close()
+        return None
+
+    def _hand_over(self) -> None:
+        """Pickle the new sinks and the pending jobs (sim thread) for the sender."""
+        if self._new:
+            self._blobs.put(pickle.dumps(("sinks", self._new), -1))
+            self._new = []
+        if self._pending:
+            self._blobs.put(pickle.dumps(("jobs", self._pending), -1))
+            self._pending = []
+
+    def _send(self) -> None:
+        """The sender thread: pipe the blobs to the writer (dropping them once it is gone)."""
+        assert self._conn is not None
+        while (blob := self._blobs.get()) is not None:
+            if self._send_error is None:
+                try:
+                    self._conn.send_bytes(blob)
+                except OSError as exc:  # the writer died: the sim goes on without it
+                    self._send_error = exc
+                    log.error("the recorder process is gone (%s): the run goes on unrecorded",
+                              exc)  # fmt: skip
+
+    @staticmethod
+    def _raise(n_failed: int, first: str | None) -> None:
+        if n_failed:
+            raise RecordingError(f"{n_failed} recording job(s) failed, the first: {first}")

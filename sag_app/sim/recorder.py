@@ -1,5 +1,5 @@
 """What a run leaves behind: the state hash (every tick) and the rerun recording (decimated,
-written on its own thread by :mod:`sag_app.sim.record_writer`).
+written by its own process, :mod:`sag_app.sim.record_writer`).
 
 The recording holds the 3D scene (:mod:`sag_app.sim.scene3d`), per-body poses, foot contacts
 with their ground-reaction forces, the eye-in-hand camera as a pinhole with its images, the
@@ -15,6 +15,7 @@ import math
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import cv2
 import mujoco
@@ -27,8 +28,21 @@ from sag_app.robot.names import CMD_ARM, CMD_LEGS
 from sag_app.sim.camera import CameraSensor
 from sag_app.sim.loop import Handler, Simulation
 from sag_app.sim.params import RecordParams
-from sag_app.sim.record_writer import TIMELINE, RecordWriter
-from sag_app.sim.scene3d import BodyPoses, contact_force_w, log_static_scene
+from sag_app.sim.record_writer import (
+    JOBS_PER_PUT,
+    ROWS_PER_CHUNK,
+    TIMELINE,
+    RecordWriter,
+    Sink,
+    StreamSpec,
+)  # fmt: skip
+from sag_app.sim.scene3d import (
+    BodyPoses,
+    contact_force_w,
+    log_static_scene,
+    moving_bodies,
+    read_poses,
+)  # fmt: skip
 from sag_app.vision.camera_model import RgbdFrame
 
 log = logging.getLogger(__name__)
@@ -45,23 +59,10 @@ BASE_HEIGHT = "base/height_m"
 ESTIMATE_ERROR, ESTIMATE_HEIGHT = "estimate/base_error", "estimate/base_height_m"
 PATH_PERIOD_S = 0.1  # a base path point every [s]
 PATH_SEGMENT_PTS = 20  # points per base-path segment entity (the path grows segment by segment)
-VIEWER_FLUSH_TIMEOUT_S = 5.0  # how long the end of a run waits for a live viewer [s]
-FILE_FLUSH_TIMEOUT_S = 10.0  # how long the end of a run waits for the file's last bytes [s]
-WRITER_CLOSE_TIMEOUT_S = 60.0  # how long the end of a run waits for the recorder thread [s]
+WRITER_CLOSE_TIMEOUT_S = 60.0  # how long the end of a run waits for the recorder process [s]
 VIEWER_ROWS_PER_CHUNK = 10  # a live viewer gets the buffered rows this often
 GRF_M_PER_N = 0.002  # ground-reaction-force arrow length per newton [m/N]
-
-FILE_BATCHING = rr.ChunkBatcherConfig(flush_tick=30.0, flush_num_bytes=4 * 1024 * 1024)
 ImageHook = Callable[[float], None]  # called with the image's time right after it is logged
-
-
-#: recordings whose file writer died, with their streams (which never close)
-_ABANDONED: list[tuple[Path, rr.RecordingStream]] = []
-
-
-def abandoned_streams() -> list[Path]:
-    """The recordings of this process whose file writer died: rerun waits for them at exit."""
-    return [path for path, _ in _ABANDONED]
 
 
 def recording_id(name: str, seed: int, config: str) -> str:
@@ -113,15 +114,15 @@ class RerunRecorder(Handler):
     and the wrist points at ``marker_rate_hz``; the camera at
     ``camera_rate_hz`` as JPEG colour plus a quarter-resolution depth image in millimetres
     (16-bit PNG). The sim thread only copies what it logs out of ``MjData`` and hands it to
-    :attr:`writer`, whose thread builds and writes the recording (the trajectory does not
-    depend on recording). Methods named ``_write_*`` run on that thread.
+    :attr:`writer`, whose process builds and writes the recording (:class:`RecordingSink`;
+    the trajectory does not depend on recording).
 
     Args:
         path: the ``.rrd`` file.
         params: rates and JPEG quality.
         camera: the eye-in-hand sensor, if any.
         recording_id: see :func:`recording_id`.
-        blueprint: the default layout sent with the recording.
+        blueprint: makes the default layout sent with the recording.
         spawn: also stream to a spawned rerun viewer.
     """
 
@@ -131,66 +132,45 @@ class RerunRecorder(Handler):
         params: RecordParams,
         camera: CameraSensor | None,
         recording_id: str,
-        blueprint: rrb.Blueprint | None = None,
+        blueprint: Callable[[], rrb.Blueprint] | None = None,
         spawn: bool = False,
     ) -> None:
         self.path = path
         self.incomplete: str | None = None  # why the file is not whole, once closed
         self.params = params
         self.camera = camera
-        self.blueprint = blueprint
-        self.spawn = spawn
-        # a file wants few large chunks (each chunk carries ~1 KiB of metadata); a live viewer
-        # wants them often
-        batching = rr.ChunkBatcherConfig.LOW_LATENCY() if spawn else FILE_BATCHING
-        self.rec = rr.RecordingStream("sag", recording_id=recording_id, batcher_config=batching)
+        spec = StreamSpec(path, recording_id, blueprint, spawn)
+        # a live viewer gets the buffered rows often
         self.writer = (
-            RecordWriter(self.rec, VIEWER_ROWS_PER_CHUNK, jobs_per_put=1)
+            RecordWriter(spec, rows_per_chunk=VIEWER_ROWS_PER_CHUNK, jobs_per_put=1)
             if spawn
-            else RecordWriter(self.rec)
+            else RecordWriter(spec, rows_per_chunk=ROWS_PER_CHUNK, jobs_per_put=JOBS_PER_PUT)
         )
         self.on_image: list[ImageHook] = []
         self.last_image_t: float | None = None
         self._state_every = 1
         self._marker_every = 1
         self._next_camera_t = 0.0
-        self._poses: BodyPoses | None = None
-        self._path_pts: list[np.ndarray] = []
         self._next_path_t = 0.0
-        self._pinhole_logged = False
+        self._bodies = np.zeros(0, dtype=np.intp)
         self._feet: frozenset[int] = frozenset()
-        w = self.writer
-        self._torque_legs = w.rows(TORQUE_LEGS, rr.Scalars)
-        self._torque_arm = w.rows(TORQUE_ARM, rr.Scalars)
-        self._height = w.rows(BASE_HEIGHT, rr.Scalars)
-        self._est_error = w.rows(ESTIMATE_ERROR, rr.Scalars)
-        self._est_height = w.rows(ESTIMATE_HEIGHT, rr.Scalars)
-        self._contacts = w.rows(CONTACTS, rr.Points3D, radii=[0.02], colors=[[255, 140, 0]])
-        self._grf = w.rows(GRF, rr.Arrows3D, colors=[[255, 60, 0]])
-        wrist_colours = [[0, 200, 255], [255, 0, 200]]
-        self._wrist = w.rows(
-            WRIST, rr.Points3D, radii=[0.025, 0.02], colors=wrist_colours, labels=["WR", "WR ref"]
-        )
+        self._out: RecordingSink | None = None
 
     def open(self, sim: Simulation) -> None:
-        """Open the file (and the viewer), log the static scene, start the writer thread."""
+        """Log the static scene and the series names, start the writer process."""
         self._feet = frozenset(int(g) for g in sim.robot.index.foot_geoms)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        if self.spawn:
-            self.rec.spawn(connect=False)  # launches the viewer process only
-            self.rec.set_sinks(
-                rr.FileSink(str(self.path)), rr.GrpcSink(), default_blueprint=self.blueprint
-            )
-        else:
-            self.rec.save(str(self.path), default_blueprint=self.blueprint)
         self._state_every = max(1, round(1.0 / (self.params.state_rate_hz * sim.dt)))
         self._marker_every = max(1, round(1.0 / (self.params.marker_rate_hz * sim.dt)))
-        n = log_static_scene(self.rec, sim.model, sim.data)
-        log.debug("recorded %d geoms", n)
-        self._poses = BodyPoses(self.rec, sim.model, self.writer.rows_per_chunk)
-        self.writer.on_close(self._poses.flush)
-        self._log_series_names(sim.model, sim.robot.index.actuators)
-        self.writer.start()
+        self._bodies = np.asarray(moving_bodies(sim.model), dtype=np.intp)
+        w = self.writer
+        poses = w.sink(BodyPoses.of(sim.model, w.rows_per_chunk))
+        out = self._out = w.sink(RecordingSink(w, poses, self.params.jpeg_quality))
+        w.submit(out.write_scene, sim.model)
+        act = mujoco.mjtObj.mjOBJ_ACTUATOR
+        idx = sim.robot.index.actuators
+        names = [mujoco.mj_id2name(sim.model, act, int(a)) or f"act{a}" for a in idx]
+        w.submit(out.write_series_names, names)
+        w.start()
 
     def after_step(self, sim: Simulation) -> None:
         """Hand the decimated state and, when due, the latest camera frame to the writer."""
@@ -201,7 +181,8 @@ class RerunRecorder(Handler):
         if self.camera is not None and sim.time >= self._next_camera_t:
             frame = self.camera.latest
             if frame is not None and frame.t != self.last_image_t:
-                self.writer.submit(self._write_camera, frame)  # its arrays are never reused
+                assert self._out is not None
+                self.writer.submit(self._out.write_camera, frame)  # its arrays are never reused
                 self.last_image_t = frame.t
                 self._next_camera_t = sim.time + 1.0 / self.params.camera_rate_hz
                 for hook in self.on_image:
@@ -214,53 +195,22 @@ class RerunRecorder(Handler):
         try:
             self.writer.close(WRITER_CLOSE_TIMEOUT_S)
         finally:
-            self._close_stream()
-
-    def _close_stream(self) -> None:
-        if not self.spawn:
-            try:  # a full disk (or a file-size limit) stops rerun's file writer: its flush
-                # then never completes, hence the bound
-                self.rec.flush(timeout_sec=FILE_FLUSH_TIMEOUT_S)
-            except RuntimeError as exc:
-                self.incomplete = f"the recording {self.path.name} is incomplete ({exc})"
+            self.incomplete = self.writer.incomplete
+            if self.incomplete is not None:
                 log.error("%s: a full disk or a file-size limit?", self.incomplete)
-                # disconnecting, or even collecting the stream, would wait for that writer for
-                # ever: the stream is kept until the process ends (sag_app.cli.main)
-                _ABANDONED.append((self.path, self.rec))
-                return
-            self.rec.disconnect()
-            return
-        try:  # a closed or crashed live viewer must not hold or fail the run
-            self.rec.flush(timeout_sec=VIEWER_FLUSH_TIMEOUT_S)
-        except RuntimeError as exc:
-            log.warning("the rerun viewer did not take the whole stream (%s); see %s", exc,
-                        self.path)  # fmt: skip
-        self.rec.disconnect()
-
-    def _log_series_names(self, model: mujoco.MjModel, actuators: np.ndarray) -> None:
-        """Per-joint legends of the torque plots (actuator names in command order)."""
-        act = mujoco.mjtObj.mjOBJ_ACTUATOR
-        names = [mujoco.mj_id2name(model, act, int(a)) or f"act{a}" for a in actuators]
-        legs = [names[i] for leg in CMD_LEGS for i in leg]
-        arm = [names[i] for i in CMD_ARM]
-        self.rec.log(TORQUE_LEGS, rr.SeriesLines(names=legs), static=True)
-        self.rec.log(TORQUE_ARM, rr.SeriesLines(names=arm), static=True)
-        self.rec.log(ESTIMATE_ERROR, rr.SeriesLines(names=["x", "y", "z", "yaw [deg]"]),
-                     static=True)  # fmt: skip
-        self.rec.log(ESTIMATE_HEIGHT, rr.SeriesLines(names=["estimate", "truth"]), static=True)
 
     def _take_state(self, sim: Simulation) -> None:
         """Copies of the poses, torques and base height (sim thread)."""
-        assert self._poses is not None
-        pos, quat = self._poses.read(sim.data)
+        assert self._out is not None
+        pos, quat = read_poses(sim.data, self._bodies)
         cmd, p_base = sim.command, sim.truth.base_pos
         path_pt = None
         if sim.time >= self._next_path_t:
             self._next_path_t = sim.time + PATH_PERIOD_S
             path_pt = np.array(p_base, dtype=np.float32)
         legs, arm = cmd[LEG_COMMANDS], cmd[ARM_COMMANDS]
-        self.writer.submit(self._write_state, sim.time, pos, quat, legs, arm, float(p_base[2]),
-                           path_pt)  # fmt: skip
+        self.writer.submit(self._out.write_state, sim.time, pos, quat, legs, arm,
+                           float(p_base[2]), path_pt)  # fmt: skip
         if sim.sensing is not None:
             est, true = sim.state, sim.truth
             yaw_err = wrap_angle(
@@ -268,27 +218,11 @@ class RerunRecorder(Handler):
             )
             err = np.append(est.base_pos - true.base_pos, math.degrees(yaw_err))
             heights = np.array([est.base_pos[2], true.base_pos[2]])
-            self.writer.submit(self._write_estimate, sim.time, err, heights)
-
-    def _write_estimate(self, t: float, err: np.ndarray, heights: np.ndarray) -> None:
-        self._est_error.add(t, scalars=err)
-        self._est_height.add(t, scalars=heights)
-
-    def _write_state(
-        self, t: float, pos: np.ndarray, quat: np.ndarray, legs: np.ndarray, arm: np.ndarray,
-        height: float, path_pt: np.ndarray | None,
-    ) -> None:  # fmt: skip
-        assert self._poses is not None
-        self._poses.add(t, pos, quat)
-        self._torque_legs.add(t, scalars=legs)
-        self._torque_arm.add(t, scalars=arm)
-        self._height.add(t, scalars=np.array([height]))
-        if path_pt is not None:
-            self.rec.set_time(TIMELINE, duration=t)
-            self._log_path(path_pt)
+            self.writer.submit(self._out.write_estimate, sim.time, err, heights)
 
     def _take_markers(self, sim: Simulation) -> None:
         """Copies of the foot contacts with their forces and of the wrist points (sim thread)."""
+        assert self._out is not None
         feet, data = self._feet, sim.data
         pts, forces = [], []
         for i, (g1, g2) in enumerate(sim.contact_pairs):
@@ -299,13 +233,76 @@ class RerunRecorder(Handler):
         state = sim.truth
         p_wr = data.site_xpos[sim.robot.index.site_wr].copy()
         base = (np.array(state.base_pos), np.array(state.base_quat_xyzw))
-        self.writer.submit(self._write_markers, sim.time, pts, forces, p_wr,
+        self.writer.submit(self._out.write_markers, sim.time, pts, forces, p_wr,
                            np.array(sim.refs.arm.p_wr_h), base)  # fmt: skip
 
-    def _write_markers(
+
+class RecordingSink(Sink):
+    """The recorder's writer side: the scene, poses, torques, markers and the camera images.
+
+    Args:
+        writer: the writer its buffers belong to.
+        poses: the body poses' buffer (registered with ``writer``).
+        jpeg_quality: of the colour images.
+    """
+
+    def __init__(self, writer: RecordWriter, poses: BodyPoses, jpeg_quality: int) -> None:
+        self.poses = poses
+        self.jpeg_quality = jpeg_quality
+        self._path_pts: list[np.ndarray] = []
+        self._pinhole_logged = False
+        self._torque_legs = writer.rows(TORQUE_LEGS, rr.Scalars)
+        self._torque_arm = writer.rows(TORQUE_ARM, rr.Scalars)
+        self._height = writer.rows(BASE_HEIGHT, rr.Scalars)
+        self._est_error = writer.rows(ESTIMATE_ERROR, rr.Scalars)
+        self._est_height = writer.rows(ESTIMATE_HEIGHT, rr.Scalars)
+        self._contacts = writer.rows(CONTACTS, rr.Points3D, radii=[0.02], colors=[[255, 140, 0]])
+        self._grf = writer.rows(GRF, rr.Arrows3D, colors=[[255, 60, 0]])
+        wrist_colours = [[0, 200, 255], [255, 0, 200]]
+        self._wrist = writer.rows(
+            WRIST, rr.Points3D, radii=[0.025, 0.02], colors=wrist_colours, labels=["WR", "WR ref"]
+        )
+
+    def write_scene(self, model: mujoco.MjModel) -> None:
+        """Every visible geom and the world-welded bodies' poses (static)."""
+        data = mujoco.MjData(model)
+        mujoco.mj_kinematics(model, data)  # welded to the world: posed by the model alone
+        n = log_static_scene(self.rec, model, data)
+        log.debug("recorded %d geoms", n)
+
+    def write_series_names(self, names: list[str]) -> None:
+        """Per-joint legends of the torque plots (actuator names in command order)."""
+        legs = [names[i] for leg in CMD_LEGS for i in leg]
+        arm = [names[i] for i in CMD_ARM]
+        self.rec.log(TORQUE_LEGS, rr.SeriesLines(names=legs), static=True)
+        self.rec.log(TORQUE_ARM, rr.SeriesLines(names=arm), static=True)
+        self.rec.log(ESTIMATE_ERROR, rr.SeriesLines(names=["x", "y", "z", "yaw [deg]"]),
+                     static=True)  # fmt: skip
+        self.rec.log(ESTIMATE_HEIGHT, rr.SeriesLines(names=["estimate", "truth"]), static=True)
+
+    def write_estimate(self, t: float, err: np.ndarray, heights: np.ndarray) -> None:
+        """The estimate's error and the two heights at ``t`` [s]."""
+        self._est_error.add(t, scalars=err)
+        self._est_height.add(t, scalars=heights)
+
+    def write_state(
+        self, t: float, pos: np.ndarray, quat: np.ndarray, legs: np.ndarray, arm: np.ndarray,
+        height: float, path_pt: np.ndarray | None,
+    ) -> None:  # fmt: skip
+        """Body poses, torques and base height at ``t`` [s] (and a base path point)."""
+        self.poses.add(t, pos, quat)
+        self._torque_legs.add(t, scalars=legs)
+        self._torque_arm.add(t, scalars=arm)
+        self._height.add(t, scalars=np.array([height]))
+        if path_pt is not None:
+            self.rec.set_time(TIMELINE, duration=t)
+            self._log_path(path_pt)
+
+    def write_markers(
         self, t: float, pts: list[np.ndarray], forces: list[np.ndarray], p_wr: np.ndarray,
         p_wr_h_ref: np.ndarray, base: tuple[np.ndarray, np.ndarray],
     ) -> None:  # fmt: skip
+        """Foot contacts with their force arrows and the wrist point with its reference."""
         points = np.reshape(pts, (-1, 3))
         self._contacts.add(t, positions=points)
         self._grf.add(t, origins=points, vectors=np.reshape(forces, (-1, 3)) * GRF_M_PER_N)
@@ -323,25 +320,14 @@ class RerunRecorder(Handler):
             rr.LineStrips3D([np.array(seg)], radii=0.01, colors=[40, 120, 255]),
         )
 
-    def _write_camera(self, frame: RgbdFrame) -> None:
+    def write_camera(self, frame: RgbdFrame) -> None:
+        """The frame: the pinhole (once), the camera pose, JPEG colour and PNG depth."""
         self.rec.set_time(TIMELINE, duration=frame.t)
         self._log_camera(frame)
 
     def _log_camera(self, frame: RgbdFrame) -> None:
         if not self._pinhole_logged:
-            k = frame.intrinsics
-            self.rec.log(
-                IMAGE,
-                rr.Pinhole(
-                    focal_length=[k.fx, k.fy],
-                    principal_point=[k.cx, k.cy],
-                    width=k.width,
-                    height=k.height,
-                    camera_xyz=rr.ViewCoordinates.RDF,
-                    image_plane_distance=0.3,
-                ),
-                static=True,
-            )
+            self.rec.log(IMAGE, _pinhole(frame), static=True)
             self._pinhole_logged = True
         quat = np.zeros(4)
         mujoco.mju_mat2Quat(quat, np.ascontiguousarray(frame.R_wc).reshape(9))
@@ -352,7 +338,7 @@ class RerunRecorder(Handler):
             ),
         )
         ok, jpeg = cv2.imencode(
-            ".jpg", frame.rgb[:, :, ::-1], [cv2.IMWRITE_JPEG_QUALITY, self.params.jpeg_quality]
+            ".jpg", frame.rgb[:, :, ::-1], [cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality]
         )
         if ok:
             self.rec.log(RGB, rr.EncodedImage(contents=jpeg.tobytes(), media_type="image/jpeg"))
@@ -362,3 +348,15 @@ class RerunRecorder(Handler):
             self.rec.log(
                 DEPTH, rr.EncodedDepthImage(png.tobytes(), media_type="image/png", meter=1000.0)
             )
+
+
+def _pinhole(frame: RgbdFrame) -> Any:
+    k = frame.intrinsics
+    return rr.Pinhole(
+        focal_length=[k.fx, k.fy],
+        principal_point=[k.cx, k.cy],
+        width=k.width,
+        height=k.height,
+        camera_xyz=rr.ViewCoordinates.RDF,
+        image_plane_distance=0.3,
+    )

@@ -13,14 +13,12 @@ per body and flush instead of one message per body and tick.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import mujoco
 import numpy as np
 import rerun as rr
 from numpy.typing import NDArray
 
-from sag_app.sim.record_writer import sim_time_column
+from sag_app.sim.record_writer import Sink, sim_time_column
 
 FloatArray = NDArray[np.float64]
 GEOM = mujoco.mjtGeom
@@ -145,38 +143,31 @@ def _transform(pos: FloatArray, quat_wxyz: FloatArray) -> rr.Transform3D:
     return rr.Transform3D(translation=pos, quaternion=_xyzw(quat_wxyz))
 
 
-@dataclass
-class BodyPoses:
+class BodyPoses(Sink):
     """World poses of the moving bodies, buffered and sent as columns on :meth:`flush`.
 
-    :meth:`read` runs where ``MjData`` lives; :meth:`add` and :meth:`flush` may run elsewhere
-    (the recorder's thread).
+    :func:`read_poses` takes them where ``MjData`` lives (the sim thread); :meth:`add` and
+    :meth:`flush` run where the recording is written.
 
     Args:
-        rec: the recording.
-        model: the world model.
+        paths: the moving bodies' entity paths, in :func:`moving_bodies` order.
         flush_every: samples per flush (one chunk per body).
     """
 
-    rec: rr.RecordingStream
-    model: mujoco.MjModel
-    flush_every: int = 100
-
-    def __post_init__(self) -> None:
-        self.bodies = moving_bodies(self.model)
-        self.paths = [body_path(self.model, b) for b in self.bodies]
-        self._index = np.asarray(self.bodies, dtype=np.intp)
+    def __init__(self, paths: list[str], flush_every: int = 100) -> None:
+        self.paths = paths
+        self.flush_every = flush_every
         self._t: list[float] = []
         self._pos: list[FloatArray] = []
         self._quat: list[FloatArray] = []
 
-    def read(self, data: mujoco.MjData) -> tuple[FloatArray, FloatArray]:
-        """Copies of the moving bodies' positions (n, 3) [m] and quaternions (n, 4) w first
-        (sim thread: read only, ``xpos``/``xquat``)."""
-        return data.xpos[self._index], data.xquat[self._index]
+    @classmethod
+    def of(cls, model: mujoco.MjModel, flush_every: int = 100) -> BodyPoses:
+        """The poses of ``model``'s moving bodies."""
+        return cls([body_path(model, b) for b in moving_bodies(model)], flush_every)
 
     def add(self, t: float, pos_w: FloatArray, quat_wxyz: FloatArray) -> None:
-        """Buffer the poses :meth:`read` returned at sim time ``t`` [s]."""
+        """Buffer the poses :func:`read_poses` returned at sim time ``t`` [s]."""
         self._t.append(t)
         self._pos.append(pos_w.astype(np.float32))
         self._quat.append(quat_wxyz[:, [1, 2, 3, 0]].astype(np.float32))
@@ -193,6 +184,11 @@ class BodyPoses:
             cols = rr.Transform3D.columns(translation=pos[:, k], quaternion=quat[:, k])
             self.rec.send_columns(path, indexes=[times], columns=cols)
         self._t, self._pos, self._quat = [], [], []
+
+
+def read_poses(data: mujoco.MjData, bodies: NDArray[np.intp]) -> tuple[FloatArray, FloatArray]:
+    """Copies of the bodies' positions (n, 3) [m] and quaternions (n, 4) w first (read only)."""
+    return data.xpos[bodies], data.xquat[bodies]
 
 
 def contact_force_w(model: mujoco.MjModel, data: mujoco.MjData, i: int) -> FloatArray:

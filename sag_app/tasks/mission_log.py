@@ -15,7 +15,7 @@ from sag_app.mission.geometry import SearchCircle
 from sag_app.robot.frames import h_to_world, yaw_of_quat_xyzw
 from sag_app.sim.blueprint import PHASE, TREE_STATUS, TREE_TEXT
 from sag_app.sim.loop import Simulation
-from sag_app.sim.record_writer import TIMELINE
+from sag_app.sim.record_writer import TIMELINE, Sink
 from sag_app.sim.recorder import RerunRecorder
 from sag_app.tasks.servo_signals import ServoFeed, ServoSignals
 from sag_app.tasks.tree_driver import TreeDriver
@@ -51,7 +51,7 @@ class MissionLog(ServoSignals):
     """Logs mission data to the run's recording (nothing when recording is off).
 
     The tree's statuses, phase and snapshot are read on the sim thread; the recorder's writer
-    logs them (methods named ``_write_*`` run on its thread).
+    logs them (:class:`MissionSink`).
     """
 
     def __init__(self, recorder: RerunRecorder, feed: ServoFeed, driver: TreeDriver) -> None:
@@ -65,6 +65,7 @@ class MissionLog(ServoSignals):
         self._next_due = 0.0  # the earliest of the four above
         self._nodes = node_entities(driver.ticker.root)
         self._status: dict[str, Status] = {}
+        self._mission_out = self.writer.sink(MissionSink())
 
     def after_step(self, sim: Simulation) -> None:
         """Hand over what changed."""
@@ -94,7 +95,7 @@ class MissionLog(ServoSignals):
         self._next_due = min(
             self._next_status_t, self._next_geometry_t, self._next_tree_t, self._next_map_t
         )
-        self.writer.submit(self._write_mission, t, new_phase, statuses, geometry, tree, view)
+        self.writer.submit(self._mission_out.write, t, new_phase, statuses, geometry, tree, view)
 
     def _take_map(self, sim: Simulation) -> MapView | None:
         """Copies of the map's occupied cells and of the route ahead of the (estimated) base."""
@@ -124,7 +125,12 @@ class MissionLog(ServoSignals):
         p_obj = None if p_obj is None else np.array(p_obj)
         return self.driver.ctx.circle, np.array(state.base_pos), yaw, p_obj
 
-    def _write_mission(
+
+class MissionSink(Sink):
+    """The mission log's writer side: phases, node statuses, the tree, the search geometry,
+    the obstacle map and the route."""
+
+    def write(
         self,
         t: float,
         phase: str | None,
@@ -133,6 +139,7 @@ class MissionLog(ServoSignals):
         tree: str | None,
         view: MapView | None = None,
     ) -> None:
+        """What changed at ``t`` [s] (None: unchanged or not due)."""
         self.rec.set_time(TIMELINE, duration=t)
         if phase is not None:
             self.rec.log(PHASE, rr.StateChange(state=phase))

@@ -19,7 +19,7 @@ from sag_app.robot.frames import yaw_of_quat_xyzw
 from sag_app.sim.blueprint import SERVO_FEATURES, SERVO_PUSH, SERVO_VISIBLE, SERVO_WRIST_V
 from sag_app.sim.camera import CameraSensor
 from sag_app.sim.loop import Handler, Simulation
-from sag_app.sim.record_writer import TIMELINE
+from sag_app.sim.record_writer import TIMELINE, RecordWriter, Sink
 from sag_app.sim.recorder import BBOX, MASK, RerunRecorder
 from sag_app.vision.detector import Detection
 
@@ -68,7 +68,7 @@ class ServoSignals(Handler):
     """Logs features, WR velocity, push windows, and the detection overlay of each logged image.
 
     The sim thread reads the servo, the detection and ``MjData`` and hands copies to the
-    recorder's writer; methods named ``_write_*`` run on the writer's thread.
+    recorder's writer (:class:`ServoSink` writes them).
 
     Args:
         recorder: the run's recorder.
@@ -82,29 +82,27 @@ class ServoSignals(Handler):
         feed: ServoFeed,
         windows: Sequence[tuple[float, float]] = (),
     ) -> None:
-        self.rec, self.feed, self.windows = recorder.rec, feed, list(windows)
+        self.feed, self.windows = feed, list(windows)
         self.writer = recorder.writer
         self._n_samples = 0
         self._every = 1
         self._pushing: bool | None = None
-        self._features = self.writer.rows(SERVO_FEATURES, rr.Scalars)
-        self._visible = self.writer.rows(SERVO_VISIBLE, rr.Scalars)
-        self._wrist_v = self.writer.rows(SERVO_WRIST_V, rr.Scalars)
+        self._servo_out = self.writer.sink(ServoSink(self.writer))
         recorder.on_image.append(self._log_overlay)
 
     def open(self, sim: Simulation) -> None:
         """Name the series."""
         self._every = max(1, round(WRIST_V_PERIOD_S / sim.dt))
-        self.rec.log(SERVO_FEATURES, rr.SeriesLines(names=["x", "y"]), static=True)
-        self.rec.log(SERVO_WRIST_V, rr.SeriesLines(names=["vx", "vy", "vz"]), static=True)
+        self.writer.submit(self._servo_out.write_names)
 
     def after_step(self, sim: Simulation) -> None:
         """Hand over new samples (at their frame time) and the wrist velocity."""
         samples = self.feed.samples()
+        out = self._servo_out
         if len(samples) != self._n_samples:
             for sample in samples[self._n_samples :]:
                 e_xy = np.array(sample.e[:2], dtype=float)
-                self.writer.submit(self._write_sample, sample.t, e_xy, float(sample.visible))
+                self.writer.submit(out.write_sample, sample.t, e_xy, float(sample.visible))
             self._n_samples = len(samples)
         if sim.tick % self._every:
             return
@@ -113,17 +111,7 @@ class ServoSignals(Handler):
         if changed:
             self._pushing = pushing
         push = float(pushing) if changed else None
-        self.writer.submit(self._write_wrist, sim.time, wrist_velocity_h(sim), push)
-
-    def _write_sample(self, t: float, e_xy: np.ndarray, visible: float) -> None:
-        self._features.add(t, scalars=e_xy)
-        self._visible.add(t, scalars=np.array([visible]))
-
-    def _write_wrist(self, t: float, v_h: np.ndarray, push: float | None) -> None:
-        self._wrist_v.add(t, scalars=v_h)
-        if push is not None:
-            self.rec.set_time(TIMELINE, duration=t)
-            self.rec.log(SERVO_PUSH, rr.Scalars(push))
+        self.writer.submit(out.write_wrist, sim.time, wrist_velocity_h(sim), push)
 
     def _log_overlay(self, t: float) -> None:
         """Hand over the bbox and mask of the detection of the image at ``t`` (sim thread)."""
@@ -131,11 +119,43 @@ class ServoSignals(Handler):
         if det is None or det.t != t:
             return
         bbox = det.bbox if det.visible else None
-        self.writer.submit(self._write_overlay, t, bbox, det.mask)  # the mask is never reused
+        # the mask is never reused
+        self.writer.submit(self._servo_out.write_overlay, t, bbox, det.mask)
 
-    def _write_overlay(
+
+class ServoSink(Sink):
+    """The servo signals' writer side.
+
+    Args:
+        writer: the writer its buffers belong to.
+    """
+
+    def __init__(self, writer: RecordWriter) -> None:
+        self._features = writer.rows(SERVO_FEATURES, rr.Scalars)
+        self._visible = writer.rows(SERVO_VISIBLE, rr.Scalars)
+        self._wrist_v = writer.rows(SERVO_WRIST_V, rr.Scalars)
+
+    def write_names(self) -> None:
+        """The series' legends."""
+        self.rec.log(SERVO_FEATURES, rr.SeriesLines(names=["x", "y"]), static=True)
+        self.rec.log(SERVO_WRIST_V, rr.SeriesLines(names=["vx", "vy", "vz"]), static=True)
+
+    def write_sample(self, t: float, e_xy: np.ndarray, visible: float) -> None:
+        """A servo sample's feature error and visibility at its frame's time ``t`` [s]."""
+        self._features.add(t, scalars=e_xy)
+        self._visible.add(t, scalars=np.array([visible]))
+
+    def write_wrist(self, t: float, v_h: np.ndarray, push: float | None) -> None:
+        """The wrist velocity at ``t`` [s], and the push flag when it changed."""
+        self._wrist_v.add(t, scalars=v_h)
+        if push is not None:
+            self.rec.set_time(TIMELINE, duration=t)
+            self.rec.log(SERVO_PUSH, rr.Scalars(push))
+
+    def write_overlay(
         self, t: float, bbox: tuple[int, int, int, int] | None, mask: np.ndarray | None
     ) -> None:
+        """The detection's bbox (or its clearing) and mask outline over the image at ``t``."""
         self.rec.set_time(TIMELINE, duration=t)
         if bbox is not None:
             u0, v0, u1, v1 = bbox
