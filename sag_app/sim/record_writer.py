@@ -22,6 +22,7 @@ raised by :meth:`RecordWriter.close`.
 
 from __future__ import annotations
 
+import functools
 import logging
 import multiprocessing as mp
 import os
@@ -142,6 +143,48 @@ class Rows(Sink):
             columns += list(each)
         self.rec.send_columns(self.path, indexes=[times], columns=columns)
         self._t, self._values = [], {}
+
+
+class Block:
+    """Fixed-shape rows collected on the sim side and handed over as arrays, ``n`` at a time.
+
+    A logged tick costs a few slice copies into preallocated arrays instead of a job with its
+    own small arrays to pickle; ``job(t, **columns)`` gets ``t`` (k,) [s] and each column
+    (k, *shape) of the rows since the last hand-over.
+
+    Args:
+        writer: the writer the rows go to (it hands over what is left when it closes).
+        job: the writer-side method that takes a block.
+        n: rows per hand-over.
+        shapes: column name -> shape of one row's value.
+    """
+
+    def __init__(
+        self, writer: RecordWriter, job: Callable[..., object], n: int, **shapes: tuple[int, ...]
+    ) -> None:
+        self.writer, self.job, self.n = writer, job, n
+        self._t = np.empty(n)
+        self._columns = {name: np.empty((n, *shape)) for name, shape in shapes.items()}
+        self._k = 0
+        writer._blocks.append(self)
+
+    def add(self, t: float, **values: Any) -> None:
+        """One row at sim time ``t`` [s] (copied at once)."""
+        k = self._k
+        self._t[k] = t
+        columns = self._columns
+        for name, value in values.items():
+            columns[name][k] = value
+        self._k = k + 1
+        if self._k == self.n:
+            self.hand_over()
+
+    def hand_over(self) -> None:
+        """Submit the rows collected so far (copies)."""
+        k, self._k = self._k, 0
+        if k:
+            columns = {name: a[:k].copy() for name, a in self._columns.items()}
+            self.writer.submit(self.job, self._t[:k].copy(), **columns)
 
 
 @dataclass(frozen=True)
@@ -280,6 +323,7 @@ class RecordWriter:
         self.jobs_per_put = jobs_per_put
         self.incomplete: str | None = None  # why the file is not whole, once closed
         self._sinks: list[Sink] = []
+        self._blocks: list[Block] = []
         self._new: list[tuple[int, type[Sink], bytes]] = []
         self._pending: list[Job] = []
         self._blobs: queue.Queue[bytes | None] = queue.Queue(max_puts)
@@ -321,8 +365,15 @@ class RecordWriter:
         self._sender.start()
         self._hand_over()
 
-    def submit(self, job: Callable[..., object], *args: Any) -> None:
-        """Hand ``job(*args)`` to the writer (sim thread: the arguments must be copies)."""
+    def block(self, job: Callable[..., object], **shapes: tuple[int, ...]) -> Block:
+        """A :class:`Block` of rows for ``job``, handed over every ``jobs_per_put`` rows."""
+        return Block(self, job, self.jobs_per_put, **shapes)
+
+    def submit(self, job: Callable[..., object], *args: Any, **kwargs: Any) -> None:
+        """Hand ``job(*args, **kwargs)`` to the writer (sim thread: the arguments must be
+        copies)."""
+        if kwargs:
+            job = functools.partial(job, **kwargs)
         if self._rec is not None:
             job(*args)  # errors surface at once here
             return
@@ -338,6 +389,8 @@ class RecordWriter:
             RecordingError: a job failed (after everything else was written), or the writer
                 process died.
         """
+        for block in self._blocks:
+            block.hand_over()
         if self._rec is not None:
             failures = _Jobs()
             for sink in self._sinks:

@@ -32,6 +32,7 @@ from sag_app.sim.record_writer import (
     JOBS_PER_PUT,
     ROWS_PER_CHUNK,
     TIMELINE,
+    Block,
     RecordWriter,
     Sink,
     StreamSpec,
@@ -41,7 +42,6 @@ from sag_app.sim.scene3d import (
     contact_force_w,
     log_static_scene,
     moving_bodies,
-    read_poses,
 )  # fmt: skip
 from sag_app.vision.camera_model import RgbdFrame
 
@@ -155,6 +155,8 @@ class RerunRecorder(Handler):
         self._bodies = np.zeros(0, dtype=np.intp)
         self._feet: frozenset[int] = frozenset()
         self._out: RecordingSink | None = None
+        self._states: Block | None = None
+        self._estimates: Block | None = None
 
     def open(self, sim: Simulation) -> None:
         """Log the static scene and the series names, start the writer process."""
@@ -170,6 +172,11 @@ class RerunRecorder(Handler):
         idx = sim.robot.index.actuators
         names = [mujoco.mj_id2name(sim.model, act, int(a)) or f"act{a}" for a in idx]
         w.submit(out.write_series_names, names)
+        nb, nl, na = len(self._bodies), len(LEG_COMMANDS), len(ARM_COMMANDS)
+        self._states = w.block(out.write_states, pos=(nb, 3), quat=(nb, 4), legs=(nl,),
+                               arm=(na,), height=())  # fmt: skip
+        if sim.sensing is not None:
+            self._estimates = w.block(out.write_estimates, err=(4,), heights=(2,))
         w.start()
 
     def after_step(self, sim: Simulation) -> None:
@@ -201,40 +208,39 @@ class RerunRecorder(Handler):
 
     def _take_state(self, sim: Simulation) -> None:
         """Copies of the poses, torques and base height (sim thread)."""
-        assert self._out is not None
-        pos, quat = read_poses(sim.data, self._bodies)
-        cmd, p_base = sim.command, sim.truth.base_pos
-        path_pt = None
-        if sim.time >= self._next_path_t:
-            self._next_path_t = sim.time + PATH_PERIOD_S
-            path_pt = np.array(p_base, dtype=np.float32)
+        assert self._states is not None and self._out is not None
+        data, cmd, p_base = sim.data, sim.command, sim.truth.base_pos
+        t, bodies = sim.time, self._bodies
         legs, arm = cmd[LEG_COMMANDS], cmd[ARM_COMMANDS]
-        self.writer.submit(self._out.write_state, sim.time, pos, quat, legs, arm,
-                           float(p_base[2]), path_pt)  # fmt: skip
-        if sim.sensing is not None:
+        self._states.add(t, pos=data.xpos[bodies], quat=data.xquat[bodies], legs=legs, arm=arm,
+                         height=p_base[2])  # fmt: skip
+        if t >= self._next_path_t:
+            self._next_path_t = t + PATH_PERIOD_S
+            self.writer.submit(self._out.write_path, t, np.array(p_base, dtype=np.float32))
+        if self._estimates is not None:
             est, true = sim.state, sim.truth
             yaw_err = wrap_angle(
                 yaw_of_quat_xyzw(est.base_quat_xyzw) - yaw_of_quat_xyzw(true.base_quat_xyzw)
             )
-            err = np.append(est.base_pos - true.base_pos, math.degrees(yaw_err))
-            heights = np.array([est.base_pos[2], true.base_pos[2]])
-            self.writer.submit(self._out.write_estimate, sim.time, err, heights)
+            err = (*(est.base_pos - true.base_pos), math.degrees(yaw_err))
+            self._estimates.add(t, err=err, heights=(est.base_pos[2], true.base_pos[2]))
 
     def _take_markers(self, sim: Simulation) -> None:
-        """Copies of the foot contacts with their forces and of the wrist points (sim thread)."""
+        """Copies of the foot contacts with their forces and of the wrist points (sim thread),
+        as Python floats (a few small numpy arrays would cost ~15 us each to pickle)."""
         assert self._out is not None
         feet, data = self._feet, sim.data
         pts, forces = [], []
         for i, (g1, g2) in enumerate(sim.contact_pairs):
             if g1 in feet or g2 in feet:
                 f = contact_force_w(sim.model, data, i)  # on g2
-                pts.append(data.contact.pos[i].copy())
-                forces.append(f if g2 in feet else -f)
+                pts.append(data.contact.pos[i].tolist())
+                forces.append((f if g2 in feet else -f).tolist())
         state = sim.truth
-        p_wr = data.site_xpos[sim.robot.index.site_wr].copy()
-        base = (np.array(state.base_pos), np.array(state.base_quat_xyzw))
+        p_wr = data.site_xpos[sim.robot.index.site_wr].tolist()
+        base = (state.base_pos.tolist(), state.base_quat_xyzw.tolist())
         self.writer.submit(self._out.write_markers, sim.time, pts, forces, p_wr,
-                           np.array(sim.refs.arm.p_wr_h), base)  # fmt: skip
+                           np.asarray(sim.refs.arm.p_wr_h).tolist(), base)  # fmt: skip
 
 
 class RecordingSink(Sink):
@@ -280,34 +286,40 @@ class RecordingSink(Sink):
                      static=True)  # fmt: skip
         self.rec.log(ESTIMATE_HEIGHT, rr.SeriesLines(names=["estimate", "truth"]), static=True)
 
-    def write_estimate(self, t: float, err: np.ndarray, heights: np.ndarray) -> None:
-        """The estimate's error and the two heights at ``t`` [s]."""
-        self._est_error.add(t, scalars=err)
-        self._est_height.add(t, scalars=heights)
+    def write_estimates(self, t: np.ndarray, err: np.ndarray, heights: np.ndarray) -> None:
+        """The estimate's errors (k, 4) and the two heights (k, 2) at ``t`` (k,) [s]."""
+        for i, ti in enumerate(t.tolist()):
+            self._est_error.add(ti, scalars=err[i])
+            self._est_height.add(ti, scalars=heights[i])
 
-    def write_state(
-        self, t: float, pos: np.ndarray, quat: np.ndarray, legs: np.ndarray, arm: np.ndarray,
-        height: float, path_pt: np.ndarray | None,
+    def write_states(
+        self, t: np.ndarray, pos: np.ndarray, quat: np.ndarray, legs: np.ndarray,
+        arm: np.ndarray, height: np.ndarray,
     ) -> None:  # fmt: skip
-        """Body poses, torques and base height at ``t`` [s] (and a base path point)."""
-        self.poses.add(t, pos, quat)
-        self._torque_legs.add(t, scalars=legs)
-        self._torque_arm.add(t, scalars=arm)
-        self._height.add(t, scalars=np.array([height]))
-        if path_pt is not None:
-            self.rec.set_time(TIMELINE, duration=t)
-            self._log_path(path_pt)
+        """Body poses (k, nb, 3|4), torques (k, 12|7) and base heights (k,) at ``t`` (k,) [s]."""
+        for i, ti in enumerate(t.tolist()):
+            self.poses.add(ti, pos[i], quat[i])
+            self._torque_legs.add(ti, scalars=legs[i])
+            self._torque_arm.add(ti, scalars=arm[i])
+            self._height.add(ti, scalars=height[i : i + 1])
+
+    def write_path(self, t: float, p_base: np.ndarray) -> None:
+        """A base path point at ``t`` [s]."""
+        self.rec.set_time(TIMELINE, duration=t)
+        self._log_path(p_base)
 
     def write_markers(
-        self, t: float, pts: list[np.ndarray], forces: list[np.ndarray], p_wr: np.ndarray,
-        p_wr_h_ref: np.ndarray, base: tuple[np.ndarray, np.ndarray],
+        self, t: float, pts: list[list[float]], forces: list[list[float]], p_wr: list[float],
+        p_wr_h_ref: list[float], base: tuple[list[float], list[float]],
     ) -> None:  # fmt: skip
-        """Foot contacts with their force arrows and the wrist point with its reference."""
-        points = np.reshape(pts, (-1, 3))
+        """Foot contacts with their force arrows [m, N] and the wrist point with its reference
+        (in the Horizontal Frame) [m]; the base position [m] and quaternion xyzw."""
+        points = np.reshape(np.array(pts, dtype=float), (-1, 3))
         self._contacts.add(t, positions=points)
-        self._grf.add(t, origins=points, vectors=np.reshape(forces, (-1, 3)) * GRF_M_PER_N)
-        p_base, quat_xyzw = base
-        p_ref = h_to_world(p_wr_h_ref, p_base, yaw_of_quat_xyzw(quat_xyzw))
+        vectors = np.reshape(np.array(forces, dtype=float), (-1, 3)) * GRF_M_PER_N
+        self._grf.add(t, origins=points, vectors=vectors)
+        p_base, quat_xyzw = np.array(base[0]), np.array(base[1])
+        p_ref = h_to_world(np.array(p_wr_h_ref), p_base, yaw_of_quat_xyzw(quat_xyzw))
         self._wrist.add(t, positions=np.array([p_wr, p_ref]))
 
     def _log_path(self, p_base: np.ndarray) -> None:

@@ -146,7 +146,7 @@ def _transform(pos: FloatArray, quat_wxyz: FloatArray) -> rr.Transform3D:
 class BodyPoses(Sink):
     """World poses of the moving bodies, buffered and sent as columns on :meth:`flush`.
 
-    :func:`read_poses` takes them where ``MjData`` lives (the sim thread); :meth:`add` and
+    The sim thread reads ``xpos``/``xquat`` of :func:`moving_bodies`; :meth:`add` and
     :meth:`flush` run where the recording is written.
 
     Args:
@@ -167,7 +167,7 @@ class BodyPoses(Sink):
         return cls([body_path(model, b) for b in moving_bodies(model)], flush_every)
 
     def add(self, t: float, pos_w: FloatArray, quat_wxyz: FloatArray) -> None:
-        """Buffer the poses :func:`read_poses` returned at sim time ``t`` [s]."""
+        """Buffer the poses (n, 3) [m] and quaternions (n, 4) w first at sim time ``t`` [s]."""
         self._t.append(t)
         self._pos.append(pos_w.astype(np.float32))
         self._quat.append(quat_wxyz[:, [1, 2, 3, 0]].astype(np.float32))
@@ -184,11 +184,6 @@ class BodyPoses(Sink):
             cols = rr.Transform3D.columns(translation=pos[:, k], quaternion=quat[:, k])
             self.rec.send_columns(path, indexes=[times], columns=cols)
         self._t, self._pos, self._quat = [], [], []
-
-
-def read_poses(data: mujoco.MjData, bodies: NDArray[np.intp]) -> tuple[FloatArray, FloatArray]:
-    """Copies of the bodies' positions (n, 3) [m] and quaternions (n, 4) w first (read only)."""
-    return data.xpos[bodies], data.xquat[bodies]
 
 
 def contact_force_w(model: mujoco.MjModel, data: mujoco.MjData, i: int) -> FloatArray:

@@ -19,7 +19,7 @@ from sag_app.robot.frames import yaw_of_quat_xyzw
 from sag_app.sim.blueprint import SERVO_FEATURES, SERVO_PUSH, SERVO_VISIBLE, SERVO_WRIST_V
 from sag_app.sim.camera import CameraSensor
 from sag_app.sim.loop import Handler, Simulation
-from sag_app.sim.record_writer import TIMELINE, RecordWriter, Sink
+from sag_app.sim.record_writer import TIMELINE, Block, RecordWriter, Sink
 from sag_app.sim.recorder import BBOX, MASK, RerunRecorder
 from sag_app.vision.detector import Detection
 
@@ -88,12 +88,14 @@ class ServoSignals(Handler):
         self._every = 1
         self._pushing: bool | None = None
         self._servo_out = self.writer.sink(ServoSink(self.writer))
+        self._wrist: Block | None = None
         recorder.on_image.append(self._log_overlay)
 
     def open(self, sim: Simulation) -> None:
         """Name the series."""
         self._every = max(1, round(WRIST_V_PERIOD_S / sim.dt))
         self.writer.submit(self._servo_out.write_names)
+        self._wrist = self.writer.block(self._servo_out.write_wrist, v_h=(3,))
 
     def after_step(self, sim: Simulation) -> None:
         """Hand over new samples (at their frame time) and the wrist velocity."""
@@ -111,7 +113,10 @@ class ServoSignals(Handler):
         if changed:
             self._pushing = pushing
         push = float(pushing) if changed else None
-        self.writer.submit(out.write_wrist, sim.time, wrist_velocity_h(sim), push)
+        assert self._wrist is not None
+        self._wrist.add(sim.time, v_h=wrist_velocity_h(sim))
+        if push is not None:
+            self.writer.submit(out.write_push, sim.time, push)
 
     def _log_overlay(self, t: float) -> None:
         """Hand over the bbox and mask of the detection of the image at ``t`` (sim thread)."""
@@ -145,12 +150,15 @@ class ServoSink(Sink):
         self._features.add(t, scalars=e_xy)
         self._visible.add(t, scalars=np.array([visible]))
 
-    def write_wrist(self, t: float, v_h: np.ndarray, push: float | None) -> None:
-        """The wrist velocity at ``t`` [s], and the push flag when it changed."""
-        self._wrist_v.add(t, scalars=v_h)
-        if push is not None:
-            self.rec.set_time(TIMELINE, duration=t)
-            self.rec.log(SERVO_PUSH, rr.Scalars(push))
+    def write_wrist(self, t: np.ndarray, v_h: np.ndarray) -> None:
+        """The wrist velocities (k, 3) [m/s] at ``t`` (k,) [s]."""
+        for i, ti in enumerate(t.tolist()):
+            self._wrist_v.add(ti, scalars=v_h[i])
+
+    def write_push(self, t: float, push: float) -> None:
+        """The push flag at ``t`` [s], where it changed."""
+        self.rec.set_time(TIMELINE, duration=t)
+        self.rec.log(SERVO_PUSH, rr.Scalars(push))
 
     def write_overlay(
         self, t: float, bbox: tuple[int, int, int, int] | None, mask: np.ndarray | None
