@@ -41,6 +41,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"sag {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="list the scenarios with a one-line description")
+    comp = sub.add_parser(
+        "compile", help="compile the hot path's kernels into numba's cache (the install line)"
+    )
+    comp.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel runs")
     common = argparse.ArgumentParser(add_help=False)  # the scenario options of run
     common.add_argument("scenario", help="a name from scenarios/ or a path to a TOML file")
     _add_overrides(common)
@@ -242,6 +246,8 @@ def _quiet_broken_pipe() -> int:
 def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "list":
         return _cmd_list()
+    if args.command == "compile":
+        return _cmd_compile(args)
     if args.command == "run":
         return _cmd_run(args)
     if args.command == "replay":
@@ -261,6 +267,15 @@ def _overrides(args: argparse.Namespace) -> list[str]:
     if args.duration is not None:
         overrides.append(f"sim.duration_s={args.duration}")
     return overrides
+
+
+def _cmd_compile(args: argparse.Namespace) -> int:
+    from sag_app.precompile import precompile
+
+    report = precompile(args.jobs)
+    print(f"{len(report.kernels)} kernels in numba's cache ({report.called} called from Python, "
+          f"the others inside them) in {report.wall_s:.1f} s")  # fmt: skip
+    return 0
 
 
 def _cmd_list() -> int:

@@ -12,6 +12,8 @@ Compiled machine code is cached beside the sources (``__pycache__``, numba's cac
 process pays for compilation once per machine; every process still pays numba's start-up (its
 code generator, ~0.5 s, measured) at the first call of any kernel. :func:`start` makes that call
 up front, so that the controller's constructor pays it and the first tick of a run does not.
+``sag compile`` (:mod:`sag_app.precompile`, part of the install line) fills the cache ahead of
+the first run; :func:`kernels` says which kernels a process has compiled or loaded.
 """
 
 from __future__ import annotations
@@ -21,14 +23,22 @@ from typing import Any, TypeVar, cast
 
 from numba import njit
 
-__all__ = ["kernel", "start"]
+__all__ = ["kernel", "kernels", "start"]
 
 _F = TypeVar("_F", bound=Callable[..., Any])
+_KERNELS: list[Any] = []  # every dispatcher made by kernel(), in import order
 
 
 def kernel(fn: _F) -> _F:
     """``fn`` compiled on its first call for the argument types it gets (cached on disk)."""
-    return cast(_F, njit(cache=True)(fn))  # a dispatcher, called as ``fn`` is
+    dispatcher = njit(cache=True)(fn)
+    _KERNELS.append(dispatcher)
+    return cast(_F, dispatcher)  # a dispatcher, called as ``fn`` is
+
+
+def kernels() -> dict[str, int]:
+    """``module.function`` of every kernel imported so far -> its compiled signatures."""
+    return {f"{d.py_func.__module__}.{d.py_func.__qualname__}": len(d.signatures) for d in _KERNELS}
 
 
 def start() -> None:

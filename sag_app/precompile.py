@@ -1,0 +1,71 @@
+"""``sag compile``: fill numba's cache of the hot path's kernels before the first run.
+
+The kernels (:mod:`sag_app.compiled`) compile on their first call for the argument types they
+get, so the surest way to compile every one for the types the runs pass is to run what the runs
+run: short headless runs (no recording) of scenarios that, between them, call every kernel,
+each in its own process, as many at a time as ``jobs``. The compiled code lands in numba's cache
+beside the sources, where every later process loads it. A kernel none of them calls still
+compiles at its first call, as before.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+#: (scenario, simulated seconds): the mission reaches the estimator's, the controller's and the
+#: servo's kernels at once; the trot (from 1 s) the swing planner's; the servo scenario the
+#: servo's compensation of the base motion
+RUNS: tuple[tuple[str, float], ...] = (
+    ("sag_bottle", 0.1),
+    ("trot_in_place", 1.3),
+    ("servo_disturbance", 0.6),
+)
+
+
+@dataclass(frozen=True)
+class CompileReport:
+    """What ``sag compile`` did.
+
+    Attributes:
+        kernels: every kernel -> the signatures the runs called it with from Python (0: called
+            only from inside other kernels, which compile it with them, or not at all).
+        wall_s: wall time [s].
+    """
+
+    kernels: dict[str, int]
+    wall_s: float
+
+    @property
+    def called(self) -> int:
+        """Kernels the runs called from Python."""
+        return sum(1 for n in self.kernels.values() if n > 0)
+
+
+def _run(name: str, duration_s: float) -> dict[str, int]:
+    """One short headless run; the kernels this process compiled or loaded."""
+    from sag_app.app import RunOptions, run_scenario
+    from sag_app.compiled import kernels
+    from sag_app.scenario import load_scenario
+
+    scenario = load_scenario(name, [f"sim.duration_s={duration_s}"])
+    with tempfile.TemporaryDirectory(prefix="sag-compile-") as out:
+        run_scenario(scenario, RunOptions(Path(out) / name, record=False))
+    return kernels()
+
+
+def precompile(jobs: int) -> CompileReport:
+    """Run :data:`RUNS`, ``jobs`` processes at a time, and gather their kernels."""
+    start = time.perf_counter()
+    found: dict[str, int] = {}
+    ctx = mp.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=max(1, jobs), mp_context=ctx) as pool:
+        futures = [pool.submit(_run, name, duration) for name, duration in RUNS]
+        for future in futures:
+            for kernel, n in future.result().items():
+                found[kernel] = max(found.get(kernel, 0), n)
+    return CompileReport(found, time.perf_counter() - start)
