@@ -22,7 +22,7 @@ import signal
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -40,22 +40,23 @@ from sag_app.scenario import Scenario, Task  # noqa: E402
 from sag_app.sensing.metrics import EstimateMetrics  # noqa: E402
 from sag_app.sensing.pipeline import SensedState  # noqa: E402
 from sag_app.sim.actuators import TorqueDelay, apply_joint_friction  # noqa: E402
-from sag_app.sim.blueprint import default_blueprint  # noqa: E402
 from sag_app.sim.camera import CameraSensor  # noqa: E402
 from sag_app.sim.disturbance import ExternalForces  # noqa: E402
-from sag_app.sim.fault_log import FaultLog  # noqa: E402
 from sag_app.sim.faults import FaultInjector  # noqa: E402
 from sag_app.sim.loop import Handler, Simulation  # noqa: E402
 from sag_app.sim.monitor import FallMonitor  # noqa: E402
 from sag_app.sim.people import People  # noqa: E402
-from sag_app.sim.recorder import RerunRecorder, StateHasher, recording_id  # noqa: E402
 from sag_app.sim.runner import ProgressFn, RunTiming, SimRunner  # noqa: E402
+from sag_app.sim.state_hash import StateHasher  # noqa: E402
 from sag_app.sim.world import build_world  # noqa: E402
 from sag_app.tasks import locomotion_task as locomotion  # noqa: E402
 from sag_app.tasks import mission_task as mission
 from sag_app.tasks import servo, settle
 from sag_app.tasks.base import TaskContext, TaskParts  # noqa: E402
 from sag_app.version import __version__  # noqa: E402
+
+if TYPE_CHECKING:  # the recording's modules (rerun: ~0.5 s) load only when a run records
+    from sag_app.sim.recorder import RerunRecorder
 
 log = logging.getLogger(__name__)
 _mujoco_log = logging.getLogger("sag.mujoco")
@@ -140,13 +141,10 @@ def assemble(scenario: Scenario, options: RunOptions) -> Run:
         if not scenario.sensing.ideal:
             noise = dataclasses.replace(scenario.sensing.camera, seed=scenario.seed)
         camera = CameraSensor(scenario.camera, images_every=every if recording else 0, noise=noise)
+        camera.start_early()  # the vision process imports while the rest is built
     rng = np.random.default_rng([scenario.seed, 1])
     people = People(model, scenario.world, robot) if _has_people(scenario) else None
-    recorder = None
-    if recording:
-        rec_id = recording_id(scenario.name, scenario.seed, json.dumps(to_dict(scenario)))
-        recorder = RerunRecorder(options.out_dir / "run.rrd", scenario.record, camera, rec_id,
-                                 default_blueprint, spawn=options.rerun_viewer)  # fmt: skip
+    recorder = _recorder(scenario, options, camera) if recording else None
     ctx = TaskContext(scenario, model, robot, refs, camera, rng, people, recorder, options.out_dir)
     parts = TASKS[scenario.task](ctx)
     hasher, falls = StateHasher(), FallMonitor()
@@ -160,6 +158,8 @@ def assemble(scenario: Scenario, options: RunOptions) -> Run:
     handlers += [h for h in (camera,) if h is not None]
     handlers += [*parts.handlers, hasher, falls]
     if recorder is not None and faults.faults:
+        from sag_app.sim.fault_log import FaultLog
+
         handlers.append(FaultLog(recorder, faults))
     handlers += [h for h in (recorder,) if h is not None]
     handlers += [extra(ctx, parts) for extra in options.extra_handlers]
@@ -169,6 +169,18 @@ def assemble(scenario: Scenario, options: RunOptions) -> Run:
     return Run(
         scenario, sim, parts, hasher, falls, camera, people, recorder, faults, plant_metrics(plant)
     )
+
+
+def _recorder(
+    scenario: Scenario, options: RunOptions, camera: CameraSensor | None
+) -> RerunRecorder:
+    """The run's recorder (the recording's modules are imported here, when a run records)."""
+    from sag_app.sim.blueprint import default_blueprint
+    from sag_app.sim.recorder import RerunRecorder, recording_id
+
+    rec_id = recording_id(scenario.name, scenario.seed, json.dumps(to_dict(scenario)))
+    return RerunRecorder(options.out_dir / "run.rrd", scenario.record, camera, rec_id,
+                         default_blueprint, spawn=options.rerun_viewer)  # fmt: skip
 
 
 def _sensing(

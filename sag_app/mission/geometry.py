@@ -13,9 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from sag_app.robot.frames import wrap_angle
+from sag_app.robot.frames import h_to_world, wrap_angle
 
 FloatArray = NDArray[np.float64]
+CIRCLE_POINTS = 48  # points of the drawn search circle
 
 
 def shoulder_distance(p_obj_h: FloatArray, shoulder_h: FloatArray) -> float:
@@ -235,3 +236,9 @@ def prepare_point(
         if clear_of_trunk(wr, pitch) and np.linalg.norm(wr - shoulder_h) >= ARM_FOLD_M + 0.05:
             return wr
     return lift_clear(obj_h - (wr_to_ee + min_standoff) * u, pitch)
+
+
+def circle_world(circle: SearchCircle, p_base: np.ndarray, yaw: float) -> np.ndarray:
+    """The allowed arc B → A of the search circle in the world [m] (N, 3)."""
+    angles = np.linspace(-circle.limit, circle.limit, CIRCLE_POINTS)
+    return np.array([h_to_world(circle.point(a), p_base, yaw) for a in angles])

@@ -18,8 +18,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.ndimage import distance_transform_edt
-from skimage.graph import MCP_Geometric
 
 __all__ = ["GridWindow", "plan_path"]
 
@@ -63,6 +61,9 @@ def plan_path(
 ) -> list[FloatArray] | None:
     """World waypoints [m] (2,) from ``start`` to ``goal`` (both included), or None when no
     path keeps ``clearance`` [m] from the occupied cells (module doc)."""
+    from scipy.ndimage import distance_transform_edt  # imported at the first plan (~0.2 s)
+    from skimage.graph import MCP_Geometric
+
     window = _window(grid, start, goal, margin=2.0 + clearance + soft)
     occ = window.occupied
     if occ.any():

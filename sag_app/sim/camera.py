@@ -76,6 +76,7 @@ class CameraSensor(Handler):
         self.detect_s = 0.0
         self._detector = detector
         self._worker: VisionWorker | None = None
+        self._early: ProcessWorker | None = None  # see start_early
         self._period_ticks = 1
         self._latency_ticks = 0
         self._due: deque[int] = deque()  # publication ticks of the frames in flight
@@ -93,6 +94,12 @@ class CameraSensor(Handler):
         """Frame period [s]."""
         return 1.0 / self.params.rate_hz
 
+    def start_early(self) -> None:
+        """Start the worker process now (it imports while the run is being built); it gets
+        the model at :meth:`open`. Nothing to do for an inline worker."""
+        if self.params.worker is VisionWorkerKind.PROCESS and self._early is None:
+            self._early = ProcessWorker()
+
     def open(self, sim: Simulation) -> None:
         """Start the worker (its GL context lives where it renders)."""
         p = self.params
@@ -102,7 +109,11 @@ class CameraSensor(Handler):
         kind = ProcessWorker if p.worker is VisionWorkerKind.PROCESS else InlineWorker
         points = (p.points_every, p.points_stride, (0.3, p.points_max_range_m))
         setup = VisionSetup(p.width, p.height, self._detector, p.roi_render, self.noise, *points)
-        self._worker = kind(sim.model, setup)
+        if kind is ProcessWorker and self._early is not None:
+            early, self._early = self._early, None
+            self._worker = early.begin(sim.model, setup)
+        else:
+            self._worker = kind(sim.model, setup)
 
     def after_step(self, sim: Simulation) -> None:
         """Publish the results that are due, then take a snapshot when a frame is due."""
@@ -124,9 +135,10 @@ class CameraSensor(Handler):
     def close(self, sim: Simulation) -> None:
         """Stop the worker and release its GL context."""
         del sim
-        if self._worker is not None:
-            worker, self._worker = self._worker, None
-            worker.close()
+        for worker in (self._worker, self._early):
+            if worker is not None:
+                worker.close()
+        self._worker = self._early = None
 
     def _snapshot(self, sim: Simulation) -> WorldSnapshot:
         d = sim.data

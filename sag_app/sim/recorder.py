@@ -43,6 +43,7 @@ from sag_app.sim.scene3d import (
     log_static_scene,
     moving_bodies,
 )  # fmt: skip
+from sag_app.sim.state_hash import StateHasher  # noqa: F401 - where it used to be
 from sag_app.vision.camera_model import RgbdFrame
 
 log = logging.getLogger(__name__)
@@ -78,33 +79,6 @@ def recording_id(name: str, seed: int, config: str) -> str:
 #: the leg entries of the command vector, FL..RR x (HAA, HFE, KFE)
 LEG_COMMANDS = np.array([i for leg in CMD_LEGS for i in leg], dtype=np.intp)
 ARM_COMMANDS = np.array(CMD_ARM, dtype=np.intp)
-
-
-class StateHasher(Handler):
-    """sha256 of the whole ``qpos``/``qvel`` trajectory, updated after every step.
-
-    Two runs with the same scenario and seed must give the same :attr:`hexdigest`.
-    """
-
-    def __init__(self) -> None:
-        self._sha = hashlib.sha256()
-        self._views_of: mujoco.MjData | None = None
-        self._views: tuple[memoryview, memoryview] = (memoryview(b""), memoryview(b""))
-
-    def after_step(self, sim: Simulation) -> None:
-        """Fold this tick's state into the hash (the bytes of ``qpos`` and ``qvel``, read in
-        place through views made once per ``MjData``)."""
-        if self._views_of is not sim.data:
-            self._views_of = sim.data
-            self._views = (memoryview(sim.data.qpos), memoryview(sim.data.qvel))
-        qpos, qvel = self._views
-        self._sha.update(qpos)
-        self._sha.update(qvel)
-
-    @property
-    def hexdigest(self) -> str:
-        """Hash of everything folded so far."""
-        return self._sha.hexdigest()
 
 
 class RerunRecorder(Handler):

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -16,7 +17,9 @@ from sag_app.sim.camera import CameraSensor
 from sag_app.sim.consumer import ConsumerPort
 from sag_app.sim.loop import Controller, Handler
 from sag_app.sim.people import People
-from sag_app.sim.recorder import RerunRecorder
+
+if TYPE_CHECKING:  # the recording's modules load only when a run records
+    from sag_app.sim.recorder import RerunRecorder
 
 
 @dataclass(frozen=True)

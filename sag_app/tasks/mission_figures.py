@@ -6,9 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
+from sag_app.mission.geometry import circle_world
 from sag_app.robot.frames import yaw_of_quat_xyzw
 from sag_app.sim.loop import Handler, Simulation
-from sag_app.tasks.mission_log import circle_world
 from sag_app.tasks.plots import MissionFigure, write_mission_figure
 from sag_app.tasks.tree_driver import TreeDriver
 

@@ -11,8 +11,8 @@ import rerun as rr
 from py_trees.behaviour import Behaviour
 from py_trees.common import Status
 
-from sag_app.mission.geometry import SearchCircle
-from sag_app.robot.frames import h_to_world, yaw_of_quat_xyzw
+from sag_app.mission.geometry import SearchCircle, circle_world
+from sag_app.robot.frames import yaw_of_quat_xyzw
 from sag_app.sim.blueprint import PHASE, TREE_STATUS, TREE_TEXT
 from sag_app.sim.loop import Simulation
 from sag_app.sim.record_writer import TIMELINE, Sink
@@ -25,7 +25,6 @@ STATUS_PERIOD_S = 0.02  # node statuses are compared this often (the tree's rate
 GEOMETRY_PERIOD_S = 0.1  # search circle and object estimate [s]
 MAP_PERIOD_S = 1.0  # the obstacle map and the Approach's route [s]
 MAP_Z = 0.01  # the map's cells are drawn this high above the floor [m]
-CIRCLE_POINTS = 48
 #: what the search geometry is drawn from: circle, base position [m], yaw [rad], object [m]
 Geometry = tuple[SearchCircle, np.ndarray, float, np.ndarray | None]
 #: the obstacle map's occupied cells [m] (M, 2) and the route from the base [m] (K, 2) or None
@@ -39,12 +38,6 @@ def node_entities(root: Behaviour) -> list[tuple[str, Behaviour]]:
         name = re.sub(r"[^A-Za-z0-9_]+", "_", node.name).strip("_") or "node"
         out.append((f"{TREE_STATUS}/{i:02d}_{name}", node))
     return out
-
-
-def circle_world(circle: SearchCircle, p_base: np.ndarray, yaw: float) -> np.ndarray:
-    """The allowed arc B → A of the search circle in the world [m] (N, 3)."""
-    angles = np.linspace(-circle.limit, circle.limit, CIRCLE_POINTS)
-    return np.array([h_to_world(circle.point(a), p_base, yaw) for a in angles])
 
 
 class MissionLog(ServoSignals):

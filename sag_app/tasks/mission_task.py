@@ -24,8 +24,6 @@ from sag_app.tasks.base import TaskContext, TaskParts
 from sag_app.tasks.grasp_monitor import GraspMonitor
 from sag_app.tasks.interaction import ArmContactPeak, BodyCollisions
 from sag_app.tasks.mission_figures import MissionFigures
-from sag_app.tasks.mission_log import MissionLog
-from sag_app.tasks.servo_signals import ServoFeed
 from sag_app.tasks.stack import build_servo_stack
 from sag_app.tasks.tree_driver import TreeDriver
 
@@ -96,6 +94,9 @@ def build(ctx: TaskContext) -> TaskParts:
 
     handlers: list[Handler] = [monitor, contacts, collisions]
     if ctx.recorder is not None:
+        from sag_app.tasks.mission_log import MissionLog
+        from sag_app.tasks.servo_signals import ServoFeed
+
         handlers.append(MissionLog(ctx.recorder, ServoFeed.of(servo, stack.camera), driver))
     if ctx.out_dir is not None:
         handlers.append(MissionFigures(ctx.out_dir / "mission.png", driver))

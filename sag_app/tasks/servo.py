@@ -37,7 +37,6 @@ from sag_app.tasks.base import TaskContext, TaskParts
 from sag_app.tasks.interaction import ArmContactPeak, PushedPoints, apparent_stiffness
 from sag_app.tasks.locomotion_task import BaseSchedule
 from sag_app.tasks.plots import write_plot
-from sag_app.tasks.servo_signals import ServoFeed, ServoSignals
 from sag_app.tasks.stack import build_servo_stack
 
 CENTRED = 0.02  # ‖(x, y)‖ below this counts as centred
@@ -243,5 +242,7 @@ def build(ctx: TaskContext) -> TaskParts:
 
     handlers: list[Handler] = [schedule, trace, pushed, contacts]
     if ctx.recorder is not None:
+        from sag_app.tasks.servo_signals import ServoFeed, ServoSignals
+
         handlers.append(ServoSignals(ctx.recorder, ServoFeed.of(servo, stack.camera), windows))
     return TaskParts(stack.controller, handlers=handlers, score=score)

@@ -259,7 +259,10 @@ def _serve(conn: Connection) -> None:
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     core = None
     try:
-        model, setup = conn.recv()
+        first = conn.recv()
+        if first is None:  # closed before it was given a model
+            return
+        model, setup = first
         core = VisionCore(model, setup)
         conn.send(("ready", None))
         while True:
@@ -293,7 +296,9 @@ class ProcessWorker:
             the message).
     """
 
-    def __init__(self, model: mujoco.MjModel, setup: VisionSetup) -> None:
+    def __init__(
+        self, model: mujoco.MjModel | None = None, setup: VisionSetup | None = None
+    ) -> None:
         ctx = mp.get_context("spawn")  # never fork a process that holds threads and GL
         self._conn, child = ctx.Pipe()
         # The model (~1 MB pickled) goes over our pipe once the process runs, not in the
@@ -306,11 +311,21 @@ class ProcessWorker:
         self._proc.start()
         child.close()
         self._in_flight = 0
+        if model is not None:
+            self.begin(model, setup or VisionSetup(640, 480))
+
+    def begin(self, model: mujoco.MjModel, setup: VisionSetup) -> ProcessWorker:
+        """Send the model and wait until the worker has built its renderer and detector.
+
+        The process starts (and imports) when the worker is made: made early, it does that
+        while the caller builds everything else.
+        """
         try:
             self._conn.send((model, setup))
         except (BrokenPipeError, ConnectionResetError) as exc:
             raise SimulationError(_died_starting()) from exc
         self._receive("ready", START_TIMEOUT_S)
+        return self
 
     @property
     def pid(self) -> int | None:
