@@ -10,6 +10,7 @@ output closed early (``sag list | head``).
 from __future__ import annotations
 
 import argparse
+import atexit
 import contextlib
 import json
 import logging
@@ -191,8 +192,24 @@ class _Terminated(BaseException):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Parse the command line and run the command (what ``sag`` runs)."""
+    """Parse the command line and run the command (the exit code)."""
     return _main(argv)
+
+
+def entry() -> None:
+    """What the ``sag`` executable runs: :func:`main`, then a prompt exit.
+
+    Once the command is done (its outputs written and closed, its worker processes ended) the
+    process runs the exit hooks (``atexit``: logging, multiprocessing) and ends, skipping the
+    interpreter's teardown of every module and object, which took ~0.5 s after a run
+    (numba, LLVM, pinocchio, MuJoCo; measured).
+    """
+    code = main()
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError):  # a closed reader: nothing more to say
+            stream.flush()
+    atexit._run_exitfuncs()
+    os._exit(code)
 
 
 def _main(argv: Sequence[str] | None) -> int:
@@ -498,4 +515,4 @@ def _print_summary(metrics: dict[str, object], out: Path) -> None:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()
