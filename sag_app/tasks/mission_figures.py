@@ -9,7 +9,7 @@ import numpy as np
 from sag_app.mission.geometry import circle_world
 from sag_app.robot.frames import yaw_of_quat_xyzw
 from sag_app.sim.loop import Handler, Simulation
-from sag_app.tasks.plots import MissionFigure, preload, write_mission_figure
+from sag_app.tasks.plots import MissionFigure, write_mission_figure
 from sag_app.tasks.tree_driver import TreeDriver
 
 SAMPLE_PERIOD_S = 0.1  # base path sampling [s]
@@ -32,7 +32,6 @@ class MissionFigures(Handler):
         self._next_t = 0.0
         self._routes: list[np.ndarray] = []
         self._walk = 0  # the last walk whose first planned route was kept
-        preload()
 
     def after_step(self, sim: Simulation) -> None:
         """Sample the base; keep the circle at the first Search tick, the EE during Grasp."""

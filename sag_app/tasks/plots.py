@@ -12,7 +12,6 @@ never fails for a missing plot.
 from __future__ import annotations
 
 import logging
-import threading
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -52,14 +51,6 @@ def pyplot(*, warn: bool = True) -> Any | None:
             log.warning(MISSING)
         return None
     return plt
-
-
-def preload() -> None:
-    """Import matplotlib (Agg) on a background thread now, for the figures a run writes at its
-    end: the import (~0.5-1 s) then overlaps the run's start-up, whose threads wait for the
-    vision process, instead of adding to the end."""
-    threading.Thread(target=pyplot, kwargs={"warn": False}, name="sag-import-matplotlib",
-                     daemon=True).start()  # fmt: skip
 
 
 def _split_title(title: str) -> tuple[str, str]:

@@ -311,11 +311,19 @@ class ProcessWorker:
         self._proc.start()
         child.close()
         self._in_flight = 0
+        self._ready = True  # nothing to await before begin()
         if model is not None:
             self.begin(model, setup or VisionSetup(640, 480))
+            self._await_ready()
+
+    def _await_ready(self) -> None:
+        if not self._ready:
+            self._ready = True
+            self._receive("ready", START_TIMEOUT_S)
 
     def begin(self, model: mujoco.MjModel, setup: VisionSetup) -> ProcessWorker:
-        """Send the model and wait until the worker has built its renderer and detector.
+        """Send the model; the worker builds its renderer and detector while the caller goes
+        on (its readiness is awaited at the first snapshot's result).
 
         The process starts (and imports) when the worker is made: made early, it does that
         while the caller builds everything else.
@@ -324,7 +332,7 @@ class ProcessWorker:
             self._conn.send((model, setup))
         except (BrokenPipeError, ConnectionResetError) as exc:
             raise SimulationError(_died_starting()) from exc
-        self._receive("ready", START_TIMEOUT_S)
+        self._ready = False
         return self
 
     @property
@@ -351,6 +359,7 @@ class ProcessWorker:
             VisionWorkerDied: the process died before answering (seen at once: its end of the
                 pipe closes with it, and its liveness is checked every ``DEATH_POLL_S``).
         """
+        self._await_ready()
         self._in_flight -= 1
         out = self._receive("ok", None)
         assert isinstance(out, FrameResult)
@@ -392,9 +401,11 @@ class ProcessWorker:
         if self._proc is None:
             return
         proc, self._proc = self._proc, None
-        while self._in_flight > 0 and proc.is_alive() and self._conn.poll(5.0):
+        unread = self._in_flight + (0 if self._ready else 1)  # the results, its "ready"
+        while unread > 0 and proc.is_alive() and self._conn.poll(5.0):
             self._conn.recv()  # drain: a worker blocked on a full pipe would never stop
-            self._in_flight -= 1
+            unread -= 1
+        self._in_flight = 0
         try:
             self._conn.send(None)
         except (BrokenPipeError, OSError):
