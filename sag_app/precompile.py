@@ -3,9 +3,11 @@
 The kernels (:mod:`sag_app.compiled`) compile on their first call for the argument types they
 get, so the surest way to compile every one for the types the runs pass is to run what the runs
 run: short headless runs (no recording) of scenarios that, between them, call every kernel,
-each in its own process, as many at a time as ``jobs``. The compiled code lands in numba's cache
-beside the sources, where every later process loads it. A kernel none of them calls still
-compiles at its first call, as before.
+each in its own process. The mission runs first, alone (it compiles most kernels; two processes
+compiling the same kernel side by side would both pay for it), then the others, as many at a
+time as ``jobs``, which load those from the cache and compile the few they add. The compiled
+code lands in numba's cache beside the sources, where every later process loads it. A kernel
+none of them calls still compiles at its first call, as before.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ RUNS: tuple[tuple[str, float], ...] = (
     ("trot_in_place", 1.3),
     ("servo_disturbance", 0.6),
 )
+FIRST = 1  # the runs made alone, before the others
 
 
 @dataclass(frozen=True)
@@ -59,13 +62,15 @@ def _run(name: str, duration_s: float) -> dict[str, int]:
 
 
 def precompile(jobs: int) -> CompileReport:
-    """Run :data:`RUNS`, ``jobs`` processes at a time, and gather their kernels."""
+    """Run :data:`RUNS` (the first alone, then the others ``jobs`` at a time) and gather
+    their kernels."""
     start = time.perf_counter()
     found: dict[str, int] = {}
     ctx = mp.get_context("spawn")
     with ProcessPoolExecutor(max_workers=max(1, jobs), mp_context=ctx) as pool:
-        futures = [pool.submit(_run, name, duration) for name, duration in RUNS]
-        for future in futures:
-            for kernel, n in future.result().items():
-                found[kernel] = max(found.get(kernel, 0), n)
+        for stage in (RUNS[:FIRST], RUNS[FIRST:]):
+            futures = [pool.submit(_run, name, duration) for name, duration in stage]
+            for future in futures:
+                for kernel, n in future.result().items():
+                    found[kernel] = max(found.get(kernel, 0), n)
     return CompileReport(found, time.perf_counter() - start)
