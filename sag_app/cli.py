@@ -290,8 +290,7 @@ def _cmd_compile(args: argparse.Namespace) -> int:
     from sag_app.precompile import precompile
 
     report = precompile(args.jobs)
-    print(f"{len(report.kernels)} kernels in numba's cache ({report.called} called from Python, "
-          f"the others inside them) in {report.wall_s:.1f} s")  # fmt: skip
+    print(f"numba's cache filled: {len(report.kernels)} kernels, in {report.wall_s:.1f} s")
     return 0
 
 

@@ -35,18 +35,14 @@ class CompileReport:
     """What ``sag compile`` did.
 
     Attributes:
-        kernels: every kernel -> the signatures the runs called it with from Python (0: called
-            only from inside other kernels, which compile it with them, or not at all).
+        kernels: every kernel -> the signatures the runs compiled for it or loaded from the
+            cache when calling it from Python (0: called only from inside other kernels, whose
+            compiled code holds it, or not at all).
         wall_s: wall time [s].
     """
 
     kernels: dict[str, int]
     wall_s: float
-
-    @property
-    def called(self) -> int:
-        """Kernels the runs called from Python."""
-        return sum(1 for n in self.kernels.values() if n > 0)
 
 
 def _run(name: str, duration_s: float) -> dict[str, int]:
