@@ -127,8 +127,13 @@ def initial_data(model: mujoco.MjModel, robot: RobotModel, scenario: Scenario) -
     return data
 
 
-def assemble(scenario: Scenario, options: RunOptions) -> Run:
-    """Build world, robot, task and handlers for a scenario."""
+def assemble(scenario: Scenario, options: RunOptions, *, start_vision: bool = False) -> Run:
+    """Build world, robot, task and handlers for a scenario.
+
+    Args:
+        start_vision: spawn the vision worker process now (it imports while the rest is built;
+            it then has to be closed by running the simulation, which closes its handlers).
+    """
     model = build_world(scenario.world, scenario.sim.timestep_s, scenario.faults)
     robot = load_robot(model)
     data = initial_data(model, robot, scenario)
@@ -141,7 +146,8 @@ def assemble(scenario: Scenario, options: RunOptions) -> Run:
         if not scenario.sensing.ideal:
             noise = dataclasses.replace(scenario.sensing.camera, seed=scenario.seed)
         camera = CameraSensor(scenario.camera, images_every=every if recording else 0, noise=noise)
-        camera.start_early()  # the vision process imports while the rest is built
+        if start_vision:
+            camera.start_early()
     rng = np.random.default_rng([scenario.seed, 1])
     people = People(model, scenario.world, robot) if _has_people(scenario) else None
     recorder = _recorder(scenario, options, camera) if recording else None
@@ -229,7 +235,7 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> dict[str, Any]:
     leaves ``out_dir`` as it was.
     """
     with staging_dir(options.out_dir) as staging:
-        run = assemble(scenario, dataclasses.replace(options, out_dir=staging))
+        run = assemble(scenario, dataclasses.replace(options, out_dir=staging), start_vision=True)
         runner = SimRunner(run.sim, scenario.sim.duration_s, realtime=scenario.sim.realtime)
         try:
             timing = runner.run(options.progress)
