@@ -27,6 +27,7 @@ VIEWER_FLUSH_TIMEOUT_S = 5.0  # how long the end of a run waits for a live viewe
 FILE_FLUSH_TIMEOUT_S = 10.0  # how long the end of a run waits for the file's last bytes [s]
 FILE_BATCHING = rr.ChunkBatcherConfig(flush_tick=30.0, flush_num_bytes=4 * 1024 * 1024)
 Job = tuple[Callable[..., object], tuple[Any, ...]]
+WRITER_NICE = 10  # the writer process's niceness above the run's (a lower CPU priority)
 
 
 #: the sinks of the writer process, by key (empty elsewhere)
@@ -143,9 +144,13 @@ def serve(conn: Connection, spec: StreamSpec) -> None:
     """The writer process: open the stream, run the jobs until told to close, flush, report.
 
     Ctrl-C and SIGTERM reach it too; it ignores both (the sim closes it in order). A parent
-    that dies closes the pipe, which ends it."""
+    that dies closes the pipe, which ends it. It runs at a lower CPU priority than the run
+    (:data:`WRITER_NICE`): on busy cores the recording waits, not the simulation (the queue's
+    bound, :data:`~sag_app.sim.record_writer.MAX_PUTS`, holds the sim if it gets that far
+    ahead)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    os.nice(WRITER_NICE)  # the sim and the vision worker first: the recording takes what is left
     jobs = Jobs()
     rec = spec.open()
     try:

@@ -52,6 +52,7 @@ TIMELINE = "sim_time"
 ROWS_PER_CHUNK = 1000  # rows of one entity per column chunk written to a file
 JOBS_PER_PUT = 64  # jobs the sim thread collects before it hands them over
 MAX_PUTS = 500  # job lists waiting at most (then the sim thread waits for the writer)
+MAX_QUEUED_BYTES = 256 * 1024 * 1024  # and bytes waiting at most (a camera frame is ~2 MB)
 _S = TypeVar("_S", bound="Sink")
 
 
@@ -166,7 +167,8 @@ class RecordWriter:
         rec: the stream of an inline writer.
         rows_per_chunk: rows per column chunk of every :class:`Rows` made by :meth:`rows`.
         jobs_per_put: jobs handed over together (1 for a live viewer).
-        max_puts: queue bound (job lists); a sim thread that gets this far ahead waits.
+        max_puts: queue bound (job lists); a sim thread that gets this far ahead waits (and
+            once :data:`MAX_QUEUED_BYTES` wait).
     """
 
     def __init__(
@@ -188,6 +190,8 @@ class RecordWriter:
         self._new: list[tuple[int, type[Sink], bytes]] = []
         self._pending: list[Job] = []
         self._blobs: queue.Queue[bytes | None] = queue.Queue(max_puts)
+        self._queued_bytes = 0
+        self._room = threading.Condition()
         self._proc: mp.process.BaseProcess | None = None
         self._conn: Connection | None = None
         self._sender: threading.Thread | None = None
@@ -282,8 +286,8 @@ class RecordWriter:
         assert self._conn is not None and self._sender is not None
         deadline = time.perf_counter() + timeout_s
         try:
-            self._hand_over()
-            self._blobs.put(pickle.dumps(("close", None)), timeout=timeout_s)
+            self._hand_over(timeout_s)
+            self._put(pickle.dumps(("close", None)), max(0.0, deadline - time.perf_counter()))
             self._blobs.put(None, timeout=max(0.0, deadline - time.perf_counter()))
         except queue.Full:
             return None
@@ -298,19 +302,33 @@ class RecordWriter:
             self._conn.close()
         return None
 
-    def _hand_over(self) -> None:
-        """Pickle the new sinks and the pending jobs (sim thread) for the sender."""
+    def _hand_over(self, timeout_s: float | None = None) -> None:
+        """Pickle the new sinks and the pending jobs (sim thread) for the sender.
+
+        Raises:
+            queue.Full: no room within ``timeout_s`` (None: waits for room).
+        """
         if self._new:
-            self._blobs.put(pickle.dumps(("sinks", self._new), -1))
+            self._put(pickle.dumps(("sinks", self._new), -1), timeout_s)
             self._new = []
         if self._pending:
-            self._blobs.put(pickle.dumps(("jobs", self._pending), -1))
+            self._put(pickle.dumps(("jobs", self._pending), -1), timeout_s)
             self._pending = []
+
+    def _put(self, blob: bytes, timeout_s: float | None) -> None:
+        with self._room:
+            if not self._room.wait_for(lambda: self._queued_bytes < MAX_QUEUED_BYTES, timeout_s):
+                raise queue.Full
+            self._queued_bytes += len(blob)
+        self._blobs.put(blob, timeout=timeout_s)
 
     def _send(self) -> None:
         """The sender thread: pipe the blobs to the writer (dropping them once it is gone)."""
         assert self._conn is not None
         while (blob := self._blobs.get()) is not None:
+            with self._room:
+                self._queued_bytes -= len(blob)
+                self._room.notify()
             if self._send_error is None:
                 try:
                     self._conn.send_bytes(blob)
