@@ -91,6 +91,9 @@ class RunOptions:
     rerun_viewer: bool = False  # also stream the recording to a spawned rerun viewer
     extra_handlers: tuple[ExtraHandler, ...] = ()
     publish_interrupted: bool = True  # move an interrupted run's files into out_dir too
+    # spawn the vision worker process while the run is built (it imports meanwhile); only for
+    # a run that is then simulated, which closes it (run_scenario sets it)
+    start_vision: bool = False
 
 
 @dataclass
@@ -127,13 +130,8 @@ def initial_data(model: mujoco.MjModel, robot: RobotModel, scenario: Scenario) -
     return data
 
 
-def assemble(scenario: Scenario, options: RunOptions, *, start_vision: bool = False) -> Run:
-    """Build world, robot, task and handlers for a scenario.
-
-    Args:
-        start_vision: spawn the vision worker process now (it imports while the rest is built;
-            it then has to be closed by running the simulation, which closes its handlers).
-    """
+def assemble(scenario: Scenario, options: RunOptions) -> Run:
+    """Build world, robot, task and handlers for a scenario."""
     model = build_world(scenario.world, scenario.sim.timestep_s, scenario.faults)
     robot = load_robot(model)
     data = initial_data(model, robot, scenario)
@@ -146,7 +144,7 @@ def assemble(scenario: Scenario, options: RunOptions, *, start_vision: bool = Fa
         if not scenario.sensing.ideal:
             noise = dataclasses.replace(scenario.sensing.camera, seed=scenario.seed)
         camera = CameraSensor(scenario.camera, images_every=every if recording else 0, noise=noise)
-        if start_vision:
+        if options.start_vision:
             camera.start_early()
     rng = np.random.default_rng([scenario.seed, 1])
     people = People(model, scenario.world, robot) if _has_people(scenario) else None
@@ -235,7 +233,7 @@ def run_scenario(scenario: Scenario, options: RunOptions) -> dict[str, Any]:
     leaves ``out_dir`` as it was.
     """
     with staging_dir(options.out_dir) as staging:
-        run = assemble(scenario, dataclasses.replace(options, out_dir=staging), start_vision=True)
+        run = assemble(scenario, dataclasses.replace(options, out_dir=staging, start_vision=True))
         runner = SimRunner(run.sim, scenario.sim.duration_s, realtime=scenario.sim.realtime)
         try:
             timing = runner.run(options.progress)
