@@ -14,6 +14,7 @@ import logging
 import math
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -44,7 +45,7 @@ from sag_app.sim.scene3d import (
     moving_bodies,
 )  # fmt: skip
 from sag_app.sim.state_hash import StateHasher  # noqa: F401 - where it used to be
-from sag_app.vision.camera_model import RgbdFrame
+from sag_app.vision.camera_model import Intrinsics, RgbdFrame
 
 log = logging.getLogger(__name__)
 
@@ -163,7 +164,10 @@ class RerunRecorder(Handler):
             frame = self.camera.latest
             if frame is not None and frame.t != self.last_image_t:
                 assert self._out is not None
-                self.writer.submit(self._out.write_camera, frame)  # its arrays are never reused
+                # encoded here (C code, outside the interpreter lock): ~60 kB to hand over,
+                # not the 2.2 MB of the raw images
+                self.writer.submit(self._out.write_camera, encode_frame(frame,
+                                   self.params.jpeg_quality))  # fmt: skip
                 self.last_image_t = frame.t
                 self._next_camera_t = sim.time + 1.0 / self.params.camera_rate_hz
                 for hook in self.on_image:
@@ -306,14 +310,11 @@ class RecordingSink(Sink):
             rr.LineStrips3D([np.array(seg)], radii=0.01, colors=[40, 120, 255]),
         )
 
-    def write_camera(self, frame: RgbdFrame) -> None:
+    def write_camera(self, frame: EncodedFrame) -> None:
         """The frame: the pinhole (once), the camera pose, JPEG colour and PNG depth."""
         self.rec.set_time(TIMELINE, duration=frame.t)
-        self._log_camera(frame)
-
-    def _log_camera(self, frame: RgbdFrame) -> None:
         if not self._pinhole_logged:
-            self.rec.log(IMAGE, _pinhole(frame), static=True)
+            self.rec.log(IMAGE, _pinhole(frame.intrinsics), static=True)
             self._pinhole_logged = True
         quat = np.zeros(4)
         mujoco.mju_mat2Quat(quat, np.ascontiguousarray(frame.R_wc).reshape(9))
@@ -323,21 +324,39 @@ class RecordingSink(Sink):
                 translation=frame.p_wc, quaternion=rr.Quaternion(xyzw=[*quat[1:], quat[0]])
             ),
         )
-        ok, jpeg = cv2.imencode(
-            ".jpg", frame.rgb[:, :, ::-1], [cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality]
-        )
-        if ok:
-            self.rec.log(RGB, rr.EncodedImage(contents=jpeg.tobytes(), media_type="image/jpeg"))
-        depth_mm = np.clip(frame.depth[::4, ::4] * 1000.0, 0, 65535).astype(np.uint16)
-        ok, png = cv2.imencode(".png", depth_mm)  # lossless, a few times smaller than raw
-        if ok:
+        if frame.jpeg is not None:
+            self.rec.log(RGB, rr.EncodedImage(contents=frame.jpeg, media_type="image/jpeg"))
+        if frame.depth_png is not None:
             self.rec.log(
-                DEPTH, rr.EncodedDepthImage(png.tobytes(), media_type="image/png", meter=1000.0)
+                DEPTH, rr.EncodedDepthImage(frame.depth_png, media_type="image/png", meter=1000.0)
             )
 
 
-def _pinhole(frame: RgbdFrame) -> Any:
-    k = frame.intrinsics
+@dataclass(frozen=True, slots=True)
+class EncodedFrame:
+    """A camera frame as the recording keeps it: JPEG colour, quarter-resolution PNG depth in
+    millimetres (16 bit, lossless), the intrinsics and the camera pose (``p_wc`` [m], ``R_wc``)
+    at the frame's time ``t`` [s]; an image that failed to encode is None."""
+
+    t: float
+    intrinsics: Intrinsics
+    p_wc: np.ndarray
+    R_wc: np.ndarray
+    jpeg: bytes | None
+    depth_png: bytes | None
+
+
+def encode_frame(frame: RgbdFrame, jpeg_quality: int) -> EncodedFrame:
+    """The frame's images encoded for the recording."""
+    ok, jpeg = cv2.imencode(".jpg", frame.rgb[:, :, ::-1], [cv2.IMWRITE_JPEG_QUALITY, jpeg_quality])
+    depth_mm = np.clip(frame.depth[::4, ::4] * 1000.0, 0, 65535).astype(np.uint16)
+    ok_png, png = cv2.imencode(".png", depth_mm)  # lossless, a few times smaller than raw
+    rgb, depth = (jpeg.tobytes() if ok else None), (png.tobytes() if ok_png else None)
+    return EncodedFrame(frame.t, frame.intrinsics, np.array(frame.p_wc), np.array(frame.R_wc),
+                        rgb, depth)  # fmt: skip
+
+
+def _pinhole(k: Intrinsics) -> Any:
     return rr.Pinhole(
         focal_length=[k.fx, k.fy],
         principal_point=[k.cx, k.cy],

@@ -124,8 +124,9 @@ class ServoSignals(Handler):
         if det is None or det.t != t:
             return
         bbox = det.bbox if det.visible else None
-        # the mask is never reused
-        self.writer.submit(self._servo_out.write_overlay, t, bbox, det.mask)
+        # its outline, not the 300 kB mask, is handed over
+        outline = None if det.mask is None else mask_outline(det.mask)
+        self.writer.submit(self._servo_out.write_overlay, t, bbox, outline)
 
 
 class ServoSink(Sink):
@@ -161,9 +162,10 @@ class ServoSink(Sink):
         self.rec.log(SERVO_PUSH, rr.Scalars(push))
 
     def write_overlay(
-        self, t: float, bbox: tuple[int, int, int, int] | None, mask: np.ndarray | None
+        self, t: float, bbox: tuple[int, int, int, int] | None, outline: list[np.ndarray] | None
     ) -> None:
-        """The detection's bbox (or its clearing) and mask outline over the image at ``t``."""
+        """The detection's bbox (or its clearing) and mask outline (:func:`mask_outline`) over
+        the image at ``t``."""
         self.rec.set_time(TIMELINE, duration=t)
         if bbox is not None:
             u0, v0, u1, v1 = bbox
@@ -173,5 +175,5 @@ class ServoSink(Sink):
             )
         else:
             self.rec.log(BBOX, rr.Clear(recursive=False))
-        if mask is not None:
-            self.rec.log(MASK, rr.LineStrips2D(mask_outline(mask), colors=[255, 0, 255]))
+        if outline is not None:
+            self.rec.log(MASK, rr.LineStrips2D(outline, colors=[255, 0, 255]))
