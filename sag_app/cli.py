@@ -10,6 +10,7 @@ output closed early (``sag list | head``).
 from __future__ import annotations
 
 import argparse
+import atexit
 import contextlib
 import json
 import logging
@@ -41,6 +42,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"sag {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="list the scenarios with a one-line description")
+    comp = sub.add_parser(
+        "compile", help="compile the hot path's kernels into numba's cache (the install line)"
+    )
+    comp.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel runs")
     common = argparse.ArgumentParser(add_help=False)  # the scenario options of run
     common.add_argument("scenario", help="a name from scenarios/ or a path to a TOML file")
     _add_overrides(common)
@@ -187,19 +192,24 @@ class _Terminated(BaseException):
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Parse the command line and run the command (what ``sag`` runs).
+    """Parse the command line and run the command (the exit code)."""
+    return _main(argv)
 
-    A recording whose file writer died (a full disk, a file-size limit) leaves rerun's writer
-    thread waiting for ever, and the interpreter's exit with it: then the process ends here
-    with its exit code, its outputs already written and its streams flushed.
+
+def entry() -> None:
+    """What the ``sag`` executable runs: :func:`main`, then a prompt exit.
+
+    Once the command is done (its outputs written and closed, its worker processes ended) the
+    process runs the exit hooks (``atexit``: logging, multiprocessing) and ends, skipping the
+    interpreter's teardown of every module and object, which took ~0.5 s after a run
+    (numba, LLVM, pinocchio, MuJoCo; measured).
     """
-    code = _main(argv)
-    recorder = sys.modules.get("sag_app.sim.recorder")  # loaded only if a run recorded
-    if recorder is not None and recorder.abandoned_streams():
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(code)
-    return code
+    code = main()
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError):  # a closed reader: nothing more to say
+            stream.flush()
+    atexit._run_exitfuncs()
+    os._exit(code)
 
 
 def _main(argv: Sequence[str] | None) -> int:
@@ -253,6 +263,8 @@ def _quiet_broken_pipe() -> int:
 def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "list":
         return _cmd_list()
+    if args.command == "compile":
+        return _cmd_compile(args)
     if args.command == "run":
         return _cmd_run(args)
     if args.command == "replay":
@@ -272,6 +284,14 @@ def _overrides(args: argparse.Namespace) -> list[str]:
     if args.duration is not None:
         overrides.append(f"sim.duration_s={args.duration}")
     return overrides
+
+
+def _cmd_compile(args: argparse.Namespace) -> int:
+    from sag_app.precompile import precompile
+
+    report = precompile(args.jobs)
+    print(f"numba's cache filled: {len(report.kernels)} kernels, in {report.wall_s:.1f} s")
+    return 0
 
 
 def _cmd_list() -> int:
@@ -494,4 +514,4 @@ def _print_summary(metrics: dict[str, object], out: Path) -> None:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

@@ -259,7 +259,10 @@ def _serve(conn: Connection) -> None:
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
     core = None
     try:
-        model, setup = conn.recv()
+        first = conn.recv()
+        if first is None:  # closed before it was given a model
+            return
+        model, setup = first
         core = VisionCore(model, setup)
         conn.send(("ready", None))
         while True:
@@ -293,7 +296,9 @@ class ProcessWorker:
             the message).
     """
 
-    def __init__(self, model: mujoco.MjModel, setup: VisionSetup) -> None:
+    def __init__(
+        self, model: mujoco.MjModel | None = None, setup: VisionSetup | None = None
+    ) -> None:
         ctx = mp.get_context("spawn")  # never fork a process that holds threads and GL
         self._conn, child = ctx.Pipe()
         # The model (~1 MB pickled) goes over our pipe once the process runs, not in the
@@ -306,11 +311,29 @@ class ProcessWorker:
         self._proc.start()
         child.close()
         self._in_flight = 0
+        self._ready = True  # nothing to await before begin()
+        if model is not None:
+            self.begin(model, setup or VisionSetup(640, 480))
+            self._await_ready()
+
+    def _await_ready(self) -> None:
+        if not self._ready:
+            self._ready = True
+            self._receive("ready", START_TIMEOUT_S)
+
+    def begin(self, model: mujoco.MjModel, setup: VisionSetup) -> ProcessWorker:
+        """Send the model; the worker builds its renderer and detector while the caller goes
+        on (its readiness is awaited at the first snapshot's result).
+
+        The process starts (and imports) when the worker is made: made early, it does that
+        while the caller builds everything else.
+        """
         try:
             self._conn.send((model, setup))
         except (BrokenPipeError, ConnectionResetError) as exc:
             raise SimulationError(_died_starting()) from exc
-        self._receive("ready", START_TIMEOUT_S)
+        self._ready = False
+        return self
 
     @property
     def pid(self) -> int | None:
@@ -336,6 +359,7 @@ class ProcessWorker:
             VisionWorkerDied: the process died before answering (seen at once: its end of the
                 pipe closes with it, and its liveness is checked every ``DEATH_POLL_S``).
         """
+        self._await_ready()
         self._in_flight -= 1
         out = self._receive("ok", None)
         assert isinstance(out, FrameResult)
@@ -377,9 +401,11 @@ class ProcessWorker:
         if self._proc is None:
             return
         proc, self._proc = self._proc, None
-        while self._in_flight > 0 and proc.is_alive() and self._conn.poll(5.0):
+        unread = self._in_flight + (0 if self._ready else 1)  # the results, its "ready"
+        while unread > 0 and proc.is_alive() and self._conn.poll(5.0):
             self._conn.recv()  # drain: a worker blocked on a full pipe would never stop
-            self._in_flight -= 1
+            unread -= 1
+        self._in_flight = 0
         try:
             self._conn.send(None)
         except (BrokenPipeError, OSError):
