@@ -42,10 +42,11 @@ Values = dict[str, float | list[float]]
 
 
 class Sampler(Protocol):
-    """Something that draws one run's override and numeric values."""
+    """Something that draws one run's override(s) and numeric values."""
 
-    def sample(self, rng: np.random.Generator) -> tuple[str, Values]:
-        """One ``key=value`` override and the values it sets (named columns)."""
+    def sample(self, rng: np.random.Generator) -> tuple[str | tuple[str, ...], Values]:
+        """One ``key=value`` override (or several drawn together) and the values it sets
+        (named columns)."""
         ...
 
 
@@ -155,7 +156,9 @@ def plan_runs(
     for i in range(runs):
         drawn = [s.sample(rng) for s in samplers]
         values: Values = {k: v for _, vals in drawn for k, v in vals.items()}
-        sampled = tuple(text for text, _ in drawn)
+        sampled = tuple(
+            t for text, _ in drawn for t in ((text,) if isinstance(text, str) else text)
+        )
         plan.append(PlannedRun(i, seed0 + i, (*overrides, f"seed={seed0 + i}", *sampled), values))
     return plan
 

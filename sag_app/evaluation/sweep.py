@@ -27,6 +27,18 @@ A sweep file is TOML::
     spacing = [2.4, 3.2]        # distance between the two people [m]
     hand_height = [1.05, 1.05]  # [m], default 1.05
 
+    [room]                      # a random room (sag_app/evaluation/room_layout.py)
+    kinds = ["bottle", "can"]   # the target's kind and colour drawn from these
+    colours = ["blue"]
+    radius = [1.2, 4.0]         # target's distance from the robot's start [m]
+    bearing = [-3.14159, 3.14159]   # its bearing from the world x axis [rad]
+    heading = [-3.14159, 3.14159]   # world.robot_yaw [rad]
+    floor = 0.2                 # share of the runs with the target on the floor
+    support_height = [0.05, 1.2]    # else its table's top [m]
+    obstacles = [0, 4]          # boxes and cylinders between the robot and the target
+    distractors = [0, 3]        # other objects on the table or the floor near the target
+    same_colour = 0.333         # share of the runs with a distractor of the target's colour
+
     [random_faults]             # 1-3 faults per run (sag_app/evaluation/random_faults.py)
     kinds = ["torque_derate", "camera_blackout"]
     count = [1, 3]
@@ -34,8 +46,8 @@ A sweep file is TOML::
     duration_s = [0.2, 3.0]
 
 Keys may be quoted (``"world.robot_yaw"``) or dotted TOML tables; the samplers draw in the
-order ``[vary]`` then ``[polar]`` then ``[throw]`` then ``[random_faults]`` then the command
-line's ``--vary``.
+order ``[vary]`` then ``[polar]`` then ``[throw]`` then ``[room]`` then ``[random_faults]``
+then the command line's ``--vary``.
 """
 
 from __future__ import annotations
@@ -52,10 +64,11 @@ from sag_app.config import load_toml
 from sag_app.errors import ConfigError
 from sag_app.evaluation.bench import PolarVariation, Sampler, make_variation
 from sag_app.evaluation.random_faults import random_faults
+from sag_app.evaluation.room_layout import room_layout
 from sag_app.evaluation.throw_metrics import ThrowLayout
 
 TOP_KEYS = ("scenario", "runs", "seed0", "description", "set", "vary", "polar", "throw",
-            "random_faults")  # fmt: skip
+            "room", "random_faults")  # fmt: skip
 POLAR_KEYS = ("centre", "radius", "bearing")
 THROW_KEYS = ("thrower", "catcher", "radius", "bearing", "spacing", "hand_height")
 
@@ -94,6 +107,10 @@ def load_sweep(path: Path) -> Sweep:
         layout = _throw(path, text, _table(path, data, "throw"))
         samplers.append(layout)
         overrides = (*layout.overrides(), *overrides)
+    if "room" in data:
+        room = room_layout(_where(path, text, "room"), _table(path, data, "room"))
+        samplers.append(room)
+        overrides = (*room.overrides(), *overrides)
     if "random_faults" in data:
         table = _table(path, data, "random_faults")
         samplers.append(random_faults(_where(path, text, "random_faults"), table))
