@@ -7,11 +7,12 @@ stands on the floor, in the others at the near edge of a table (a box obstacle, 
 square to the line of sight) whose top is drawn in ``support_height`` [m].
 
 Between ``obstacles`` = [LO, HI] boxes and cylinders stand near the line from the start to the
-target (their centres within ``LATERAL_M`` of it, between the two), and ``distractors`` = [LO,
+target (their centres within ``LATERAL_M`` of it, between the two; the figures in
+:mod:`sag_app.evaluation.room_draw`), and ``distractors`` = [LO,
 HI] objects stand on the target's table or on the floor near it. In a share ``same_colour`` of
 the runs one distractor has the target's colour and another kind; the others have another
-colour. Nothing overlaps the robot's start, the target's support, the floor the robot grasps
-from (``STANCE_*``) or anything else: each place is drawn with rejection, at most
+colour. Nothing overlaps the robot's start, the target or its table, the floor the robot
+grasps from (``STANCE_*``) or anything else: each place is drawn with rejection, at most
 ``TRIES`` times from the run's generator, and an obstacle or distractor that finds no place
 is left out (the values count what stands).
 
