@@ -172,12 +172,11 @@ class TrunkController:
         p = self.params
         if not trot:
             return 0.0
-        scale = ref.turn_scale
-        if ref.heading is not None:
+        if ref.heading is not None:  # (a scale of 1 leaves every float as it is)
             err = wrap_angle(ref.heading - self.yaw_ref)
-            cap = p.max_yaw_rate if scale == 1.0 else p.max_yaw_rate * scale
+            cap = p.max_yaw_rate * ref.turn_scale
             return min(cap, max(-cap, p.heading_gain * err))
-        return ref.yaw_rate if scale == 1.0 else ref.yaw_rate * scale
+        return ref.yaw_rate * ref.turn_scale
 
     def compute_wrench(self, inp: ControlInput, dt: float) -> FloatArray:
         """Desired wrench W_b^d (6,) about the base origin, world-aligned (eqs. 3-4 + eq. 1).

@@ -161,8 +161,6 @@ class VisualServo:
         self.look_error = np.full(3, np.nan)
         self.samples: list[ServoSample] = []
         self._demand = 0.0
-        lo_q, hi_q = self.integrator.bounds
-        self._q_lo, self._q_hi = lo_q, hi_q
 
     def take_demand(self) -> float:
         """The largest ratio of the servoed joints' commanded rate to their bound since the last
@@ -273,7 +271,7 @@ class VisualServo:
         else:
             np.copyto(self._qdot, self._qdot_frame)
         if not look:
-            demand = _demand_kernel(self._qdot, self.integrator.q_d, self._q_lo, self._q_hi)
+            demand = _demand_kernel(self._qdot, self.integrator.q_d, *self.integrator.bounds)
             self._demand = max(self._demand, demand / self.params.max_rate)
         self.integrator.step(self._qdot, self._dt if hold_rate else self._frame_period)
         self._step_pending = False
@@ -322,12 +320,8 @@ class VisualServo:
     def _target_feed_forward(self, inp: ControlInput) -> FloatArray:
         """``−A⁻¹ [ẋ_t, ẏ_t, 0]``: the wrist rate that moves the image point with the target;
         and the camera-explained feature change of this tick, for the next estimate."""
-        np.matmul(self._A, inp.v[self._servo_v], out=self._w3)
-        for k in range(2):
-            self._cam_change[k] += (self._e_dot[k] + self._w3[k]) * self._dt
-        self._w3b[:2] = self.target_rate[:2]
-        self._w3b[2] = 0.0
-        _least_squares3_kernel(self._A, self._w3b, 1e-8, self._target_ff)
+        _target_kernel(self._A, inp.v[self._servo_v], self._e_dot, self._dt, self.target_rate,
+                       self._cam_change, self._target_ff)  # fmt: skip
         return self._target_ff
 
     def _feature_jacobian(self, inp: ControlInput) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -369,3 +363,18 @@ def _demand_kernel(qdot: FloatArray, q: FloatArray, lo: FloatArray, hi: FloatArr
             continue
         top = max(top, abs(r))
     return top
+
+
+@kernel
+def _target_kernel(
+    A: FloatArray, v_s: FloatArray, e_dot_o: FloatArray, dt: float, rate: FloatArray,
+    change: FloatArray, out: FloatArray,
+) -> None:  # fmt: skip
+    """:meth:`VisualServo._target_feed_forward`, compiled: the point features' camera-explained
+    change of this tick (the other joints' ``e_dot_o`` plus the servoed joints' ``A v_s``) into
+    ``change``, and ``out = −Aᵀ (A Aᵀ + reg I)⁻¹ [ẋ_t, ẏ_t, 0]``."""
+    for r in range(2):
+        change[r] += (e_dot_o[r] + A[r, 0] * v_s[0] + A[r, 1] * v_s[1] + A[r, 2] * v_s[2]) * dt
+    y0, y1, y2 = solve_gram3(A, rate[0], rate[1], 0.0, 1e-8)
+    for k in range(3):
+        out[k] = -(A[0, k] * y0 + A[1, k] * y1 + A[2, k] * y2)

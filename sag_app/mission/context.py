@@ -166,9 +166,8 @@ class MissionContext:
         self._wr_t = self.now
         step = np.asarray(goal_h, dtype=float) - self._wr_cmd
         dist = float(np.linalg.norm(step))
-        limit = (self.params.wr_speed if speed is None else speed) * dt
-        if self.motion_scale != 1.0:  # the wrist cannot keep up: the Shelbow slows too
-            limit *= self.motion_scale
+        # slower while the wrist cannot keep up (:meth:`yield_to_wrist`; times 1 is exact)
+        limit = (self.params.wr_speed if speed is None else speed) * dt * self.motion_scale
         self._wr_cmd = self._wr_cmd + (step if dist <= limit else step * (limit / dist))
         return self._wr_cmd.copy()
 

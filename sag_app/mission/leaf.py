@@ -127,7 +127,7 @@ class MissionLeaf(py_trees.behaviour.Behaviour):
             base: BaseReference = self.owner.read(ReferencePart.BASE)
             v_f = changes.get("v_forward", base.v_forward)
             v_l = changes.get("v_lateral", base.v_lateral)
-            if scale != 1.0:
-                v_f, v_l = v_f * scale, v_l * scale
-            changes["v_forward"], changes["v_lateral"] = self.ctx.clear_walk(v_f, v_l)
+            changes["v_forward"], changes["v_lateral"] = self.ctx.clear_walk(
+                v_f * scale, v_l * scale
+            )
         self.write_base(gait=GaitMode.TROT, turn_scale=scale, **changes)
