@@ -15,6 +15,11 @@ from numpy.typing import NDArray
 FloatArray = NDArray[np.float64]
 
 
+def quat_of_yaw(yaw: float) -> list[float]:
+    """The unit quaternion ``[w, x, y, z]`` of a turn by ``yaw`` [rad] about z (MuJoCo's order)."""
+    return [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
+
+
 def rot_z(yaw: float) -> FloatArray:
     """Rotation (3, 3) about +z by ``yaw`` [rad]."""
     c, s = math.cos(yaw), math.sin(yaw)

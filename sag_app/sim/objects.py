@@ -13,6 +13,7 @@ import math
 
 import mujoco
 
+from sag_app.robot.frames import quat_of_yaw
 from sag_app.sim.object_params import (
     GRASP_WIDTH_MAX_M,
     GRIPPER_STROKE_M,
@@ -82,8 +83,7 @@ def target_problem(world: WorldParams, target: TargetParams) -> str | None:
 
 def add_object(spec: mujoco.MjSpec, obj: ObjectSpec, support_top_m: float) -> None:
     """Add ``obj`` standing on a support whose top is ``support_top_m`` above the floor."""
-    yaw = obj.yaw
-    quat = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
+    quat = quat_of_yaw(obj.yaw)
     pos = [*obj.pos, support_top_m + REST_GAP_M]
     body = spec.worldbody.add_body(name=obj.name, pos=pos, quat=quat)
     body.add_freejoint(name=obj.name)

@@ -10,12 +10,12 @@ a free joint of that name for one with a mass. The graspable objects (``world.ob
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from pathlib import Path
 
 import mujoco
 
+from sag_app.robot.frames import quat_of_yaw
 from sag_app.robot.model import SCENE_XML
 from sag_app.sim.fault_params import FaultKind, FaultSpec
 from sag_app.sim.footprint import Rect
@@ -180,7 +180,7 @@ def _add_obstacle(spec: mujoco.MjSpec, obstacle: ObstacleSpec) -> None:
     """
     fp = obstacle.footprint()
     yaw = fp.yaw if isinstance(fp, Rect) else 0.0
-    quat = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
+    quat = quat_of_yaw(yaw)
     body = spec.worldbody.add_body(name=obstacle.name, pos=[*fp.centre, 0.0], quat=quat)
     geom = body.add_geom(name=obstacle.name)
     half_height = obstacle.top_m / 2
