@@ -13,7 +13,7 @@ from sag_app.mission.geometry import approach_speed, shoulder_distance
 from sag_app.mission.leaf import MissionLeaf
 from sag_app.mission.route import Route
 from sag_app.mission.sensed import front_side
-from sag_app.robot.frames import world_to_h, wrap_angle
+from sag_app.robot.frames import h_to_world, world_to_h, wrap_angle
 from sag_app.tree.ports import BlackboardRef, read_port
 
 SETTLE_S = 0.4  # a condition must hold this long [s]
@@ -24,6 +24,9 @@ MAX_HEADING_STEP = 1.0
 STALL_S, STALL_PROGRESS = 3.0, math.radians(3.0)
 #: a stalled turn backs off at this speed [m/s] for this long [s] before turning again
 BACK_OFF_SPEED, BACK_OFF_S = 0.2, 2.0
+#: half-width of the strip along the camera's sight line that must be clear of mapped obstacles
+#: [m]: the camera sits up to this far from the wrist point the line is drawn from
+SIGHT_RADIUS_M = 0.10
 
 
 class ObjectDetected(MissionLeaf):
@@ -81,6 +84,13 @@ class TargetLeaf(MissionLeaf):
         singularity: J5 and J7 turn against each other at their rate bound and the object
         leaves the image (measured in ``sag_bottle`` with the stool at (2.53, 0.52), the robot
         facing 1.38 rad: J6 -0.2 rad, J5 spinning at 1.2 rad/s, lost 0.9 s in, five times).
+
+        Where the obstacle map blocks the camera's sight line from that point to the object but
+        not from its mirror across the bearing, the wrist goes to the mirror (latched in
+        ``sight_flipped`` until the mirror is the blocked one). Offset into the shadow of a
+        cabinet, the camera lost the bottle while it was centred in the image
+        (``hidden_behind``: twice in 4 s, and the third Approach walked at the changed
+        strategy's speed).
         """
         ctx, p_h = self.ctx, self.object_h()
         circle, side = ctx.circle, ctx.approach_side
@@ -89,7 +99,25 @@ class TargetLeaf(MissionLeaf):
         offset = math.radians(ctx.params.circle_offset_deg) if inside > 0.0 else 0.0
         if ctx.careful:
             offset = -offset
-        return circle.approach_point(p_h, offset, side)
+        if ctx.sight_flipped:
+            offset = -offset
+        point = circle.approach_point(p_h, offset, side)
+        if offset != 0.0 and ctx.obstacles is not None:
+            other = circle.approach_point(p_h, -offset, side)
+            if not self.sight_clear(point) and self.sight_clear(other):
+                ctx.sight_flipped = not ctx.sight_flipped
+                return other
+        return point
+
+    def sight_clear(self, wr_h: np.ndarray) -> bool:
+        """Whether the obstacle map leaves the sight line from a wrist point in H [m] (3,) to
+        the object clear (:meth:`ObstacleMap.sight_clear`, :data:`SIGHT_RADIUS_M` wide)."""
+        obstacles = self.ctx.obstacles
+        assert obstacles is not None
+        p_base, yaw = self.ctx.base_pose()
+        target = np.asarray(read_port(self.target))
+        a = h_to_world(wr_h, p_base, yaw)[:2]
+        return obstacles.sight_clear(a, target[:2], SIGHT_RADIUS_M, target)
 
     def side_bearing(self) -> float:
         """The object's bearing [rad] unwrapped to the latched side: an object behind is
@@ -148,6 +176,7 @@ class WristToSearchCircle(ApproachStep):
             wr = self.ctx.p_wr_h[:2] - circle.centre_h[:2]
             angle = math.atan2(wr[1], wr[0])
         self.ctx.approach_side = -front_side(angle)
+        self.ctx.sight_flipped = False
 
     def update(self) -> Status:
         """SUCCESS once the wrist point is there."""

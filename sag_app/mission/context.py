@@ -111,6 +111,9 @@ class MissionContext:
             ``losses_to_switch``).
         approach_side: the current Approach's side, latched at its start: +1 the object on the
             left (or ahead, or behind with the wrist at A), -1 on the right.
+        sight_flipped: the current Approach's wrist point is offset to the other side of the
+            object's bearing, where the obstacle map leaves the camera's sight line clear
+            (latched until the other side is the blocked one; reset at the Approach's start).
         obstacles: the obstacles seen in the depth images (None: not mapped); the walks keep
             the body clear of them (:meth:`clear_walk`).
         route: the last Approach walk's route (None before the first, or without a map).
@@ -133,6 +136,7 @@ class MissionContext:
     sighting: Sighting | None = None
     approach_losses: int = 0
     approach_side: float = 1.0
+    sight_flipped: bool = False
     obstacles: ObstacleMap | None = None
     route: Route | None = None
     gait_stop: GaitStop | None = None

@@ -144,6 +144,30 @@ class ObstacleMap:
                 return False
         return True
 
+    def sight_clear(
+        self, a: FloatArray, b: FloatArray, radius: float, target_w: FloatArray | None = None
+    ) -> bool:
+        """Whether the floor strip ``radius`` [m] either side of the sight line from ``a`` to
+        ``b`` [m] (2,) covers no occupied cell, the cells within ``target_clear_m`` of
+        ``target_w`` (the object and its support) left out. A plan view: anything mapped
+        between the camera and the object counts, however low."""
+        d = np.asarray(b, dtype=np.float64) - a
+        length = float(np.hypot(d[0], d[1]))
+        if length < 1e-9:
+            return True
+        u = d / length
+        n = np.array([-u[1], u[0]])
+        step = 0.5 * self.params.cell_m
+        s = np.arange(0.0, length + 1e-9, step)
+        w = np.arange(-radius, radius + 1e-9, step)
+        x = a[0] + np.add.outer(w * n[0], s * u[0]).ravel()
+        y = a[1] + np.add.outer(w * n[1], s * u[1]).ravel()
+        cells = self._cells(x, y)
+        hit = (cells >= 0) & (self._flat[cells] >= self.params.occupied_evidence)
+        if target_w is not None:
+            hit &= np.hypot(x - target_w[0], y - target_w[1]) >= self.params.target_clear_m
+        return not bool(hit.any())
+
     def footprint_hits(self, xy: FloatArray, yaw: float, target_w: FloatArray | None = None) -> int:
         """How many of the footprint's sample points (with the margin) fall on occupied cells,
         the base at world ``xy`` [m] (2,) facing ``yaw`` [rad]; the points within
