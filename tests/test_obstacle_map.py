@@ -110,3 +110,20 @@ def test_a_robot_touching_an_obstacle_may_walk_out_but_not_further_in() -> None:
     assert m.footprint_hits(xy, 0.0) > 0
     assert m.clear_walk(xy, 0.0, 0.3, 0.0) == (0.0, 0.0)
     assert m.clear_walk(xy, 0.0, -0.3, 0.0) == (-0.3, 0.0)
+
+
+def test_a_box_between_camera_and_object_blocks_the_sight_line_and_not_the_one_beside_it() -> None:
+    m = ObstacleMap(ObstacleParams())
+    state = _state()
+    for _ in range(3):  # a box 0.3 m wide at (1.7, 0), seen from the origin
+        m.insert(_to_base(_box_points((1.7, 0.0), 0.15, 1.2), state), state)
+    target = np.array([3.0, 0.0, 0.6])
+    assert not m.sight_clear(np.array([0.5, -0.1]), target[:2], 0.1, target)
+    assert m.sight_clear(np.array([0.5, 0.9]), target[:2], 0.1, target)
+    # a line passing 0.145 m beside the box's face: clear when thin, blocked 0.15 m either side
+    a = np.array([0.5, 0.15 + 0.12 + 0.025])
+    b = np.array([3.0, 0.15 + 0.12 + 0.025])
+    assert m.sight_clear(a, b, 0.0) and not m.sight_clear(a, b, 0.15)
+    # the object's own support is not in the way
+    on_box = np.array([1.7, 0.0, 1.3])
+    assert m.sight_clear(np.array([0.5, 0.0]), on_box[:2], 0.1, on_box)
