@@ -73,16 +73,9 @@ class HorizontalFrame:
         # views on the dynamics' base pose (updated in place by every dynamics update)
         self._R_wb = dyn.base_rotation
         self.p_wb = dyn.base_position
-        a0, a1, a2 = self._R_wb[:, 0].tolist()  # a = R_wb e_x, as Python floats
-        n2 = a0 * a0 + a1 * a1
-        self.yaw = math.atan2(a1, a0)
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        self.cos_yaw, self.sin_yaw = c, s
-        self._R_wh_flat[:] = (c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
-        self._row_w[0:2] = (-a2 * a0 / n2, -a2 * a1 / n2)
-        np.matmul(self._row_w, self._R_wb, out=self._yaw_row_w)
-        y0, y1, y2 = self._yaw_row_w.tolist()
-        self._corr_yaw[:] = (-y0, -y1, -y2)  # ω_h: −e_z ∂ψ/∂v, the same for every frame
+        self.yaw, self.cos_yaw, self.sin_yaw = _update_kernel(
+            self._R_wb, self._R_wh_flat, self._row_w, self.yaw_row, self._corr_yaw
+        )
         self._dyn = dyn
         self._stamp += 1
 
@@ -154,8 +147,8 @@ class HorizontalFrame:
         J_h = self._lin.get(frame)
         if J_h is None:
             J_h = self._lin[frame] = np.empty((3, J_w.shape[1]))
-        self._linear_rows_into(dyn, frame, J_w)
-        np.matmul(self._R_hw, self._work_lin, out=J_h)
+        _linear_jacobian_kernel(J_w, self._R_wb, dyn.frame_position(frame), self.p_wb,
+                                self.yaw_row, self.R_wh, self._work, J_h)  # fmt: skip
         self._lin_stamp[frame] = self._stamp
         return J_h
 
@@ -191,3 +184,41 @@ def _linear_rows_kernel(
         y = yaw_row[3 + c]
         work[0, 3 + c] += py * y
         work[1, 3 + c] += -px * y
+
+
+@kernel
+def _update_kernel(
+    R_wb: FloatArray, R_wh: FloatArray, row_w: FloatArray, yaw_row: FloatArray,
+    corr_yaw: FloatArray,
+) -> tuple[float, float, float]:  # fmt: skip
+    """:meth:`HorizontalFrame.update`'s arithmetic, compiled (numba): ``ψ`` of ``a = R_wb e_x``,
+    ``R_wh = Rz(ψ)`` into ``R_wh`` (9,) (row-major), ``∂ψ/∂ω_w`` into ``row_w`` (3,), ``∂ψ/∂ω_b
+    = row_w R_wb`` into ``yaw_row[3:6]`` (each entry summed in row order) and its negative into
+    ``corr_yaw`` (3,). Returns ``(ψ, cos ψ, sin ψ)``."""
+    a0, a1, a2 = R_wb[0, 0], R_wb[1, 0], R_wb[2, 0]
+    n2 = a0 * a0 + a1 * a1
+    yaw = math.atan2(a1, a0)
+    c, s = math.cos(yaw), math.sin(yaw)
+    R_wh[0], R_wh[1], R_wh[2] = c, -s, 0.0
+    R_wh[3], R_wh[4], R_wh[5] = s, c, 0.0
+    R_wh[6], R_wh[7], R_wh[8] = 0.0, 0.0, 1.0
+    row_w[0], row_w[1] = -a2 * a0 / n2, -a2 * a1 / n2
+    w0, w1, w2 = row_w[0], row_w[1], row_w[2]
+    for k in range(3):
+        y = w0 * R_wb[0, k] + w1 * R_wb[1, k] + w2 * R_wb[2, k]
+        yaw_row[3 + k] = y
+        corr_yaw[k] = -y
+    return yaw, c, s
+
+
+@kernel
+def _linear_jacobian_kernel(
+    J_w: FloatArray, R_wb: FloatArray, p_frame: FloatArray, p_wb: FloatArray,
+    yaw_row: FloatArray, R_wh: FloatArray, work: FloatArray, out: FloatArray,
+) -> None:  # fmt: skip
+    """:meth:`HorizontalFrame.linear_jacobian`, compiled (numba): :func:`_linear_rows_kernel`,
+    then ``out = R_whᵀ work[:3]`` (3, nv), each entry summed in row order."""
+    _linear_rows_kernel(J_w, R_wb, p_frame, p_wb, yaw_row, work)
+    for r in range(3):
+        for c in range(out.shape[1]):
+            out[r, c] = R_wh[0, r] * work[0, c] + R_wh[1, r] * work[1, c] + R_wh[2, r] * work[2, c]

@@ -77,12 +77,28 @@ class LegController:
             ``out``.
         """
         p = self.params
-        _foot_forces_kernel(f_ground, stance, p_err, v_err, self._kp, self._kd, self.f_foot)
-        # tau = J^T f for each leg: (4, 3, 3)^T @ (4, 3, 1), numpy's matmul (its rounding)
-        np.matmul(self.f_foot[:, None, :], j_legs, out=out[:, None, :])
-        _finish_kernel(out, stance, h_legs, qd_legs, p.gravity_comp, p.kd_stance,
-                       self._tau_max, self._unclipped)  # fmt: skip
+        _eq5_kernel(j_legs, f_ground, stance, p_err, v_err, self._kp, self._kd, h_legs, qd_legs,
+                    p.gravity_comp, p.kd_stance, self._tau_max, self.f_foot, self._unclipped,
+                    out)  # fmt: skip
         return out
+
+
+@kernel
+def _eq5_kernel(
+    j_legs: FloatArray, f_ground: FloatArray, stance: BoolArray, p_err: FloatArray,
+    v_err: FloatArray, kp: FloatArray, kd: FloatArray, h_legs: FloatArray, qd_legs: FloatArray,
+    gravity_comp: bool, kd_stance: float, tau_max: FloatArray, f: FloatArray,
+    unclipped: FloatArray, tau: FloatArray,
+) -> None:  # fmt: skip
+    """:meth:`LegController.compute` in one compiled pass (numba): the foot forces
+    (:func:`_foot_forces_kernel`), ``tau = J_lᵀ f`` per leg (the three products summed in
+    row order), then :func:`_finish_kernel`."""
+    _foot_forces_kernel(f_ground, stance, p_err, v_err, kp, kd, f)
+    for i in range(4):
+        f0, f1, f2 = f[i, 0], f[i, 1], f[i, 2]
+        for c in range(3):
+            tau[i, c] = f0 * j_legs[i, 0, c] + f1 * j_legs[i, 1, c] + f2 * j_legs[i, 2, c]
+    _finish_kernel(tau, stance, h_legs, qd_legs, gravity_comp, kd_stance, tau_max, unclipped)
 
 
 @kernel

@@ -238,10 +238,7 @@ class LocomotionController:
 
     def _read_feet(self, dyn: RobotDynamics, v: FloatArray) -> None:
         """Foot positions, velocities and leg Jacobian blocks, world-aligned."""
-        feet = self._feet
-        dyn.linear_jacobians(feet, self._j_feet)
-        dyn.frame_positions(feet, self.p_feet)
-        np.matmul(self._j_feet, v, out=self._v_feet_flat)
+        dyn.linear_kinematics(self._feet, v, self.p_feet, self._j_feet, self._v_feet_flat)
         if self._j_legs_flat is not None:  # (4, 3, 3) blocks, gathered (else a view)
             np.take(self._j_feet, self._leg_block, out=self._j_legs_flat)
         if not self._started:

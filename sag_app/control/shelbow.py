@@ -60,6 +60,9 @@ class ShelbowController:
         self._kp = np.array(params.kp, dtype=np.float64)
         self._kd = np.array(params.kd, dtype=np.float64)
         self._zero4 = np.zeros(4)
+        self._q_idx = np.asarray(ix.shelbow_q, dtype=np.intp).ravel()
+        self._v_idx = np.asarray(ix.shelbow_v, dtype=np.intp).ravel()
+        self._gather = np.zeros((6, 4))  # the kernel's rows J_sh (3), h_sh, q_sh, q̇_sh
         self.x_h = np.zeros(3)
         self.xd_h = np.zeros(3)
         self.force_h = np.zeros(3)
@@ -83,10 +86,8 @@ class ShelbowController:
                 ``*_null_reach`` gains; None = the configured posture and gains.
             qd_posture: its rate [rad/s] (4,) (with ``q_posture``).
         """
-        q, v, hf = inp.q, inp.v, inp.hf
+        hf = inp.hf
         J_h = hf.linear_jacobian(self.frame)
-        hf.position_into(self.frame, self.x_h)
-        np.matmul(J_h, v, out=self.xd_h)
         p = self.params
         moving = q_posture is not None  # τ_0 = k_p (q_p − q) + k_d (q̇_p − q̇)
         if q_posture is None:  # τ_0 = k_p (q_0 − q) − k_d q̇
@@ -94,9 +95,10 @@ class ShelbowController:
         else:
             kp, kd = p.kp_null_reach, p.kd_null_reach
         rate = self._zero4 if qd_posture is None else qd_posture
-        _eq6_kernel(
-            self._kp, self._kd, ref.p_wr_h, ref.v_wr_h, self.x_h, self.xd_h, J_h[:, self._v],
-            inp.dyn.h[self._v], q[self._q], v[self._v], q_posture, rate, kp, kd, moving,
+        _shelbow_kernel(
+            self._kp, self._kd, ref.p_wr_h, ref.v_wr_h, J_h, inp.dyn.h, inp.q, inp.v,
+            self._q_idx, self._v_idx, inp.dyn.frame_position(self.frame), hf.p_wb, hf.cos_yaw,
+            hf.sin_yaw, q_posture, rate, kp, kd, moving, self._gather, self.x_h, self.xd_h,
             self.force_h, out,
         )  # fmt: skip
         return out
@@ -152,3 +154,30 @@ def _eq6_kernel(
     out[1] = t1 + n1 - (y0 * a1 + y1 * b1 + y2 * c1)
     out[2] = t2 + n2 - (y0 * a2 + y1 * b2 + y2 * c2)
     out[3] = t3 + n3 - (y0 * a3 + y1 * b3 + y2 * c3)
+
+
+@kernel
+def _shelbow_kernel(
+    k_p: FloatArray, k_d: FloatArray, p_d: FloatArray, v_d: FloatArray, J_h: FloatArray,
+    h: FloatArray, q: FloatArray, v: FloatArray, q_idx: NDArray[np.intp],
+    v_idx: NDArray[np.intp], p_frame: FloatArray, p_wb: FloatArray, c: float, s: float,
+    posture: FloatArray, posture_rate: FloatArray, kp: float, kd: float, moving: bool,
+    gather: FloatArray, x: FloatArray, xd: FloatArray, force: FloatArray, out: FloatArray,
+) -> None:  # fmt: skip
+    """:meth:`ShelbowController.compute` in one compiled pass (numba): WR in H ``x = R_whᵀ
+    (p_wf − p_wb)`` (``R_wh = Rz(ψ)``: ``c``, ``s``), its rate ``xd = J_h v`` (each row summed
+    in column order), the Shelbow's entries of ``J_h``, ``h``, ``q`` and ``v`` gathered into
+    ``gather`` (6, 4), then :func:`_eq6_kernel`."""
+    dx, dy = p_frame[0] - p_wb[0], p_frame[1] - p_wb[1]
+    x[0], x[1], x[2] = c * dx + s * dy, c * dy - s * dx, p_frame[2] - p_wb[2]
+    for r in range(3):
+        total = 0.0
+        for k in range(J_h.shape[1]):
+            total += J_h[r, k] * v[k]
+        xd[r] = total
+    for k in range(4):
+        j = v_idx[k]
+        gather[0, k], gather[1, k], gather[2, k] = J_h[0, j], J_h[1, j], J_h[2, j]
+        gather[3, k], gather[4, k], gather[5, k] = h[j], q[q_idx[k]], v[j]
+    _eq6_kernel(k_p, k_d, p_d, v_d, x, xd, gather[0:3], gather[3], gather[4], gather[5],
+                posture, posture_rate, kp, kd, moving, force, out)  # fmt: skip

@@ -66,8 +66,48 @@ def so3_log_floats(
     return (a0 * theta, a1 * theta, a2 * theta)
 
 
+@kernel
 def _step_towards(value: float, target: float, max_step: float) -> float:
     return value + min(max_step, max(-max_step, target - value))
+
+
+@kernel
+def _reference_kernel(
+    p_base: FloatArray, yaw: float, dt: float, vx_target: float, vy_target: float,
+    yaw_rate_target: float, height: float, pitch: float, yaw_rate_ref: float, yaw_ref: float,
+    pitch_ref: float, limits: FloatArray, v_ref_h: FloatArray, ref: FloatArray,
+) -> tuple[float, float, float]:  # fmt: skip
+    """:meth:`TrunkController.update_reference`'s shaping, compiled (numba): the velocity and
+    yaw-rate references stepped towards their targets at the rate limits ``limits`` (max_accel,
+    max_yaw_accel, max_pos_err, max_height_rate, max_yaw_err, max_pitch_rate), the position
+    reference integrated and leashed to ``max_pos_err`` around ``p_base``, the height and pitch
+    rate-limited, the yaw reference integrated and leashed to ``max_yaw_err``. Writes ``v_ref_h``
+    (2,) and the rows p_ref, v_ref_w and ω_ref,z of ``ref`` (12,); returns the new
+    ``(yaw_rate_ref, yaw_ref, pitch_ref)``. Scalar IEEE double arithmetic in the order written."""
+    px, py = p_base[0], p_base[1]
+    dv = limits[0] * dt
+    vx = _step_towards(v_ref_h[0], vx_target, dv)
+    vy = _step_towards(v_ref_h[1], vy_target, dv)
+    yaw_rate_ref = _step_towards(yaw_rate_ref, yaw_rate_target, limits[1] * dt)
+    c, s = math.cos(yaw), math.sin(yaw)
+    vwx, vwy = c * vx - s * vy, s * vx + c * vy
+    # integrate, then keep on the leash around the measured position
+    dx = ref[0] + vwx * dt - px
+    dy = ref[1] + vwy * dt - py
+    n = math.hypot(dx, dy)
+    max_pos_err = limits[2]
+    if n > max_pos_err:
+        dx, dy = dx * max_pos_err / n, dy * max_pos_err / n
+    z = _step_towards(ref[2], height, limits[3] * dt)
+    new_yaw = yaw_ref + yaw_rate_ref * dt
+    max_yaw_err = limits[4]
+    yaw_ref = yaw + min(max_yaw_err, max(-max_yaw_err, new_yaw - yaw))
+    pitch_ref = _step_towards(pitch_ref, pitch, limits[5] * dt)
+    ref[0], ref[1], ref[2] = px + dx, py + dy, z
+    ref[6], ref[7], ref[8] = vwx, vwy, 0.0
+    ref[11] = yaw_rate_ref
+    v_ref_h[0], v_ref_h[1] = vx, vy
+    return yaw_rate_ref, yaw_ref, pitch_ref
 
 
 class TrunkController:
@@ -116,6 +156,9 @@ class TrunkController:
         self._qdd_masked = np.zeros(n_joints)
         self._ff = np.zeros(6)
         self._v_prev = np.zeros(n_joints)
+        self._limits = np.array([params.max_accel, params.max_yaw_accel, params.max_pos_err,
+                                 params.max_height_rate, params.max_yaw_err,
+                                 params.max_pitch_rate])  # fmt: skip
 
     def reset(self, p_base: FloatArray, yaw: float, height: float, pitch: float) -> None:
         """Take the measured pose as the reference (no jump at start)."""
@@ -134,38 +177,17 @@ class TrunkController:
 
         Velocities are in the yaw frame of the measured base; standing ignores velocity
         commands. The references are kept on a leash around the measured pose so that a push
-        does not wind them up. Scalar maths on Python floats (a handful of values).
+        does not wind them up. The targets are read here, the shaping is
+        :func:`_reference_kernel` (compiled).
         """
-        p = self.params
-        px, py, pz = p_base.tolist()
         if not self._initialised:
-            self.reset(p_base, yaw, pz, 0.0)
+            self.reset(p_base, yaw, float(p_base[2]), 0.0)
         trot = ref.gait is GaitMode.TROT
-        dv = p.max_accel * dt
-        vx0, vy0 = self.v_ref_h.tolist()
-        vx = _step_towards(vx0, ref.v_forward if trot else 0.0, dv)
-        vy = _step_towards(vy0, ref.v_lateral if trot else 0.0, dv)
-        self.yaw_rate_ref = _step_towards(
-            self.yaw_rate_ref, self._yaw_rate_target(ref, trot), p.max_yaw_accel * dt
-        )
-        c, s = math.cos(yaw), math.sin(yaw)
-        vwx, vwy = c * vx - s * vy, s * vx + c * vy
-        # integrate, then keep on the leash around the measured position
-        rx, ry, rz = self.p_ref.tolist()
-        dx = rx + vwx * dt - px
-        dy = ry + vwy * dt - py
-        n = math.hypot(dx, dy)
-        if n > p.max_pos_err:
-            dx, dy = dx * p.max_pos_err / n, dy * p.max_pos_err / n
-        z = _step_towards(rz, ref.height, p.max_height_rate * dt)
-        yaw_ref = self.yaw_ref + self.yaw_rate_ref * dt
-        self.yaw_ref = yaw + min(p.max_yaw_err, max(-p.max_yaw_err, yaw_ref - yaw))
-        self.pitch_ref = _step_towards(self.pitch_ref, ref.pitch, p.max_pitch_rate * dt)
-        ref_flat = self._ref_flat  # rows p_ref, (unused), v_ref_w, w_ref_w
-        ref_flat[0:3] = (px + dx, py + dy, z)
-        ref_flat[6:9] = (vwx, vwy, 0.0)
-        self.v_ref_h[:] = (vx, vy)
-        self.w_ref_w[2] = self.yaw_rate_ref
+        self.yaw_rate_ref, self.yaw_ref, self.pitch_ref = _reference_kernel(
+            p_base, yaw, dt, ref.v_forward if trot else 0.0, ref.v_lateral if trot else 0.0,
+            self._yaw_rate_target(ref, trot), ref.height, ref.pitch, self.yaw_rate_ref,
+            self.yaw_ref, self.pitch_ref, self._limits, self.v_ref_h, self._ref_flat,
+        )  # fmt: skip
 
     def _yaw_rate_target(self, ref: BaseReference, trot: bool) -> float:
         """Commanded yaw rate; a heading target is tracked at a capped rate; none standing."""
@@ -192,12 +214,18 @@ class TrunkController:
             The wrench (owned by the controller, overwritten next call). :attr:`v_w` and
             :attr:`omega_w` then hold the measured base velocity in world axes.
         """
-        hf, dyn = inp.hf, inp.dyn
-        ff_mode = self._feed_forward(dyn.M[0:6, 6:], inp.v[6:], dt)
-        _wrench_kernel(
+        hf, p = inp.hf, self.params
+        ff_mode, scale, keep = 0, 0.0, 1.0  # the feed-forward of :meth:`_feed_forward`
+        if p.coupling_comp:
+            ff_mode = 1
+            if p.accel_filter_hz > 0.0 and dt > 0.0:
+                alpha = min(1.0, 2.0 * math.pi * p.accel_filter_hz * dt)
+                ff_mode, scale, keep = 2, alpha / dt, 1.0 - alpha
+        _trunk_kernel(
             hf.R_wb, inp.v, hf.p_wb, self._ref_flat, self.yaw_ref, self.pitch_ref, hf.cos_yaw,
-            hf.sin_yaw, self._gains, self._ff, dyn.h, ff_mode, self.mass * GRAVITY,
-            self._meas_flat, self.wrench,
+            hf.sin_yaw, self._gains, inp.dyn.M, inp.dyn.h, ff_mode, scale, keep,
+            self.mass * GRAVITY, self._v_prev, self._qdd, self.coupling_mask, self._qdd_masked,
+            self._ff, self._meas_flat, self.wrench,
         )  # fmt: skip
         return self.wrench
 
@@ -205,7 +233,10 @@ class TrunkController:
         """Whole-body coupling on the base (eq. 1, base rows), ``h_b + M_bj q̈_j``: its ``M_bj
         q̈_j`` into ``_ff``, with ``q̈_j`` a first-order low-pass of the finite-difference joint
         accelerations. Returns what the wrench adds: 0 nothing (``coupling_comp`` off: the
-        weight instead), 1 ``h_b`` alone (no filter or no time step), 2 ``h_b + _ff``."""
+        weight instead), 1 ``h_b`` alone (no filter or no time step), 2 ``h_b + _ff``.
+
+        The reference of :func:`_trunk_kernel`'s feed-forward (which :meth:`compute_wrench`
+        runs), kept for the tests that compare the two."""
         if not self.params.coupling_comp:
             return 0
         mode = 1
@@ -305,3 +336,33 @@ def _filter_kernel(
     for k in range(v.shape[0]):
         qdd[k] = qdd[k] * keep + (v[k] - v_prev[k]) * scale
         out[k] = qdd[k] * mask[k]
+
+
+@kernel
+def _trunk_kernel(
+    R_wb: FloatArray, v: FloatArray, p_wb: FloatArray, ref: FloatArray, yaw_ref: float,
+    pitch_ref: float, c: float, s: float, gains: FloatArray, M: FloatArray, h: FloatArray,
+    ff_mode: int, scale: float, keep: float, weight: float, v_prev: FloatArray,
+    qdd: FloatArray, mask: FloatArray, qdd_masked: FloatArray, ff: FloatArray,
+    meas: FloatArray, wrench: FloatArray,
+) -> None:  # fmt: skip
+    """:meth:`TrunkController.compute_wrench` in one compiled pass (numba): the feed-forward of
+    :meth:`TrunkController._feed_forward` by ``ff_mode`` (2: the acceleration low-pass
+    :func:`_filter_kernel` with ``scale``, ``keep`` and ``ff = M_bj (mask ⊙ q̈)``, ``M_bj``
+    the base rows and joint columns of ``M``, each row summed in column order; 1 and 2 also
+    keep the joint rates in ``v_prev``), then :func:`_wrench_kernel`."""
+    n = v_prev.shape[0]
+    if ff_mode == 2:
+        for k in range(n):
+            qdd[k] = qdd[k] * keep + (v[6 + k] - v_prev[k]) * scale
+            qdd_masked[k] = qdd[k] * mask[k]
+        for r in range(6):
+            total = 0.0
+            for k in range(n):
+                total += M[r, 6 + k] * qdd_masked[k]
+            ff[r] = total
+    if ff_mode >= 1:
+        for k in range(n):
+            v_prev[k] = v[6 + k]
+    _wrench_kernel(R_wb, v, p_wb, ref, yaw_ref, pitch_ref, c, s, gains, ff, h, ff_mode,
+                   weight, meas, wrench)  # fmt: skip

@@ -127,6 +127,7 @@ class VisualServo:
         coupled = mode is ArmMode.COUPLED
         self._servo_v = as_slice(ix.arm_v if coupled else ix.wrist_v)
         self._servo_q = as_slice(ix.arm_q if coupled else ix.wrist_q)
+        self._servo_idx = np.asarray(ix.arm_v if coupled else ix.wrist_v, dtype=np.intp).ravel()
         lo = robot.pin.lowerPositionLimit[self._servo_q]
         hi = robot.pin.upperPositionLimit[self._servo_q]
         limits = WristLimits(tuple(lo), tuple(hi), params.limit_margin, params.max_rate)
@@ -284,6 +285,13 @@ class VisualServo:
         Preallocated buffers; the 3 × 3 least squares on floats (decoupled mode).
         """
         dyn, v, M, L = inp.dyn, inp.v, self._M, self._L
+        if self._A.shape[1] == 3:  # decoupled: the whole of it compiled
+            _compensation_kernel(
+                dyn.jacobian(self._camera), dyn.frame_rotation(self._camera), _OPT_SIGNS, L,
+                dyn.base_rotation, v, self._servo_idx, self._R_wc, M, self._A, self._w6,
+                self._e_dot, self._comp,
+            )  # fmt: skip
+            return self._comp
         J, J_s, R_cw = self._feature_jacobian(inp)
         w6, w6s, e_dot = self._w6, self._w6s, self._e_dot
         np.matmul(J, v, out=w6)
@@ -378,3 +386,53 @@ def _target_kernel(
     y0, y1, y2 = solve_gram3(A, rate[0], rate[1], 0.0, 1e-8)
     for k in range(3):
         out[k] = -(A[0, k] * y0 + A[1, k] * y1 + A[2, k] * y2)
+
+
+@kernel
+def _compensation_kernel(
+    J: FloatArray, R_wf: FloatArray, signs: FloatArray, L: FloatArray, R_wb: FloatArray,
+    v: FloatArray, servo: NDArray[np.intp], R_wc: FloatArray, M: FloatArray, A: FloatArray,
+    w6: FloatArray, e_dot: FloatArray, out: FloatArray,
+) -> None:  # fmt: skip
+    """:meth:`VisualServo._compensation` of the decoupled servo (three servoed joints
+    ``servo``) in one compiled pass (numba): ``R_wc`` (the frame's columns times ``signs``),
+    ``M = L blockdiag(R_cw, R_cw)``, ``A = M J_s``, ``ė_o = M (J v − J_s v_s)`` less the base
+    rotation's share of the roll row, then ``out = −Aᵀ (A Aᵀ + μ² I)⁻¹ ė_o``
+    (:func:`_least_squares3_kernel`). Every product summed in index order."""
+    for r in range(3):
+        for c in range(3):
+            R_wc[r, c] = R_wf[r, c] * signs[c]
+    for r in range(3):  # M[:, :3] = L[:, :3] R_cw, M[:, 3:] = L[:, 3:] R_cw; R_cw = R_wcᵀ
+        for b in range(2):
+            for c in range(3):
+                M[r, 3 * b + c] = (
+                    L[r, 3 * b] * R_wc[c, 0] + L[r, 3 * b + 1] * R_wc[c, 1]
+                    + L[r, 3 * b + 2] * R_wc[c, 2]
+                )  # fmt: skip
+    for r in range(6):  # w6 = J v − J_s v_s: the twist of every other joint
+        total = 0.0
+        for c in range(J.shape[1]):
+            total += J[r, c] * v[c]
+        own = 0.0
+        for k in range(servo.shape[0]):
+            own += J[r, servo[k]] * v[servo[k]]
+        w6[r] = total - own
+    for r in range(3):
+        total = 0.0
+        for c in range(6):
+            total += M[r, c] * w6[c]
+        e_dot[r] = total
+        for k in range(servo.shape[0]):
+            a = 0.0
+            for c in range(6):
+                a += M[r, c] * J[c, servo[k]]
+            A[r, k] = a
+    # the roll row counts rotation relative to the base: less L[2, 3:] R_cw R_wb ω_b
+    wx = R_wb[0, 0] * v[3] + R_wb[0, 1] * v[4] + R_wb[0, 2] * v[5]
+    wy = R_wb[1, 0] * v[3] + R_wb[1, 1] * v[4] + R_wb[1, 2] * v[5]
+    wz = R_wb[2, 0] * v[3] + R_wb[2, 1] * v[4] + R_wb[2, 2] * v[5]
+    roll = 0.0
+    for k in range(3):
+        roll += L[2, 3 + k] * (R_wc[0, k] * wx + R_wc[1, k] * wy + R_wc[2, k] * wz)
+    e_dot[2] -= roll
+    _least_squares3_kernel(A, e_dot, 1e-8, out)

@@ -21,6 +21,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from sag_app.compiled import kernel
 from sag_app.robot.model import RobotModel
 
 __all__ = ["RobotDynamics"]
@@ -59,6 +60,9 @@ class RobotDynamics:
         self._nle: FloatArray = self.data.nle
         self._poses: dict[int, tuple[FloatArray, FloatArray]] = {}
         self._position_sets: dict[tuple[int, ...], list[FloatArray]] = {}
+        self._J: FloatArray = self.data.J  # the joint Jacobians (6, nv), world axes (a view)
+        self._supports: dict[tuple[int, ...], tuple[NDArray[np.intp], NDArray[np.intp]]] = {}
+        self._scratch: dict[tuple[int, ...], FloatArray] = {}  # positions of frame sets
         root = self.data.oMi[_ROOT_JOINT]
         self._base = (root.translation, root.rotation)
         self.update(robot.q_home, np.zeros(nv))  # results are always valid
@@ -145,7 +149,11 @@ class RobotDynamics:
         ``omega_f`` its angular velocity in world axes [rad/s]. Computed once per update.
         """
         if self._jac_stamp.get(frame) != self._stamp:
-            self._jacobians[frame] = pin.getFrameJacobian(self.model, self.data, frame, _LWA)
+            out = self._jacobians.get(frame)
+            if out is None:
+                out = self._jacobians[frame] = np.zeros((6, self.model.nv))
+            cols, counts = self._support((frame,))
+            _lwa_kernel(self._J, self._pose(frame)[0].reshape(1, 3), cols, counts, 6, out)
             self._jac_stamp[frame] = self._stamp
         return self._jacobians[frame]
 
@@ -155,11 +163,91 @@ class RobotDynamics:
         Same rows as :meth:`jacobian` (LOCAL_WORLD_ALIGNED), computed directly: for frames that
         only one layer reads (the feet), without the per-frame cache.
         """
-        model, data = self.model, self.data
-        rows = [pin.getFrameJacobian(model, data, f, _LWA)[0:3] for f in frames]
-        np.concatenate(rows, out=out)
+        p = self._scratch.get(frames)
+        if p is None:
+            p = self._scratch[frames] = np.zeros((len(frames), 3))
+        self.frame_positions(frames, p)
+        cols, counts = self._support(frames)
+        _lwa_kernel(self._J, p, cols, counts, 3, out)
         return out
+
+    def linear_kinematics(
+        self,
+        frames: tuple[int, ...],
+        v: FloatArray,
+        p_out: FloatArray,
+        J_out: FloatArray,
+        v_out: FloatArray,
+    ) -> None:
+        """Positions ``p_out`` (k, 3) [m], linear Jacobian rows ``J_out`` (3 k, nv) (as
+        :meth:`linear_jacobians`) and origin velocities ``v_out = J_out v`` (3 k,) [m/s] of k
+        frames, in one compiled pass after the positions' gather."""
+        self.frame_positions(frames, p_out)
+        cols, counts = self._support(frames)
+        _lwa_velocity_kernel(self._J, p_out, cols, counts, v, J_out, v_out)
+
+    def _support(self, frames: tuple[int, ...]) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+        """The velocity columns that move each frame (its parent joint's supporting joints),
+        (k, nv) padded, and their counts (k,); made once per set of frames."""
+        found = self._supports.get(frames)
+        if found is None:
+            model = self.model
+            cols = np.zeros((len(frames), model.nv), dtype=np.intp)
+            counts = np.zeros(len(frames), dtype=np.intp)
+            for i, frame in enumerate(frames):
+                support = model.supports[model.frames[frame].parentJoint]
+                idx = [
+                    model.joints[j].idx_v + k
+                    for j in support
+                    if j > 0
+                    for k in range(model.joints[j].nv)
+                ]
+                cols[i, : len(idx)] = sorted(idx)
+                counts[i] = len(idx)
+            found = self._supports[frames] = (cols, counts)
+        return found
 
     def frame_velocity(self, frame: int) -> FloatArray:
         """Twist of ``frame`` (6,), LOCAL_WORLD_ALIGNED: linear [m/s] then angular [rad/s]."""
         return pin.getFrameVelocity(self.model, self.data, frame, _LWA).vector
+
+
+@kernel
+def _lwa_kernel(
+    J: FloatArray, p: FloatArray, cols: NDArray[np.intp], counts: NDArray[np.intp], rows: int,
+    out: FloatArray,
+) -> None:  # fmt: skip
+    """LOCAL_WORLD_ALIGNED frame Jacobians of k frames at ``p`` (k, 3) [m] from the joint
+    Jacobians ``J`` (6, nv) (pinocchio's ``data.J``: world axes, velocities of the point at the
+    world origin): column ``c`` of a frame moved by joint column ``c`` is ``[J_lin + J_ang ×
+    p; J_ang]``, zero elsewhere. ``rows`` 3 (linear rows only: ``out`` (3 k, nv)) or 6 (``out``
+    (6 k, nv)). The same products and sums as ``pin.getFrameJacobian`` (compiled, numba)."""
+    for i in range(p.shape[0]):
+        r0 = rows * i
+        for r in range(rows):
+            for c in range(out.shape[1]):
+                out[r0 + r, c] = 0.0
+        px, py, pz = p[i, 0], p[i, 1], p[i, 2]
+        for n in range(counts[i]):
+            c = cols[i, n]
+            wx, wy, wz = J[3, c], J[4, c], J[5, c]
+            out[r0, c] = J[0, c] + (wy * pz - wz * py)
+            out[r0 + 1, c] = J[1, c] + (wz * px - wx * pz)
+            out[r0 + 2, c] = J[2, c] + (wx * py - wy * px)
+            if rows == 6:
+                out[r0 + 3, c], out[r0 + 4, c], out[r0 + 5, c] = wx, wy, wz
+
+
+@kernel
+def _lwa_velocity_kernel(
+    J: FloatArray, p: FloatArray, cols: NDArray[np.intp], counts: NDArray[np.intp],
+    v: FloatArray, out: FloatArray, vel: FloatArray,
+) -> None:  # fmt: skip
+    """:func:`_lwa_kernel`'s linear rows into ``out`` (3 k, nv), and ``vel = out v`` (3 k,)
+    summed over the columns in order (compiled, numba)."""
+    _lwa_kernel(J, p, cols, counts, 3, out)
+    for r in range(out.shape[0]):
+        total = 0.0
+        for c in range(out.shape[1]):
+            total += out[r, c] * v[c]
+        vel[r] = total
