@@ -208,12 +208,10 @@ class LocomotionController:
         self._read_feet(inp.dyn, v)
         if gait.any_lift_off:
             self.swing.lift_off(gait.lift_off, self.p_feet)
-        trunk = self.trunk
-        trunk.update_reference(ref, hf.p_wb, hf.yaw, dt)
         if flags != self._mask_for:  # swing legs are coupled (the mask changes with the set)
             np.logical_not(self.stance[:, None], out=self._mask_legs)
             self._mask_for = flags
-        wrench = trunk.compute_wrench(inp, dt)
+        wrench = self.trunk.step(ref, inp, dt)  # update_reference, then compute_wrench
         np.subtract(self.p_feet, hf.p_wb, out=self._p_rel)
         np.copyto(self.f_ground, self.qp.solve(wrench, self._p_rel, self.stance))
         if not all(flags):  # no swing leg: nothing to plan, and eq. 5's PD is not used

@@ -25,6 +25,7 @@ from sag_app.robot.frames import wrap_angle
 
 FloatArray = NDArray[np.float64]
 GRAVITY = 9.81
+_BUF = 56  # TrunkController's buffer: the fixed-size arrays, then four of the joints' size
 
 
 def so3_log(rot: FloatArray, out: FloatArray | None = None) -> FloatArray:
@@ -136,29 +137,33 @@ class TrunkController:
         """
         self.params = params
         self.mass = mass
-        # rows: p, (rotation: its error is computed on SO(3)), v, omega; references, measured
-        self._ref = np.zeros((4, 3))
-        self._meas = np.zeros((4, 3))
+        # every array of the controller is a view on one buffer (the compiled step takes it
+        # whole, see _BUF): rows p, (rotation: its error is computed on SO(3)), v, omega of the
+        # references and the measured state, the gains (rows kp_lin, kp_rot, kd_lin, kd_rot),
+        # the rate limits, the velocity reference, the wrench, the feed-forward and the
+        # joint-acceleration filter's arrays
+        n = n_joints
+        buf = self._buf = np.zeros(_BUF + 4 * n)
+        self._ref, self._meas = buf[0:12].reshape(4, 3), buf[12:24].reshape(4, 3)
         self.p_ref, self.v_ref_w, self.w_ref_w = self._ref[0], self._ref[2], self._ref[3]
         self.v_w, self.omega_w = self._meas[2], self._meas[3]
-        self._ref_flat, self._meas_flat = self._ref.reshape(12), self._meas.reshape(12)  # views
+        self._ref_flat, self._meas_flat = buf[0:12], buf[12:24]
+        self._gains = buf[24:36].reshape(4, 3)
+        self._gains[:] = (params.kp_lin, params.kp_rot, params.kd_lin, params.kd_rot)
+        self._limits = buf[36:42]
+        self._limits[:] = (params.max_accel, params.max_yaw_accel, params.max_pos_err,
+                           params.max_height_rate, params.max_yaw_err,
+                           params.max_pitch_rate)  # fmt: skip
+        self.v_ref_h = buf[42:44]
+        self.wrench = buf[44:50]
+        self._ff = buf[50:56]
+        self._qdd, self.coupling_mask = buf[_BUF : _BUF + n], buf[_BUF + n : _BUF + 2 * n]
+        self._qdd_masked, self._v_prev = buf[_BUF + 2 * n : _BUF + 3 * n], buf[_BUF + 3 * n :]
+        self.coupling_mask[:] = 1.0
         self.yaw_ref = 0.0
-        self.v_ref_h = np.zeros(2)
         self.yaw_rate_ref = 0.0
         self.pitch_ref = 0.0
-        self.wrench = np.zeros(6)
         self._initialised = False
-        # rows kp_lin, kp_rot, kd_lin, kd_rot
-        self._gains = np.array([params.kp_lin, params.kp_rot, params.kd_lin, params.kd_rot],
-                               dtype=np.float64)  # fmt: skip
-        self._qdd = np.zeros(n_joints)
-        self.coupling_mask = np.ones(n_joints)
-        self._qdd_masked = np.zeros(n_joints)
-        self._ff = np.zeros(6)
-        self._v_prev = np.zeros(n_joints)
-        self._limits = np.array([params.max_accel, params.max_yaw_accel, params.max_pos_err,
-                                 params.max_height_rate, params.max_yaw_err,
-                                 params.max_pitch_rate])  # fmt: skip
 
     def reset(self, p_base: FloatArray, yaw: float, height: float, pitch: float) -> None:
         """Take the measured pose as the reference (no jump at start)."""
@@ -200,6 +205,34 @@ class TrunkController:
             return min(cap, max(-cap, p.heading_gain * err))
         return ref.yaw_rate * ref.turn_scale
 
+    def step(self, ref: BaseReference, inp: ControlInput, dt: float) -> FloatArray:
+        """:meth:`update_reference` then :meth:`compute_wrench`, in one compiled call
+        (:func:`_trunk_step_kernel`); returns the wrench."""
+        hf = inp.hf
+        if not self._initialised:
+            self.reset(hf.p_wb, hf.yaw, float(hf.p_wb[2]), 0.0)
+        trot = ref.gait is GaitMode.TROT
+        ff_mode, scale, keep = self._feed_forward_mode(dt)
+        self.yaw_rate_ref, self.yaw_ref, self.pitch_ref = _trunk_step_kernel(
+            hf.R_wb, inp.v, hf.p_wb, hf.yaw, hf.cos_yaw, hf.sin_yaw, dt,
+            ref.v_forward if trot else 0.0, ref.v_lateral if trot else 0.0,
+            self._yaw_rate_target(ref, trot), ref.height, ref.pitch, self.yaw_rate_ref,
+            self.yaw_ref, self.pitch_ref, inp.dyn.M, inp.dyn.h, ff_mode, scale, keep,
+            self.mass * GRAVITY, self._buf,
+        )  # fmt: skip
+        return self.wrench
+
+    def _feed_forward_mode(self, dt: float) -> tuple[int, float, float]:
+        """What the wrench adds (see :meth:`_feed_forward`) and the filter's ``(alpha / dt,
+        1 − alpha)``."""
+        p = self.params
+        if not p.coupling_comp:
+            return 0, 0.0, 1.0
+        if p.accel_filter_hz > 0.0 and dt > 0.0:
+            alpha = min(1.0, 2.0 * math.pi * p.accel_filter_hz * dt)
+            return 2, alpha / dt, 1.0 - alpha
+        return 1, 0.0, 1.0
+
     def compute_wrench(self, inp: ControlInput, dt: float) -> FloatArray:
         """Desired wrench W_b^d (6,) about the base origin, world-aligned (eqs. 3-4 + eq. 1).
 
@@ -214,13 +247,8 @@ class TrunkController:
             The wrench (owned by the controller, overwritten next call). :attr:`v_w` and
             :attr:`omega_w` then hold the measured base velocity in world axes.
         """
-        hf, p = inp.hf, self.params
-        ff_mode, scale, keep = 0, 0.0, 1.0  # the feed-forward of :meth:`_feed_forward`
-        if p.coupling_comp:
-            ff_mode = 1
-            if p.accel_filter_hz > 0.0 and dt > 0.0:
-                alpha = min(1.0, 2.0 * math.pi * p.accel_filter_hz * dt)
-                ff_mode, scale, keep = 2, alpha / dt, 1.0 - alpha
+        hf = inp.hf
+        ff_mode, scale, keep = self._feed_forward_mode(dt)
         _trunk_kernel(
             hf.R_wb, inp.v, hf.p_wb, self._ref_flat, self.yaw_ref, self.pitch_ref, hf.cos_yaw,
             hf.sin_yaw, self._gains, inp.dyn.M, inp.dyn.h, ff_mode, scale, keep,
@@ -366,3 +394,28 @@ def _trunk_kernel(
             v_prev[k] = v[6 + k]
     _wrench_kernel(R_wb, v, p_wb, ref, yaw_ref, pitch_ref, c, s, gains, ff, h, ff_mode,
                    weight, meas, wrench)  # fmt: skip
+
+
+@kernel
+def _trunk_step_kernel(
+    R_wb: FloatArray, v: FloatArray, p_wb: FloatArray, yaw: float, c: float, s: float,
+    dt: float, vx_target: float, vy_target: float, yaw_rate_target: float, height: float,
+    pitch: float, yaw_rate_ref: float, yaw_ref: float, pitch_ref: float, M: FloatArray,
+    h: FloatArray, ff_mode: int, scale: float, keep: float, weight: float, buf: FloatArray,
+) -> tuple[float, float, float]:  # fmt: skip
+    """:meth:`TrunkController.step`, compiled (numba): :func:`_reference_kernel` then
+    :func:`_trunk_kernel` on the views of the controller's buffer ``buf`` (its layout in
+    :class:`TrunkController`'s constructor). Returns ``(yaw_rate_ref, yaw_ref, pitch_ref)``."""
+    n = (buf.shape[0] - _BUF) // 4
+    ref = buf[0:12]
+    yaw_rate_ref, yaw_ref, pitch_ref = _reference_kernel(
+        p_wb, yaw, dt, vx_target, vy_target, yaw_rate_target, height, pitch, yaw_rate_ref,
+        yaw_ref, pitch_ref, buf[36:42], buf[42:44], ref,
+    )  # fmt: skip
+    _trunk_kernel(
+        R_wb, v, p_wb, ref, yaw_ref, pitch_ref, c, s, buf[24:36].reshape(4, 3), M, h, ff_mode,
+        scale, keep, weight, buf[_BUF + 3 * n :], buf[_BUF : _BUF + n],
+        buf[_BUF + n : _BUF + 2 * n], buf[_BUF + 2 * n : _BUF + 3 * n], buf[50:56], buf[12:24],
+        buf[44:50],
+    )  # fmt: skip
+    return yaw_rate_ref, yaw_ref, pitch_ref

@@ -1,10 +1,12 @@
 """Per-tick rigid-body quantities of the robot from pinocchio (the 1 kHz hot path).
 
 :meth:`RobotDynamics.update` runs, once per tick, only the recursive algorithms whose results
-the controller reads: ``crba`` (M), ``nonLinearEffects`` (h, and the joint velocities that frame
-velocities need), ``computeJointJacobians`` and ``updateFramePlacements``. ``computeAllTerms``
-would add the centroidal terms, the energies and ``g`` that no layer reads (measured 8.9 µs
-against 7.1 µs here); ``g`` is computed on first access instead. Every accessor afterwards only
+the controller reads: ``crba`` in its WORLD convention (M, and the joint Jacobians in world axes
+that ``computeJointJacobians`` would give: one pass instead of two), ``nonLinearEffects`` (h,
+and the joint velocities that frame velocities need) and ``updateFramePlacements``.
+``computeAllTerms`` would add the centroidal terms, the energies and ``g`` that no layer reads;
+``g`` is computed on first access instead. The frame Jacobians are then read off ``data.J``
+in compiled code (:func:`_lwa_kernel`), several frames in one call. Every accessor afterwards only
 reads results: frame poses, M and h are views on pinocchio's buffers, made once.
 All quantities use pinocchio's conventions (see :mod:`sag_app.robot.model`): ``q`` (nq,) with
 the base quaternion xyzw, ``v`` (nv,) with the base twist in the base frame. Jacobians and frame
@@ -29,6 +31,7 @@ __all__ = ["RobotDynamics"]
 FloatArray = NDArray[np.float64]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_WORLD = pin.Convention.WORLD  # crba's variant that also leaves the joint Jacobians in data.J
 _ROOT_JOINT = 1  # pinocchio joint id of the free flyer (0 is the universe)
 
 
@@ -80,9 +83,8 @@ class RobotDynamics:
             v: generalised velocity (nv,) [m/s, rad/s].
         """
         model, data = self.model, self.data
-        pin.crba(model, data, q)
+        pin.crba(model, data, q, _WORLD)  # M, and the joint Jacobians data.J on the way
         pin.nonLinearEffects(model, data, q, v)
-        pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
         if self._symmetrise:
             np.copyto(self._m, data.M)
