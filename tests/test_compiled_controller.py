@@ -17,20 +17,27 @@ import pinocchio as pin
 import pytest
 
 from sag_app.control.arm_params import ShelbowParams
+from sag_app.control.force_qp import ForceQP
 from sag_app.control.horizontal_frame import (
     HorizontalFrame,
     _linear_jacobian_kernel,
     _linear_rows_kernel,
     _update_kernel,
 )
-from sag_app.control.ibvs import stacked_interaction_matrix
+from sag_app.control.ibvs import stacked_interaction_matrix, wrist_joint_rates_from_features
 from sag_app.control.inputs import ControlInput
-from sag_app.control.legs import _eq5_kernel, _finish_kernel, _foot_forces_kernel
-from sag_app.control.locomotion_params import TrunkParams
+from sag_app.control.legs import LegController, _eq5_kernel, _finish_kernel, _foot_forces_kernel
+from sag_app.control.locomotion import _closed_form_kernel
+from sag_app.control.locomotion_params import ForceQPParams, LegParams, TrunkParams
+from sag_app.control.look_at import look_features
 from sag_app.control.references import ArmReference, BaseReference, GaitMode
 from sag_app.control.shelbow import ShelbowController, _eq6_kernel
 from sag_app.control.trunk import TrunkController, _trunk_kernel, _wrench_kernel
-from sag_app.control.visual_servo import _compensation_kernel, _least_squares3_kernel
+from sag_app.control.visual_servo import (
+    _compensation_kernel,
+    _least_squares3_kernel,
+    _look_kernel,
+)
 from sag_app.robot.dynamics import RobotDynamics
 from sag_app.robot.frames import wrap_angle
 from sag_app.robot.model import RobotModel, load_robot
@@ -368,3 +375,73 @@ def test_compensation_kernel_matches_the_numpy_path(robot: RobotModel) -> None:
         assert_close(A, want_A)
         assert_close(e_dot, want_e)
         assert_close(out, want)
+
+
+# --- the look-at law --------------------------------------------------------------------------
+def test_look_kernel_matches_look_features_and_the_feature_jacobian_law(robot: RobotModel) -> None:
+    rng = np.random.default_rng(10)
+    dyn = RobotDynamics(robot)
+    cam, servo = robot.index.frame_camera, np.asarray(robot.index.wrist_v, dtype=np.intp)
+    signs = np.array([1.0, -1.0, -1.0])
+    for _ in range(N_CASES):
+        q, v = _random_state(robot, rng)
+        dyn.update(q, v)
+        p_wc, R_wf, R_wb, J = (
+            dyn.frame_position(cam), dyn.frame_rotation(cam), dyn.base_rotation, dyn.jacobian(cam)
+        )  # fmt: skip
+        target = p_wc + rng.uniform(-2.0, 2.0, 3)
+        lam = float(rng.uniform(0.5, 5.0))
+        e, qdot = np.zeros(3), np.zeros(3)
+        _look_kernel(target, p_wc, R_wf, signs, R_wb, J, servo, lam, e, qdot)
+        R_wc = R_wf @ np.diag(signs)
+        want_e, depth, R_cb = look_features(target, p_wc, R_wc, R_wb)
+        L = stacked_interaction_matrix(want_e[0], want_e[1], depth, R_cb)
+        want = wrist_joint_rates_from_features(want_e, L, J[:, servo], R_wc, lam)
+        assert_close(e, want_e)
+        # the pseudo-inverse amplifies the products' last-bit differences by A's condition
+        A = L @ np.vstack([R_wc.T @ J[:3, servo], R_wc.T @ J[3:, servo]])
+        cond = float(np.linalg.cond(A))
+        err = float(np.max(np.abs(qdot - want)))
+        assert err <= RTOL * max(1.0, cond) * max(1.0, float(np.max(np.abs(want)))), (err, cond)
+
+
+# --- the QP's closed form and eq. 5 in one pass -------------------------------------------------
+def test_closed_form_kernel_matches_force_qp_and_the_leg_law() -> None:
+    rng = np.random.default_rng(11)
+    qp, legs = ForceQP(ForceQPParams()), LegController(LegParams())
+    nv, leg_v = 27, np.arange(6, 18, dtype=np.intp)
+    feasible = 0
+    for _ in range(4 * N_CASES):
+        feet = np.array(
+            [[0.4, 0.3, -0.5], [0.4, -0.3, -0.5], [-0.4, 0.3, -0.5], [-0.4, -0.3, -0.5]]
+        )
+        p_wb = rng.standard_normal(3)
+        p_feet = feet + p_wb + 0.05 * rng.standard_normal((4, 3))
+        stance = rng.uniform(size=4) < 0.8
+        wrench = np.array([0.0, 0.0, 1400.0, 0.0, 0.0, 0.0]) + rng.standard_normal(6) * 150.0
+        j_legs, p_err, v_err = (rng.standard_normal(s) for s in ((4, 3, 3), (4, 3), (4, 3)))
+        h, v = rng.standard_normal(nv) * 20.0, rng.standard_normal(nv)
+        kp, kd, tau_max = legs.gains
+        lp = legs.params
+        f_ground, p_rel, tau = np.zeros((4, 3)), np.zeros((4, 3)), np.zeros((4, 3))
+        ok = _closed_form_kernel(
+            p_feet, p_wb, wrench, stance, qp.regularisation, qp.params.mu, qp.params.f_min,
+            qp.params.f_max, qp.forces, f_ground, p_rel, j_legs, p_err, v_err, kp, kd, h, v,
+            leg_v, lp.gravity_comp, lp.kd_stance, tau_max, legs.f_foot, legs.unclipped,
+            np.zeros((2, 4, 3)), tau,
+        )  # fmt: skip
+        got = (f_ground.copy(), legs.f_foot.copy(), legs.unclipped.copy(), tau.copy())
+        want_rel = p_feet - p_wb
+        assert_close(p_rel, want_rel)
+        before = qp.closed_form
+        want_f = qp.solve(wrench, want_rel, stance).copy()
+        assert ok == (qp.closed_form > before or not stance.any())
+        if not ok:
+            continue
+        feasible += 1
+        want_tau = np.zeros((4, 3))
+        legs.compute(j_legs, want_f, stance, p_err, v_err, h[leg_v].reshape(4, 3),
+                     v[leg_v].reshape(4, 3), want_tau)  # fmt: skip
+        for a, b in zip(got, (want_f, legs.f_foot, legs.unclipped, want_tau), strict=True):
+            assert_close(a, b)
+    assert feasible > N_CASES  # most cases take the closed form

@@ -204,7 +204,19 @@ class ForceQP:
         self._lo.reshape(4, 3)[:] = s * np.array([-lim, -lim, p.f_min])
         self._hi.reshape(4, 3)[:] = s * np.array([lim, lim, p.f_max])
 
-    def solve(self, wrench: FloatArray, p_feet: FloatArray, stance: BoolArray) -> FloatArray:
+    @property
+    def regularisation(self) -> FloatArray:
+        """``r Q⁻¹`` (6,): the closed form's regularisation, force rows then torque rows."""
+        return self._reg
+
+    @property
+    def forces(self) -> FloatArray:
+        """The (4, 3) buffer :meth:`solve` returns (the last solution)."""
+        return self._F
+
+    def solve(
+        self, wrench: FloatArray, p_feet: FloatArray, stance: BoolArray, closed_form: bool = True
+    ) -> FloatArray:
         """Foot forces reproducing ``wrench`` as well as the constraints allow (eq. 2).
 
         Args:
@@ -212,6 +224,8 @@ class ForceQP:
                 point, world-aligned.
             p_feet: (4, 3) foot positions relative to that point, world-aligned [m].
             stance: (4,) bool, feet that may push (FL, FR, RL, RR).
+            closed_form: try the unconstrained optimum first (with ``unconstrained_first``);
+                False when the caller has already found it infeasible.
 
         Returns:
             (4, 3) ground reaction forces on the feet, world-aligned [N]; zero for swing feet.
@@ -221,7 +235,11 @@ class ForceQP:
         if key == _NO_STANCE:
             self._F[:] = 0.0
             return self._F
-        if self.params.unconstrained_first and self._unconstrained(wrench, p_feet, stance):
+        if (
+            closed_form
+            and self.params.unconstrained_first
+            and self._unconstrained(wrench, p_feet, stance)
+        ):
             self.closed_form += 1
             return self._F
         self._fill_cost(wrench, p_feet)

@@ -45,6 +45,16 @@ class LegController:
         self._unclipped = np.zeros((4, 3))
 
     @property
+    def gains(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(kp_swing, kd_swing, tau_max)`` (3,) each, as the compiled law reads them."""
+        return self._kp, self._kd, self._tau_max
+
+    @property
+    def unclipped(self) -> FloatArray:
+        """(4, 3) torques of the last call before clipping [N m] (a buffer the law writes)."""
+        return self._unclipped
+
+    @property
     def saturated(self) -> BoolArray:
         """(4, 3) joints whose torque exceeded the limit (and was clipped) in the last call."""
         out: BoolArray = np.abs(self._unclipped) > self._tau_max

@@ -22,10 +22,11 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from sag_app.control.force_qp import ForceQP
+from sag_app.compiled import kernel
+from sag_app.control.force_qp import ForceQP, _unconstrained_kernel
 from sag_app.control.gait import GaitSchedule
 from sag_app.control.inputs import ControlInput
-from sag_app.control.legs import LegController
+from sag_app.control.legs import LegController, _eq5_kernel
 from sag_app.control.locomotion_params import LocomotionParams
 from sag_app.control.references import BaseReference, GaitMode
 from sag_app.control.swing import SwingPlanner
@@ -165,6 +166,8 @@ class LocomotionController:
         self._mask_for: tuple[bool, ...] | None = None  # the stance set the mask was set for
         self._h_of: RobotDynamics | None = None
         self._h_legs = np.zeros((4, 3))
+        self._leg_v_flat = self._leg_v.astype(np.intp).ravel()
+        self._gather = np.zeros((2, 4, 3))  # the closed-form pass's h_l and q̇_l
 
     @property
     def metrics(self) -> dict[str, Any]:
@@ -212,11 +215,24 @@ class LocomotionController:
             np.logical_not(self.stance[:, None], out=self._mask_legs)
             self._mask_for = flags
         wrench = self.trunk.step(ref, inp, dt)  # update_reference, then compute_wrench
-        np.subtract(self.p_feet, hf.p_wb, out=self._p_rel)
-        np.copyto(self.f_ground, self.qp.solve(wrench, self._p_rel, self.stance))
         if not all(flags):  # no swing leg: nothing to plan, and eq. 5's PD is not used
             self._swing_errors(hf.p_wb, hf.yaw)
         tau = self._tau if out is None else out
+        qp, legs = self.qp, self.legs
+        if qp.params.unconstrained_first:  # the QP's closed form and eq. 5 in one pass
+            lp, (kp, kd, tau_max) = legs.params, legs.gains
+            if _closed_form_kernel(
+                self.p_feet, hf.p_wb, wrench, self.stance, qp.regularisation, qp.params.mu,
+                qp.params.f_min, qp.params.f_max, qp.forces, self.f_ground, self._p_rel,
+                self._j_legs, self._p_err, self._v_err, kp, kd, inp.dyn.h, inp.v,
+                self._leg_v_flat, lp.gravity_comp, lp.kd_stance, tau_max, legs.f_foot,
+                legs.unclipped, self._gather, tau,
+            ):  # fmt: skip
+                if True in flags:  # (no stance foot: no solve, as in ForceQP.solve)
+                    qp.closed_form += 1
+                return tau
+        np.subtract(self.p_feet, hf.p_wb, out=self._p_rel)
+        np.copyto(self.f_ground, qp.solve(wrench, self._p_rel, self.stance, closed_form=False))
         rows = self._leg_rows
         if self._h_of is not inp.dyn:  # h is the dynamics' one buffer: its leg rows, once
             self._h_of, self._h_legs = inp.dyn, inp.dyn.h[rows].reshape(4, 3)
@@ -254,3 +270,33 @@ class LocomotionController:
             return
         np.subtract(self.swing.p_des, self.p_feet, out=self._p_err)
         np.subtract(self.swing.v_des, self._v_feet, out=self._v_err)
+
+
+@kernel
+def _closed_form_kernel(
+    p_feet: FloatArray, p_wb: FloatArray, wrench: FloatArray, stance: NDArray[np.bool_],
+    reg: FloatArray, mu: float, f_min: float, f_max: float, forces: FloatArray,
+    f_ground: FloatArray, p_rel: FloatArray, j_legs: FloatArray, p_err: FloatArray,
+    v_err: FloatArray, kp: FloatArray, kd: FloatArray, h: FloatArray, v: FloatArray,
+    leg_v: NDArray[np.intp], gravity_comp: bool, kd_stance: float, tau_max: FloatArray,
+    f_foot: FloatArray, unclipped: FloatArray, gather: FloatArray, tau: FloatArray,
+) -> bool:  # fmt: skip
+    """The ground forces and the leg torques of a tick whose QP has a feasible unconstrained
+    optimum, compiled (numba): the feet relative to the base ``p_rel``, the QP's closed form
+    (:func:`~sag_app.control.force_qp._unconstrained_kernel`) into ``forces`` and ``f_ground``,
+    the legs' rows of ``h`` and ``v`` (``leg_v`` (12,)) into ``gather`` (2, 4, 3), then eq. 5
+    (:func:`~sag_app.control.legs._eq5_kernel`). False when the optimum is infeasible (then
+    only ``p_rel`` and ``forces`` are written: the solver's turn)."""
+    for i in range(4):
+        for c in range(3):
+            p_rel[i, c] = p_feet[i, c] - p_wb[c]
+    if not _unconstrained_kernel(wrench, p_rel, stance, reg, mu, f_min, f_max, forces):
+        return False
+    for i in range(4):
+        for c in range(3):
+            f_ground[i, c] = forces[i, c]
+            k = leg_v[3 * i + c]
+            gather[0, i, c], gather[1, i, c] = h[k], v[k]
+    _eq5_kernel(j_legs, f_ground, stance, p_err, v_err, kp, kd, gather[0], gather[1],
+                gravity_comp, kd_stance, tau_max, f_foot, unclipped, tau)  # fmt: skip
+    return True

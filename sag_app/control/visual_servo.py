@@ -30,6 +30,7 @@ In ``COUPLED`` mode (the baseline) the same laws run on all 7 arm joints.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -41,7 +42,7 @@ from sag_app.control import ibvs
 from sag_app.control.arm_params import ArmMode, IbvsLaw, IbvsParams
 from sag_app.control.fastmath import as_slice, solve3, solve_gram3
 from sag_app.control.inputs import ControlInput
-from sag_app.control.look_at import look_features
+from sag_app.control.look_at import MAX_OFF_AXIS, MIN_AHEAD_M, MIN_DEPTH_M, look_features
 from sag_app.control.references import ArmReference, WristMode
 from sag_app.control.wrist_reference import WristLimits, WristReferenceIntegrator
 from sag_app.robot.model import RobotModel
@@ -251,14 +252,20 @@ class VisualServo:
         self._look_tick += 1
         if not due:
             return
-        dyn = inp.dyn
-        R_wc = dyn.frame_rotation(self._camera) @ R_MJCAM_OPT
-        e, depth, R_cb = look_features(
-            target_w, dyn.frame_position(self._camera), R_wc, dyn.base_rotation
-        )
+        dyn, cam, lam = inp.dyn, self._camera, self.params.lam
+        if self._A.shape[1] == 3:  # decoupled: the whole law compiled
+            e = np.zeros(3)
+            _look_kernel(
+                target_w, dyn.frame_position(cam), dyn.frame_rotation(cam), _OPT_SIGNS,
+                dyn.base_rotation, dyn.jacobian(cam), self._servo_idx, lam, e, self._qdot_frame,
+            )  # fmt: skip
+            self.look_error = e
+            return
+        R_wc = dyn.frame_rotation(cam) @ R_MJCAM_OPT
+        e, depth, R_cb = look_features(target_w, dyn.frame_position(cam), R_wc, dyn.base_rotation)
         L = ibvs.stacked_interaction_matrix(e[0], e[1], depth, R_cb)
-        J = dyn.jacobian(self._camera)[:, self._servo_v]
-        self._qdot_frame[:] = ibvs.wrist_joint_rates_from_features(e, L, J, R_wc, self.params.lam)
+        J = dyn.jacobian(cam)[:, self._servo_v]
+        self._qdot_frame[:] = ibvs.wrist_joint_rates_from_features(e, L, J, R_wc, lam)
         self.look_error = e
 
     def _integrate(self, inp: ControlInput, look: bool, hold_rate: bool) -> None:
@@ -436,3 +443,52 @@ def _compensation_kernel(
         roll += L[2, 3 + k] * (R_wc[0, k] * wx + R_wc[1, k] * wy + R_wc[2, k] * wz)
     e_dot[2] -= roll
     _least_squares3_kernel(A, e_dot, 1e-8, out)
+
+
+@kernel
+def _look_kernel(
+    target_w: FloatArray, p_wc: FloatArray, R_wf: FloatArray, signs: FloatArray,
+    R_wb: FloatArray, J: FloatArray, servo: NDArray[np.intp], lam: float, e: FloatArray,
+    qdot: FloatArray,
+) -> None:  # fmt: skip
+    """:meth:`VisualServo._look`'s law, compiled (numba): the look-at features
+    (:func:`~sag_app.control.look_at.look_features`: ``R_wc`` the frame's columns times
+    ``signs``) into ``e`` (3,), their interaction matrix (eq. 10) and the exact feature-Jacobian
+    rates ``q̇ = (L blockdiag(R_wcᵀ, R_wcᵀ) J_s)⁺ (−λ e)`` of the servoed joints into ``qdot``
+    (:func:`~sag_app.control.ibvs.wrist_joint_rates_from_features` without damping; the
+    pseudo-inverse is LAPACK's SVD, as numpy's)."""
+    R_wc = np.empty((3, 3))
+    for r in range(3):
+        for c in range(3):
+            R_wc[r, c] = R_wf[r, c] * signs[c]
+    d0, d1, d2 = target_w[0] - p_wc[0], target_w[1] - p_wc[1], target_w[2] - p_wc[2]
+    pc0 = R_wc[0, 0] * d0 + R_wc[1, 0] * d1 + R_wc[2, 0] * d2  # p_c = R_wcᵀ (t − p_wc)
+    pc1 = R_wc[0, 1] * d0 + R_wc[1, 1] * d1 + R_wc[2, 1] * d2
+    pc2 = R_wc[0, 2] * d0 + R_wc[1, 2] * d1 + R_wc[2, 2] * d2
+    # (R_cb)_2k = (R_wbᵀ R_wc)_2k = column 2 of R_wb against column k of R_wc
+    rcb = np.empty(3)
+    for k in range(3):
+        rcb[k] = R_wb[0, 2] * R_wc[0, k] + R_wb[1, 2] * R_wc[1, k] + R_wb[2, 2] * R_wc[2, k]
+    ahead = max(pc2, MIN_AHEAD_M)
+    x, y = pc0 / ahead, pc1 / ahead
+    scale = max(1.0, math.hypot(x, y) / MAX_OFF_AXIS)
+    x, y = x / scale, y / scale
+    e[0], e[1], e[2] = x, y, rcb[0]
+    inv_z = 1.0 / max(ahead, MIN_DEPTH_M)
+    L = np.zeros((3, 6))  # eq. 10: the point rows over the roll row
+    L[0, 0], L[0, 2], L[0, 3], L[0, 4], L[0, 5] = -inv_z, x * inv_z, x * y, -(1.0 + x * x), y
+    L[1, 1], L[1, 2], L[1, 3], L[1, 4], L[1, 5] = -inv_z, y * inv_z, 1.0 + y * y, -x * y, -x
+    L[2, 4], L[2, 5] = -rcb[2], rcb[1]
+    n = servo.shape[0]
+    A = np.zeros((3, n))  # L blockdiag(R_wcᵀ, R_wcᵀ) J_s
+    for k in range(n):
+        j = servo[k]
+        for b in range(2):
+            for i in range(3):  # (R_wcᵀ J)_i = column i of R_wc against the block's rows
+                cam = R_wc[0, i] * J[3 * b, j] + R_wc[1, i] * J[3 * b + 1, j]
+                cam += R_wc[2, i] * J[3 * b + 2, j]
+                for r in range(3):
+                    A[r, k] += L[r, 3 * b + i] * cam
+    pinv = np.linalg.pinv(A)
+    for k in range(n):
+        qdot[k] = -lam * (pinv[k, 0] * x + pinv[k, 1] * y + pinv[k, 2] * rcb[0])
