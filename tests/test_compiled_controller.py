@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -445,3 +446,33 @@ def test_closed_form_kernel_matches_force_qp_and_the_leg_law() -> None:
         for a, b in zip(got, (want_f, legs.f_foot, legs.unclipped, want_tau), strict=True):
             assert_close(a, b)
     assert feasible > N_CASES  # most cases take the closed form
+
+
+# --- the state reader's conversion ------------------------------------------------------------
+def _mj_to_pin_reference(robot: RobotModel, qpos: np.ndarray, qvel: np.ndarray) -> Any:
+    """The conversion as written with MuJoCo's quaternion functions."""
+    ix = robot.index
+    a, b = ix.root_qpos, ix.root_qvel
+    q, v = np.empty(robot.pin.nq), np.empty(robot.pin.nv)
+    quat = np.array(qpos[a + 3 : a + 7])
+    mujoco.mju_normalize4(quat)
+    w, x, y, z = quat.tolist()
+    q[0:3], q[3:7], q[7:] = qpos[a : a + 3], (x, y, z, w), qpos[ix.joint_qpos]
+    mujoco.mju_rotVecQuat(v[0:3], qvel[b : b + 3], np.array([w, -x, -y, -z]))
+    v[3:6], v[6:] = qvel[b + 3 : b + 6], qvel[ix.joint_qvel]
+    return q, v
+
+
+def test_mj_to_pin_matches_mujoco_quaternion_functions(robot: RobotModel) -> None:
+    rng = np.random.default_rng(12)
+    a, b = robot.index.root_qpos, robot.index.root_qvel
+    for k in range(4 * N_CASES):
+        qpos = rng.standard_normal(robot.mj.nq)
+        qvel = rng.standard_normal(robot.mj.nv)
+        if k % 4 == 0:  # a unit quaternion (left alone), and a base at rest
+            qpos[a + 3 : a + 7] /= np.linalg.norm(qpos[a + 3 : a + 7])
+            qvel[b : b + 3] = 0.0
+        q, v = robot.mj_to_pin(qpos, qvel)
+        want_q, want_v = _mj_to_pin_reference(robot, qpos, qvel)
+        assert_close(q, want_q)
+        assert_close(v, want_v)

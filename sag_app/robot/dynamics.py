@@ -54,6 +54,8 @@ class RobotDynamics:
         self._m = np.zeros((nv, nv))
         self._lower = np.tril_indices(nv, -1)
         self._jacobians: dict[int, FloatArray] = {}
+        self._jac_args: dict[int, tuple[FloatArray, NDArray[np.intp], NDArray[np.intp], FloatArray]]
+        self._jac_args = {}
         self._jac_stamp: dict[int, int] = {}
         self._stamp = 0
         self._g_stamp = -1
@@ -150,14 +152,20 @@ class RobotDynamics:
         ``[v_f; omega_f] = J v`` with ``v_f`` the world velocity of the frame origin [m/s] and
         ``omega_f`` its angular velocity in world axes [rad/s]. Computed once per update.
         """
-        if self._jac_stamp.get(frame) != self._stamp:
-            out = self._jacobians.get(frame)
-            if out is None:
-                out = self._jacobians[frame] = np.zeros((6, self.model.nv))
-            cols, counts = self._support((frame,))
-            _lwa_kernel(self._J, self._pose(frame)[0].reshape(1, 3), cols, counts, 6, out)
-            self._jac_stamp[frame] = self._stamp
-        return self._jacobians[frame]
+        if self._jac_stamp.get(frame) == self._stamp:
+            return self._jacobians[frame]
+        args = self._jac_args.get(frame)
+        if args is None:  # the kernel's arguments for this frame, made once
+            out = self._jacobians[frame] = np.zeros((6, self.model.nv))
+            args = self._jac_args[frame] = (
+                self._pose(frame)[0].reshape(1, 3),
+                *self._support((frame,)),
+                out,
+            )
+        p, cols, counts, out = args
+        _lwa_kernel(self._J, p, cols, counts, 6, out)
+        self._jac_stamp[frame] = self._stamp
+        return out
 
     def linear_jacobians(self, frames: tuple[int, ...], out: FloatArray) -> FloatArray:
         """The linear rows of several frame Jacobians, stacked into ``out`` (3 len(frames), nv).

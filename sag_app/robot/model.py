@@ -19,6 +19,7 @@ depends on the base orientation, accelerations differ by more than ``T``:
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -28,6 +29,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from sag_app.compiled import kernel
 from sag_app.errors import ModelError
 from sag_app.resources import data_dir
 from sag_app.robot.index import RobotIndex, resolve_index
@@ -52,6 +54,7 @@ def models_dir() -> Path:
 ROBOT_XML: Path = models_dir() / "robot.xml"
 SCENE_XML: Path = models_dir() / "scene.xml"
 HOME_KEY = "home"
+_MINVAL = 1e-15  # MuJoCo's mjMINVAL
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,7 +83,6 @@ class RobotModel:
         qvel: FloatArray,
         q_out: FloatArray | None = None,
         v_out: FloatArray | None = None,
-        scratch: tuple[FloatArray, FloatArray] | None = None,
     ) -> tuple[FloatArray, FloatArray]:
         """Robot configuration and velocity in pinocchio's convention from world ``qpos, qvel``.
 
@@ -89,35 +91,23 @@ class RobotModel:
             qvel: MuJoCo world velocity (mj.nv,).
             q_out: optional preallocated (pin.nq,) output.
             v_out: optional preallocated (pin.nv,) output.
-            scratch: optional two (4,) work arrays (the caller's own: no allocation).
 
         Returns:
             ``(q, v)``: base position [m], unit quaternion xyzw, joints [rad | m]; base linear
             [m/s] and angular [rad/s] velocity in the base frame, joint rates.
         """
-        ix = self.index
         q = np.empty(self.pin.nq) if q_out is None else q_out
         v = np.empty(self.pin.nv) if v_out is None else v_out
-        a, b = ix.root_qpos, ix.root_qvel
-        jq, jv = self._joint_slices
-        quat, conj = (np.empty(4), np.empty(4)) if scratch is None else scratch
-        quat[:] = qpos[a + 3 : a + 7]
-        mujoco.mju_normalize4(quat)
-        w, x, y, z = quat.tolist()
-        q[0:3] = qpos[a : a + 3]
-        q[3:7] = (x, y, z, w)
-        q[7:] = qpos[jq]
-        # R^T v: v_world rotated by the conjugate quaternion (w, -x, -y, -z)
-        conj[:] = (w, -x, -y, -z)
-        mujoco.mju_rotVecQuat(v[0:3], qvel[b : b + 3], conj)
-        v[3:6] = qvel[b + 3 : b + 6]
-        v[6:] = qvel[jv]
+        jq, jv = self._joint_indices
+        _mj_to_pin_kernel(qpos, qvel, self.index.root_qpos, self.index.root_qvel, jq, jv, q, v)
         return q, v
 
     @cached_property
-    def _joint_slices(self) -> tuple[slice | IntArray, slice | IntArray]:
-        """``index.joint_qpos`` / ``joint_qvel`` as slices when contiguous (views, no gather)."""
-        return _as_slice(self.index.joint_qpos), _as_slice(self.index.joint_qvel)
+    def _joint_indices(self) -> tuple[IntArray, IntArray]:
+        """``index.joint_qpos`` / ``joint_qvel`` as flat integer arrays (the kernel's)."""
+        ix = self.index
+        return (np.asarray(ix.joint_qpos, dtype=np.intp).ravel(),
+                np.asarray(ix.joint_qvel, dtype=np.intp).ravel())  # fmt: skip
 
     def pin_to_mj(self, q: FloatArray, v: FloatArray, qpos: FloatArray, qvel: FloatArray) -> None:
         """Write the robot part of world ``qpos, qvel`` (in place) from pinocchio ``q, v``.
@@ -167,13 +157,6 @@ class RobotModel:
         t_map = np.eye(6)
         t_map[0:3, 0:3] = rot.reshape(3, 3)
         return t_map
-
-
-def _as_slice(index: IntArray) -> slice | IntArray:
-    flat = np.asarray(index, dtype=np.intp).ravel()
-    if flat.size and np.array_equal(flat, np.arange(flat[0], flat[0] + flat.size)):
-        return slice(int(flat[0]), int(flat[0]) + flat.size)
-    return flat
 
 
 def load_robot(world: mujoco.MjModel | None = None) -> RobotModel:
@@ -226,3 +209,40 @@ def _copy_effort_limits(mj_model: mujoco.MjModel, pin_model: pin.Model, ix: Robo
     ).max(axis=1)
     effort[ix.finger_v] = np.abs(mj_model.actuator_forcerange[ix.gripper_act]).max(axis=1)
     pin_model.effortLimit = effort
+
+
+@kernel
+def _mj_to_pin_kernel(
+    qpos: FloatArray, qvel: FloatArray, a: int, b: int, jq: IntArray, jv: IntArray,
+    q: FloatArray, v: FloatArray,
+) -> None:  # fmt: skip
+    """:meth:`RobotModel.mj_to_pin`, compiled (numba): the base quaternion normalised as
+    ``mju_normalize4`` does (unit when its norm is below 1e-15, left alone when within 1e-15 of
+    1) and reordered xyzw, the world linear velocity rotated into the base by the conjugate
+    quaternion (``mju_rotVecQuat``'s formula), the joints gathered."""
+    w, x, y, z = qpos[a + 3], qpos[a + 4], qpos[a + 5], qpos[a + 6]
+    norm = math.sqrt(w * w + x * x + y * y + z * z)
+    if norm < _MINVAL:
+        w, x, y, z = 1.0, 0.0, 0.0, 0.0
+    elif abs(norm - 1.0) > _MINVAL:
+        inv = 1.0 / norm
+        w, x, y, z = w * inv, x * inv, y * inv, z * inv
+    q[0], q[1], q[2] = qpos[a], qpos[a + 1], qpos[a + 2]
+    q[3], q[4], q[5], q[6] = x, y, z, w
+    # R^T v_world: the rotation by the conjugate (w, -x, -y, -z): t = w v + c x v, r = v + 2 c x t
+    cx, cy, cz = -x, -y, -z
+    v0, v1, v2 = qvel[b], qvel[b + 1], qvel[b + 2]
+    if v0 == 0.0 and v1 == 0.0 and v2 == 0.0:
+        v[0], v[1], v[2] = 0.0, 0.0, 0.0
+    else:
+        t0 = w * v0 + cy * v2 - cz * v1
+        t1 = w * v1 + cz * v0 - cx * v2
+        t2 = w * v2 + cx * v1 - cy * v0
+        v[0] = v0 + 2.0 * (cy * t2 - cz * t1)
+        v[1] = v1 + 2.0 * (cz * t0 - cx * t2)
+        v[2] = v2 + 2.0 * (cx * t1 - cy * t0)
+    v[3], v[4], v[5] = qvel[b + 3], qvel[b + 4], qvel[b + 5]
+    for k in range(jq.shape[0]):
+        q[7 + k] = qpos[jq[k]]
+    for k in range(jv.shape[0]):
+        v[6 + k] = qvel[jv[k]]

@@ -25,7 +25,6 @@ class StateReader:
             self._foot_bits[g] |= 1 << k
         # the contact flags of every set of feet, read-only: snapshots share them
         self._by_bits = tuple(_flags(bits, len(feet)) for bits in range(1 << len(feet)))
-        self._scratch = (np.zeros(4), np.zeros(4))  # mj_to_pin's quaternion work arrays
         self._views_of: mujoco.MjData | None = None
         self._views = (np.zeros(0), np.zeros(0), np.zeros(0))  # see _bind
 
@@ -43,7 +42,7 @@ class StateReader:
         if self._views_of is not data:
             self._bind(data)
         qpos, qvel, actuator_force = self._views
-        q, v = self._robot.mj_to_pin(qpos, qvel, scratch=self._scratch)
+        q, v = self._robot.mj_to_pin(qpos, qvel)
         return RobotState(
             t=float(data.time),
             q=q,
