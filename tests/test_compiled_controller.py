@@ -21,7 +21,6 @@ from sag_app.control.arm_params import ShelbowParams
 from sag_app.control.force_qp import ForceQP
 from sag_app.control.horizontal_frame import (
     HorizontalFrame,
-    _linear_jacobian_kernel,
     _linear_rows_kernel,
     _update_kernel,
 )
@@ -300,14 +299,13 @@ def test_horizontal_frame_kernels_match_the_numpy_path(robot: RobotModel) -> Non
         assert_close(row_w, want_row)
         assert_close(yaw_row[3:6], want_yaw_row)
         assert_close(corr, -want_yaw_row)
-        frame = robot.index.frame_wr
-        J_w, p_f = dyn.jacobian(frame), dyn.frame_position(frame)
-        work, out = np.zeros((6, nv)), np.zeros((3, nv))
-        _linear_jacobian_kernel(J_w, R_wb, p_f, dyn.base_position, yaw_row, R_wh.reshape(3, 3),
-                                work, out)  # fmt: skip
-        want_work = np.zeros((6, nv))
-        _linear_rows_kernel(J_w, R_wb, p_f, dyn.base_position, yaw_row, want_work)
-        assert_close(out, R_wh.reshape(3, 3).T @ want_work[:3])
+        hf = HorizontalFrame(nv)
+        hf.update(dyn)
+        for frame in (robot.index.frame_wr, robot.index.frame_ee, robot.index.frame_camera):
+            J_w, p_f = dyn.jacobian(frame), dyn.frame_position(frame)
+            want_work = np.zeros((6, nv))
+            _linear_rows_kernel(J_w, R_wb, p_f, dyn.base_position, hf.yaw_row, want_work)
+            assert_close(hf.linear_jacobian(frame), hf.R_wh.T @ want_work[:3])
 
 
 # --- Shelbow (eq. 6) ---------------------------------------------------------------------------

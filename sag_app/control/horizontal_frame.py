@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 from sag_app.compiled import kernel
 from sag_app.errors import SagError
-from sag_app.robot.dynamics import RobotDynamics
+from sag_app.robot.dynamics import RobotDynamics, _lwa_kernel
 
 __all__ = ["HorizontalFrame"]
 
@@ -143,12 +143,13 @@ class HorizontalFrame:
         dyn = self._require()
         if self._lin_stamp.get(frame) == self._stamp:
             return self._lin[frame]
-        J_w = dyn.jacobian(frame)
         J_h = self._lin.get(frame)
         if J_h is None:
-            J_h = self._lin[frame] = np.empty((3, J_w.shape[1]))
-        _linear_jacobian_kernel(J_w, self._R_wb, dyn.frame_position(frame), self.p_wb,
-                                self.yaw_row, self.R_wh, self._work, J_h)  # fmt: skip
+            J_h = self._lin[frame] = np.empty((3, self._work.shape[1]))
+        p, cols, counts, _ = dyn.jacobian_inputs(frame)  # its rows straight from data.J
+        _world_linear_jacobian_kernel(dyn.joint_jacobians, p, cols, counts, self._R_wb,
+                                      self.p_wb, self.yaw_row, self.R_wh, self._work,
+                                      J_h)  # fmt: skip
         self._lin_stamp[frame] = self._stamp
         return J_h
 
@@ -212,13 +213,23 @@ def _update_kernel(
 
 
 @kernel
-def _linear_jacobian_kernel(
-    J_w: FloatArray, R_wb: FloatArray, p_frame: FloatArray, p_wb: FloatArray,
-    yaw_row: FloatArray, R_wh: FloatArray, work: FloatArray, out: FloatArray,
+def _world_linear_jacobian_kernel(
+    J: FloatArray, p_frame: FloatArray, cols: NDArray[np.intp], counts: NDArray[np.intp],
+    R_wb: FloatArray, p_wb: FloatArray, yaw_row: FloatArray, R_wh: FloatArray, work: FloatArray,
+    out: FloatArray,
 ) -> None:  # fmt: skip
-    """:meth:`HorizontalFrame.linear_jacobian`, compiled (numba): :func:`_linear_rows_kernel`,
-    then ``out = R_whᵀ work[:3]`` (3, nv), each entry summed in row order."""
-    _linear_rows_kernel(J_w, R_wb, p_frame, p_wb, yaw_row, work)
+    """:meth:`HorizontalFrame.linear_jacobian` from pinocchio's joint Jacobians ``J`` (compiled,
+    numba): the frame's LOCAL_WORLD_ALIGNED linear rows (:func:`_lwa_kernel`, ``p_frame`` (1,
+    3)) into ``work[:3]``, less the base terms, rotated by ``R_whᵀ`` into ``out`` (3, nv)."""
+    _lwa_kernel(J, p_frame, cols, counts, 3, work[0:3])
+    px, py = p_frame[0, 0] - p_wb[0], p_frame[0, 1] - p_wb[1]
+    for r in range(3):
+        for c in range(3):
+            work[r, c] = work[r, c] - R_wb[r, c]  # base origin velocity R_wb v_b
+    for c in range(3):
+        y = yaw_row[3 + c]
+        work[0, 3 + c] += py * y
+        work[1, 3 + c] += -px * y
     for r in range(3):
         for c in range(out.shape[1]):
             out[r, c] = R_wh[0, r] * work[0, c] + R_wh[1, r] * work[1, c] + R_wh[2, r] * work[2, c]

@@ -154,18 +154,28 @@ class RobotDynamics:
         """
         if self._jac_stamp.get(frame) == self._stamp:
             return self._jacobians[frame]
-        args = self._jac_args.get(frame)
-        if args is None:  # the kernel's arguments for this frame, made once
-            out = self._jacobians[frame] = np.zeros((6, self.model.nv))
-            args = self._jac_args[frame] = (
-                self._pose(frame)[0].reshape(1, 3),
-                *self._support((frame,)),
-                out,
-            )
-        p, cols, counts, out = args
+        p, cols, counts, out = self.jacobian_inputs(frame)
         _lwa_kernel(self._J, p, cols, counts, 6, out)
         self._jac_stamp[frame] = self._stamp
         return out
+
+    @property
+    def joint_jacobians(self) -> FloatArray:
+        """pinocchio's joint Jacobians ``data.J`` (6, nv): world axes, the velocity of the point
+        at the world origin (what :func:`_lwa_kernel` reads the frame Jacobians from)."""
+        return self._J
+
+    def jacobian_inputs(
+        self, frame: int
+    ) -> tuple[FloatArray, NDArray[np.intp], NDArray[np.intp], FloatArray]:
+        """What :func:`_lwa_kernel` reads for ``frame``, made once: a (1, 3) view on its
+        position, its support columns and their count, and its Jacobian's buffer (6, nv)."""
+        args = self._jac_args.get(frame)
+        if args is None:
+            out = self._jacobians[frame] = np.zeros((6, self.model.nv))
+            p = self._pose(frame)[0].reshape(1, 3)
+            args = self._jac_args[frame] = (p, *self._support((frame,)), out)
+        return args
 
     def linear_jacobians(self, frames: tuple[int, ...], out: FloatArray) -> FloatArray:
         """The linear rows of several frame Jacobians, stacked into ``out`` (3 len(frames), nv).
