@@ -424,10 +424,10 @@ def test_closed_form_kernel_matches_force_qp_and_the_leg_law() -> None:
         lp = legs.params
         f_ground, p_rel, tau = np.zeros((4, 3)), np.zeros((4, 3)), np.zeros((4, 3))
         ok = _closed_form_kernel(
-            p_feet, p_wb, wrench, stance, qp.regularisation, qp.params.mu, qp.params.f_min,
-            qp.params.f_max, qp.forces, f_ground, p_rel, j_legs, p_err, v_err, kp, kd, h, v,
-            leg_v, lp.gravity_comp, lp.kd_stance, tau_max, legs.f_foot, legs.unclipped,
-            np.zeros((2, 4, 3)), tau,
+            p_wb, wrench, h, v, tau, p_feet, stance, qp.regularisation, qp.params.mu,
+            qp.params.f_min, qp.params.f_max, qp.forces, f_ground, p_rel, j_legs, p_err, v_err,
+            kp, kd, leg_v, lp.gravity_comp, lp.kd_stance, tau_max, legs.f_foot, legs.unclipped,
+            np.zeros((2, 4, 3)),
         )  # fmt: skip
         got = (f_ground.copy(), legs.f_foot.copy(), legs.unclipped.copy(), tau.copy())
         want_rel = p_feet - p_wb

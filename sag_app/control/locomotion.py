@@ -168,6 +168,15 @@ class LocomotionController:
         self._h_legs = np.zeros((4, 3))
         self._leg_v_flat = self._leg_v.astype(np.intp).ravel()
         self._gather = np.zeros((2, 4, 3))  # the closed-form pass's h_l and q̇_l
+        # _closed_form_kernel's arguments that stay the same objects from tick to tick
+        qp, legs, lp = self.qp, self.legs, params.legs
+        kp, kd, tau_max = legs.gains
+        self._closed_form = (
+            self.p_feet, self.stance, qp.regularisation, qp.params.mu, qp.params.f_min,
+            qp.params.f_max, qp.forces, self.f_ground, self._p_rel, self._j_legs, self._p_err,
+            self._v_err, kp, kd, self._leg_v_flat, lp.gravity_comp, lp.kd_stance, tau_max,
+            legs.f_foot, legs.unclipped, self._gather,
+        )  # fmt: skip
 
     @property
     def metrics(self) -> dict[str, Any]:
@@ -218,16 +227,9 @@ class LocomotionController:
         if not all(flags):  # no swing leg: nothing to plan, and eq. 5's PD is not used
             self._swing_errors(hf.p_wb, hf.yaw)
         tau = self._tau if out is None else out
-        qp, legs = self.qp, self.legs
+        qp = self.qp
         if qp.params.unconstrained_first:  # the QP's closed form and eq. 5 in one pass
-            lp, (kp, kd, tau_max) = legs.params, legs.gains
-            if _closed_form_kernel(
-                self.p_feet, hf.p_wb, wrench, self.stance, qp.regularisation, qp.params.mu,
-                qp.params.f_min, qp.params.f_max, qp.forces, self.f_ground, self._p_rel,
-                self._j_legs, self._p_err, self._v_err, kp, kd, inp.dyn.h, inp.v,
-                self._leg_v_flat, lp.gravity_comp, lp.kd_stance, tau_max, legs.f_foot,
-                legs.unclipped, self._gather, tau,
-            ):  # fmt: skip
+            if _closed_form_kernel(hf.p_wb, wrench, inp.dyn.h, inp.v, tau, *self._closed_form):
                 if True in flags:  # (no stance foot: no solve, as in ForceQP.solve)
                     qp.closed_form += 1
                 return tau
@@ -274,12 +276,12 @@ class LocomotionController:
 
 @kernel
 def _closed_form_kernel(
-    p_feet: FloatArray, p_wb: FloatArray, wrench: FloatArray, stance: NDArray[np.bool_],
-    reg: FloatArray, mu: float, f_min: float, f_max: float, forces: FloatArray,
-    f_ground: FloatArray, p_rel: FloatArray, j_legs: FloatArray, p_err: FloatArray,
-    v_err: FloatArray, kp: FloatArray, kd: FloatArray, h: FloatArray, v: FloatArray,
+    p_wb: FloatArray, wrench: FloatArray, h: FloatArray, v: FloatArray, tau: FloatArray,
+    p_feet: FloatArray, stance: NDArray[np.bool_], reg: FloatArray, mu: float, f_min: float,
+    f_max: float, forces: FloatArray, f_ground: FloatArray, p_rel: FloatArray,
+    j_legs: FloatArray, p_err: FloatArray, v_err: FloatArray, kp: FloatArray, kd: FloatArray,
     leg_v: NDArray[np.intp], gravity_comp: bool, kd_stance: float, tau_max: FloatArray,
-    f_foot: FloatArray, unclipped: FloatArray, gather: FloatArray, tau: FloatArray,
+    f_foot: FloatArray, unclipped: FloatArray, gather: FloatArray,
 ) -> bool:  # fmt: skip
     """The ground forces and the leg torques of a tick whose QP has a feasible unconstrained
     optimum, compiled (numba): the feet relative to the base ``p_rel``, the QP's closed form
