@@ -19,13 +19,15 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-#: (scenario, simulated seconds): the mission reaches the estimator's, the controller's and the
-#: servo's kernels at once; the trot (from 1 s) the swing planner's; the servo scenario the
-#: servo's compensation of the base motion
-RUNS: tuple[tuple[str, float], ...] = (
-    ("sag_bottle", 0.1),
-    ("trot_in_place", 1.3),
-    ("servo_disturbance", 0.6),
+#: (scenario, simulated seconds, overrides): the mission reaches the estimator's, the
+#: controller's and the servo's kernels at once; the trot (from 1 s) the swing planner's; the
+#: servo scenario the servo's compensation of the base motion; a stand with the force QP's
+#: closed form off the leg law the controller calls after a solve
+RUNS: tuple[tuple[str, float, tuple[str, ...]], ...] = (
+    ("sag_bottle", 0.1, ()),
+    ("trot_in_place", 1.3, ()),
+    ("servo_disturbance", 0.6, ()),
+    ("trot_in_place", 0.05, ("locomotion.qp.unconstrained_first=false",)),
 )
 FIRST = 1  # the runs made alone, before the others
 
@@ -45,13 +47,13 @@ class CompileReport:
     wall_s: float
 
 
-def _run(name: str, duration_s: float) -> dict[str, int]:
+def _run(name: str, duration_s: float, overrides: tuple[str, ...]) -> dict[str, int]:
     """One short headless run; the kernels this process compiled or loaded."""
     from sag_app.app import RunOptions, run_scenario
     from sag_app.compiled import kernels
     from sag_app.scenario import load_scenario
 
-    scenario = load_scenario(name, [f"sim.duration_s={duration_s}"])
+    scenario = load_scenario(name, [f"sim.duration_s={duration_s}", *overrides])
     with tempfile.TemporaryDirectory(prefix="sag-compile-") as out:
         run_scenario(scenario, RunOptions(Path(out) / name, record=False))
     return kernels()
@@ -65,7 +67,7 @@ def precompile(jobs: int) -> CompileReport:
     ctx = mp.get_context("spawn")
     with ProcessPoolExecutor(max_workers=max(1, jobs), mp_context=ctx) as pool:
         for stage in (RUNS[:FIRST], RUNS[FIRST:]):
-            futures = [pool.submit(_run, name, duration) for name, duration in stage]
+            futures = [pool.submit(_run, *run) for run in stage]
             for future in futures:
                 for kernel, n in future.result().items():
                     found[kernel] = max(found.get(kernel, 0), n)

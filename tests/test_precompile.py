@@ -8,8 +8,9 @@ from sag_app.scenario import load_scenario
 
 
 def test_the_compile_runs_are_scenarios_that_load() -> None:
-    for name, duration_s in RUNS:
-        assert load_scenario(name, [f"sim.duration_s={duration_s}"]).sim.duration_s == duration_s
+    for name, duration_s, overrides in RUNS:
+        scenario = load_scenario(name, [f"sim.duration_s={duration_s}", *overrides])
+        assert scenario.sim.duration_s == duration_s
 
 
 def test_the_registry_names_every_kernel_with_its_compiled_signatures() -> None:
