@@ -38,6 +38,7 @@ from sag_app.control.visual_servo import (
     _least_squares3_kernel,
     _look_kernel,
 )
+from sag_app.control.wrist import _eq8_at_kernel, _eq8_kernel
 from sag_app.robot.dynamics import RobotDynamics
 from sag_app.robot.frames import wrap_angle
 from sag_app.robot.model import RobotModel, load_robot
@@ -474,3 +475,16 @@ def test_mj_to_pin_matches_mujoco_quaternion_functions(robot: RobotModel) -> Non
         want_q, want_v = _mj_to_pin_reference(robot, qpos, qvel)
         assert_close(q, want_q)
         assert_close(v, want_v)
+
+
+def test_eq8_at_kernel_is_eq8_on_the_wrist_entries(robot: RobotModel) -> None:
+    rng = np.random.default_rng(13)
+    q0, v0 = int(robot.index.wrist_q[0]), int(robot.index.wrist_v[0])
+    for _ in range(N_CASES):
+        q, v, h = rng.standard_normal(28), rng.standard_normal(27), rng.standard_normal(27)
+        q_d, qd_d = rng.standard_normal(3), rng.standard_normal(3)
+        got, want = np.zeros(3), np.zeros(3)
+        _eq8_at_kernel(q_d, qd_d, q, v, h, q0, v0, 100.0, 5.0, got)
+        s_q, s_v = slice(q0, q0 + 3), slice(v0, v0 + 3)
+        _eq8_kernel(q_d, q[s_q], qd_d, v[s_v], h[s_v], 100.0, 5.0, want)
+        assert_close(got, want)

@@ -122,7 +122,8 @@ class ArmController:
                 wr_ref = replace(ref, p_wr_h=reach.p_wr_h, v_wr_h=reach.v_wr_h)
                 self.shelbow.compute(inp, wr_ref, tau_sh, reach.q_d[:4], reach.qd_d[:4])
                 tau += dyn.M[self._v_block] @ reach.qdd_d  # inertial feed-forward of the path
-        self._add_payload(ref, hf, tau)
+        if any(ref.f_ee_h.tolist()):  # (ndarray.any's Python wrapper costs 7 times this)
+            self._add_payload(ref, hf, tau)
         clip_into(tau, self._neg_limit, self._limit)
         if out is not None:
             np.copyto(self.tau, tau)
@@ -130,12 +131,9 @@ class ArmController:
 
     def _add_payload(self, ref: ArmReference, hf: HorizontalFrame, tau: FloatArray) -> None:
         """``tau += J_eeᵀ f_ee_h`` on the arm's joints: a carried object's weight held at the
-        end-effector, where it hangs (nothing to do without one)."""
-        f = ref.f_ee_h
-        if not any(f.tolist()):  # (ndarray.any's Python wrapper costs 7 times this)
-            return
+        end-effector, where it hangs (called only when ``f_ee_h`` is not zero)."""
         J = hf.linear_jacobian(self._frame_ee)[:, self._v]
-        tau += f @ J
+        tau += ref.f_ee_h @ J
 
     @property
     def p_wr_h(self) -> FloatArray:

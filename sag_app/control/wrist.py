@@ -28,6 +28,7 @@ from sag_app.control.horizontal_frame import HorizontalFrame
 from sag_app.control.inputs import ControlInput
 from sag_app.control.references import ArmReference, WristMode
 from sag_app.control.visual_servo import JointTarget
+from sag_app.errors import ModelError
 from sag_app.robot.model import RobotModel
 
 __all__ = ["ReachMotion", "WristController", "solve_reach"]
@@ -96,6 +97,10 @@ class WristController:
         self._v = as_slice(ix.wrist_v)  # contiguous: views on q, v and h
         self._q = as_slice(ix.wrist_q)
         self._tmp = np.zeros(3)
+        self._q0 = int(np.asarray(ix.wrist_q).ravel()[0])  # the wrist's first q and v entries
+        self._v0 = int(np.asarray(ix.wrist_v).ravel()[0])
+        if not (isinstance(self._q, slice) and isinstance(self._v, slice)):
+            raise ModelError(f"wrist joints q {ix.wrist_q}, v {ix.wrist_v} are not contiguous")
         self._kp_kd = (float(params.kp), float(params.kd))
         self._arm_q = np.asarray(ix.arm_q)
         self._arm_v = np.asarray(ix.arm_v)
@@ -168,7 +173,7 @@ class WristController:
     ) -> None:
         """Eq. 8 with h (compiled: three joints)."""
         kp, kd = self._kp_kd
-        _eq8_kernel(q_d, q[self._q], qd_d, v[self._v], h[self._v], kp, kd, out)
+        _eq8_at_kernel(q_d, qd_d, q, v, h, self._q0, self._v0, kp, kd, out)
 
     def _joint(
         self, q: FloatArray, v: FloatArray, q_d: FloatArray, qd_d: FloatArray, out: FloatArray
@@ -257,3 +262,14 @@ def _eq8_kernel(
     (compiled, numba)."""
     for k in range(out.shape[0]):
         out[k] = (q_d[k] - q[k]) * kp + (qd_d[k] - v[k]) * kd + h[k]
+
+
+@kernel
+def _eq8_at_kernel(
+    q_d: FloatArray, qd_d: FloatArray, q: FloatArray, v: FloatArray, h: FloatArray, q0: int,
+    v0: int, kp: float, kd: float, out: FloatArray,
+) -> None:  # fmt: skip
+    """:func:`_eq8_kernel` on the wrist's entries of the whole ``q``, ``v`` and ``h`` (from
+    ``q0`` and ``v0`` on; compiled, numba): no views to make per call."""
+    for k in range(out.shape[0]):
+        out[k] = (q_d[k] - q[q0 + k]) * kp + (qd_d[k] - v[v0 + k]) * kd + h[v0 + k]
