@@ -28,10 +28,11 @@ from sag_app.control.ibvs import stacked_interaction_matrix, wrist_joint_rates_f
 from sag_app.control.inputs import ControlInput
 from sag_app.control.legs import LegController, _eq5_kernel, _finish_kernel, _foot_forces_kernel
 from sag_app.control.locomotion import _closed_form_kernel
-from sag_app.control.locomotion_params import ForceQPParams, LegParams, TrunkParams
+from sag_app.control.locomotion_params import ForceQPParams, LegParams, SwingParams, TrunkParams
 from sag_app.control.look_at import look_features
 from sag_app.control.references import ArmReference, BaseReference, GaitMode
 from sag_app.control.shelbow import ShelbowController, _eq6_kernel
+from sag_app.control.swing import SwingPlanner
 from sag_app.control.trunk import TrunkController, _trunk_kernel, _wrench_kernel
 from sag_app.control.visual_servo import (
     _compensation_kernel,
@@ -488,3 +489,33 @@ def test_eq8_at_kernel_is_eq8_on_the_wrist_entries(robot: RobotModel) -> None:
         s_q, s_v = slice(q0, q0 + 3), slice(v0, v0 + 3)
         _eq8_kernel(q_d, q[s_q], qd_d, v[s_v], h[s_v], 100.0, 5.0, want)
         assert_close(got, want)
+
+
+# --- the swing legs --------------------------------------------------------------------------
+def test_swing_errors_kernel_matches_plan_and_the_numpy_errors() -> None:
+    rng = np.random.default_rng(14)
+    nominal = np.array([[0.4, 0.25, -0.5], [0.4, -0.25, -0.5], [-0.4, 0.25, -0.5],
+                        [-0.4, -0.25, -0.5]])  # fmt: skip
+    mine, ref = SwingPlanner(SwingParams(), nominal), SwingPlanner(SwingParams(), nominal)
+    p_err, v_err = np.zeros((4, 3)), np.zeros((4, 3))
+    want_p, want_v = np.zeros((4, 3)), np.zeros((4, 3))
+    for k in range(8 * N_CASES):
+        if k % 40 == 0:
+            lift = rng.uniform(size=4) < 0.5
+            p0 = rng.standard_normal((4, 3)) * 0.3
+            mine.lift_off(lift, p0)
+            ref.lift_off(lift, p0)
+        stance = rng.uniform(size=4) < 0.5
+        phase = np.where(stance, 0.0, rng.uniform(0.0, 1.0, 4))
+        args = (rng.standard_normal(3) * 0.5 + [0, 0, 0.5], float(rng.uniform(-4, 4)),
+                rng.standard_normal(3) * 0.5, rng.standard_normal(3) * 0.5,
+                float(rng.uniform(-0.5, 0.5)), 0.3, 0.45)  # fmt: skip
+        p_feet, v_feet = rng.standard_normal((4, 3)), rng.standard_normal((4, 3))
+        mine.errors(stance, phase, *args, p_feet, v_feet, p_err, v_err)
+        ref.plan(phase, ~stance, *args)
+        if not stance.all():
+            np.subtract(ref.p_des, p_feet, out=want_p)
+            np.subtract(ref.v_des, v_feet, out=want_v)
+        for a, b in ((mine.p_target, ref.p_target), (mine._pv, ref._pv), (p_err, want_p),
+                     (v_err, want_v)):  # fmt: skip
+            assert_close(a, b)

@@ -262,16 +262,13 @@ class LocomotionController:
             self._started = True
 
     def _swing_errors(self, p_base: FloatArray, yaw: float) -> None:
+        """The swing legs' trajectories and the swing PD's errors (eq. 5), compiled."""
         gait, trunk = self.gait, self.trunk
-        swinging = ~self.stance
-        self.swing.plan(
-            gait.swing_phase, swinging, p_base, yaw, trunk.v_w, trunk.v_ref_w,
-            trunk.yaw_rate_ref, gait.swing_duration, gait.stance_duration,
+        self.swing.errors(
+            self.stance, gait.swing_phase, p_base, yaw, trunk.v_w, trunk.v_ref_w,
+            trunk.yaw_rate_ref, gait.swing_duration, gait.stance_duration, self.p_feet,
+            self._v_feet, self._p_err, self._v_err,
         )  # fmt: skip
-        if True not in swinging.tolist():  # the swing PD of eq. 5 acts on swing legs only
-            return
-        np.subtract(self.swing.p_des, self.p_feet, out=self._p_err)
-        np.subtract(self.swing.v_des, self._v_feet, out=self._v_err)
 
 
 @kernel

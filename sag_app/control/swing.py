@@ -60,6 +60,11 @@ class SwingPlanner:
         self.v_des = self._pv[:, 1]
         self._start_z = self.p_start[:, 2]
         self._nominal = self.nominal_xy.copy()  # C-contiguous (4, 2), for the kernel
+        self._swinging = np.zeros(4, dtype=bool)
+        # the compiled step's constants: replan_until, step_height, touchdown_depth, k_raibert,
+        # k_capture, max_step
+        self._gains = np.array([params.replan_until, params.step_height, params.touchdown_depth,
+                                params.k_raibert, params.k_capture, params.max_step])  # fmt: skip
 
     def lift_off(self, legs: BoolArray, p_feet_w: FloatArray) -> None:
         """Record the lift-off point of the ``legs`` (4,) that start a swing."""
@@ -105,6 +110,31 @@ class SwingPlanner:
             swing_phase, swinging, self.p_start, self.p_target, self._nominal, ox, oy, yaw,
             rvx, rvy, yaw_rate_ref, t_swing, replan_until, p.step_height, p.touchdown_depth,
             self._pv,
+        )  # fmt: skip
+
+    def errors(
+        self,
+        stance: BoolArray,
+        swing_phase: FloatArray,
+        p_base: FloatArray,
+        yaw: float,
+        v_w: FloatArray,
+        v_ref_w: FloatArray,
+        yaw_rate_ref: float,
+        t_swing: float,
+        t_stance: float,
+        p_feet: FloatArray,
+        v_feet: FloatArray,
+        p_err: FloatArray,
+        v_err: FloatArray,
+    ) -> None:
+        """:meth:`plan` for the legs not in ``stance``, then the swing PD's errors ``p_err =
+        p_des − p_feet`` and ``v_err = v_des − v_feet`` (4, 3) (left as they are when no leg
+        swings), in one compiled call (:func:`_errors_kernel`)."""
+        _errors_kernel(
+            stance, swing_phase, p_base, yaw, v_w, v_ref_w, yaw_rate_ref, t_swing, t_stance,
+            p_feet, v_feet, p_err, v_err, self._swinging, self.p_start, self.p_target,
+            self._nominal, self._gains, self._pv,
         )  # fmt: skip
 
     def _correction(
@@ -165,3 +195,47 @@ def _plan_kernel(
         bump_d = h * math.pi * math.sin(angle) / t_swing
         pv[leg, 0, 0], pv[leg, 0, 1], pv[leg, 0, 2] = x0 + b * dx, y0 + b * dy, z0 + b * dz + bump
         pv[leg, 1, 0], pv[leg, 1, 1], pv[leg, 1, 2] = bd * dx, bd * dy, bd * dz + bump_d
+
+
+@kernel
+def _errors_kernel(
+    stance: BoolArray, phase: FloatArray, p_base: FloatArray, yaw: float, v_w: FloatArray,
+    v_ref_w: FloatArray, yaw_rate: float, t_swing: float, t_stance: float, p_feet: FloatArray,
+    v_feet: FloatArray, p_err: FloatArray, v_err: FloatArray, swinging: BoolArray,
+    start: FloatArray, target: FloatArray, nominal: FloatArray, gains: FloatArray,
+    pv: FloatArray,
+) -> None:  # fmt: skip
+    """:meth:`SwingPlanner.errors`, compiled (numba): the swinging legs (not ``stance``) into
+    ``swinging``; when one of them is still before ``replan_until``, the Raibert and capture-point
+    correction of :meth:`SwingPlanner._correction` (``gains``: replan_until, step_height,
+    touchdown_depth, k_raibert, k_capture, max_step); :func:`_plan_kernel`; then the errors.
+    Scalar IEEE double arithmetic in the order the Python wrote."""
+    any_swing, replan = False, False
+    for leg in range(4):
+        swinging[leg] = not stance[leg]
+        if swinging[leg]:
+            any_swing = True
+            if phase[leg] <= gains[0]:
+                replan = True
+    if not any_swing:  # stance legs do not read their trajectory
+        return
+    ox = oy = rvx = rvy = 0.0  # base xy + correction: only when a foothold is re-planned
+    if replan:
+        z_sum = start[0, 2] + start[1, 2] + start[2, 2] + start[3, 2]
+        height = max(0.05, p_base[2] - 0.25 * z_sum)
+        k = gains[3] + gains[4] * math.sqrt(height / GRAVITY)
+        vx, vy, rx, ry = v_w[0], v_w[1], v_ref_w[0], v_ref_w[1]
+        half = 0.5 * t_stance
+        cx, cy = vx * half + k * (vx - rx), vy * half + k * (vy - ry)
+        n = math.hypot(cx, cy)
+        max_step = gains[5]
+        if n > max_step:
+            cx, cy = cx * (max_step / n), cy * (max_step / n)
+        ox, oy = p_base[0] + cx, p_base[1] + cy
+        rvx, rvy = rx, ry
+    _plan_kernel(phase, swinging, start, target, nominal, ox, oy, yaw, rvx, rvy, yaw_rate,
+                 t_swing, gains[0], gains[1], gains[2], pv)  # fmt: skip
+    for leg in range(4):
+        for c in range(3):
+            p_err[leg, c] = pv[leg, 0, c] - p_feet[leg, c]
+            v_err[leg, c] = pv[leg, 1, c] - v_feet[leg, c]
