@@ -22,10 +22,11 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from sag_app.control.force_qp import ForceQP
+from sag_app.compiled import kernel
+from sag_app.control.force_qp import ForceQP, _unconstrained_kernel
 from sag_app.control.gait import GaitSchedule
 from sag_app.control.inputs import ControlInput
-from sag_app.control.legs import LegController
+from sag_app.control.legs import LegController, _eq5_kernel
 from sag_app.control.locomotion_params import LocomotionParams
 from sag_app.control.references import BaseReference, GaitMode
 from sag_app.control.swing import SwingPlanner
@@ -165,6 +166,17 @@ class LocomotionController:
         self._mask_for: tuple[bool, ...] | None = None  # the stance set the mask was set for
         self._h_of: RobotDynamics | None = None
         self._h_legs = np.zeros((4, 3))
+        self._leg_v_flat = self._leg_v.astype(np.intp).ravel()
+        self._gather = np.zeros((2, 4, 3))  # the closed-form pass's h_l and q̇_l
+        # _closed_form_kernel's arguments that stay the same objects from tick to tick
+        qp, legs, lp = self.qp, self.legs, params.legs
+        kp, kd, tau_max = legs.gains
+        self._closed_form = (
+            self.p_feet, self.stance, qp.regularisation, qp.params.mu, qp.params.f_min,
+            qp.params.f_max, qp.forces, self.f_ground, self._p_rel, self._j_legs, self._p_err,
+            self._v_err, kp, kd, self._leg_v_flat, lp.gravity_comp, lp.kd_stance, tau_max,
+            legs.f_foot, legs.unclipped, self._gather,
+        )  # fmt: skip
 
     @property
     def metrics(self) -> dict[str, Any]:
@@ -208,17 +220,21 @@ class LocomotionController:
         self._read_feet(inp.dyn, v)
         if gait.any_lift_off:
             self.swing.lift_off(gait.lift_off, self.p_feet)
-        trunk = self.trunk
-        trunk.update_reference(ref, hf.p_wb, hf.yaw, dt)
         if flags != self._mask_for:  # swing legs are coupled (the mask changes with the set)
             np.logical_not(self.stance[:, None], out=self._mask_legs)
             self._mask_for = flags
-        wrench = trunk.compute_wrench(inp, dt)
-        np.subtract(self.p_feet, hf.p_wb, out=self._p_rel)
-        np.copyto(self.f_ground, self.qp.solve(wrench, self._p_rel, self.stance))
+        wrench = self.trunk.step(ref, inp, dt)  # update_reference, then compute_wrench
         if not all(flags):  # no swing leg: nothing to plan, and eq. 5's PD is not used
             self._swing_errors(hf.p_wb, hf.yaw)
         tau = self._tau if out is None else out
+        qp = self.qp
+        if qp.params.unconstrained_first:  # the QP's closed form and eq. 5 in one pass
+            if _closed_form_kernel(hf.p_wb, wrench, inp.dyn.h, inp.v, tau, *self._closed_form):
+                if True in flags:  # (no stance foot: no solve, as in ForceQP.solve)
+                    qp.closed_form += 1
+                return tau
+        np.subtract(self.p_feet, hf.p_wb, out=self._p_rel)
+        np.copyto(self.f_ground, qp.solve(wrench, self._p_rel, self.stance, closed_form=False))
         rows = self._leg_rows
         if self._h_of is not inp.dyn:  # h is the dynamics' one buffer: its leg rows, once
             self._h_of, self._h_legs = inp.dyn, inp.dyn.h[rows].reshape(4, 3)
@@ -238,10 +254,7 @@ class LocomotionController:
 
     def _read_feet(self, dyn: RobotDynamics, v: FloatArray) -> None:
         """Foot positions, velocities and leg Jacobian blocks, world-aligned."""
-        feet = self._feet
-        dyn.linear_jacobians(feet, self._j_feet)
-        dyn.frame_positions(feet, self.p_feet)
-        np.matmul(self._j_feet, v, out=self._v_feet_flat)
+        dyn.linear_kinematics(self._feet, v, self.p_feet, self._j_feet, self._v_feet_flat)
         if self._j_legs_flat is not None:  # (4, 3, 3) blocks, gathered (else a view)
             np.take(self._j_feet, self._leg_block, out=self._j_legs_flat)
         if not self._started:
@@ -249,13 +262,40 @@ class LocomotionController:
             self._started = True
 
     def _swing_errors(self, p_base: FloatArray, yaw: float) -> None:
+        """The swing legs' trajectories and the swing PD's errors (eq. 5), compiled."""
         gait, trunk = self.gait, self.trunk
-        swinging = ~self.stance
-        self.swing.plan(
-            gait.swing_phase, swinging, p_base, yaw, trunk.v_w, trunk.v_ref_w,
-            trunk.yaw_rate_ref, gait.swing_duration, gait.stance_duration,
+        self.swing.errors(
+            self.stance, gait.swing_phase, p_base, yaw, trunk.v_w, trunk.v_ref_w,
+            trunk.yaw_rate_ref, gait.swing_duration, gait.stance_duration, self.p_feet,
+            self._v_feet, self._p_err, self._v_err,
         )  # fmt: skip
-        if True not in swinging.tolist():  # the swing PD of eq. 5 acts on swing legs only
-            return
-        np.subtract(self.swing.p_des, self.p_feet, out=self._p_err)
-        np.subtract(self.swing.v_des, self._v_feet, out=self._v_err)
+
+
+@kernel
+def _closed_form_kernel(
+    p_wb: FloatArray, wrench: FloatArray, h: FloatArray, v: FloatArray, tau: FloatArray,
+    p_feet: FloatArray, stance: NDArray[np.bool_], reg: FloatArray, mu: float, f_min: float,
+    f_max: float, forces: FloatArray, f_ground: FloatArray, p_rel: FloatArray,
+    j_legs: FloatArray, p_err: FloatArray, v_err: FloatArray, kp: FloatArray, kd: FloatArray,
+    leg_v: NDArray[np.intp], gravity_comp: bool, kd_stance: float, tau_max: FloatArray,
+    f_foot: FloatArray, unclipped: FloatArray, gather: FloatArray,
+) -> bool:  # fmt: skip
+    """The ground forces and the leg torques of a tick whose QP has a feasible unconstrained
+    optimum, compiled (numba): the feet relative to the base ``p_rel``, the QP's closed form
+    (:func:`~sag_app.control.force_qp._unconstrained_kernel`) into ``forces`` and ``f_ground``,
+    the legs' rows of ``h`` and ``v`` (``leg_v`` (12,)) into ``gather`` (2, 4, 3), then eq. 5
+    (:func:`~sag_app.control.legs._eq5_kernel`). False when the optimum is infeasible (then
+    only ``p_rel`` and ``forces`` are written: the solver's turn)."""
+    for i in range(4):
+        for c in range(3):
+            p_rel[i, c] = p_feet[i, c] - p_wb[c]
+    if not _unconstrained_kernel(wrench, p_rel, stance, reg, mu, f_min, f_max, forces):
+        return False
+    for i in range(4):
+        for c in range(3):
+            f_ground[i, c] = forces[i, c]
+            k = leg_v[3 * i + c]
+            gather[0, i, c], gather[1, i, c] = h[k], v[k]
+    _eq5_kernel(j_legs, f_ground, stance, p_err, v_err, kp, kd, gather[0], gather[1],
+                gravity_comp, kd_stance, tau_max, f_foot, unclipped, tau)  # fmt: skip
+    return True
