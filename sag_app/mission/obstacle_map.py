@@ -131,18 +131,60 @@ class ObstacleMap:
             occupied[yy[near], xx[near]] = False
         return GridWindow(occupied, p.cell_m, (-p.extent_m, -p.extent_m))
 
+    def may_stand(self, xy: FloatArray, yaw: float, target_w: FloatArray | None = None) -> bool:
+        """Whether the robot may stand with its base at world ``xy`` [m] (2,) facing ``yaw``
+        [rad]: no occupied cell meets its footprint (legs and trunk, ``body_half_m``) grown by
+        the margin ``margin_m``, the cells within ``target_clear_m`` of ``target_w`` [m] (the
+        target's estimate) left out.
+
+        The one test of a place to stand: the route's stances, the planner's way into them and
+        the Search's vantage points all ask it."""
+        return bool(self.may_stand_many(np.reshape(xy, (1, 2)), np.array([yaw]), target_w)[0])
+
+    def may_stand_many(
+        self, xy: FloatArray, yaw: FloatArray, target_w: FloatArray | None = None
+    ) -> NDArray[np.bool_]:
+        """:meth:`may_stand` for K places at once: world ``xy`` [m] (K, 2), ``yaw`` [rad] (K,);
+        (K,) booleans. A cell meets the footprint when its centre, in the base frame, lies
+        within the footprint with the margin and half a cell."""
+        xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        yaw = np.asarray(yaw, dtype=np.float64).reshape(-1)
+        p = self.params
+        half = self._body_half + p.margin_m + 0.5 * p.cell_m
+        centres = self._occupied_centres(xy.min(axis=0) - np.hypot(*half),
+                                         xy.max(axis=0) + np.hypot(*half), target_w)  # fmt: skip
+        if len(centres) == 0:
+            return np.ones(len(xy), dtype=bool)
+        rel = centres[None, :, :] - xy[:, None, :]  # (K, M, 2) [m]
+        c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+        along = np.abs(c * rel[..., 0] + s * rel[..., 1])
+        across = np.abs(c * rel[..., 1] - s * rel[..., 0])
+        return ~((along < half[0]) & (across < half[1])).any(axis=1)
+
+    def _occupied_centres(
+        self, lo: FloatArray, hi: FloatArray, target_w: FloatArray | None
+    ) -> FloatArray:
+        """Centres [m] (M, 2) of the occupied cells in the box ``lo``..``hi`` [m], those within
+        ``target_clear_m`` of ``target_w`` left out."""
+        p = self.params
+        c0, r0 = np.clip(np.floor((lo + p.extent_m) / p.cell_m).astype(int), 0, self.n - 1)
+        c1, r1 = np.clip(np.floor((hi + p.extent_m) / p.cell_m).astype(int), 0, self.n - 1)
+        rows, cols = np.nonzero(self.evidence[r0 : r1 + 1, c0 : c1 + 1] >= p.occupied_evidence)
+        centres = np.stack([(cols + c0 + 0.5) * p.cell_m - p.extent_m,
+                            (rows + r0 + 0.5) * p.cell_m - p.extent_m], axis=1)  # fmt: skip
+        if target_w is not None and len(centres):
+            far = np.hypot(*(centres - np.asarray(target_w[:2])).T) >= p.target_clear_m
+            centres = centres[far]
+        return centres
+
     def segment_clear(
         self, a: FloatArray, b: FloatArray, yaw: float, target_w: FloatArray | None = None
     ) -> bool:
-        """Whether the footprint, facing ``yaw``, covers no occupied cell anywhere on the
+        """Whether the robot, facing ``yaw``, may stand (:meth:`may_stand`) everywhere on the
         straight walk from ``a`` to ``b`` [m] (2,) (sampled every half footprint width)."""
         length = float(np.hypot(b[0] - a[0], b[1] - a[1]))
         n = max(1, int(math.ceil(length / self._body_half[1])))
-        for k in range(n + 1):
-            xy = a + (b - a) * (k / n)
-            if self.footprint_hits(xy, yaw, target_w) > 0:
-                return False
-        return True
+        return all(self.may_stand(a + (b - a) * (k / n), yaw, target_w) for k in range(n + 1))
 
     def sight_clear(
         self, a: FloatArray, b: FloatArray, radius: float, target_w: FloatArray | None = None

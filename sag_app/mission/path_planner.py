@@ -6,14 +6,20 @@ The grid is the map's, cut to a window around the start and the goal. A cell nea
 ``clearance`` [m] to an occupied cell (SciPy's Euclidean distance transform) cannot be
 entered: the base keeps its body's half-width and a margin from every obstacle. Beyond that a
 cell costs more the nearer it is to an obstacle (up to ``soft`` [m] farther), so the path
-keeps off walls where the room allows. The cells near the start (the robot stands where it
-stands) and near the goal are always open. The cheapest path is then shortened: a waypoint is
-dropped where the straight line between its neighbours stays off the closed cells.
+keeps off walls where the room allows. The cells near the start are always open (the robot
+stands where it stands). Near the goal the clearance is the caller's own test of a place to
+stand (``may_stand``, for the route the obstacle map's footprint facing the object: a stance
+beside a table is nearer to it than the footprint's half-diagonal): the closed cells within
+``goal_radius`` of the goal are opened where it holds, and a goal where it does not hold has no
+path. Without that test the cells within ``open_radius`` of the goal are opened. The cheapest
+path is then shortened: a waypoint is dropped where the straight line between its neighbours
+stays off the closed cells.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,9 +64,12 @@ def plan_path(
     clearance: float,
     soft: float = 0.5,
     open_radius: float = 0.3,
+    may_stand: Callable[[FloatArray], BoolArray] | None = None,
+    goal_radius: float = 0.8,
 ) -> list[FloatArray] | None:
     """World waypoints [m] (2,) from ``start`` to ``goal`` (both included), or None when no
-    path keeps ``clearance`` [m] from the occupied cells (module doc)."""
+    path keeps ``clearance`` [m] from the occupied cells (module doc). ``may_stand`` maps
+    world points [m] (K, 2) to (K,) booleans: whether the robot may stand there."""
     from scipy.ndimage import distance_transform_edt  # imported at the first plan (~0.2 s)
     from skimage.graph import MCP_Geometric
 
@@ -73,8 +82,13 @@ def plan_path(
     closed = distance < clearance
     cost = 1.0 + SOFT_WEIGHT * np.clip((clearance + soft - distance) / soft, 0.0, 1.0)
     s, g = window.index(start), window.index(goal)
-    for centre in (s, g):
-        _open_disc(closed, centre, open_radius / window.cell)
+    if may_stand is None:
+        _open_disc(closed, g, open_radius / window.cell)
+    else:
+        _open_stands(closed, window, g, goal_radius, may_stand)
+        if closed[g]:
+            return None
+    _open_disc(closed, s, open_radius / window.cell)
     cost = np.where(closed, np.inf, cost)
     mcp = MCP_Geometric(cost, fully_connected=True)
     cumulative, _ = mcp.find_costs([s], [g])
@@ -104,6 +118,29 @@ def _open_disc(closed: BoolArray, centre: tuple[int, int], radius_cells: float) 
     yy, xx = np.mgrid[r0:r1, c0:c1]
     inside = (yy - centre[0]) ** 2 + (xx - centre[1]) ** 2 <= radius_cells**2
     closed[r0:r1, c0:c1] &= ~inside
+
+
+def _open_stands(
+    closed: BoolArray,
+    window: GridWindow,
+    centre: tuple[int, int],
+    radius: float,
+    may_stand: Callable[[FloatArray], BoolArray],
+) -> None:
+    """Open the closed cells within ``radius`` [m] of ``centre`` where ``may_stand`` holds."""
+    r = int(math.ceil(radius / window.cell))
+    rows, cols = closed.shape
+    yy, xx = np.mgrid[max(centre[0] - r, 0) : min(centre[0] + r + 1, rows),
+                      max(centre[1] - r, 0) : min(centre[1] + r + 1, cols)]  # fmt: skip
+    near = ((yy - centre[0]) ** 2 + (xx - centre[1]) ** 2) * window.cell**2 <= radius**2
+    near &= closed[yy, xx]
+    ry, rx = yy[near], xx[near]
+    if ry.size == 0:
+        return
+    points = np.stack([window.origin[0] + (rx + 0.5) * window.cell,
+                       window.origin[1] + (ry + 0.5) * window.cell], axis=1)  # fmt: skip
+    ok = may_stand(points)
+    closed[ry[ok], rx[ok]] = False
 
 
 def _line_open(closed: BoolArray, a: tuple[int, int], b: tuple[int, int]) -> bool:

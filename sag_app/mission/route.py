@@ -4,15 +4,20 @@ The stance is where the base stands when the Approach ends: ``distance`` [m] fro
 to the object, facing it. It is first sought on the line from the base to the object (the
 paper's straight Approach). When the footprint, walked straight there, would cover a mapped
 obstacle (:meth:`~sag_app.mission.obstacle_map.ObstacleMap.segment_clear`), the stance is
-sought around the object (:data:`STANCE_TURNS`, the smallest turn first) and a path to it
-planned (:func:`~sag_app.mission.path_planner.plan_path`, keeping the footprint's half-diagonal
-with the margin from every obstacle: the base faces the object while it walks the route, so the
-body may lie any way round on it). The route is renewed every :data:`REPLAN_S` as the map grows.
+sought around the object (:data:`STANCE_TURNS`, the smallest turn first) where the robot,
+facing the object, may stand (:meth:`~sag_app.mission.obstacle_map.ObstacleMap.may_stand`),
+and a path to it planned (:func:`~sag_app.mission.path_planner.plan_path`). The path keeps the
+footprint's half-diagonal with the margin from every obstacle (the base faces the object while
+it walks the route, so the body may lie any way round on it) except in the stance's
+neighbourhood, within the footprint's half-length with the margin: there, where the body lies
+as it will stand, the same :meth:`may_stand`, facing the object, decides. The route is renewed
+every :data:`REPLAN_S` as the map grows.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -24,8 +29,10 @@ __all__ = ["Route"]
 
 FloatArray = NDArray[np.float64]
 
-#: the stance's turns about the object tried in order [deg] (0: on the line from the base)
-STANCE_TURNS = (0.0, 30.0, -30.0, 60.0, -60.0, 90.0, -90.0, 120.0, -120.0)
+#: the stance's turns about the object tried in order [deg] (0: on the line from the base):
+#: every 10° up to 120° either way, the smallest first (beside a table the line from the base
+#: may miss the clear floor by a few degrees)
+STANCE_TURNS = (0.0, *(sign * 10.0 * k for k in range(1, 13) for sign in (1.0, -1.0)))
 REPLAN_S = 1.0  # the route is renewed this often [s]
 REACHED_M = 0.15  # a waypoint is passed within this distance [m]
 
@@ -72,16 +79,28 @@ class Route:
         p = self.obstacles.params
         clearance = math.hypot(*(np.asarray(p.body_half_m) + p.margin_m)) + p.cell_m
         grid = self.obstacles.window(target_w)
+        goal_radius = float(p.body_half_m[0]) + p.margin_m
         for turn in STANCE_TURNS:
             side = bearing + math.radians(turn)
             stance = target - reach * np.array([math.cos(side), math.sin(side)])
-            if self.obstacles.footprint_hits(stance, side, target_w) > 0:
+            if not self.obstacles.may_stand(stance, side, target_w):
                 continue
-            path = plan_path(grid, base_xy, stance, clearance)
+            path = plan_path(grid, base_xy, stance, clearance,
+                             may_stand=self._facing(target_w), goal_radius=goal_radius)  # fmt: skip
             if path is not None:
                 self.waypoints, self.blocked = path[1:], False
                 return
         self.waypoints, self.blocked = None, True
+
+    def _facing(self, target_w: FloatArray) -> Callable[[FloatArray], NDArray[np.bool_]]:
+        """The map's stance test at world points [m] (K, 2), each facing the object."""
+
+        def may_stand(points: FloatArray) -> NDArray[np.bool_]:
+            rel = target_w[:2] - points
+            yaw = np.arctan2(rel[:, 1], rel[:, 0])
+            return self.obstacles.may_stand_many(points, yaw, target_w)
+
+        return may_stand
 
     def _drop_reached(self, base_xy: FloatArray) -> None:
         while self.waypoints and len(self.waypoints) > 1:
