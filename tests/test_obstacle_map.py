@@ -127,3 +127,39 @@ def test_a_box_between_camera_and_object_blocks_the_sight_line_and_not_the_one_b
     # the object's own support is not in the way
     on_box = np.array([1.7, 0.0, 1.3])
     assert m.sight_clear(np.array([0.5, 0.0]), on_box[:2], 0.1, on_box)
+
+
+def _map_with_table(x0: float, x1: float, y0: float, y1: float) -> ObstacleMap:
+    """A map whose occupied cells are a table's top, x0..x1 by y0..y1 [m]."""
+    m = ObstacleMap(ObstacleParams())
+    p = m.params
+    c0, c1 = (int((v + p.extent_m) / p.cell_m) for v in (x0, x1 - 1e-9))
+    r0, r1 = (int((v + p.extent_m) / p.cell_m) for v in (y0, y1 - 1e-9))
+    m.evidence[r0 : r1 + 1, c0 : c1 + 1] = p.max_evidence
+    return m
+
+
+def test_the_stance_test_rejects_the_table_and_accepts_the_floor_before_it() -> None:
+    m = _map_with_table(4.2, 4.7, -0.5, 0.5)
+    reach = 0.72 + 0.10  # the footprint's half-length with the margin
+    assert not m.may_stand(np.array([4.45, 0.0]), 0.0)  # on the table
+    assert not m.may_stand(np.array([4.2 - reach + 0.06, 0.0]), 0.0)  # its nose over the edge
+    assert m.may_stand(np.array([4.2 - reach - 0.06, 0.0]), 0.0)  # just short of it
+    # the same place turned 40° sweeps a corner of the footprint over the table
+    assert not m.may_stand(np.array([4.2 - reach - 0.06, 0.0]), math.radians(40.0))
+    # the target on the table's edge: only its surroundings (within 0.35 m) do not count
+    target = np.array([4.25, 0.0, 0.8])
+    assert not m.may_stand(np.array([4.2 - reach + 0.06, 0.0]), 0.0, target)
+    stool = _map_with_table(4.2, 4.4, -0.1, 0.1)  # a support all within them
+    assert not stool.may_stand(np.array([4.2 - reach + 0.06, 0.0]), 0.0)
+    assert stool.may_stand(np.array([4.2 - reach + 0.06, 0.0]), 0.0, target)
+
+
+def test_the_stance_test_at_many_places_is_the_one_at_each() -> None:
+    m = _map_with_table(4.2, 4.7, -0.5, 0.5)
+    rng = np.random.default_rng(3)
+    xy = rng.uniform([2.5, -1.5], [5.5, 1.5], size=(200, 2))
+    yaw = rng.uniform(-math.pi, math.pi, size=200)
+    many = m.may_stand_many(xy, yaw)
+    assert 0 < many.sum() < 200
+    assert [m.may_stand(p, y) for p, y in zip(xy, yaw, strict=True)] == many.tolist()

@@ -95,3 +95,45 @@ def test_the_route_is_straight_without_obstacles_and_plans_around_one() -> None:
     # the footprint at the stance, facing the object, is clear of the box
     yaw = math.atan2(*(target[:2] - stance)[::-1])
     assert blocked.obstacles.footprint_hits(stance, yaw, target) == 0
+
+
+def _table_map() -> ObstacleMap:
+    """A table's top 4.2-4.7 m by -0.5-0.5 m and a chair between it and the start."""
+    m = ObstacleMap(ObstacleParams())
+    p = m.params
+    for x0, x1, y0, y1 in ((4.2, 4.7, -0.5, 0.5), (1.45, 1.85, -0.1, 0.3)):
+        c0, c1 = (int((v + p.extent_m) / p.cell_m) for v in (x0, x1 - 1e-9))
+        r0, r1 = (int((v + p.extent_m) / p.cell_m) for v in (y0, y1 - 1e-9))
+        m.evidence[r0 : r1 + 1, c0 : c1 + 1] = p.max_evidence
+    return m
+
+
+def test_the_planner_goal_is_where_the_stance_test_lets_the_robot_stand() -> None:
+    m = _table_map()
+    grid = m.window()
+    start = np.array([0.0, -1.5])
+    near_table = np.array([3.3, 0.0])  # 0.9 m from the table: within the 1.01 m clearance
+    facing_x = lambda pts: m.may_stand_many(pts, np.zeros(len(pts)))  # noqa: E731
+    path = plan_path(grid, start, near_table, 1.01, may_stand=facing_x)
+    assert path is not None and np.allclose(path[-1], near_table)
+    # every cell the path crosses within the clearance is one the robot may stand on
+    for a, b in zip(path[:-1], path[1:], strict=True):
+        for s in np.linspace(0.0, 1.0, 40):
+            p = a + s * (b - a)
+            assert m.may_stand(p, 0.0) or float(np.hypot(*(p - near_table))) < CELL
+    on_edge = np.array([3.5, 0.0])  # its nose over the table
+    assert plan_path(grid, start, on_edge, 1.01, may_stand=facing_x) is None
+
+
+@pytest.mark.parametrize("start", [(0.0, 0.0), (0.34, -0.41), (0.7, -0.73), (0.0, 1.0)])
+def test_the_route_finds_a_stance_before_a_table_behind_a_chair(start: tuple[float, float]) -> None:
+    m = _table_map()
+    target = np.array([4.27, 0.1, 0.83])
+    route = Route(m, 0.35)
+    route.update(0.0, np.array(start), target, 0.7)
+    assert not route.blocked
+    stance = route.waypoints[-1] if route.waypoints else None
+    if stance is not None:
+        yaw = math.atan2(*(target[:2] - stance)[::-1])
+        assert m.may_stand(stance, yaw, target)
+        assert abs(float(np.hypot(*(target[:2] - stance))) - 1.05) < 1e-9
