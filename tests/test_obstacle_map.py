@@ -163,3 +163,17 @@ def test_the_stance_test_at_many_places_is_the_one_at_each() -> None:
     many = m.may_stand_many(xy, yaw)
     assert 0 < many.sum() < 200
     assert [m.may_stand(p, y) for p, y in zip(xy, yaw, strict=True)] == many.tolist()
+
+
+def test_a_turn_that_would_sweep_the_body_over_a_post_is_not_clear_until_it_steps_away() -> None:
+    m = _map_with_table(0.65, 0.8, 0.25, 0.4)  # a post behind the robot's right rear leg
+    xy, yaw = np.zeros(2), 2.26
+    assert m.may_stand(xy, yaw)  # it stands clear of it
+    assert not m.clear_turn(xy, yaw, yaw + math.pi - 0.01)  # turning round either way
+    assert not m.clear_turn(xy, yaw, yaw - math.pi + 0.01)  # sweeps a leg over it
+    assert m.clear_turn(xy, yaw, yaw - 0.5)  # the rear swings away from it
+    away = m.away(xy)
+    assert away is not None and float(away @ np.array([0.72, 0.31])) < 0.0
+    stepped = xy + 0.45 * away
+    assert m.clear_turn(stepped, yaw, yaw + math.pi - 0.01)
+    assert m.clear_turn(stepped, yaw, yaw - math.pi + 0.01)

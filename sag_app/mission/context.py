@@ -60,6 +60,8 @@ class ArmGeometry:
 
 #: a detection this close to the image centre (|x|, |y| normalised) records a sighting
 SIGHTING_CENTRE = 0.25
+#: a turn in place held by the map steps away from what is in its way at this speed [m/s]
+STEP_AWAY_SPEED = 0.2
 
 
 @dataclass(frozen=True)
@@ -248,6 +250,24 @@ class MissionContext:
         p_base, yaw = self.base_pose()
         target = self.tracker.p_w
         return self.obstacles.clear_walk(p_base[:2], yaw, v_forward, v_lateral, target)
+
+    def held_turn(self, heading: float) -> tuple[float, float, float] | None:
+        """A turn in place to ``heading`` [rad] that would sweep the footprint over more mapped
+        cells than it covers now (:meth:`ObstacleMap.clear_turn`) is held: the heading kept
+        [rad] and a step at :data:`STEP_AWAY_SPEED` away from the cells in the way (heading
+        frame [m/s]), as ``(heading, v_forward, v_lateral)``; None for a clear turn."""
+        if self.obstacles is None:
+            return None
+        p_base, yaw = self.base_pose()
+        target = self.tracker.p_w
+        if self.obstacles.clear_turn(p_base[:2], yaw, heading, target):
+            return None
+        away = self.obstacles.away(p_base[:2], target)
+        if away is None:
+            return yaw, 0.0, 0.0
+        c, s = math.cos(yaw), math.sin(yaw)
+        v = STEP_AWAY_SPEED * away
+        return yaw, c * v[0] + s * v[1], c * v[1] - s * v[0]
 
     def q_wrist(self) -> FloatArray:
         """Measured wrist joint angles J5..J7 [rad] (3,)."""

@@ -119,10 +119,17 @@ class MissionLeaf(py_trees.behaviour.Behaviour):
         self.write_base(v_forward=0.0, v_lateral=0.0, yaw_rate=0.0)
 
     def trot(self, **changes: typing.Any) -> None:
-        """Trot with the given velocity / heading fields; the walk's velocity slowed where it
-        would take the body into a mapped obstacle (:meth:`MissionContext.clear_walk`), and the
-        walk and turn slowed while the wrist cannot keep up (``ctx.motion_scale``)."""
+        """Trot with the given velocity / heading fields; a turn in place held, the base
+        stepping away instead, where it would sweep the body over a mapped obstacle
+        (:meth:`MissionContext.held_turn`); the walk's velocity slowed where it would take the
+        body into one (:meth:`MissionContext.clear_walk`), and the walk and turn slowed while
+        the wrist cannot keep up (``ctx.motion_scale``)."""
         scale = self.ctx.motion_scale
+        if changes.get("heading") is not None and not changes.get("v_forward") \
+                and not changes.get("v_lateral"):  # fmt: skip
+            held = self.ctx.held_turn(changes["heading"])
+            if held is not None:
+                changes["heading"], changes["v_forward"], changes["v_lateral"] = held
         if "v_forward" in changes or "v_lateral" in changes:
             base: BaseReference = self.owner.read(ReferencePart.BASE)
             v_f = changes.get("v_forward", base.v_forward)

@@ -44,6 +44,8 @@ FloatArray = NDArray[np.float64]
 
 #: the guard's velocity scalings, tried in order; when none is clear, a stand
 _SCALES = (1.0, 0.5, 0.25)
+#: a turn in place is checked at headings this far apart [rad]
+TURN_STEP = math.radians(10.0)
 
 
 class ObstacleMap:
@@ -234,6 +236,35 @@ class ObstacleMap:
         iy = int(math.floor((xy[1] + p.extent_m) / p.cell_m))
         near = self.evidence[max(iy - r, 0) : iy + r + 1, max(ix - r, 0) : ix + r + 1]
         return bool((near >= p.occupied_evidence).any())
+
+    def clear_turn(
+        self, xy: FloatArray, yaw: float, heading: float, target_w: FloatArray | None = None
+    ) -> bool:
+        """Whether the footprint, turned in place at world ``xy`` [m] from ``yaw`` to
+        ``heading`` [rad] the shortest way (sampled every :data:`TURN_STEP`), covers no more
+        occupied cells anywhere on the turn than it covers now (:meth:`footprint_hits`)."""
+        turn = math.remainder(heading - yaw, math.tau)
+        n = int(math.ceil(abs(turn) / TURN_STEP))
+        if n == 0 or not self._any_occupied_near(xy):
+            return True
+        now = self.footprint_hits(xy, yaw, target_w)
+        return all(self.footprint_hits(xy, yaw + turn * k / n, target_w) <= now
+                   for k in range(1, n + 1))  # fmt: skip
+
+    def away(self, xy: FloatArray, target_w: FloatArray | None = None) -> FloatArray | None:
+        """The world direction (2,) from the occupied cells within the footprint's turning
+        circle (its half-diagonal with the margin) about ``xy`` [m] towards ``xy``: the way to
+        step before a turn; None when there are none."""
+        r = float(np.hypot(*(self._body_half + self.params.margin_m)))
+        centres = self._occupied_centres(np.asarray(xy) - r, np.asarray(xy) + r, target_w)
+        rel = np.asarray(xy) - centres
+        d = np.hypot(rel[:, 0], rel[:, 1]) if len(centres) else np.zeros(0)
+        near = (d < r) & (d > 0.0)
+        if not near.any():
+            return None
+        v = (rel[near] / d[near, None] ** 2).sum(axis=0)  # the nearest cells weigh most
+        norm = float(np.hypot(*v))
+        return v / norm if norm > 0.0 else None
 
     def clear_walk(
         self,
