@@ -381,3 +381,30 @@ def test_among_blobs_of_its_colour_the_target_is_the_one_of_its_size() -> None:
     only = box(alone, 20, 60, 0.3, 0.3)
     frame = RgbdFrame(0.0, alone, np.full((h, w), z, np.float32), K, np.zeros(3), np.eye(3))
     assert ColourDetector(K).detect(frame).bbox == only
+
+
+def test_a_blob_on_the_robots_own_legs_is_never_the_target() -> None:
+    """The camera 0.3 m ahead of the base at its height, looking ahead: a big blob 0.3 m
+    away (a leg of the target's hue, inside the body's box) and the bottle 1.5 m away. With
+    the base pose the bottle is the target; alone the leg gives no blob; without the base
+    pose the detector cannot tell and takes the larger."""
+    w, h = 320, 240
+    K = Intrinsics.from_fovy(60.0, w, h)
+    R_wc = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])  # optical z = x
+    p_wc = np.array([0.3, 0.0, 0.5])
+    R_wb, p_wb = np.eye(3), np.array([0.0, 0.0, 0.5])
+    rgb = np.full((h, w, 3), 120, np.uint8)
+    depth = np.full((h, w), 5.0, np.float32)
+    rgb[100:200, 20:120], depth[100:200, 20:120] = (10, 40, 230), 0.3  # the leg, lower left
+    bottle = (200, 100, 207, 123)  # 0.07 x 0.235 m at 1.5 m: about 8 x 24 px
+    rgb[100:124, 200:208], depth[100:124, 200:208] = (10, 40, 230), 1.5
+    frame = RgbdFrame(0.0, rgb, depth, K, p_wc, R_wc)
+    seen = ColourDetector(K, DetectorConfig(target_size_m=None)).detect(frame, R_wb, p_wb)
+    assert seen.status is DetectionStatus.OK and seen.bbox == bottle
+    assert seen.p_b is not None and seen.p_b[0] > 1.5
+    blind = ColourDetector(K, DetectorConfig(target_size_m=None)).detect(frame)
+    assert blind.bbox == (20, 100, 119, 199)
+    leg_only = rgb.copy()
+    leg_only[100:124, 200:208] = 120
+    frame = RgbdFrame(0.0, leg_only, depth, K, p_wc, R_wc)
+    assert ColourDetector(K).detect(frame, R_wb, p_wb).status is DetectionStatus.NO_BLOB

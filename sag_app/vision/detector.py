@@ -63,6 +63,12 @@ class DetectorConfig:
             among things of its colour), the blob whose metric size (its box's pixels times its
             median depth over the focal length) is nearest this, on a log scale, is the
             target, not the largest. One blob is the target whatever its size.
+        body_box_b: the box, in the base frame ``((x0, x1), (y0, y1), (z0, z1))`` [m], where
+            the robot's own legs are (the footprint, below the trunk's top), or None. With the
+            base pose given, a blob whose point (its box's centre ray at its median depth) lies
+            in it is the robot's own body seen from the hand (an orange leg within a yellow
+            target's hues), never the target: it is left out before the target is chosen.
+            A blob nearer than ``min_depth_m`` is not (the object in the hand).
     """
 
     hsv_low: tuple[int, int, int] = (100, 120, 40)
@@ -73,6 +79,11 @@ class DetectorConfig:
     max_depth_m: float = 10.0
     reject_border: bool = False
     target_size_m: tuple[float, float] | None = (0.07, 0.235)
+    body_box_b: tuple[tuple[float, float], ...] | None = (
+        (-0.65, 0.65),
+        (-0.40, 0.40),
+        (-0.8, 0.05),
+    )
 
     def __post_init__(self) -> None:
         limits = (180, 256, 256)
@@ -191,10 +202,22 @@ class ColourDetector:
         if frame.region is not None:
             raise ConfigError("detect() needs a whole frame; use detect_in_roi() on a region")
         region = self.roi_region(roi) if roi is not None else None
-        blob = self._blob_in_roi(frame.rgb, region, frame.depth) if region is not None else None
+        body = self._camera_in_base(frame, R_wb, p_wb)
+        blob = None
+        if region is not None:
+            blob = self._blob_in_roi(frame.rgb, region, frame.depth, body)
         if blob is None:
-            blob = self._largest_blob(frame.rgb, frame.depth)
+            blob = self._largest_blob(frame.rgb, frame.depth, body)
         return self._finish(frame, blob, R_wb, p_wb)
+
+    def _camera_in_base(
+        self, frame: RgbdFrame, R_wb: FloatArray | None, p_wb: FloatArray | None
+    ) -> tuple[FloatArray, FloatArray] | None:
+        """The optical frame's pose in the base frame ``(R_bc, p_bc)``, when the base pose is
+        given and the body's box is to be left out."""
+        if R_wb is None or p_wb is None or self.config.body_box_b is None:
+            return None
+        return R_wb.T @ frame.R_wc, R_wb.T @ (frame.p_wc - p_wb)
 
     def roi_region(self, roi: tuple[int, int, int, int]) -> tuple[int, int, int, int]:
         """The pixels (inclusive ``u_min, v_min, u_max, v_max``) that a search in ``roi`` reads:
@@ -225,7 +248,8 @@ class ColourDetector:
             (u0, v0, u1, v1), (r0, s0, r1, s1) = region, frame.region
             if u0 < r0 or v0 < s0 or u1 > r1 or v1 > s1:
                 raise ConfigError(f"frame region {frame.region} misses the ROI {region}")
-        blob = self._blob_in_roi(frame.rgb, region, frame.depth)
+        blob = self._blob_in_roi(frame.rgb, region, frame.depth,
+                                 self._camera_in_base(frame, R_wb, p_wb))  # fmt: skip
         return None if blob is None else self._finish(frame, blob, R_wb, p_wb)
 
     def _check(self, frame: RgbdFrame) -> None:
@@ -262,10 +286,13 @@ class ColourDetector:
         return self._located(frame, blob_only, bbox, z, R_wb, p_wb)
 
     def _largest_blob(
-        self, rgb: NDArray[np.uint8], depth: NDArray[np.float32] | None = None
+        self,
+        rgb: NDArray[np.uint8],
+        depth: NDArray[np.float32] | None = None,
+        body: tuple[FloatArray, FloatArray] | None = None,
     ) -> tuple[NDArray[np.uint8], tuple[int, int, int, int], int] | None:
         """Threshold, clean up and keep the target's 8-connected component (:meth:`_segment`)."""
-        found = self._segment(rgb, self._hsv, self._raw, self._tmp, depth)
+        found = self._segment(rgb, self._hsv, self._raw, self._tmp, depth, body)
         if found is None:
             return None
         labels, best, (left, top, bw, bh, area), (ox, oy) = found
@@ -279,6 +306,7 @@ class ColourDetector:
         rgb: NDArray[np.uint8],
         region: tuple[int, int, int, int],
         depth: NDArray[np.float32] | None = None,
+        body: tuple[FloatArray, FloatArray] | None = None,
     ) -> tuple[NDArray[np.uint8], tuple[int, int, int, int], int] | None:
         """The largest blob inside ``region`` (a grown ROI, :meth:`roi_region`), or None if it
         may differ from the full frame's (it comes within ``2 kernel_px`` of a cut edge) or
@@ -290,7 +318,7 @@ class ColourDetector:
         hsv = np.empty((*shape, 3), np.uint8)
         raw, tmp = np.empty(shape, np.uint8), np.empty(shape, np.uint8)
         sub_depth = None if depth is None else depth[v0 : v1 + 1, u0 : u1 + 1]
-        found = self._segment(sub, hsv, raw, tmp, sub_depth)
+        found = self._segment(sub, hsv, raw, tmp, sub_depth, body, (u0, v0))
         if found is None:
             return None
         labels, best, (left, top, bw, bh, area), (ox, oy) = found
@@ -315,12 +343,16 @@ class ColourDetector:
         raw: NDArray[np.uint8],
         tmp: NDArray[np.uint8],
         depth: NDArray[np.float32] | None = None,
+        body: tuple[FloatArray, FloatArray] | None = None,
+        corner: tuple[int, int] = (0, 0),
     ) -> tuple[NDArray[np.int32], int, tuple[int, int, int, int, int], tuple[int, int]] | None:
         """Colour threshold, opening + closing, the target's 8-connected component (the
         largest, or by size among several, :attr:`DetectorConfig.target_size_m`; ``depth``
-        aligned with ``rgb``): the labels of a rectangle holding every blob, the chosen one's
-        label, its (left, top, width, height, area) in ``rgb``'s pixels and the rectangle's
-        origin ``(u, v)``; None if there is no blob."""
+        aligned with ``rgb``; the blobs in the robot's own body left out with ``body``, the
+        camera's pose in the base, :attr:`DetectorConfig.body_box_b`; ``rgb``'s pixel (0, 0)
+        is the image's ``corner``): the labels of a rectangle holding every blob, the chosen
+        one's label, its (left, top, width, height, area) in ``rgb``'s pixels and the
+        rectangle's origin ``(u, v)``; None if there is no blob."""
         cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV, dst=hsv)
         cv2.inRange(hsv, self._low, self._high, dst=raw)
         # an empty mask stays empty through both morphologies: no blob, without them
@@ -343,11 +375,63 @@ class ColourDetector:
         )
         if n <= 1:
             return None
+        if depth is not None and body is not None:
+            stats = stats.copy()
+            shift = (corner[0] + ox, corner[1] + oy)
+            for k in self._body_blobs(labels, stats, depth[oy : oy + ch, ox : ox + cw], body,
+                                      shift):  # fmt: skip
+                stats[k, cv2.CC_STAT_AREA] = 0  # never chosen, below every min_area_px
+            if not stats[1:, cv2.CC_STAT_AREA].any():
+                return None
         best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
         if depth is not None and self.config.target_size_m is not None:
             best = self._by_size(labels, stats, depth[oy : oy + ch, ox : ox + cw], best)
         left, top, bw, bh, area = (int(s) for s in stats[best])
         return labels, best, (ox + left, oy + top, bw, bh, area), (ox, oy)
+
+    def _body_blobs(
+        self,
+        labels: NDArray[np.int32],
+        stats: NDArray[np.int32],
+        depth: NDArray[np.float32],
+        body: tuple[FloatArray, FloatArray],
+        shift: tuple[int, int],
+    ) -> list[int]:
+        """The labels of the blobs (of at least ``min_area_px``) whose point, in the base
+        frame, lies in :attr:`DetectorConfig.body_box_b`; ``shift``: the image pixel of the
+        labels' (0, 0)."""
+        assert self.config.body_box_b is not None
+        (x0, x1), (y0, y1), (z0, z1) = self.config.body_box_b
+        R_bc, p_bc = body
+        out = []
+        for k in range(1, len(stats)):
+            left, top, bw, bh, area = (int(v) for v in stats[k])
+            if area < self.config.min_area_px:
+                continue
+            z = self._blob_depth(labels, depth, k, (left, top, bw, bh))
+            if not math.isfinite(z) or z < self.config.min_depth_m:
+                continue  # too close to locate: in the hand, not a leg
+            u = shift[0] + left + 0.5 * (bw - 1)
+            v = shift[1] + top + 0.5 * (bh - 1)
+            x, y = self.intrinsics.pixel_to_normalised(u, v)
+            p_b = R_bc @ np.array([x * z, y * z, z]) + p_bc
+            if x0 < p_b[0] < x1 and y0 < p_b[1] < y1 and z0 < p_b[2] < z1:
+                out.append(k)
+        return out
+
+    def _blob_depth(
+        self,
+        labels: NDArray[np.int32],
+        depth: NDArray[np.float32],
+        k: int,
+        box: tuple[int, int, int, int],
+    ) -> float:
+        """The median valid depth [m] under blob ``k`` (its ``left, top, width, height``)."""
+        left, top, bw, bh = box
+        sl = (slice(top, top + bh), slice(left, left + bw))
+        d = depth[sl][labels[sl] == k]
+        d = d[(d > 0.0) & (d < self.config.max_depth_m)]
+        return float(np.median(d)) if d.size else float("nan")
 
     def _by_size(
         self, labels: NDArray[np.int32], stats: NDArray[np.int32], depth: NDArray[np.float32],
