@@ -27,6 +27,9 @@ BACK_OFF_SPEED, BACK_OFF_S = 0.2, 2.0
 #: half-width of the strip along the camera's sight line that must be clear of mapped obstacles
 #: [m]: the camera sits up to this far from the wrist point the line is drawn from
 SIGHT_RADIUS_M = 0.10
+#: the walk ends this short of its distance [m] when the map's guard stands it (the Grasp
+#: walks the object into the workspace from there)
+BLOCKED_SLACK_M = 0.2
 
 
 class ObjectDetected(MissionLeaf):
@@ -239,7 +242,9 @@ class WalkToObject(ApproachStep):
     Where the straight walk would take the body into a mapped obstacle, the walk follows a
     planned route to a clear stance instead (:class:`~sag_app.mission.route.Route`), still
     heading along the camera (the base faces the object, the route's direction is walked
-    forward and sideways)."""
+    forward and sideways). Where the guard stands the straight walk in (the object's support
+    reaches nearer than the footprint allows) within :data:`BLOCKED_SLACK_M` of the distance,
+    the walk ends there: standing on, it would wait for good."""
 
     def __init__(self, name: str, target: BlackboardRef, distance_m: float = 0.7) -> None:
         super().__init__(name, target)
@@ -274,5 +279,10 @@ class WalkToObject(ApproachStep):
                 v_f, v_l = route.velocity(p_base[:2], yaw, max(speed, 0.5 * v_max))
                 self.trot(v_forward=v_f, v_lateral=v_l, heading=self.ctx.camera_yaw)
                 return Status.RUNNING
+        if remaining <= BLOCKED_SLACK_M and self.ctx.clear_walk(
+            speed * self.ctx.motion_scale, 0.0
+        ) == (0.0, 0.0):
+            self.stand()
+            return Status.SUCCESS
         self.trot(v_forward=speed, v_lateral=0.0, heading=self.ctx.camera_yaw)
         return Status.RUNNING
