@@ -32,9 +32,9 @@ def test_the_box_on_the_shelf_is_grasped_with_the_base_pitched_nose_up(tmp_path:
 
 
 def test_the_bottle_behind_the_chair_is_grasped_among_the_distractors(tmp_path: Path) -> None:
-    m = _run("room_clutter", 62.0, tmp_path)  # held from 59.3 s (measured)
+    m = _run("room_clutter", 40.0, tmp_path)  # held from 36.4 s (measured)
     assert m["obstacle_map"]["occupied_cells"] > 50  # the chair and the table are mapped
-    assert m["time_to_grasp_s"] < 61.0
+    assert m["time_to_grasp_s"] < 38.0
 
 
 def test_the_can_on_the_low_crate_is_grasped(tmp_path: Path) -> None:
