@@ -89,6 +89,7 @@ nav:
       - Approach circle offset: departures/circle-offset.md
       - The base yields to the wrist: departures/yield-to-wrist.md
       - "The target's own motion (a switch)": departures/target-motion.md
+      - "The gain near the image's edge (a switch)": departures/edge-gain.md
       - Grasp verification and retries: departures/grasp-verification.md
       - Re-acquire after a miss: departures/reacquire.md
       - Letting go: departures/let-go.md

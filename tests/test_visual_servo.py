@@ -210,3 +210,21 @@ def test_solve3_matches_lapack() -> None:
         A, b = X @ X.T + 0.1 * np.eye(3), rng.normal(size=3)
         expected = np.linalg.solve(A + 1e-8 * np.eye(3), b)
         assert solve3(A, b, 1e-8) == pytest.approx(expected, rel=1e-9, abs=1e-9)
+
+
+def test_the_edge_gain_raises_the_point_gain_only_near_the_image_edge(scene) -> None:
+    """``edge_gain`` 3: the point features count once in the image's middle half, three times
+    at its edge (the roll feature always once); 1 (the default) or no image size: unchanged."""
+    _, robot = scene
+    half = (0.52, 0.39)
+    params = replace(IbvsParams(), edge_gain=3.0)
+    servo = VisualServo(robot, params, frame_period_s=1 / 30, dt=0.001, image_half=half)
+    centre, edge = np.array([0.1, -0.15, 0.2]), np.array([0.2, -0.39, 0.2])
+    assert np.array_equal(servo._near_edge(centre), centre)
+    assert servo._near_edge(edge) == pytest.approx([0.6, -1.17, 0.2])
+    halfway = np.array([0.39, 0.0, 0.0])  # 0.75 of the half width: half-way up the ramp
+    assert servo._near_edge(halfway)[0] == pytest.approx(2.0 * 0.39)
+    for plain in (VisualServo(robot, IbvsParams(), frame_period_s=1 / 30, dt=0.001,
+                              image_half=half),
+                  VisualServo(robot, params, frame_period_s=1 / 30, dt=0.001)):  # fmt: skip
+        assert plain._near_edge(edge) is edge

@@ -116,6 +116,13 @@ class IbvsParams:
     compensate_camera_motion: bool = param(
         True, doc="cancel the measured feature motion caused by the Shelbow and base"
     )
+    edge_gain: float = param(
+        1.0,
+        lo=1.0,
+        hi=10.0,
+        doc="the point features' gain rises from λ, past half-way to the image's edge, to this "
+        "multiple of λ at the edge; 1 = λ throughout (the paper)",
+    )
     target_motion: bool = param(
         False,
         doc="feed forward the target's own image motion, estimated from consecutive frames "

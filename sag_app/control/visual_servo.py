@@ -57,6 +57,7 @@ _SERVOED = (WristMode.IBVS, WristMode.LOOK)
 TARGET_FRAMES_MAX = 1.6  # target motion from frames at most this many periods apart
 TARGET_RATE_FILTER = 0.5  # the estimate keeps this much of its last value at each frame
 TARGET_RATE_MAX = 4.0  # |ẋ_t|, |ẏ_t| bound [1/s]
+EDGE_START = 0.5  # the edge gain rises from this fraction of the half image to its edge
 _OPT_SIGNS = np.diag(R_MJCAM_OPT).copy()  # R_MJCAM_OPT is diagonal: a column sign flip
 
 
@@ -106,6 +107,8 @@ class VisualServo:
         mode: decoupled (wrist only, the paper) or coupled (7 joints, baseline).
         frame_period_s: the camera's frame period [s] (the step of the frame-hold variant).
         dt: control period [s].
+        image_half: the image's half width and half height in normalised coordinates [-]
+            (where ``IbvsParams.edge_gain`` is reached); None: no edge gain.
 
     Attributes:
         last_features: the last feature error (3,), NaN when not visible.
@@ -121,8 +124,10 @@ class VisualServo:
         *,
         frame_period_s: float,
         dt: float,
+        image_half: tuple[float, float] | None = None,
     ) -> None:
         ix = robot.index
+        self._image_half = image_half
         self.params, self.mode = params, mode
         coupled = mode is ArmMode.COUPLED
         self._servo_v = as_slice(ix.arm_v if coupled else ix.wrist_v)
@@ -233,9 +238,24 @@ class VisualServo:
             self._record(det, self._zero)
             return
         J = dyn.jacobian(self._camera)[:, self._servo_v]
-        self._qdot_frame[:] = self._rates(e, J, R_wc)
+        self._qdot_frame[:] = self._rates(self._near_edge(e), J, R_wc)
         self._step_pending = True
         self._record(det, self._qdot_frame)
+
+    def _near_edge(self, e: FloatArray) -> FloatArray:
+        """The features the law acts on: ``e`` with its point features scaled by the edge gain,
+        ``g = 1 + (edge_gain − 1) clip((u − EDGE_START) / (1 − EDGE_START), 0, 1)``, ``u`` the
+        larger of ``|x|`` and ``|y|`` as a fraction of the image's half width and height; so the
+        rate reaches the wrist's bound before a fast target reaches the edge (λ alone asks for
+        at most λ times the half height there)."""
+        k, half = self.params.edge_gain, self._image_half
+        if k == 1.0 or half is None:
+            return e
+        u = max(abs(e[0]) / half[0], abs(e[1]) / half[1])
+        g = 1.0 + (k - 1.0) * min(1.0, max(0.0, (u - EDGE_START) / (1.0 - EDGE_START)))
+        out = e.copy()
+        out[:2] *= g
+        return out
 
     def _rates(self, e: FloatArray, J: FloatArray, R_wc: FloatArray) -> FloatArray:
         p = self.params

@@ -9,8 +9,10 @@ from sag_app.control.locomotion import LocomotionController
 from sag_app.control.visual_servo import VisualServo
 from sag_app.control.whole_body import WholeBodyController
 from sag_app.errors import ConfigError
+from sag_app.robot.names import CAMERA
 from sag_app.sim.camera import CameraSensor
 from sag_app.tasks.base import TaskContext
+from sag_app.vision.camera_model import Intrinsics
 
 
 @dataclass(frozen=True)
@@ -31,8 +33,11 @@ def build_servo_stack(ctx: TaskContext) -> ServoStack:
         raise ConfigError(f"{scenario.name}: this task needs the camera (camera.enabled = true)")
     arm = ArmController(robot, scenario.arm)
     legs = LocomotionController(robot, scenario.locomotion)
+    cam = ctx.camera.params
+    k = Intrinsics.from_mujoco(robot.mj, CAMERA, cam.width, cam.height)
     servo = VisualServo(robot, scenario.arm.ibvs, scenario.arm.mode,
-                        frame_period_s=ctx.camera.period_s, dt=scenario.sim.timestep_s)  # fmt: skip
+                        frame_period_s=ctx.camera.period_s, dt=scenario.sim.timestep_s,
+                        image_half=(k.cx / k.fx, k.cy / k.fy))  # fmt: skip
     controller = WholeBodyController(robot, arm, legs, servo=servo, detections=ctx.camera)
     ctx.refs.arm = home_arm_reference(robot)
     return ServoStack(arm, legs, controller, servo, ctx.camera)
