@@ -14,7 +14,9 @@ from the controller's :class:`~sag_app.robot.dynamics.RobotDynamics` of this tic
   rate is held (zero-order hold of the *velocity*, as a real 30 Hz vision loop feeding a 1 kHz
   joint controller does), so ``q_wr_d`` is a continuous ramp whose slope is the ``q̇_wr_d``
   fed to eq. 8; ``hold_rate_between_frames = false`` instead applies each frame's step
-  ``q̇ T`` at once and holds ``q_wr_d``. A lost target holds the reference.
+  ``q̇ T`` at once and holds ``q_wr_d``. A lost target holds the reference. Optional
+  (``IbvsParams.edge_gain``): the point features' gain rises from λ, past half-way to the
+  image's edge, to a multiple of λ at the edge.
 * ``WristMode.LOOK``: the look-at law of :mod:`sag_app.control.look_at` on the reference's
   world point ``look_w``, evaluated at ``LOOK_RATE_HZ``, integrated the same way.
 
