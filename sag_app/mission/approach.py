@@ -240,11 +240,16 @@ class WalkToObject(ApproachStep):
     ``distance_m`` from the shoulder; then stand.
 
     Where the straight walk would take the body into a mapped obstacle, the walk follows a
-    planned route to a clear stance instead (:class:`~sag_app.mission.route.Route`), still
-    heading along the camera (the base faces the object, the route's direction is walked
-    forward and sideways). Where the guard stands the straight walk in (the object's support
+    planned route to a clear stance instead (:class:`~sag_app.mission.route.Route`), the base
+    facing the object from its origin, as the route's stances and clearances have it (the
+    camera's heading differs by the wrist point's parallax; followed on the route, it turned
+    the body's corner onto ``hidden_behind``'s cabinet), the route walked forward and
+    sideways. Where the guard stands the straight walk in (the object's support
     reaches nearer than the footprint allows) within :data:`BLOCKED_SLACK_M` of the distance,
-    the walk ends there: standing on, it would wait for good."""
+    the walk ends there: standing on, it would wait for good. Farther out, a straight walk the
+    guard stands is planned around, whatever the route's own test of it says (in
+    ``hidden_behind`` the route held the walk past the cabinet's corner clear, the guard
+    stood it 0.85 m short, and the robot stood there to the end of the run)."""
 
     def __init__(self, name: str, target: BlackboardRef, distance_m: float = 0.7) -> None:
         super().__init__(name, target)
@@ -271,17 +276,19 @@ class WalkToObject(ApproachStep):
         v_max = p.careful_walk_speed if self.ctx.careful else p.walk_speed
         speed = approach_speed(remaining, v_max)
         route = self.route
+        # the guard would stand the straight walk (only asked: nothing is counted)
+        stood = self.ctx.clear_walk(speed * self.ctx.motion_scale, 0.0, count=False) == (0.0, 0.0)
         if route is not None:
             p_base, yaw = self.ctx.base_pose()
-            route.update(self.ctx.now, p_base[:2], np.asarray(read_port(self.target)),
-                         self.distance)  # fmt: skip
+            target = np.asarray(read_port(self.target))
+            around = stood and remaining > BLOCKED_SLACK_M
+            route.update(self.ctx.now, p_base[:2], target, self.distance, straight_stood=around)
             if route.waypoints:
                 v_f, v_l = route.velocity(p_base[:2], yaw, max(speed, 0.5 * v_max))
-                self.trot(v_forward=v_f, v_lateral=v_l, heading=self.ctx.camera_yaw)
+                # facing the object from the base, as the route's stances and clearances have it
+                self.trot(v_forward=v_f, v_lateral=v_l, heading=wrap_angle(yaw + self.bearing()))
                 return Status.RUNNING
-        if remaining <= BLOCKED_SLACK_M and self.ctx.clear_walk(
-            speed * self.ctx.motion_scale, 0.0
-        ) == (0.0, 0.0):
+        if remaining <= BLOCKED_SLACK_M and stood:
             self.stand()
             return Status.SUCCESS
         self.trot(v_forward=speed, v_lateral=0.0, heading=self.ctx.camera_yaw)

@@ -242,14 +242,17 @@ class MissionContext:
         else:
             self.motion_scale = min(goal, self.motion_scale + recovery * dt)
 
-    def clear_walk(self, v_forward: float, v_lateral: float) -> tuple[float, float]:
+    def clear_walk(
+        self, v_forward: float, v_lateral: float, count: bool = True
+    ) -> tuple[float, float]:
         """A walk's velocity (heading frame [m/s]) slowed so as not to walk into a mapped
-        obstacle (:meth:`ObstacleMap.clear_walk`); as it is without a map."""
+        obstacle (:meth:`ObstacleMap.clear_walk`; ``count`` as there); as it is without a
+        map."""
         if self.obstacles is None:
             return v_forward, v_lateral
         p_base, yaw = self.base_pose()
         target = self.tracker.p_w
-        return self.obstacles.clear_walk(p_base[:2], yaw, v_forward, v_lateral, target)
+        return self.obstacles.clear_walk(p_base[:2], yaw, v_forward, v_lateral, target, count)
 
     def held_turn(self, heading: float) -> tuple[float, float, float] | None:
         """A turn in place to ``heading`` [rad] that would sweep the footprint over more mapped

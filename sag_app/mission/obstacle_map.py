@@ -273,10 +273,12 @@ class ObstacleMap:
         v_forward: float,
         v_lateral: float,
         target_w: FloatArray | None = None,
+        count: bool = True,
     ) -> tuple[float, float]:
         """The commanded base velocity (heading frame [m/s]) scaled down until the footprint,
         moved along it for ``horizon_s``, covers no more occupied cells than it covers now
-        (the target's surroundings left out, :meth:`footprint_hits`)."""
+        (the target's surroundings left out, :meth:`footprint_hits`). ``count``: a slowed
+        walk counts in :attr:`slowed_walks` (not when the guard is only asked)."""
         if v_forward == 0.0 and v_lateral == 0.0:
             return v_forward, v_lateral
         now = self.footprint_hits(xy, yaw, target_w)
@@ -285,8 +287,9 @@ class ObstacleMap:
         for scale in _SCALES:
             ahead = np.array([xy[0] + scale * h * dx, xy[1] + scale * h * dy])
             if self.footprint_hits(ahead, yaw, target_w) <= now:
-                if scale < 1.0:
+                if scale < 1.0 and count:
                     self.slowed_walks += 1
                 return scale * v_forward, scale * v_lateral
-        self.slowed_walks += 1
+        if count:
+            self.slowed_walks += 1
         return 0.0, 0.0

@@ -59,9 +59,15 @@ class Route:
         self.walks += 1
 
     def update(
-        self, now: float, base_xy: FloatArray, target_w: FloatArray, distance: float
+        self,
+        now: float,
+        base_xy: FloatArray,
+        target_w: FloatArray,
+        distance: float,
+        straight_stood: bool = False,
     ) -> None:
-        """Renew the route if it is due."""
+        """Renew the route if it is due; ``straight_stood``: the walk's guard stands the
+        straight walk, so a route is planned even where the straight walk's test passes."""
         if now - self._t_plan < REPLAN_S:
             self._drop_reached(base_xy)
             return
@@ -71,7 +77,8 @@ class Route:
         bearing = math.atan2(rel[1], rel[0])
         reach = distance + self.shoulder_x
         straight = target - reach * np.array([math.cos(bearing), math.sin(bearing)])
-        if self.obstacles.segment_clear(base_xy, straight, bearing, target_w):
+        if not straight_stood and self.obstacles.segment_clear(base_xy, straight, bearing,
+                                                               target_w):  # fmt: skip
             self.waypoints, self.blocked = None, False
             return
         # the base faces the object, not the route: the footprint with its margin, any way
