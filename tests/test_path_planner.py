@@ -97,6 +97,20 @@ def test_the_route_is_straight_without_obstacles_and_plans_around_one() -> None:
     assert blocked.obstacles.footprint_hits(stance, yaw, target) == 0
 
 
+
+def test_a_straight_walk_the_guard_stands_is_planned_around() -> None:
+    # the straight walk's own test passes (the box is off the line), but the walk's guard
+    # stood it: the route is planned, a path to a stance the robot may stand at
+    target = np.array([3.2, 0.0, 0.6])
+    route = Route(_map_with_box((1.8, 1.0), 0.2), 0.35)
+    route.update(0.0, np.zeros(2), target, 0.7)
+    assert route.waypoints is None and not route.blocked
+    route.update(2.0, np.zeros(2), target, 0.7, straight_stood=True)
+    assert route.waypoints and not route.blocked
+    stance = route.waypoints[-1]
+    yaw = math.atan2(*(target[:2] - stance)[::-1])
+    assert route.obstacles.may_stand(stance, yaw, target)
+
 def _table_map() -> ObstacleMap:
     """A table's top 4.2-4.7 m by -0.5-0.5 m and a chair between it and the start."""
     m = ObstacleMap(ObstacleParams())
