@@ -97,7 +97,6 @@ def test_the_route_is_straight_without_obstacles_and_plans_around_one() -> None:
     assert blocked.obstacles.footprint_hits(stance, yaw, target) == 0
 
 
-
 def test_a_straight_walk_the_guard_stands_is_planned_around() -> None:
     # the straight walk's own test passes (the box is off the line), but the walk's guard
     # stood it: the route is planned, a path to a stance the robot may stand at
@@ -110,6 +109,7 @@ def test_a_straight_walk_the_guard_stands_is_planned_around() -> None:
     stance = route.waypoints[-1]
     yaw = math.atan2(*(target[:2] - stance)[::-1])
     assert route.obstacles.may_stand(stance, yaw, target)
+
 
 def _table_map() -> ObstacleMap:
     """A table's top 4.2-4.7 m by -0.5-0.5 m and a chair between it and the start."""
