@@ -66,7 +66,7 @@ class MissionParams:
     search_height: float = param(0.82, lo=0.3, hi=1.2, doc="wrist point height in H [m]")
     search_limit_deg: float = param(125.0, lo=30.0, hi=170.0, doc="|angle| of A and B [deg]")
     circle_offset_deg: float = param(
-        70.0,
+        40.0,
         lo=-90.0,
         hi=90.0,
         doc="Approach: wrist point this far right of the object's bearing on its circle (keeps "
