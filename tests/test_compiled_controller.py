@@ -44,6 +44,7 @@ from sag_app.robot.dynamics import RobotDynamics
 from sag_app.robot.frames import wrap_angle
 from sag_app.robot.model import RobotModel, load_robot
 from sag_app.robot.state import RobotState
+from sag_app.vision.camera_model import R_MJCAM_OPT
 
 RTOL = 1e-12
 N_CASES = 50
@@ -352,7 +353,7 @@ def test_compensation_kernel_matches_the_numpy_path(robot: RobotModel) -> None:
     rng = np.random.default_rng(9)
     dyn = RobotDynamics(robot)
     cam, servo = robot.index.frame_camera, np.asarray(robot.index.wrist_v, dtype=np.intp)
-    signs = np.array([1.0, -1.0, -1.0])
+    signs = np.diag(R_MJCAM_OPT).copy()  # the optical frame: a column sign flip
     for _ in range(N_CASES):
         q, v = _random_state(robot, rng)
         dyn.update(q, v)
@@ -383,7 +384,7 @@ def test_look_kernel_matches_look_features_and_the_feature_jacobian_law(robot: R
     rng = np.random.default_rng(10)
     dyn = RobotDynamics(robot)
     cam, servo = robot.index.frame_camera, np.asarray(robot.index.wrist_v, dtype=np.intp)
-    signs = np.array([1.0, -1.0, -1.0])
+    signs = np.diag(R_MJCAM_OPT).copy()  # the optical frame: a column sign flip
     for _ in range(N_CASES):
         q, v = _random_state(robot, rng)
         dyn.update(q, v)
