@@ -216,6 +216,67 @@ def test_null_space_posture_exerts_no_force_at_wr(world) -> None:
     assert np.linalg.pinv(J_sh).T @ tau_posture == pytest.approx(np.zeros(3), abs=1e-4)
 
 
+def _swivel_back(world, kd_null_singular: float) -> tuple[float, float, float]:
+    """Start the Shelbow near its shoulder singularity (J2 ≈ 0), its elbow swivelled away
+    from the home posture (J1 and J3 turned against each other), WR held where it is; run 3 s.
+    Returns the peak |q̇| of J1-J4 while |J2| < 0.3 rad [rad/s] and J1's posture error before
+    and after [rad]."""
+    model, robot = world
+    shelbow = dataclasses.replace(ShelbowParams(), kd_null_singular=kd_null_singular)
+    sim, wbc = make_sim(world, dataclasses.replace(ArmParams(), shelbow=shelbow))
+    ix = robot.index
+    q0 = robot.q_home[ix.arm_q].copy()
+    q = q0.copy()
+    q[:4] = (-0.6, -0.13, 1.97, -1.92)  # the Approach of a placement that lost the bottle
+    mj_q = [int(model.jnt_qposadr[model.actuator_trnid[a, 0]]) for a in ix.arm_act]
+    sim.data.qpos[mj_q] = q
+    mujoco.mj_forward(model, sim.data)
+    sim.state = sim.reader.read(sim.data, sim.command)
+    sim.refs.arm = ArmReference(p_wr_h=wr_position(sim, wbc), q_wr_d=q[4:].copy())
+    before = abs(sim.state.q[ix.arm_q[0]] - q0[0])
+    peak = 0.0
+    for _ in range(round(3.0 / sim.dt)):
+        sim.step()
+        if abs(sim.state.q[ix.arm_q[1]]) < 0.3:  # near the singularity
+            peak = max(peak, float(np.abs(sim.state.v[ix.arm_v[:4]]).max()))
+    return peak, before, abs(sim.state.q[ix.arm_q[0]] - q0[0])
+
+
+def test_null_space_swivel_near_the_singularity_is_slower_than_the_wrist(world) -> None:
+    """Near the shoulder singularity (|J2| < 0.3 rad) the posture spring's damping rises towards
+    ``kd_null_singular``: the elbow swivels back there under 1.22 rad/s (the wrist's rated
+    speed), where ``kd_null`` alone swivelled it at 2 rad/s (the mechanism that lost the
+    workspace sweep's seed 14); and it still goes back towards the posture."""
+    p = ShelbowParams()
+    fast, _, _ = _swivel_back(world, p.kd_null)  # no rise: kd_null everywhere
+    slow, before, after = _swivel_back(world, p.kd_null_singular)
+    log.info("Shelbow peak swivel rate: %.2f rad/s shipped, %.2f without the rise", slow, fast)
+    assert fast > 1.5
+    assert slow < 1.22
+    assert after < before - 0.05  # it still goes back
+
+
+@pytest.mark.parametrize(("j2", "same"), [(-0.7, True), (0.6, True), (-0.1, False), (0.0, False)])
+def test_null_space_damping_rises_only_near_the_singularity(world, j2: float, same: bool) -> None:
+    """Away from J2 = 0 (the home posture, IV-A's pushes) the spring's damping is ``kd_null``:
+    the torques equal those without the rise; within ``singular_band`` they differ."""
+    _, robot = world
+    dyn, hf = RobotDynamics(robot), HorizontalFrame(robot.pin.nv)
+    q = robot.q_home.copy()
+    q[robot.index.arm_q[1]] = j2
+    v = np.zeros(robot.pin.nv)
+    v[robot.index.arm_v[:4]] = (0.8, -0.3, -0.8, 0.2)  # J1 and J3 turning against each other
+    dyn.update(q, v)
+    hf.update(dyn)
+    state = RobotState(0.0, q, v, np.zeros(N_COMMANDS), np.zeros(4, dtype=bool))
+    inp, ref = ControlInput(state, dyn, hf), ArmReference()
+    p = ShelbowParams()
+    shipped = ShelbowController(robot, p).compute(inp, ref, np.zeros(4))
+    flat = dataclasses.replace(p, kd_null_singular=p.kd_null)
+    without = ShelbowController(robot, flat).compute(inp, ref, np.zeros(4))
+    assert bool((shipped == without).all()) is same
+
+
 def test_cartesian_mode_moves_the_end_effector(world) -> None:
     """Eq. 7: the EE follows a 5 cm target offset with the wrist joints alone."""
     sim, wbc = make_sim(world)

@@ -48,12 +48,26 @@ class ShelbowParams:
     open-loop REACH (vision off) the elbow must follow the planned swivel, or the wrist joints
     point the gripper elsewhere: the null-space gains are then ``*_null_reach`` (still
     invisible at WR).
+
+    Near the shoulder's singularity (J2 = 0, where the Search's circle and the Approach's
+    wrist points lie) J1 and J3 are coaxial and the swivel is them turning against each other:
+    there the posture spring's damping rises linearly from ``kd_null`` at ``|J2| =
+    singular_band`` to ``kd_null_singular`` at J2 = 0, so there the spring swivels the elbow
+    back slower than the wrist can turn the camera (with WR held, within 0.3 rad of J2 = 0:
+    0.98 rad/s, and 2.04 at ``kd_null`` alone; the wrist's rated speed is 1.22 rad/s).
+    Elsewhere, as in the pushes of IV-A, it is damped as before.
     """
 
     kp: Vec3 = param((100.0, 50.0, 50.0), lo=0.0, hi=5000.0, doc="stiffness x, y, z [N/m]")
     kd: Vec3 = param((7.0, 5.0, 5.0), lo=0.0, hi=500.0, doc="damping x, y, z [N s/m]")
     kp_null: float = param(5.0, lo=0.0, hi=200.0, doc="null-space posture stiffness [N m/rad]")
     kd_null: float = param(1.0, lo=0.0, hi=50.0, doc="null-space posture damping [N m s/rad]")
+    kd_null_singular: float = param(
+        8.0, lo=0.0, hi=50.0, doc="null-space damping at the shoulder's singularity J2 = 0"
+    )
+    singular_band: float = param(
+        0.5, lo=0.01, hi=3.0, doc="|J2| below which the damping rises towards it [rad]"
+    )
     kp_null_reach: float = param(40.0, lo=0.0, hi=500.0, doc="null-space gain in REACH [N m/rad]")
     kd_null_reach: float = param(6.0, lo=0.0, hi=50.0, doc="null-space damping in REACH")
     q_posture: tuple[float, float, float, float] | None = param(

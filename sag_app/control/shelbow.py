@@ -61,6 +61,7 @@ class ShelbowController:
         self._kd = np.array(params.kd, dtype=np.float64)
         self._zero4 = np.zeros(4)
         self._q_idx = np.asarray(ix.shelbow_q, dtype=np.intp).ravel()
+        self._j2 = int(self._q_idx[1])  # J2's entry of q: the shoulder's singularity at 0
         self._v_idx = np.asarray(ix.shelbow_v, dtype=np.intp).ravel()
         self._gather = np.zeros((6, 4))  # the kernel's rows J_sh (3), h_sh, q_sh, q̇_sh
         self.x_h = np.zeros(3)
@@ -92,6 +93,9 @@ class ShelbowController:
         moving = q_posture is not None  # τ_0 = k_p (q_p − q) + k_d (q̇_p − q̇)
         if q_posture is None:  # τ_0 = k_p (q_0 − q) − k_d q̇
             q_posture, kp, kd = self._q0, p.kp_null, p.kd_null
+            near = 1.0 - abs(float(inp.q[self._j2])) / p.singular_band  # 1 at J2 = 0
+            if near > 0.0:  # the swivel damped more towards the shoulder's singularity
+                kd = kd + (p.kd_null_singular - kd) * near
         else:
             kp, kd = p.kp_null_reach, p.kd_null_reach
         rate = self._zero4 if qd_posture is None else qd_posture
