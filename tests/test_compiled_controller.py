@@ -339,7 +339,8 @@ def test_shelbow_kernel_matches_the_numpy_path(robot: RobotModel, moving: bool) 
         _eq6_kernel(
             sh._kp, sh._kd, ref.p_wr_h, ref.v_wr_h, x, xd, J_h[:, sv], dyn.h[sv], q[sq], v[sv],
             posture if moving else sh._q0, rate if moving else np.zeros(4),
-            p.kp_null_reach if moving else p.kp_null, p.kd_null_reach if moving else p.kd_null,
+            p.kp_null_reach if moving else p.kp_null,
+            p.kd_null_reach if moving else sh.posture_damping(q),
             moving, force, want,
         )  # fmt: skip
         assert_close(out, want)

@@ -92,10 +92,7 @@ class ShelbowController:
         p = self.params
         moving = q_posture is not None  # τ_0 = k_p (q_p − q) + k_d (q̇_p − q̇)
         if q_posture is None:  # τ_0 = k_p (q_0 − q) − k_d q̇
-            q_posture, kp, kd = self._q0, p.kp_null, p.kd_null
-            near = 1.0 - abs(float(inp.q[self._j2])) / p.singular_band  # 1 at J2 = 0
-            if near > 0.0:  # the swivel damped more towards the shoulder's singularity
-                kd = kd + (p.kd_null_singular - kd) * near
+            q_posture, kp, kd = self._q0, p.kp_null, self.posture_damping(inp.q)
         else:
             kp, kd = p.kp_null_reach, p.kd_null_reach
         rate = self._zero4 if qd_posture is None else qd_posture
@@ -106,6 +103,17 @@ class ShelbowController:
             self.force_h, out,
         )  # fmt: skip
         return out
+
+    def posture_damping(self, q: FloatArray) -> float:
+        """The fixed posture spring's damping [N m s/rad] at the configuration ``q``
+        (pinocchio's): ``kd_null``, rising linearly within ``singular_band`` of J2 = 0 to
+        ``kd_null_singular`` there (the shoulder's singularity, :class:`ShelbowParams`)."""
+        p = self.params
+        kd = p.kd_null
+        near = 1.0 - abs(float(q[self._j2])) / p.singular_band  # 1 at J2 = 0
+        if near > 0.0:
+            kd = kd + (p.kd_null_singular - kd) * near
+        return kd
 
 
 @kernel
