@@ -91,16 +91,16 @@ class ShelbowController:
         J_h = hf.linear_jacobian(self.frame)
         p = self.params
         moving = q_posture is not None  # τ_0 = k_p (q_p − q) + k_d (q̇_p − q̇)
-        if q_posture is None:  # τ_0 = k_p (q_0 − q) − k_d q̇
-            q_posture, kp, kd = self._q0, p.kp_null, self.posture_damping(inp.q)
+        if q_posture is None:  # τ_0 = k_p (q_0 − q) − k_d q̇, k_d from posture_damping
+            q_posture, kp, kd = self._q0, p.kp_null, p.kd_null
         else:
             kp, kd = p.kp_null_reach, p.kd_null_reach
         rate = self._zero4 if qd_posture is None else qd_posture
         _shelbow_kernel(
             self._kp, self._kd, ref.p_wr_h, ref.v_wr_h, J_h, inp.dyn.h, inp.q, inp.v,
             self._q_idx, self._v_idx, inp.dyn.frame_position(self.frame), hf.p_wb, hf.cos_yaw,
-            hf.sin_yaw, q_posture, rate, kp, kd, moving, self._gather, self.x_h, self.xd_h,
-            self.force_h, out,
+            hf.sin_yaw, q_posture, rate, kp, kd, p.kd_null_singular, p.singular_band, self._j2,
+            moving, self._gather, self.x_h, self.xd_h, self.force_h, out,
         )  # fmt: skip
         return out
 
@@ -109,11 +109,19 @@ class ShelbowController:
         (pinocchio's): ``kd_null``, rising linearly within ``singular_band`` of J2 = 0 to
         ``kd_null_singular`` there (the shoulder's singularity, :class:`ShelbowParams`)."""
         p = self.params
-        kd = p.kd_null
-        near = 1.0 - abs(float(q[self._j2])) / p.singular_band  # 1 at J2 = 0
-        if near > 0.0:
-            kd = kd + (p.kd_null_singular - kd) * near
-        return kd
+        return float(
+            _posture_damping_kernel(float(q[self._j2]), p.kd_null, p.kd_null_singular,
+                                    p.singular_band)
+        )  # fmt: skip
+
+
+@kernel
+def _posture_damping_kernel(j2: float, kd: float, kd_singular: float, band: float) -> float:
+    """:meth:`ShelbowController.posture_damping` for J2 at ``j2`` [rad], compiled (numba)."""
+    near = 1.0 - abs(j2) / band  # 1 at J2 = 0
+    if near > 0.0:
+        kd = kd + (kd_singular - kd) * near
+    return kd
 
 
 @kernel
@@ -173,13 +181,17 @@ def _shelbow_kernel(
     k_p: FloatArray, k_d: FloatArray, p_d: FloatArray, v_d: FloatArray, J_h: FloatArray,
     h: FloatArray, q: FloatArray, v: FloatArray, q_idx: NDArray[np.intp],
     v_idx: NDArray[np.intp], p_frame: FloatArray, p_wb: FloatArray, c: float, s: float,
-    posture: FloatArray, posture_rate: FloatArray, kp: float, kd: float, moving: bool,
-    gather: FloatArray, x: FloatArray, xd: FloatArray, force: FloatArray, out: FloatArray,
+    posture: FloatArray, posture_rate: FloatArray, kp: float, kd: float, kd_singular: float,
+    band: float, j2: int, moving: bool, gather: FloatArray, x: FloatArray, xd: FloatArray,
+    force: FloatArray, out: FloatArray,
 ) -> None:  # fmt: skip
     """:meth:`ShelbowController.compute` in one compiled pass (numba): WR in H ``x = R_whᵀ
     (p_wf − p_wb)`` (``R_wh = Rz(ψ)``: ``c``, ``s``), its rate ``xd = J_h v`` (each row summed
     in column order), the Shelbow's entries of ``J_h``, ``h``, ``q`` and ``v`` gathered into
-    ``gather`` (6, 4), then :func:`_eq6_kernel`."""
+    ``gather`` (6, 4), for a fixed posture the damping ``kd`` raised near J2 = 0 (``q[j2]``:
+    :func:`_posture_damping_kernel`), then :func:`_eq6_kernel`."""
+    if not moving:
+        kd = _posture_damping_kernel(q[j2], kd, kd_singular, band)
     dx, dy = p_frame[0] - p_wb[0], p_frame[1] - p_wb[1]
     x[0], x[1], x[2] = c * dx + s * dy, c * dy - s * dx, p_frame[2] - p_wb[2]
     for r in range(3):
