@@ -31,7 +31,9 @@ class Profile(enum.Enum):
 PROFILE_TABLES: Mapping[Profile, Mapping[str, Any]] = {
     Profile.SAG: {},
     Profile.PAPER: {
-        "arm": {"ibvs": {"law": "paper", "compensate_camera_motion": False}},
+        "arm": {
+            "ibvs": {"law": "paper", "compensate_camera_motion": False, "target_motion": False}
+        },
         # eq. 14 in full within the standing legs' limit is the default (pitch_gain = 1)
         "mission": {"search_law": "eq7"},
     },

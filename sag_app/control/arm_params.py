@@ -138,7 +138,7 @@ class IbvsParams:
         "multiple of λ at the edge; 1 = λ throughout (the paper)",
     )
     target_motion: bool = param(
-        False,
+        True,
         doc="feed forward the target's own image motion, estimated from consecutive frames "
         "less what the camera's motion explains (needs compensate_camera_motion)",
     )

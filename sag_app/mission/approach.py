@@ -12,7 +12,7 @@ from sag_app.control.references import WristMode
 from sag_app.mission.geometry import approach_speed, shoulder_distance
 from sag_app.mission.leaf import MissionLeaf
 from sag_app.mission.route import Route
-from sag_app.mission.sensed import front_side
+from sag_app.mission.sensed import circle_offset_deg, front_side
 from sag_app.robot.frames import h_to_world, world_to_h, wrap_angle
 from sag_app.tree.ports import BlackboardRef, read_port
 
@@ -75,7 +75,7 @@ class TargetLeaf(MissionLeaf):
 
     def wrist_on_circle(self) -> np.ndarray:
         """Wrist point on its circle towards the object (on the forbidden arc: A or B, on the
-        latched side), ``mission.circle_offset_deg`` to the right of that bearing (to its left
+        latched side), :meth:`circle_offset_deg` to the right of that bearing (to its left
         after ``losses_to_switch`` lost Approaches: the changed strategy). Towards the front
         for an object on the right (to its left) stalled the base's turn in ``lost_object``
         (heading 44° short for 80 s); to the right is what the thrown sweeps measured.
@@ -99,7 +99,7 @@ class TargetLeaf(MissionLeaf):
         circle, side = ctx.circle, ctx.approach_side
         rel = p_h[:2] - circle.centre_h[:2]
         inside = circle.limit - abs(math.atan2(rel[1], rel[0]))  # [rad] within the arc
-        offset = math.radians(ctx.params.circle_offset_deg) if inside > 0.0 else 0.0
+        offset = math.radians(self.circle_offset_deg(p_h)) if inside > 0.0 else 0.0
         if ctx.careful:
             offset = -offset
         if ctx.sight_flipped:
@@ -111,6 +111,13 @@ class TargetLeaf(MissionLeaf):
                 ctx.sight_flipped = not ctx.sight_flipped
                 return other
         return point
+
+    def circle_offset_deg(self, p_h: np.ndarray) -> float:
+        """The offset for the object at ``p_h`` in H: from its height above the shoulder
+        (:func:`~sag_app.mission.sensed.circle_offset_deg`)."""
+        p = self.ctx.params
+        dz = float(p_h[2] - self.ctx.arm.shoulder_b[2])
+        return circle_offset_deg(dz, p.circle_offset_deg, p.circle_offset_level_deg)
 
     def sight_clear(self, wr_h: np.ndarray) -> bool:
         """Whether the obstacle map leaves the sight line from a wrist point in H [m] (3,) to

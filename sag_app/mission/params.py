@@ -70,7 +70,15 @@ class MissionParams:
         lo=-90.0,
         hi=90.0,
         doc="Approach: wrist point this far right of the object's bearing on its circle (keeps "
-        "J6, the wrist's singularity, away from 0) [deg]; 0 = the paper's point",
+        "J6, the wrist's singularity, away from 0) [deg], for an object 0.6 m or more below "
+        "the shoulder; 0 = the paper's point",
+    )
+    circle_offset_level_deg: float = param(
+        70.0,
+        lo=-90.0,
+        hi=90.0,
+        doc="the offset for an object at the shoulder's height and above (linear in between: "
+        "the wrist moves the image up at its rated speed there) [deg]",
     )
     arc_speed: float = param(0.6, lo=0.05, hi=3.0, doc="wrist angular speed on the arc [rad/s]")
     look_depression_deg: float = param(30.0, lo=-30.0, hi=80.0, doc="camera below horizon [deg]")

@@ -6,6 +6,7 @@ the world's ground truth:
 * the grasp depth: the object's radius from its apparent width in the depth image;
 * the gripper's opening for the reach: that width with a margin, within the stroke;
 * the lift: from how high the hand closed on the object, relative to the shoulder;
+* the Approach's circle offset: from how high the object is, relative to the shoulder;
 * the side of the Approach's wrist point on its circle: from the object's bearing.
 """
 
@@ -88,8 +89,28 @@ def lift_for_grasp_height(dz_shoulder: float, bounds: tuple[float, float]) -> fl
     the arm starts folded and the object clears its support with less. Linear in between.
     """
     lo, hi = bounds
+    return float(lo + (hi - lo) * _towards_shoulder(dz_shoulder))
+
+
+def circle_offset_deg(dz_shoulder: float, low_deg: float, level_deg: float) -> float:
+    """The Approach's wrist point's offset on its circle [deg] for an object ``dz_shoulder``
+    [m] above (negative: below) the shoulder, from its estimated position.
+
+    Level with the shoulder (a bottle in a hand, which may be thrown), ``level_deg`` bends J6
+    across the line of sight far enough that J5 and J6 together move the image up at the
+    wrist's rated speed, and a throw goes up first. ``LIFT_LOW_BELOW_SHOULDER_M`` below it and
+    lower (a low seat), ``low_deg``: the Grasp lowers the wrist point from the circle to the
+    object, and from the larger offset the Shelbow takes J2 to its limit on the way down.
+    Linear in between.
+    """
+    return float(low_deg + (level_deg - low_deg) * _towards_shoulder(dz_shoulder))
+
+
+def _towards_shoulder(dz_shoulder: float) -> float:
+    """0 for a height ``LIFT_LOW_BELOW_SHOULDER_M`` or more below the shoulder, 1 at its
+    height and above, linear in between."""
     s = (dz_shoulder + LIFT_LOW_BELOW_SHOULDER_M) / LIFT_LOW_BELOW_SHOULDER_M
-    return float(lo + (hi - lo) * min(1.0, max(0.0, s)))
+    return min(1.0, max(0.0, s))
 
 
 def front_side(bearing: float) -> float:
