@@ -282,13 +282,13 @@ def test_the_reach_ends_only_once_the_hand_has_come_to_rest() -> None:
 
 
 @pytest.mark.parametrize(
-    ("touch", "expected"), [("hand", Failure.WRONG_OBJECT), ("body", Failure.COLLIDED)]
+    ("touch", "expected"), [("distractor", Failure.WRONG_OBJECT), ("obstacle", Failure.COLLIDED)]
 )
 def test_touching_an_obstacle_fails_the_run_even_after_a_grasp(
     touch: str, expected: Failure
 ) -> None:
-    """The hand on a distractor is a wrong object, any other body on an obstacle a collision:
-    both fail the run, whatever was lifted."""
+    """The hand on a distractor is a wrong object, any body on an obstacle (the hand on the
+    object's own table too) a collision: both fail the run, whatever was lifted."""
     phases = [{"name": "Search", "t_start": 0.0, "t_end": 1.0},
               {"name": "Approach", "t_start": 1.0, "t_end": None}]  # fmt: skip
     assert classify_failure(True, False, phases, [], obstacle_touch=touch) is expected

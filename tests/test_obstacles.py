@@ -213,3 +213,22 @@ def test_the_obstacle_course_builds() -> None:
     np.testing.assert_allclose(data.geom("crate").xpos, [1.7, 0.0, 0.25])
     np.testing.assert_allclose(model.geom("back_wall").size, [0.75, 0.05, 0.5])
     np.testing.assert_allclose(data.body("bottle").xpos[:2], [3.2, 0.0])
+
+
+def test_the_hand_on_a_distractor_is_a_wrong_object_anything_else_a_collision(
+    tmp_path: Path,
+) -> None:
+    """:meth:`BodyCollisions.touched` from the contact pairs it noted: the gripper on a
+    distractor object names the distractor; the gripper on an obstacle (a table the target
+    stands on is one) or any other body on anything names an obstacle."""
+    model = build_world(load_scenario(str(_write(tmp_path, COURSE))).world, 0.001)
+    watch = BodyCollisions(model, load_robot(model), model.body("bottle").id)
+    gripper, trunk = model.body("gripper").id, model.body("trunk").id
+    crate, drum = model.body("crate").id, model.body("drum").id
+    assert watch.touched(["crate"], ["drum"]) is None
+    watch.pairs = {(gripper, crate): 1.0}
+    assert watch.touched(["crate"], ["drum"]) == "obstacle"
+    watch.pairs = {(trunk, drum): 1.0}
+    assert watch.touched(["crate"], ["drum"]) == "obstacle"
+    watch.pairs = {(trunk, crate): 1.0, (gripper, drum): 2.0}
+    assert watch.touched(["crate"], ["drum"]) == "distractor"

@@ -5,8 +5,9 @@ stopped for a motor (``gait_stopped``: the torque monitor latched), the phase lo
 Search, Approach, Grasp, Finish, SafeStop in time order) and the grasp events the tree sensed
 (``grasp_events``: held, missed, dropped). The rules, first match wins:
 
-1. the hand touched one of the world's obstacles (``world.obstacles``: a distractor, never
-   the target) → ``wrong_object``; any other robot body touched one → ``collided`` (ground
+1. the hand touched a distractor (one of ``world.objects`` other than the target) →
+   ``wrong_object``; any robot body, the hand included, touched one of ``world.obstacles``
+   (the target's own table or shelf among them) or a distractor → ``collided`` (ground
    truth: even a run that then lifted the object fails).
 2. ``success`` → None.
 3. the robot fell → ``fell``.
@@ -63,10 +64,11 @@ def classify_failure(
     obstacle_touch: str | None = None,
 ) -> Failure | None:
     """The failure of a run, by the rules of this module (None on success); ``motor_fault``:
-    the legs stopped for a motor (``gait_stopped`` in metrics.json); ``obstacle_touch``: which
-    robot part touched an obstacle (``"hand"`` or ``"body"``), or None."""
+    the legs stopped for a motor (``gait_stopped`` in metrics.json); ``obstacle_touch``: what
+    the robot touched (``"distractor"``: the hand on a distractor; ``"obstacle"``: anything
+    else), or None."""
     if obstacle_touch is not None:
-        return Failure.WRONG_OBJECT if obstacle_touch == "hand" else Failure.COLLIDED
+        return Failure.WRONG_OBJECT if obstacle_touch == "distractor" else Failure.COLLIDED
     if success:
         return None
     if fell:

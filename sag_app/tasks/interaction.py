@@ -199,14 +199,22 @@ class BodyCollisions(Handler):
     def _name(self, body: int) -> str:
         return mujoco.mj_id2name(self._model, mujoco.mjtObj.mjOBJ_BODY, body) or str(body)
 
-    def touched(self, things: Sequence[str]) -> str | None:
-        """Which robot part touched one of the named world bodies: ``"hand"`` (the gripper's
-        bodies), else ``"body"``; None if none did."""
-        named = set(things)
-        hits = [self._name(robot) for robot, thing in self.pairs if self._name(thing) in named]
+    def touched(self, obstacles: Sequence[str], distractors: Sequence[str]) -> str | None:
+        """What the robot touched of the named world bodies: ``"distractor"`` when the hand
+        (the gripper's bodies) touched one of the ``distractors`` (objects other than the
+        target), else ``"obstacle"`` when any robot body touched one of the ``obstacles``
+        (the target's own support among them) or a distractor; None if none did."""
+        named, wrong = set(obstacles) | set(distractors), set(distractors)
+        hits = [
+            (self._name(robot), self._name(thing))
+            for robot, thing in self.pairs
+            if self._name(thing) in named
+        ]
         if not hits:
             return None
-        return "hand" if any(r.startswith(HAND_PREFIX) for r in hits) else "body"
+        if any(r.startswith(HAND_PREFIX) and t in wrong for r, t in hits):
+            return "distractor"
+        return "obstacle"
 
     def metrics(self) -> dict[str, object]:
         """``collided_s``: the first robot-thing contact [s] (None: none); ``collision_s``:

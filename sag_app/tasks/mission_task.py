@@ -56,8 +56,8 @@ def build(ctx: TaskContext) -> TaskParts:
     )
     contacts = ArmContactPeak(ctx.model, robot)
     collisions = BodyCollisions(ctx.model, robot, int(ctx.model.body(target).id))
-    things = [o.name for o in scenario.world.obstacles]
-    things += [o.name for o in scenario.world.objects if o.name != target]
+    obstacle_names = [o.name for o in scenario.world.obstacles]
+    distractors = [o.name for o in scenario.world.objects if o.name != target]
 
     def score(common: Mapping[str, object]) -> dict[str, object]:
         out = monitor.metrics()
@@ -68,7 +68,7 @@ def build(ctx: TaskContext) -> TaskParts:
         out["grasp_events"] = mission.events.as_list()
         fell = bool(common.get("fell", False))
         events, stopped = mission.events.entries, legs.monitor.tripped is not None
-        touch = collisions.touched(things)
+        touch = collisions.touched(obstacle_names, distractors)
         failure = classify_failure(
             bool(out["success"]), fell, phases, events, motor_fault=stopped, obstacle_touch=touch
         )
