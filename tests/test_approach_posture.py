@@ -90,14 +90,19 @@ def _rates(robot: RobotModel, offset_deg: float) -> tuple[float, list[float]]:
     return abs(float(q[wrist_q[1]])), rates
 
 
-def test_a_70_degree_offset_lets_the_wrist_move_the_image_at_its_rated_speed(robot) -> None:
-    """Every direction at the rate bound or faster at 70°; not up at 40° (the default: the
-    bend across the line of sight leaves up to J5, at sin J6 of its rate), not across at the
-    paper's point (J6 near 0: J5 and J7 nearly coaxial)."""
+def test_the_offset_at_shoulder_height_lets_the_wrist_move_the_image_at_its_rated_speed(
+    robot,
+) -> None:
+    """Every direction at the rate bound or faster at the offset for an object level with the
+    shoulder (70°); not up at the low objects' 40° (the bend across the line of sight leaves
+    up to J5, at sin J6 of its rate), not across at the paper's point (J6 near 0: J5 and J7
+    nearly coaxial)."""
     bound = IbvsParams().max_rate
+    p = MissionParams()
     j6_paper, paper = _rates(robot, 0.0)
-    j6_40, at_40 = _rates(robot, MissionParams().circle_offset_deg)
-    j6, rates = _rates(robot, 70.0)
+    j6_40, at_40 = _rates(robot, p.circle_offset_deg)
+    j6, rates = _rates(robot, p.circle_offset_level_deg)
+    assert (p.circle_offset_deg, p.circle_offset_level_deg) == (40.0, 70.0)
     assert j6_paper < 0.3 and min(paper) < 0.5 * bound
     assert at_40[0] < 0.85 * bound  # up
     assert j6 > max(j6_40, 1.0) and min(rates) > bound

@@ -1,4 +1,5 @@
-"""What the mission decides from what it senses: grasp depth, lift, the Approach's side."""
+"""What the mission decides from what it senses: grasp depth, lift, the Approach's side and
+offset."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import pytest
 
 from sag_app.mission.geometry import SearchCircle
 from sag_app.mission.sensed import (
+    circle_offset_deg,
     front_side,
     lift_for_grasp_height,
     measured_radius,
@@ -43,6 +45,14 @@ def test_lift_grows_with_the_grasp_height() -> None:
     assert lift_for_grasp_height(-0.8, (lo, hi)) == lo  # a low stool
     assert lift_for_grasp_height(0.1, (lo, hi)) == hi  # a hand at shoulder height
     assert lift_for_grasp_height(-0.3, (lo, hi)) == pytest.approx(0.5 * (lo + hi))
+
+
+def test_circle_offset_grows_with_the_object_height() -> None:
+    """40° for an object on a low seat, 70° for one in a hand at shoulder height."""
+    assert circle_offset_deg(-0.7, 40.0, 70.0) == 40.0  # a 0.3 m seat
+    assert circle_offset_deg(0.05, 40.0, 70.0) == 70.0  # a hand
+    assert circle_offset_deg(-0.3, 40.0, 70.0) == pytest.approx(55.0)
+    assert circle_offset_deg(-0.3, 40.0, 40.0) == 40.0  # one offset for every height
 
 
 def test_front_side_and_the_latched_limit_on_the_forbidden_arc() -> None:
