@@ -1,6 +1,7 @@
 """What the camera tells of the world's objects, on rendered frames: the target's size cue picks
 it over an object of its colour and another kind, whichever of the two is asked for, and the
-mask's width times its depth measures the object's width (the gripper's opening)."""
+mask's width times its depth measures the object's width (the gripper's opening), and its lower
+edge the height of what it stands on (the grasp's floor)."""
 
 from __future__ import annotations
 
@@ -76,6 +77,15 @@ def test_the_width_from_the_depth_sets_the_opening() -> None:
     width = measured_width([box])
     assert width is not None and 0.06 <= width <= 1.1 * 0.06 * np.sqrt(2.0)
     assert grasp_opening(width) == pytest.approx(min(width + 0.02, GRIPPER_STROKE_M))
+
+
+@pytest.mark.parametrize("kind", [ObjectKind.BOTTLE, ObjectKind.CAN, ObjectKind.BOX])
+def test_the_blobs_lower_edge_is_the_support_top(kind: ObjectKind) -> None:
+    """Each object stands on the floor 1.7 m ahead, seen from the start's camera pose: the ray
+    through its blob's lower edge at the median depth meets it within 2 cm of the floor."""
+    det, _ = _detect(TargetParams(kind))
+    assert det.visible and not det.touches_border
+    assert det.z_low_w == pytest.approx(0.0, abs=0.02)
 
 
 def test_the_opening_keeps_the_margin_within_the_stroke() -> None:

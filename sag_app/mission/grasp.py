@@ -18,6 +18,7 @@ from py_trees.common import Status
 
 from sag_app.control.references import ArmReference, GaitMode, GripperReference, WristMode
 from sag_app.mission.approach import TargetLeaf
+from sag_app.mission.context import MissionContext
 from sag_app.mission.crouch import (
     CROUCH_DIP_MAX,
     CROUCH_M,
@@ -37,6 +38,7 @@ from sag_app.mission.geometry import (
 from sag_app.mission.leaf import MissionLeaf
 from sag_app.mission.reference_owner import ReferencePart
 from sag_app.mission.sensed import (
+    grasp_floor,
     grasp_opening,
     measured_radius,
     measured_width,
@@ -76,13 +78,25 @@ class Gripper(MissionLeaf):
         super().terminate(new_status)
 
 
+def grasp_height(ctx: MissionContext, z_obj: float, p_base_z: float, dip: float = 0.0) -> float:
+    """The grasp's height [m] in H for an object estimated at ``z_obj`` in H, the base at
+    ``p_base_z`` in the world: ``grasp_below_centre`` below the estimate, but no lower than
+    :func:`~sag_app.mission.sensed.grasp_floor` over the object's measured lower edge (the
+    tracker's ``low_z``: its support's top), for an approach dipped ``dip`` [rad]."""
+    z = z_obj - ctx.params.grasp_below_centre
+    low = ctx.tracker.low_z
+    if low is None:
+        return z
+    return max(z, grasp_floor(low, dip) - p_base_z)
+
+
 class _PrepareLeaf(TargetLeaf):
     def low_grasp(self) -> float | None:
         """The grasp height above the floor [m] when it is below what the standing base
         reaches (:func:`~sag_app.mission.crouch.needs_crouch`: the base will crouch); None
         for the paper's grasp."""
         p_base, _ = self.ctx.base_pose()
-        z = float(self.object_h()[2] + p_base[2]) - self.ctx.params.grasp_below_centre
+        z = grasp_height(self.ctx, float(self.object_h()[2]), p_base[2]) + float(p_base[2])
         return z if needs_crouch(z, self.ctx.arm.shoulder_b, self.ctx.params) else None
 
     def surface_offset(self) -> float:
@@ -104,7 +118,7 @@ class _PrepareLeaf(TargetLeaf):
         the object, and the forearm, pointing down from the elbow, stays off J6 = 0)."""
         p, pitch = self.ctx.params, self.ctx.base_pitch()
         obj = self.object_h()
-        obj[2] -= p.grasp_below_centre
+        obj[2] = grasp_height(self.ctx, float(obj[2]), self.ctx.base_pose()[0][2])
         return prepare_point(
             obj, self.shoulder_h(), pitch, p.wr_to_ee, p.camera_standoff, p.min_standoff
         )
@@ -158,7 +172,7 @@ class WalkIntoWorkspace(_PrepareLeaf):
         """SUCCESS once the object is at that distance (within 3 cm)."""
         self.prepare_wrist()
         p = self.ctx.params
-        z_obj = float(self.object_h()[2]) - p.grasp_below_centre
+        z_obj = grasp_height(self.ctx, float(self.object_h()[2]), self.ctx.base_pose()[0][2])
         low = self.low_grasp()
         if low is not None:  # the distance is the axis's, the estimate on the near surface
             goal = crouch_reach(low, self.ctx.arm.shoulder_b, p.wr_to_ee) - self.surface_offset()
@@ -303,14 +317,16 @@ class ReachGraspPose(MissionLeaf):
         ctx, p = self.ctx, self.ctx.params
         p_base, yaw = ctx.base_pose()
         if self._goal is None:  # the pose is planned once (the arm's REACH mode plans the path)
-            obj = world_to_h(np.asarray(read_port(self.pose)), p_base, yaw)
-            obj[2] -= p.grasp_below_centre
+            centre = world_to_h(np.asarray(read_port(self.pose)), p_base, yaw)
             pitch = ctx.base_pitch()
             shoulder = rot_y_v(ctx.arm.shoulder_b, pitch)
             lo, hi = math.radians(p.grasp_dip_deg), math.radians(p.grasp_dip_max_deg)
             if p_base[2] < STAND_HEIGHT_M - 0.5 * CROUCH_M:  # crouched: a grasp from above
                 hi = CROUCH_DIP_MAX
-            self.dip = grasp_dip(obj, shoulder, pitch, p.wr_to_ee, lo, max(lo, hi))
+            obj, self.dip = centre.copy(), 0.0
+            for _ in range(2):  # the dip, then the height clear of the support at that dip
+                obj[2] = grasp_height(ctx, float(centre[2]), p_base[2], self.dip)
+                self.dip = grasp_dip(obj, shoulder, pitch, p.wr_to_ee, lo, max(lo, hi))
             u = approach_unit(shoulder, obj, self.dip)
             self._goal = (obj - p.wr_to_ee * u, obj)
         wr, ee = self._goal

@@ -23,6 +23,9 @@ class ObjectTracker:
         last_seen_t: sim time of the last OK detection [s].
         latest: the newest detection folded in, OK or not (a blob too close to locate still
             tells :mod:`~sag_app.mission.held` that the object is between the fingers).
+        low_z: the object's lower edge's height in the world [m] (``Detection.z_low_w``,
+            filtered as the position is, from the detections clear of the image border: a
+            clipped blob's edge is the border's), or None if never measured.
     """
 
     def __init__(self, smoothing: float = 0.5) -> None:
@@ -32,6 +35,7 @@ class ObjectTracker:
         self.p_w: FloatArray | None = None
         self.last_seen_t = -np.inf
         self.latest: Detection | None = None
+        self.low_z: float | None = None
 
     def update(self, detection: Detection) -> None:
         """Fold in one detection (ignored unless newer than the last one)."""
@@ -44,6 +48,9 @@ class ObjectTracker:
         a = self.smoothing
         self.p_w = p.copy() if self.p_w is None else (1.0 - a) * self.p_w + a * p
         self.last_seen_t = detection.t
+        low = detection.z_low_w
+        if not detection.touches_border and np.isfinite(low):
+            self.low_z = low if self.low_z is None else (1.0 - a) * self.low_z + a * low
 
     def seen_within(self, t: float, max_age_s: float) -> bool:
         """Whether an OK detection happened in the last ``max_age_s`` seconds."""

@@ -7,6 +7,7 @@ the world's ground truth:
 * the gripper's opening for the reach: that width with a margin, within the stroke;
 * the lift: from how high the hand closed on the object, relative to the shoulder;
 * the Approach's circle offset: from how high the object is, relative to the shoulder;
+* the grasp's lowest height: clear of the object's support, from the blob's lower edge;
 * the side of the Approach's wrist point on its circle: from the object's bearing.
 """
 
@@ -118,3 +119,26 @@ def front_side(bearing: float) -> float:
     the left or straight ahead, +1 (left) for one on the right. An offset that way keeps the
     wrist point off the forbidden arc behind the arm."""
     return -1.0 if bearing >= 0.0 else 1.0
+
+
+#: the fingers reach this far below the gripper's axis (models/robot.xml: the finger boxes'
+#: half-width across the closing direction, which the roll feature keeps vertical) [m] ...
+FINGER_HALF_M = 0.011
+#: ... and this far beyond the end-effector (the pads' centre) along the approach [m]
+FINGER_BEYOND_EE_M = 0.03
+#: the fingers keep at least this far above the support [m]
+SUPPORT_MARGIN_M = 0.01
+
+
+def grasp_floor(support_z: float, dip: float) -> float:
+    """The lowest end-effector height [m] for a grasp whose approach dips ``dip`` [rad] below
+    the horizontal onto an object standing on a support whose top is at ``support_z`` [m]
+    (the measured lower edge of the object's blob): the fingers' lower edge and their tips,
+    which a dipped approach carries lower, stay :data:`SUPPORT_MARGIN_M` above it. A grasp at
+    the centre of a 0.095 m mug less 2 cm puts the finger tips on the table at a 30° dip."""
+    return (
+        support_z
+        + FINGER_HALF_M
+        + FINGER_BEYOND_EE_M * math.sin(max(0.0, dip))
+        + (SUPPORT_MARGIN_M)
+    )

@@ -100,6 +100,16 @@ class DetectorConfig:
             )
 
 
+#: the rows below a blob's bbox, and the columns either side of its centre, whose depth tells
+#: whether its lower edge is the object's own (:meth:`ColourDetector._occluded_below`) [px] ...
+BELOW_ROWS = (2, 9)
+BELOW_HALF_COLS = 3
+#: a blob's lower edge: its mask's lowest rows [px]
+LOW_EDGE_ROWS = 3
+#: ... it is not when they are this much nearer than the blob [m]
+OCCLUDER_NEARER_M = 0.1
+
+
 @dataclass(frozen=True, slots=True, eq=False)
 class Detection:
     """Result of one detection. Geometric fields are NaN / zero when unavailable.
@@ -121,6 +131,10 @@ class Detection:
         mask: final binary mask (H, W) uint8 {0, 255} of the chosen blob (for logging; the
             vision worker sends it back only with a frame's images).
         image_px: pixels in the frame, ``W H`` (what blob fractions are taken of).
+        z_low_w: the height in the world of the blob's lower edge [m] (its lowest rows'
+            pixels at their depths); where an object stands on something, about that
+            support's top (NaN when unavailable, or when something nearer hides the edge).
+        p_low_b: that edge's point in the base frame [m] (3,), or ``None`` (as ``p_b``).
     """
 
     t: float
@@ -139,6 +153,8 @@ class Detection:
     p_b: FloatArray | None = None
     mask: NDArray[np.uint8] | None = None
     image_px: int = 0
+    z_low_w: float = float("nan")
+    p_low_b: FloatArray | None = None
 
     @property
     def visible(self) -> bool:
@@ -474,6 +490,40 @@ class ColourDetector:
         d = d[(d > 0.0) & (d < self.config.max_depth_m)]
         return float(np.median(d)) if d.size else float("nan")
 
+    @staticmethod
+    def _occluded_below(
+        depth: NDArray[np.float32], bbox: tuple[int, int, int, int], z: float
+    ) -> bool:
+        """Whether the blob's lower edge may be something else's: the valid depths in a small
+        window just below its bbox, on its centre column, are nearer than ``z`` by more than
+        :data:`OCCLUDER_NEARER_M` (the robot's own front hides the lower part of an object
+        far ahead), or there is none to tell (the image's edge, or a depth hole)."""
+        u = (bbox[0] + bbox[2]) // 2
+        v0, v1 = bbox[3] + BELOW_ROWS[0], bbox[3] + BELOW_ROWS[1]
+        window = depth[v0:v1, max(0, u - BELOW_HALF_COLS) : u + BELOW_HALF_COLS + 1]
+        d = window[window > 0.0]
+        return not d.size or float(np.median(d)) < z - OCCLUDER_NEARER_M
+
+    def _lower_edge(
+        self, frame: RgbdFrame, mask: NDArray[np.uint8], bbox: tuple[int, int, int, int]
+    ) -> FloatArray | None:
+        """The blob's lower edge in the optical frame [m] (3,): the median, coordinate by
+        coordinate, of the mask's pixels in its lowest :data:`LOW_EDGE_ROWS` rows, each
+        back-projected at its own depth (the median depth would put them too high: a camera
+        looking down sees an object's foot farther than its middle); None without a valid
+        depth there."""
+        u0, _, u1, v1 = bbox
+        v0 = max(bbox[1], v1 - LOW_EDGE_ROWS + 1)
+        rows, cols = np.nonzero(mask[v0 : v1 + 1, u0 : u1 + 1])
+        d = frame.depth[v0 + rows, u0 + cols].astype(np.float64)
+        ok = (d > 0.0) & (d < self.config.max_depth_m)
+        if not ok.any():
+            return None
+        k, d = self.intrinsics, d[ok]
+        x = (u0 + cols[ok] - k.cx) / k.fx
+        y = (v0 + rows[ok] - k.cy) / k.fy
+        return np.array([np.median(x * d), np.median(y * d), np.median(d)])
+
     def _located(
         self,
         frame: RgbdFrame,
@@ -491,6 +541,15 @@ class ColourDetector:
         if self.axis_offset_m != 0.0:
             p_c += self.axis_offset_m * p_c / np.linalg.norm(p_c)
         p_w = frame.p_wc + frame.R_wc @ p_c
+        low_c, low_b = None, None
+        if blob_only.mask is not None and not self._occluded_below(frame.depth, bbox, z):
+            low_c = self._lower_edge(frame, blob_only.mask, bbox)
+        z_low = float("nan")
+        if low_c is not None:
+            low_w = frame.p_wc + frame.R_wc @ low_c
+            z_low = float(low_w[2])
+            if R_wb is not None and p_wb is not None:
+                low_b = R_wb.T @ (low_w - p_wb)
         p_b = None
         if R_wb is not None and p_wb is not None:
             p_b = R_wb.T @ (p_w - p_wb)
@@ -506,4 +565,6 @@ class ColourDetector:
             p_c=p_c,
             p_w=p_w,
             p_b=p_b,
+            z_low_w=z_low,
+            p_low_b=low_b,
         )
