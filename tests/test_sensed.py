@@ -76,3 +76,23 @@ def test_front_side_and_the_latched_limit_on_the_forbidden_arc() -> None:
     assert circle.angle_towards(behind_left, side=-1.0) == pytest.approx(-circle.limit)
     ahead = np.array([2.0, 0.0, 0.0])
     assert circle.angle_towards(ahead, side=-1.0) == pytest.approx(0.0)  # inside: the bearing
+
+
+def test_the_grasp_height_is_lifted_to_the_floor_over_a_measured_support() -> None:
+    """``grasp_below_centre`` under the estimate, but the fingers clear of the blob's lower
+    edge: a mug on a 0.884 m table, the base 0.5 m up; a bottle's grasp is far above it."""
+    from sag_app.mission.context import ArmGeometry, MissionContext
+    from sag_app.mission.grasp import grasp_height
+    from sag_app.mission.params import MissionParams
+
+    p = MissionParams()
+    geometry = ArmGeometry(np.zeros(3), np.array([0, 1, 2]), np.array([7, 8]), np.arange(6, 13))
+    ctx = MissionContext(p, geometry)
+    mug_h = 0.884 + 0.0475 - 0.5  # the mug's centre in H
+    assert grasp_height(ctx, mug_h, 0.5) == pytest.approx(mug_h - p.grasp_below_centre)
+    ctx.tracker.low_z = 0.884
+    floor_h = grasp_floor(0.884, 0.3) - 0.5
+    assert floor_h > mug_h - p.grasp_below_centre
+    assert grasp_height(ctx, mug_h, 0.5, 0.3) == pytest.approx(floor_h)
+    bottle_h = 0.884 + 0.1175 - 0.5
+    assert grasp_height(ctx, bottle_h, 0.5, 0.3) == pytest.approx(bottle_h - p.grasp_below_centre)

@@ -115,10 +115,24 @@ class _PrepareLeaf(TargetLeaf):
         """Wrist point at the object's height, ``camera_standoff`` behind the grasp's wrist point
         on the horizontal line from the shoulder (paper III-C), lifted over the trunk where that
         point is inside it (low seats before the base has pitched; the camera then looks down at
-        the object, and the forearm, pointing down from the elbow, stays off J6 = 0)."""
-        p, pitch = self.ctx.params, self.ctx.base_pitch()
+        the object, and the forearm, pointing down from the elbow, stays off J6 = 0).
+
+        No lower than keeps the fingers over the object's support
+        (:func:`~sag_app.mission.sensed.grasp_floor`, its top the blob's lower edge) with the
+        hand pitched as it is: the camera sits above the gripper's axis, so looking at the
+        object from behind it pitches the hand down, the end-effector ``drop`` below the wrist
+        point (measured from the joints). From a prepared point level with a short object
+        (a mug on a table) the fingers were below the table's top and the reach drove them into
+        its edge (the room sweep)."""
+        ctx = self.ctx
+        p, pitch, base_z = ctx.params, ctx.base_pitch(), float(ctx.base_pose()[0][2])
         obj = self.object_h()
-        obj[2] = grasp_height(self.ctx, float(obj[2]), self.ctx.base_pose()[0][2])
+        obj[2] = grasp_height(ctx, float(obj[2]), base_z)
+        low = ctx.tracker.low_z
+        if low is not None:  # the hand, pitched down to look, keeps its fingers over the support
+            drop = max(0.0, float(ctx.p_wr_h[2] - ctx.p_ee_h[2]))  # measured: WR over the EE
+            tilt = math.asin(min(1.0, drop / p.wr_to_ee))
+            obj[2] = max(float(obj[2]), grasp_floor(low, tilt) - base_z + drop)
         return prepare_point(
             obj, self.shoulder_h(), pitch, p.wr_to_ee, p.camera_standoff, p.min_standoff
         )

@@ -126,8 +126,10 @@ def front_side(bearing: float) -> float:
 FINGER_HALF_M = 0.011
 #: ... and this far beyond the end-effector (the pads' centre) along the approach [m]
 FINGER_BEYOND_EE_M = 0.03
-#: the fingers keep at least this far above the support [m]
-SUPPORT_MARGIN_M = 0.01
+#: the fingers keep at least this far above the support [m]: the open-loop reach's joint path
+#: carried the end-effector 1.2 cm below the lower of its two ends (the soft Shelbow under the
+#: arm's weight; a mug on a 0.88 m table in the room sweep), so 1 cm more than that
+SUPPORT_MARGIN_M = 0.022
 
 
 def grasp_floor(support_z: float, dip: float) -> float:
