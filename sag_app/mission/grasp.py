@@ -119,20 +119,18 @@ class _PrepareLeaf(TargetLeaf):
 
         No lower than keeps the fingers over the object's support
         (:func:`~sag_app.mission.sensed.grasp_floor`, its top the blob's lower edge) with the
-        hand pitched as it is: the camera sits above the gripper's axis, so looking at the
-        object from behind it pitches the hand down, the end-effector ``drop`` below the wrist
-        point (measured from the joints). From a prepared point level with a short object
-        (a mug on a table) the fingers were below the table's top and the reach drove them into
-        its edge (the room sweep)."""
+        hand pitched down by :data:`PREPARED_PITCH`: the camera sits above the gripper's axis,
+        so looking at the object from behind it pitches the hand down. From a prepared point
+        level with a short object (a mug on a table) the fingers were below the table's top and
+        the reach drove them into its edge (the room sweep)."""
         ctx = self.ctx
         p, pitch, base_z = ctx.params, ctx.base_pitch(), float(ctx.base_pose()[0][2])
         obj = self.object_h()
         obj[2] = grasp_height(ctx, float(obj[2]), base_z)
         low = ctx.tracker.low_z
         if low is not None:  # the hand, pitched down to look, keeps its fingers over the support
-            drop = max(0.0, float(ctx.p_wr_h[2] - ctx.p_ee_h[2]))  # measured: WR over the EE
-            tilt = math.asin(min(1.0, drop / p.wr_to_ee))
-            obj[2] = max(float(obj[2]), grasp_floor(low, tilt) - base_z + drop)
+            drop = p.wr_to_ee * math.sin(PREPARED_PITCH)
+            obj[2] = max(float(obj[2]), grasp_floor(low, PREPARED_PITCH) - base_z + drop)
         return prepare_point(
             obj, self.shoulder_h(), pitch, p.wr_to_ee, p.camera_standoff, p.min_standoff
         )
@@ -149,6 +147,10 @@ class _PrepareLeaf(TargetLeaf):
         return err < (PREPARE_LOOSE_TOL_M if self.elapsed > PREPARE_PATIENCE_S else PREPARE_TOL_M)
 
 
+#: the hand's downward pitch at the prepared point, centring the object from 0.3-0.4 m behind
+#: it with the camera 5.75 cm above the gripper's axis (the end-effector 4 cm under the wrist
+#: point there, 8°, in the room sweep's seed 47) [rad]
+PREPARED_PITCH = math.radians(10.0)
 #: the prepared wrist point counts as reached within this distance [m] ...
 PREPARE_TOL_M = 0.05
 #: ... or, after PREPARE_PATIENCE_S [s], within this one [m]
