@@ -80,6 +80,7 @@ nav:
       - Search steering: departures/look-at-search.md
       - Front pan: departures/front-pan.md
       - Wrist point while preparing the grasp: departures/prepare-point.md
+      - The grasp clear of its support: departures/support-clearance.md
       - Base pitch of eq. 14: departures/base-pitch.md
       - Grasp approach's dip: departures/grasp-dip.md
       - A grasp near the floor: departures/crouch.md

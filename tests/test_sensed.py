@@ -12,6 +12,7 @@ from sag_app.mission.geometry import SearchCircle
 from sag_app.mission.sensed import (
     FINGER_BEYOND_EE_M,
     FINGER_HALF_M,
+    PALM_HALF_M,
     SUPPORT_MARGIN_M,
     circle_offset_deg,
     front_side,
@@ -59,13 +60,13 @@ def test_circle_offset_grows_with_the_object_height() -> None:
     assert circle_offset_deg(-0.3, 40.0, 40.0) == 40.0  # one offset for every height
 
 
-def test_the_grasp_floor_keeps_the_fingers_and_their_tips_off_the_support() -> None:
-    level = FINGER_HALF_M + SUPPORT_MARGIN_M
-    assert grasp_floor(0.75, 0.0) == pytest.approx(0.75 + level)
-    assert grasp_floor(0.75, math.radians(30.0)) == pytest.approx(
-        0.75 + level + 0.5 * FINGER_BEYOND_EE_M
-    )
-    assert grasp_floor(0.0, -0.2) == pytest.approx(level)  # an upward approach: level
+def test_the_grasp_floor_keeps_the_palm_and_the_finger_tips_off_the_support() -> None:
+    """Level: the palm's lower edge is the hand's lowest point; steep: the finger tips."""
+    assert grasp_floor(0.75, 0.0) == pytest.approx(0.75 + PALM_HALF_M + SUPPORT_MARGIN_M)
+    steep = math.radians(40.0)
+    tips = FINGER_HALF_M * math.cos(steep) + FINGER_BEYOND_EE_M * math.sin(steep)
+    assert grasp_floor(0.75, steep) == pytest.approx(0.75 + tips + SUPPORT_MARGIN_M)
+    assert grasp_floor(0.0, -0.2) == grasp_floor(0.0, 0.0)  # an upward approach: as level
 
 
 def test_front_side_and_the_latched_limit_on_the_forbidden_arc() -> None:

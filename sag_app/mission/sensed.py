@@ -121,12 +121,17 @@ def front_side(bearing: float) -> float:
     return -1.0 if bearing >= 0.0 else 1.0
 
 
-#: the fingers reach this far below the gripper's axis (models/robot.xml: the finger boxes'
-#: half-width across the closing direction, which the roll feature keeps vertical) [m] ...
+#: the hand's lowest parts, from models/robot.xml (the roll feature keeps the fingers' closing
+#: direction level, so these extents are vertical for a level approach) [m]: the fingers reach
+#: this far below the gripper's axis (their boxes' half-width) ...
 FINGER_HALF_M = 0.011
-#: ... and this far beyond the end-effector (the pads' centre) along the approach [m]
+#: ... and this far beyond the end-effector (the pads' centre) along the approach ...
 FINGER_BEYOND_EE_M = 0.03
-#: the fingers keep at least this far above the support [m]: the open-loop reach's joint path
+#: ... the palm (the gripper's body) this far below the axis ...
+PALM_HALF_M = 0.03
+#: ... its front face this far behind the end-effector
+PALM_BEHIND_EE_M = 0.04
+#: the hand keeps at least this far above the support [m]: the open-loop reach's joint path
 #: carried the end-effector 1.2 cm below the lower of its two ends (the soft Shelbow under the
 #: arm's weight; a mug on a 0.88 m table in the room sweep), so 1 cm more than that
 SUPPORT_MARGIN_M = 0.022
@@ -135,12 +140,10 @@ SUPPORT_MARGIN_M = 0.022
 def grasp_floor(support_z: float, dip: float) -> float:
     """The lowest end-effector height [m] for a grasp whose approach dips ``dip`` [rad] below
     the horizontal onto an object standing on a support whose top is at ``support_z`` [m]
-    (the measured lower edge of the object's blob): the fingers' lower edge and their tips,
-    which a dipped approach carries lower, stay :data:`SUPPORT_MARGIN_M` above it. A grasp at
-    the centre of a 0.095 m mug less 2 cm puts the finger tips on the table at a 30° dip."""
-    return (
-        support_z
-        + FINGER_HALF_M
-        + FINGER_BEYOND_EE_M * math.sin(max(0.0, dip))
-        + (SUPPORT_MARGIN_M)
-    )
+    (the measured lower edge of the object's blob): the hand's lowest point, the palm's lower
+    front edge for a level approach, the finger tips (carried lower by the dip) for a steep
+    one, stays :data:`SUPPORT_MARGIN_M` above it. A grasp at the centre of a 0.095 m mug less
+    2 cm puts the palm on the table."""
+    c, s = math.cos(max(0.0, dip)), math.sin(max(0.0, dip))
+    below = max(FINGER_HALF_M * c + FINGER_BEYOND_EE_M * s, PALM_HALF_M * c - PALM_BEHIND_EE_M * s)
+    return support_z + below + SUPPORT_MARGIN_M
