@@ -51,4 +51,4 @@ def test_the_mission_grasps_the_bottle_and_never_touches_the_box(tmp_path: Path)
     assert m["fell"] is False
     assert m["success"] is True and m["failure"] is None, m["phases"]
     assert m["collided_s"] is None, m["collisions"]  # neither the box nor anything else
-    assert m["time_to_grasp_s"] < 60.0  # held at 27.2 s (measured)
+    assert m["time_to_grasp_s"] < 60.0  # held at 27.9 s (measured)

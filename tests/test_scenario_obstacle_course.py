@@ -23,6 +23,6 @@ def test_the_robot_walks_around_the_box_and_grasps_without_touching_it(tmp_path:
     assert names == ["Search", "Approach", "Grasp", "Finish"]  # one Approach: no loss
     assert m["collided_s"] is None, m["collisions"]  # ground truth: no body touched the box
     assert m["obstacle_map"]["occupied_cells"] > 50  # the box (0.6 m x 0.6 m) is in the map
-    # held at 33.4 s (measured); the bound is 150 s
+    # held at 31.9 s (measured); the bound is 150 s
     assert m["time_to_grasp_s"] < 60.0
     assert (tmp_path / "mission.png").is_file()

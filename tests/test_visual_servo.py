@@ -96,7 +96,9 @@ CASES = {
     "paper+compensation": ArmParams(ibvs=IbvsParams(compensate_camera_motion=True)),
     "feature_jacobian": ArmParams(ibvs=IbvsParams(law=IbvsLaw.FEATURE_JACOBIAN)),
     "coupled": ArmParams(mode=ArmMode.COUPLED),
-    "hold_reference_between_frames": ArmParams(ibvs=IbvsParams(hold_rate_between_frames=False)),
+    "hold_reference_between_frames": ArmParams(
+        ibvs=IbvsParams(hold_rate_between_frames=False, target_motion=False)
+    ),
     "target_motion": ArmParams(
         ibvs=IbvsParams(
             law=IbvsLaw.FEATURE_JACOBIAN, compensate_camera_motion=True, target_motion=True

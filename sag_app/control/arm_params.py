@@ -140,7 +140,8 @@ class IbvsParams:
     target_motion: bool = param(
         True,
         doc="feed forward the target's own image motion, estimated from consecutive frames "
-        "less what the camera's motion explains (needs compensate_camera_motion)",
+        "less what the camera's motion explains (needs compensate_camera_motion, and the rate "
+        "held between frames: with the reference held, a still target is followed at half λ)",
     )
 
 
