@@ -75,7 +75,7 @@ class TargetLeaf(MissionLeaf):
 
     def wrist_on_circle(self) -> np.ndarray:
         """Wrist point on its circle towards the object (on the forbidden arc: A or B, on the
-        latched side), :meth:`circle_offset_deg` to the right of that bearing (to its left
+        latched side), :meth:`offset_on_circle_deg` to the right of that bearing (to its left
         after ``losses_to_switch`` lost Approaches: the changed strategy). Towards the front
         for an object on the right (to its left) stalled the base's turn in ``lost_object``
         (heading 44° short for 80 s); to the right is what the thrown sweeps measured.
@@ -99,7 +99,7 @@ class TargetLeaf(MissionLeaf):
         circle, side = ctx.circle, ctx.approach_side
         rel = p_h[:2] - circle.centre_h[:2]
         inside = circle.limit - abs(math.atan2(rel[1], rel[0]))  # [rad] within the arc
-        offset = math.radians(self.circle_offset_deg(p_h)) if inside > 0.0 else 0.0
+        offset = math.radians(self.offset_on_circle_deg(p_h)) if inside > 0.0 else 0.0
         if ctx.careful:
             offset = -offset
         if ctx.sight_flipped:
@@ -112,7 +112,7 @@ class TargetLeaf(MissionLeaf):
                 return other
         return point
 
-    def circle_offset_deg(self, p_h: np.ndarray) -> float:
+    def offset_on_circle_deg(self, p_h: np.ndarray) -> float:
         """The offset for the object at ``p_h`` in H: from its height above the shoulder
         (:func:`~sag_app.mission.sensed.circle_offset_deg`)."""
         p = self.ctx.params

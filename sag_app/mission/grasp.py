@@ -78,16 +78,19 @@ class Gripper(MissionLeaf):
         super().terminate(new_status)
 
 
-def grasp_height(ctx: MissionContext, z_obj: float, p_base_z: float, dip: float = 0.0) -> float:
+def grasp_height(
+    ctx: MissionContext, z_obj: float, p_base_z: float, dip: float = 0.0, drop: float = 0.0
+) -> float:
     """The grasp's height [m] in H for an object estimated at ``z_obj`` in H, the base at
     ``p_base_z`` in the world: ``grasp_below_centre`` below the estimate, but no lower than
     :func:`~sag_app.mission.sensed.grasp_floor` over the object's measured lower edge (the
-    tracker's ``low_z``: its support's top), for an approach dipped ``dip`` [rad]."""
+    tracker's ``low_z``: its support's top), for a hand pitched ``dip`` [rad] down, plus
+    ``drop`` [m] (a point the end-effector hangs that far below: the prepared wrist point)."""
     z = z_obj - ctx.params.grasp_below_centre
     low = ctx.tracker.low_z
     if low is None:
         return z
-    return max(z, grasp_floor(low, dip) - p_base_z)
+    return max(z, grasp_floor(low, dip) - p_base_z + drop)
 
 
 class _PrepareLeaf(TargetLeaf):
@@ -126,11 +129,8 @@ class _PrepareLeaf(TargetLeaf):
         ctx = self.ctx
         p, pitch, base_z = ctx.params, ctx.base_pitch(), float(ctx.base_pose()[0][2])
         obj = self.object_h()
-        obj[2] = grasp_height(ctx, float(obj[2]), base_z)
-        low = ctx.tracker.low_z
-        if low is not None:  # the hand, pitched down to look, keeps its fingers over the support
-            drop = p.wr_to_ee * math.sin(PREPARED_PITCH)
-            obj[2] = max(float(obj[2]), grasp_floor(low, PREPARED_PITCH) - base_z + drop)
+        drop = p.wr_to_ee * math.sin(PREPARED_PITCH)  # the end-effector under the wrist point
+        obj[2] = grasp_height(ctx, float(obj[2]), base_z, PREPARED_PITCH, drop)
         return prepare_point(
             obj, self.shoulder_h(), pitch, p.wr_to_ee, p.camera_standoff, p.min_standoff
         )

@@ -22,9 +22,9 @@ from sag_app.vision.detector import Detection
 
 #: the median depth of a cylinder's visible half lies (sqrt(3)/2) r in front of its axis
 SURFACE_TO_AXIS_PER_RADIUS = math.sqrt(3.0) / 2.0
-#: the lift grows from ``lift_bounds[0]`` for a grasp this far below the shoulder [m] ...
-LIFT_LOW_BELOW_SHOULDER_M = 0.6
-#: ... to ``lift_bounds[1]`` for a grasp at the shoulder's height and above
+#: the lift and the circle offset grow from their low values for a height this far below the
+#: shoulder [m] to their level ones at the shoulder's height and above (:func:`_towards_shoulder`)
+LOW_BELOW_SHOULDER_M = 0.6
 
 
 def radius_from_width(width_n: float, depth: float, bounds: tuple[float, float]) -> float:
@@ -99,7 +99,7 @@ def circle_offset_deg(dz_shoulder: float, low_deg: float, level_deg: float) -> f
 
     Level with the shoulder (a bottle in a hand, which may be thrown), ``level_deg`` bends J6
     across the line of sight far enough that J5 and J6 together move the image up at the
-    wrist's rated speed, and a throw goes up first. ``LIFT_LOW_BELOW_SHOULDER_M`` below it and
+    wrist's rated speed, and a throw goes up first. ``LOW_BELOW_SHOULDER_M`` below it and
     lower (a low seat), ``low_deg``: the Grasp lowers the wrist point from the circle to the
     object, and from the larger offset the Shelbow takes J2 to its limit on the way down.
     Linear in between.
@@ -108,9 +108,9 @@ def circle_offset_deg(dz_shoulder: float, low_deg: float, level_deg: float) -> f
 
 
 def _towards_shoulder(dz_shoulder: float) -> float:
-    """0 for a height ``LIFT_LOW_BELOW_SHOULDER_M`` or more below the shoulder, 1 at its
+    """0 for a height ``LOW_BELOW_SHOULDER_M`` or more below the shoulder, 1 at its
     height and above, linear in between."""
-    s = (dz_shoulder + LIFT_LOW_BELOW_SHOULDER_M) / LIFT_LOW_BELOW_SHOULDER_M
+    s = (dz_shoulder + LOW_BELOW_SHOULDER_M) / LOW_BELOW_SHOULDER_M
     return min(1.0, max(0.0, s))
 
 

@@ -104,10 +104,10 @@ class DetectorConfig:
 #: whether its lower edge is the object's own (:meth:`ColourDetector._occluded_below`) [px] ...
 BELOW_ROWS = (2, 9)
 BELOW_HALF_COLS = 3
-#: a blob's lower edge: its mask's lowest rows [px]
-LOW_EDGE_ROWS = 3
 #: ... it is not when they are this much nearer than the blob [m]
 OCCLUDER_NEARER_M = 0.1
+#: a blob's lower edge: its mask's lowest rows [px]
+LOW_EDGE_ROWS = 3
 
 
 @dataclass(frozen=True, slots=True, eq=False)
