@@ -275,8 +275,10 @@ def main() -> None:
     if camera is not None:
         print(f"{'render':14} {1e6 * camera.render_s / n:12.1f}   (vision worker, its own core)")
         print(f"{'detect':14} {1e6 * camera.detect_s / n:12.1f}   (vision worker, its own core)")
-        print(f"{'':14} {camera.n_roi_only} of {camera.n_frames} frames rendered in their "
-              "region of interest alone")  # fmt: skip
+        print(
+            f"{'':14} {camera.n_roi_only} of {camera.n_frames} frames rendered in their "
+            f"region of interest alone, {camera.n_probe_only} settled by the coarse probe"
+        )
         vision_us = 1e6 * (camera.render_s + camera.detect_s) / n
         if vision_us > 0.0:  # the worker alone keeps up with at most this RTF
             print(f"{'vision bound':14} {'RTF':>8} {1e3 / vision_us:.2f}   (render + detect, wall)")

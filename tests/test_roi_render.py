@@ -1,7 +1,8 @@
 """Frames rendered in a region of interest alone: their pixels are the whole frame's, and the
 vision worker's detections with ``camera.roi_render`` on equal those with it off, field by field,
 over a bottle that drifts, jumps and leaves the view (so both the region path and its fallback
-to a whole frame run)."""
+to a whole frame run). The coarse probe of a frame with no region of interest: it sees every
+blob the whole frame holds, and ``camera.probe_render`` gives the same detections."""
 
 from __future__ import annotations
 
@@ -25,9 +26,12 @@ from sag_app.sim.world import build_world  # noqa: E402
 from sag_app.vision.camera_model import Intrinsics, RgbdFrame  # noqa: E402
 from sag_app.vision.detector import ColourDetector, Detection, DetectorConfig  # noqa: E402
 from sag_app.vision.renderer import EyeInHandRenderer  # noqa: E402
+from sag_app.vision.rgbd_noise import RgbdNoise  # noqa: E402
+from sag_app.vision.rgbd_noise_params import CameraNoiseParams, RgbNoiseParams  # noqa: E402
 from sag_app.vision.worker import VisionCore, VisionSetup, WorldSnapshot  # noqa: E402
 
 W, H = 320, 240
+_NOISE = CameraNoiseParams(seed=5)
 
 
 @pytest.fixture(scope="module")
@@ -247,3 +251,73 @@ def test_depth_points_come_back_in_the_base_frame_on_their_frames(
     finally:
         for core in cores:
             core.close()
+
+
+def test_a_coarse_probe_sees_every_blob_the_whole_frame_holds(
+    world: tuple[mujoco.MjModel, mujoco.MjData], renderer: EyeInHandRenderer
+) -> None:
+    """The bottle near and far, at the image's edges, mostly out of view, and gone: whenever
+    the whole frame (noise-free and noisy, at the nominal and at half the exposure) holds a
+    blob, even one too small to be the target, the half-resolution probe says it may; with the
+    bottle out of view it says not."""
+    model, data = world
+    detector = ColourDetector(renderer.intrinsics)
+    fov = renderer.intrinsics
+    noises = [None] + [
+        RgbdNoise(CameraNoiseParams(seed=3, rgb=RgbNoiseParams(exposure=e)), W, H)
+        for e in (1.0, 0.5)
+    ]
+    rng = np.random.default_rng(7)
+    blobs = nothing = 0
+    for k in range(64):
+        ahead = float(rng.uniform(0.5, 5.0))
+        half_w = ahead * (fov.width / 2) / fov.fx
+        half_h = ahead * (fov.height / 2) / fov.fy
+        right = float(rng.uniform(-1.15, 1.15)) * half_w  # some only partly in view
+        down = float(rng.uniform(-1.15, 1.15)) * half_h
+        if k % 8 == 0:
+            right = 4.0 * half_w + 1.0  # out of view
+        d = _with_bottle(model, data, _in_view(data, ahead, right, down))
+        whole = renderer.render(d)
+        coarse = renderer.render_coarse(d, 2)
+        assert coarse.shape == (H // 2, W // 2, 3)
+        for j, noise in enumerate(noises):
+            frame = whole if noise is None else noise.frame(whole, k)
+            probe = coarse if noise is None else noise.mean_rgb(coarse)
+            det = detector.detect(frame)
+            may = detector.may_show_target(probe)
+            if det.bbox is not None:
+                blobs += 1
+                assert may, (k, j, ahead, right, down, det.status, det.area_px)
+            elif k % 8 == 0:
+                nothing += 1
+                assert not may, (k, j)
+    assert blobs > 60 and nothing >= 20, (blobs, nothing)
+
+
+def test_probe_render_gives_the_whole_frame_detections(
+    world: tuple[mujoco.MjModel, mujoco.MjData],
+) -> None:
+    """A bottle that comes into view, is tracked, leaves and comes back: the vision worker's
+    detections with ``probe_render`` on equal those with it off, and the probe alone settles the
+    frames without the bottle."""
+    model, data = world
+    path = [3.0] * 6 + [0.3, 0.2, 0.1, 0.0, 0.05] + [3.0] * 5 + [-0.25, -0.2] + [3.0] * 3
+    setups = [VisionSetup(W, H, probe_render=on, noise=_NOISE) for on in (True, False)]
+    cores = [VisionCore(model, s) for s in setups]
+    probed = seen = 0
+    try:
+        for k, right in enumerate(path):
+            d = _with_bottle(model, data, _in_view(data, 1.2, right, 0.0))
+            snap = WorldSnapshot(
+                k, 0.01 * k, d.qpos.copy(), d.mocap_pos.copy(), d.mocap_quat.copy(), False
+            )
+            with_probe, whole = (core.process(snap) for core in cores)
+            _same(with_probe.detection, whole.detection)
+            assert not whole.probe_only
+            probed += with_probe.probe_only
+            seen += with_probe.detection.visible
+    finally:
+        for core in cores:
+            core.close()
+    assert probed == path.count(3.0) and seen == len(path) - probed, (probed, seen)

@@ -51,6 +51,7 @@ class CameraSensor(Handler):
         latest: the last frame published with its images (None before the first such frame).
         n_frames: frames rendered so far.
         n_roi_only: frames published so far for which only the region of interest was rendered.
+        n_probe_only: frames published so far settled by the coarse probe alone.
         render_s, detect_s: the worker's wall time rendering and detecting so far [s].
     """
 
@@ -72,6 +73,7 @@ class CameraSensor(Handler):
         self.latest_points: DepthPoints | None = None
         self.n_frames = 0
         self.n_roi_only = 0
+        self.n_probe_only = 0
         self.render_s = 0.0
         self.detect_s = 0.0
         self._detector = detector
@@ -108,7 +110,8 @@ class CameraSensor(Handler):
         self._sensing = sim.sensing is not None
         kind = ProcessWorker if p.worker is VisionWorkerKind.PROCESS else InlineWorker
         points = (p.points_every, p.points_stride, (0.3, p.points_max_range_m))
-        setup = VisionSetup(p.width, p.height, self._detector, p.roi_render, self.noise, *points)
+        setup = VisionSetup(p.width, p.height, self._detector, p.roi_render, self.noise, *points,
+                            probe_render=p.probe_render)  # fmt: skip
         if kind is ProcessWorker and self._early is not None:
             early, self._early = self._early, None
             self._worker = early.begin(sim.model, setup)
@@ -161,6 +164,7 @@ class CameraSensor(Handler):
         self.render_s += result.render_s
         self.detect_s += result.detect_s
         self.n_roi_only += result.roi_only
+        self.n_probe_only += result.probe_only
         detection = result.detection
         if self._sensing:
             detection = _in_believed_world(detection, believed)

@@ -70,6 +70,12 @@ class CameraParams:
         doc="render only the detection's region of interest when it settles the detection "
         "(the same detections, bit for bit; false renders every frame whole)",
     )
+    probe_render: bool = param(
+        True,
+        doc="a frame with no region of interest is probed at half the resolution first and "
+        "rendered whole only if the probe shows something near the target's colour (the same "
+        "detections; false renders every such frame whole)",
+    )
     points_every: int = param(
         5,
         lo=0,

@@ -100,6 +100,11 @@ class DetectorConfig:
             )
 
 
+#: a coarse probe's colour range is the detector's widened by this much (H, S, V): it must pass
+#: every pixel the whole frame's range may pass, through the camera's noise (up to ~25 DN per
+#: channel at full brightness) and the shading between a probe's sample and its neighbours
+PROBE_WIDEN_HSV = (10, 50, 20)
+
 #: the rows below a blob's bbox, and the columns either side of its centre, whose depth tells
 #: whether its lower edge is the object's own (:meth:`ColourDetector._occluded_below`) [px] ...
 BELOW_ROWS = (2, 9)
@@ -190,6 +195,10 @@ class ColourDetector:
         self._high = np.array(self.config.hsv_high, np.uint8)
         k = self.config.kernel_px
         self._kernel = np.ones((k, k), np.uint8)
+        widen = np.array(PROBE_WIDEN_HSV)
+        top = np.array((179, 255, 255))
+        self._probe_low = np.clip(self._low - widen, 0, top).astype(np.uint8)
+        self._probe_high = np.clip(self._high + widen, 0, top).astype(np.uint8)
 
     def detect(
         self,
@@ -234,6 +243,18 @@ class ColourDetector:
         if R_wb is None or p_wb is None or self.config.body_box_b is None:
             return None
         return R_wb.T @ frame.R_wc, R_wb.T @ (frame.p_wc - p_wb)
+
+    def may_show_target(self, rgb_coarse: NDArray[np.uint8]) -> bool:
+        """Whether a coarse view (:meth:`EyeInHandRenderer.render_coarse
+        <sag_app.vision.renderer.EyeInHandRenderer.render_coarse>`, factor 2, before the
+        camera's noise) holds any pixel in the widened colour range (``PROBE_WIDEN_HSV``).
+
+        False means the whole frame holds no blob: a blob survives the opening only as
+        ``kernel_px`` x ``kernel_px`` blocks of pixels in range (``kernel_px`` >= 3), and each
+        such block holds one of the probe's samples, on the same surface.
+        """
+        hsv = cv2.cvtColor(rgb_coarse, cv2.COLOR_RGB2HSV)
+        return bool(cv2.countNonZero(cv2.inRange(hsv, self._probe_low, self._probe_high)))
 
     def roi_region(self, roi: tuple[int, int, int, int]) -> tuple[int, int, int, int]:
         """The pixels (inclusive ``u_min, v_min, u_max, v_max``) that a search in ``roi`` reads:

@@ -222,6 +222,30 @@ class EyeInHandRenderer:
         p_wc, R_wc = optical_pose_from_mujoco(data.cam_xpos[cam], data.cam_xmat[cam])
         return RgbdFrame(float(data.time), rgb, depth, self.intrinsics, p_wc, R_wc, region)
 
+    def render_coarse(self, data: mujoco.MjData, factor: int) -> NDArray[np.uint8]:
+        """The whole view's colour at ``1 / factor`` of the resolution (no depth), row 0 at the
+        top: ``(H // factor, W // factor, 3)``, a fresh array.
+
+        The same camera, scene and culling as :meth:`render`, drawn into a smaller viewport:
+        its pixel ``(i, j)`` samples the view where the whole frame's pixels ``factor i ..
+        factor i + factor - 1`` (and rows alike) meet. For a probe of what the whole frame may
+        hold; with ``factor`` 2 every 3 x 3 block of the whole frame's pixels holds a sample.
+        """
+        if self._gl is None:
+            raise SagError("EyeInHandRenderer.render_coarse() after close()")
+        if factor < 1:
+            raise ConfigError(f"coarse render factor must be >= 1, got {factor}")
+        w, h = self.intrinsics.width // factor, self.intrinsics.height // factor
+        self._gl.make_current()
+        mujoco.mjv_updateScene(self._model, data, self._option, None, self._camera,
+                               mujoco.mjtCatBit.mjCAT_ALL, self._scene)  # fmt: skip
+        self._culler.cull(self._scene, data, self._aspect)
+        rect = mujoco.MjrRect(0, 0, w, h)
+        mujoco.mjr_render(rect, self._scene, self._context)
+        rgb = np.empty((h, w, 3), np.uint8)
+        mujoco.mjr_readPixels(rgb, None, rect, self._context)
+        return np.ascontiguousarray(rgb[::-1])
+
     def _render_region(
         self, region: tuple[int, int, int, int]
     ) -> tuple[NDArray[np.uint8], NDArray[np.float32]]:

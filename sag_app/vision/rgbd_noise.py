@@ -155,6 +155,13 @@ class RgbdNoise:
             return np.array(rgb)
         return self._rgb.apply(rgb, frame_index, region)
 
+    def mean_rgb(self, rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:
+        """The colour the camera delivers on average for rendered ``rgb`` (any size): the
+        exposure and gain applied, rounded and clipped to 8 bits; no noise."""
+        if self._ideal or self._rgb.unit_mean:
+            return rgb
+        return self._rgb.mean_of(rgb)
+
     def frame(self, frame: RgbdFrame, frame_index: int) -> RgbdFrame:
         """``frame`` with noisy images (read-only, as the renderer's), the same pose and time."""
         rgb = self.rgb(frame.rgb, frame_index, frame.region)
@@ -295,8 +302,18 @@ class _RgbModel:
         self._sigma = sigma.astype(np.float32)  # noise RMS per rendered level [DN]
         self._mean = (p.gain * p.exposure * levels).astype(np.float32)
         self._unit_mean = p.gain * p.exposure == 1.0
+        self._mean_u8 = np.clip(np.rint(self._mean), 0, 255).astype(np.uint8)
         self._scaled = np.empty((height, width, 3), np.float32)
         self._level = np.empty((height, width, 3), np.float32)
+
+    @property
+    def unit_mean(self) -> bool:
+        """Exposure times gain is 1: the mean is the rendered colour."""
+        return self._unit_mean
+
+    def mean_of(self, rgb: U8) -> U8:
+        """The mean output levels of ``rgb`` (any shape), as 8 bits."""
+        return cv2.LUT(rgb, self._mean_u8)
 
     def apply(self, rgb: U8, index: int, region: Region | None) -> U8:
         rows, cols = _window(region, self.width, self.height)

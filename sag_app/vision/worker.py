@@ -33,7 +33,7 @@ from sag_app.errors import SimulationError
 from sag_app.robot.names import CAMERA, TRUNK_BODY
 from sag_app.vision.camera_model import RgbdFrame
 from sag_app.vision.depth_points import DepthSampler
-from sag_app.vision.detector import ColourDetector, Detection, DetectorConfig
+from sag_app.vision.detector import ColourDetector, Detection, DetectionStatus, DetectorConfig
 from sag_app.vision.renderer import EyeInHandRenderer
 from sag_app.vision.rgbd_noise import RgbdNoise
 from sag_app.vision.rgbd_noise_params import CameraNoiseParams
@@ -82,6 +82,8 @@ class FrameResult:
         index: frame number; detection: the detection; frame: the frame with its images, or
         None; render_s, detect_s: wall time the worker spent rendering and detecting [s];
         roi_only: only the detection's region of interest was rendered.
+        probe_only: only a coarse probe was rendered, and it showed nothing of the target's
+            colour (:attr:`VisionSetup.probe_render`).
         points_b: the frame's thinned depth as points in the base frame [m] (N, 3) float32,
             on the frames that sample it (:attr:`VisionSetup.points_every`), else None.
     """
@@ -93,6 +95,7 @@ class FrameResult:
     detect_s: float = 0.0
     roi_only: bool = False
     points_b: NDArray[np.float32] | None = None
+    probe_only: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -102,6 +105,9 @@ class VisionSetup:
     Attributes:
         width, height: image size [px]; detector: detector thresholds (None: the blue target);
         roi_render: render just the region of interest when it may settle the detection.
+        probe_render: a frame with no region of interest is first rendered at half the
+            resolution; when that shows nothing near the target's colour, the whole frame
+            holds no blob, is not rendered, and its detection is ``NO_BLOB``.
         noise: the camera's noise model (None or ``ideal``: the rendered images as they are).
         points_every: every n-th frame is rendered whole and its depth comes back thinned to
             points (:class:`~sag_app.vision.depth_points.DepthSampler`), 0: never;
@@ -116,6 +122,11 @@ class VisionSetup:
     points_every: int = 0
     points_stride: int = 8
     points_range: tuple[float, float] = (0.3, 4.0)
+    probe_render: bool = True
+
+
+#: the coarse probe's resolution divisor (:meth:`EyeInHandRenderer.render_coarse`)
+PROBE_FACTOR = 2
 
 
 class VisionCore:
@@ -126,6 +137,10 @@ class VisionCore:
     With ``roi_render`` only that region is rendered first; the whole frame is rendered only
     when the region does not settle the detection (or the frame's images are wanted). The
     detection is the same either way: the region's pixels are the whole frame's.
+    With ``probe_render``, a frame with no region to search is first probed at half the
+    resolution (:meth:`ColourDetector.may_show_target`); the whole frame is rendered only when
+    the probe shows something of about the target's colour, or when the frame's images or
+    depth points are wanted.
     The blob's mask comes back only with the images (a 640 x 480 mask is 300 kB to pickle and
     pipe at 30 Hz; the sim reads only the blob's area and the frame's size).
 
@@ -150,6 +165,13 @@ class VisionCore:
                                      *setup.points_range)  # fmt: skip
         self._last_bbox: tuple[int, int, int, int] | None = None
         self._last_index = -2
+        self._probe = (
+            setup.probe_render
+            and setup.width % PROBE_FACTOR == 0
+            and setup.height % PROBE_FACTOR == 0
+            and self._detector.config.kernel_px >= 3
+        )
+        self._image_px = setup.width * setup.height
 
     def process(self, snap: WorldSnapshot) -> FrameResult:
         """Render and detect frame ``snap.index``."""
@@ -176,6 +198,15 @@ class VisionCore:
             render_s, detect_s, mark = rendered - mark, done - rendered, done
             roi = None  # searched: a whole frame's search of it would find the same
         roi_only = det is not None
+        probe_only = False
+        if det is None and roi is None and self._probe and not snap.images and not sample:
+            coarse = self._renderer.render_coarse(d, PROBE_FACTOR)
+            if self._noise is not None:
+                coarse = self._noise.mean_rgb(coarse)
+            if not self._detector.may_show_target(coarse):
+                det = Detection(snap.t, DetectionStatus.NO_BLOB, image_px=self._image_px)
+                probe_only = True
+                render_s = time.perf_counter() - mark
         if det is None:
             frame = self._noisy(self._renderer.render(d), snap)
             rendered = time.perf_counter()
@@ -187,7 +218,7 @@ class VisionCore:
         points = self._points_b(frame, R_wb, p_wb) if sample else None
         if not snap.images:  # the mask (W H bytes) only goes back with the images it outlines
             return FrameResult(snap.index, replace(det, mask=None), None, render_s, detect_s,
-                               roi_only, points)  # fmt: skip
+                               roi_only, points, probe_only)  # fmt: skip
         return FrameResult(snap.index, det, frame, render_s, detect_s, roi_only, points)
 
     def _points_b(
