@@ -156,3 +156,36 @@ def test_flight_sight_waits_for_the_cameras_reaction() -> None:
     for t in np.linspace(0.0, 0.5, 501)[1:]:
         sight.update(data, np.array([3.0, -1.0 + 4.0 * t, 0.0]), float(t))
     assert 0.39 <= sight.required_rate <= 0.43
+
+
+def _least_rate_by_pairs(t: np.ndarray, angle: np.ndarray, half: float) -> float:
+    """The least rate of a 1-D camera that starts on ``angle[0]`` and keeps every sample within
+    ``half`` of it, written as the pairwise bound: over every s < t, the gap the camera must
+    close between the field of view around the line of sight at s and that at t, over t - s."""
+    lo, hi = angle - half, angle + half
+    lo[0] = hi[0] = angle[0]  # it starts centred
+    dt = t[None, :] - t[:, None]
+    later = dt > 0
+    gap = np.maximum(lo[None, :] - hi[:, None], lo[:, None] - hi[None, :])
+    return float(np.max(np.where(later, gap / np.where(later, dt, 1.0), 0.0)))
+
+
+def test_flight_sight_follows_a_line_of_sight_that_turns_back() -> None:
+    """A lob 3 m in front of the camera whose line of sight rises to 45° in 0.6 s, then falls to
+    -45° in 0.3 s: from the top the camera must come down past the fall, 47.5° in 0.3 s
+    (2.76 rad/s), while the excess over the ±21.25° view from the start asks for only
+    (45° - 21.25°) / 0.6 s = 0.69 rad/s. The requirement equals the pairwise bound."""
+    camera = '<camera name="c" fovy="42.5" resolution="640 480"/>'
+    model = mujoco.MjModel.from_xml_string(f"<mujoco><worldbody>{camera}</worldbody></mujoco>")
+    data = mujoco.MjData(model)
+    sight = FlightSight(model, 0)
+    ts = np.linspace(0.0, 0.9, 901)
+    elevation = np.where(ts <= 0.6, ts / 0.6 * np.pi / 4, np.pi / 4 - (ts - 0.6) / 0.3 * np.pi / 2)
+    sight.start(data, np.array([3.0, 0.0, 0.0]), 0.0)
+    for t, e in zip(ts[1:], elevation[1:], strict=True):
+        sight.update(data, np.array([3.0, 0.0, 3.0 * np.tan(e)]), float(t))
+    rising = float(np.max((np.abs(elevation) - sight.vfov)[1:] / ts[1:]))
+    assert rising == pytest.approx(0.69, abs=0.01)
+    expected = _least_rate_by_pairs(ts, elevation, sight.vfov)
+    assert expected == pytest.approx(2.76, abs=0.02)
+    assert sight.required_rate == pytest.approx(expected, abs=2e-3)

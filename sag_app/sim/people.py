@@ -122,26 +122,34 @@ class Relocation:
         self._people.log(t, f"{self.params.by} puts the bottle on the second stool")
 
 
-REACTION_FLOOR_S = 0.001  # the least time to turn a flight's required rate is taken over [s]
+#: the largest camera rate a flight's requirement is searched up to [rad/s]: a bottle that
+#: leaves the field of view before a camera can react asks for this
+RATE_CAP = 100.0
+RATE_TOL = 1e-3  # the requirement's resolution [rad/s]
 
 
 class FlightSight:
     """Ground truth for the metrics only: how fast a camera must turn to keep the flying bottle
-    in view. The line of sight camera -> bottle centre turns from where it was at the release:
-    by ``theta(t)`` in all, by ``a(t)`` in azimuth (about the world's vertical) and by ``e(t)``
-    in elevation. A camera centred on the bottle at the release, its image x axis level (the
-    roll feature keeps it so), keeps it within the horizontal half field of view ``hfov`` and
-    the vertical one ``vfov`` up to ``t`` only if it has turned by at least ``|a(t)| - hfov``
-    across and ``|e(t)| - vfov`` up or down since. A camera steered by its own images cannot
-    start to turn before the first image after the release has reached its controller,
-    ``reaction_s`` after it (the detections' delivery latency), so no camera slower than
-    ``required_rate = max_t max(|a(t)| - hfov, |e(t)| - vfov) / (t - t0 - reaction_s)`` keeps
-    it in view for the whole flight (a bound that ignores the bottle's size; a bottle out of the
-    field of view before ``t0 + reaction_s`` asks for the excess over one millisecond).
+    in view. The line of sight camera -> bottle centre has azimuth ``a(t)`` (about the world's
+    vertical) and elevation ``e(t)``. A camera centred on the bottle at the release (its image
+    x axis level: the roll feature keeps it so) keeps it in view at ``t`` when its own azimuth
+    is within the horizontal half field of view ``hfov`` of ``a(t)`` and its elevation within
+    the vertical one ``vfov`` of ``e(t)``. A camera steered by its own images cannot start to
+    turn before the first image after the release has reached its controller, ``reaction_s``
+    after it (the detections' delivery latency); from then on it turns at most ``w`` about each
+    axis. Whether some such camera keeps the bottle in view for the whole flight is decided
+    exactly, sample by sample: the azimuths (and elevations) it can have at ``t`` are an
+    interval, the last one grown by ``w`` times the time since, cut to the field of view around
+    the line of sight; the flight can be followed if it never empties. ``required_rate`` is the
+    least such ``w`` (found by bisection; it ignores the bottle's size). A line of sight that
+    only moves one way asks for ``max_t (|a(t) - a(t0)| - hfov) / (t - t0 - reaction_s)``
+    (and the like for ``e``); one that turns back (a lob rising, then falling past the
+    camera) can ask for more.
 
     Attributes:
-        required_rate: that rate [rad/s], 0 while the bottle never left the field of view.
-        sweep: ``theta`` at the catch [rad].
+        required_rate: that rate [rad/s], 0 while the bottle never left the field of view,
+            ``RATE_CAP`` when it left before the camera could react.
+        sweep: the line of sight's turn from the release to the catch [rad].
     """
 
     def __init__(self, model: mujoco.MjModel, camera: int, reaction_s: float = 0.0) -> None:
@@ -152,26 +160,57 @@ class FlightSight:
         self.vfov = float(fovy / 2.0)
         self._t0 = 0.0
         self._u0 = np.zeros(3)
-        self._angles0 = (0.0, 0.0)
-        self.required_rate = 0.0
+        self._samples: list[tuple[float, float, float]] = []  # (t, unwrapped azimuth, elevation)
+        self._rate: float | None = 0.0  # None: to be computed from the samples
         self.sweep = 0.0
 
     def start(self, data: mujoco.MjData, bottle: np.ndarray, t: float) -> None:
         """At the release: the line of sight then."""
         self._t0, self._u0 = t, self._unit(data, bottle)
-        self._angles0 = _azimuth_elevation(self._u0)
-        self.required_rate, self.sweep = 0.0, 0.0
+        self._samples = [(t, *_azimuth_elevation(self._u0))]
+        self._rate, self.sweep = 0.0, 0.0
 
     def update(self, data: mujoco.MjData, bottle: np.ndarray, t: float) -> None:
         """One step of the flight."""
         u = self._unit(data, bottle)
         self.sweep = float(np.arccos(float(np.clip(self._u0 @ u, -1.0, 1.0))))
         azimuth, elevation = _azimuth_elevation(u)
-        across = abs(wrap_angle(azimuth - self._angles0[0])) - self.hfov
-        up = abs(elevation - self._angles0[1]) - self.vfov
-        if t > self._t0 and max(across, up) > 0.0:
-            rate = max(across, up) / max(t - self._t0 - self.reaction_s, REACTION_FLOOR_S)
-            self.required_rate = max(self.required_rate, rate)
+        last = self._samples[-1][1]
+        self._samples.append((t, last + wrap_angle(azimuth - last), elevation))
+        self._rate = None
+
+    @property
+    def required_rate(self) -> float:
+        """The least camera rate that keeps this flight in view [rad/s] (class doc)."""
+        if self._rate is None:
+            self._rate = self._least_rate()
+        return self._rate
+
+    def _least_rate(self) -> float:
+        samples = np.array(self._samples)
+        if self._follows(samples, 0.0):
+            return 0.0
+        if not self._follows(samples, RATE_CAP):
+            return RATE_CAP
+        lo, hi = 0.0, RATE_CAP
+        while hi - lo > RATE_TOL:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (lo, mid) if self._follows(samples, mid) else (mid, hi)
+        return hi
+
+    def _follows(self, samples: np.ndarray, rate: float) -> bool:
+        """Some camera turning at most ``rate`` about each axis keeps every sample in view."""
+        t = samples[:, 0]
+        moving = np.maximum(t - (self._t0 + self.reaction_s), 0.0)  # time it may have turned
+        reach = rate * np.diff(moving)
+        for column, half in ((1, self.hfov), (2, self.vfov)):
+            angle = samples[:, column].tolist()
+            lo = hi = angle[0]
+            for k, grow in enumerate(reach.tolist(), start=1):
+                lo, hi = max(lo - grow, angle[k] - half), min(hi + grow, angle[k] + half)
+                if lo > hi:
+                    return False
+        return True
 
     def _unit(self, data: mujoco.MjData, bottle: np.ndarray) -> np.ndarray:
         r = bottle - data.cam_xpos[self._camera]
