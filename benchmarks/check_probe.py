@@ -1,5 +1,5 @@
 """Does the coarse probe ever miss a blob the whole frame holds? ``python
-benchmarks/check_probe.py [SCENARIO ...]`` (default: nine shipped missions).
+benchmarks/check_probe.py [SCENARIO ...]`` (default: ten shipped missions).
 
 Runs each scenario to its end with the vision worker inline and ``camera.probe_render`` off,
 so every frame is rendered as without the probe; on each frame the probe would settle (no
@@ -28,8 +28,8 @@ from sag_app.vision.detector import DetectionStatus  # noqa: E402
 from sag_app.vision.worker import PROBE_FACTOR, FrameResult, VisionCore, WorldSnapshot  # noqa: E402
 
 MISSIONS = (
-    "sag_bottle", "sag_low", "thrown_bottle", "blue_decoy", "room_clutter", "shelf_box",
-    "floor_can", "lost_object", "hidden_behind",
+    "sag_bottle", "sag_low", "sag_behind", "thrown_bottle", "blue_decoy", "room_clutter",
+    "shelf_box", "floor_can", "lost_object", "hidden_behind",
 )  # fmt: skip
 
 
