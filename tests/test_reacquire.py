@@ -114,28 +114,3 @@ def test_reacquire_without_a_sighting_looks_from_where_it_is() -> None:
     leaf.initialise()
     assert leaf.update() == Status.RUNNING
     assert refs.arm.wrist_mode is WristMode.LOOK
-
-
-def test_the_searchs_first_look_needs_a_recent_glimpse() -> None:
-    """With ``max_age_s`` the look fails at once when nothing was seen (a first Search) or the
-    last detection is older than that; a glimpse within it (at the image's corner: no sighting)
-    is looked at, from where the wrist is."""
-    ctx = context()
-    ctx.state, ctx.p_wr_h = state(5.0, np.zeros(3)), np.array([0.6, 0.0, 0.7])
-    refs = References()
-
-    def first_update() -> Status:
-        leaf = LookForObject("look", OBJECT_W, return_to_sighting=False, max_age_s=10.0)
-        leaf.setup(mission=ctx, refs=refs)
-        leaf.initialise()
-        return leaf.update()
-
-    assert first_update() == Status.FAILURE  # never seen
-    ctx.tracker.update(seen(5.0, 0.45, -0.35))
-    ctx.state = state(14.0, np.zeros(3))
-    assert ctx.sighting is None
-    assert first_update() == Status.RUNNING  # seen 9 s ago
-    assert refs.arm.wrist_mode is WristMode.LOOK
-    np.testing.assert_allclose(refs.arm.look_w, OBJECT_W)
-    ctx.state = state(15.5, np.zeros(3))
-    assert first_update() == Status.FAILURE  # 10.5 s ago: too old

@@ -617,11 +617,7 @@ SAG_LEAVES: dict[str, tuple[Port, ...]] = {
         Port("keep_nose_up", bool, False),
     ),
     "BackOff": (_target(),),
-    "LookForObject": (
-        _target(),
-        Port("return_to_sighting", bool, True),
-        Port("max_age_s", float, 0.0, low=0.0),
-    ),
+    "LookForObject": (_target(), Port("return_to_sighting", bool, True)),
 }
 
 
@@ -699,19 +695,15 @@ def test_sag_tree_returns_to_search_when_the_object_is_lost_and_then_grasps() ->
     journal.clear()
     ticker.tick(ticker.clock() + TICK_S)
     # the running attempt failed, so mission_attempts restarts it in the same tick (BT.CPP
-    # RetryNode): back to Search, first looking where the object was last seen
-    assert ticker.active_path()[-3:] == ("looked_first", "look_time_limit", "look_where_last_seen")
+    # RetryNode): back to Search, from the arm's home posture
+    assert ticker.active_path()[-2:] == ("scan", "arm_home")
     assert (nodes["search_approach_grasp_carry"].status, nodes["mission_attempts"].status) == (
         R,
         R,
     )
     assert [nodes[n].status for n in ("object_in_view", "approach", "align_heading")] == [INV] * 3
     calls = [(event.leaf, event.what) for event in journal]
-    assert calls.index(("align_heading", "terminate")) < calls.index(
-        ("look_where_last_seen", "initialise")
-    )
-    _run_until(ticker, "arm_home")  # the look done (here: a stub's two ticks), the scan
-    assert ticker.active_path()[-2:] == ("scan", "arm_home")
+    assert calls.index(("align_heading", "terminate")) < calls.index(("arm_home", "initialise"))
     _set_flag("/visible", True)
     _run_until(ticker, "reach_open_loop")
     journal.clear()
@@ -732,5 +724,5 @@ def test_sag_tree_grasp_phase_is_reactive_until_the_reach() -> None:
     _set_flag("/visible", False)
     # each of the 3 grasp attempts fails on its guard (a tick each, or all in one tick with
     # BT.CPP's retry), then the mission starts over from Search
-    _run_until(ticker, "look_where_last_seen", limit=5)
-    assert ticker.active_path()[-2:] == ("look_time_limit", "look_where_last_seen")
+    _run_until(ticker, "arm_home", limit=5)
+    assert ticker.active_path()[-2:] == ("scan", "arm_home")

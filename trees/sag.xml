@@ -61,21 +61,13 @@
        nothing found: home, turn the base 180 deg, start again. Detection pre-empts it all.
        After every full circle (two passes) seen from one place, walk 1.5 m to a new vantage
        point the obstacle map leaves clear (something may hide the object from here); the
-       Search fails after 8 passes (4 vantage points), and the mission starts over. A pass
-       first looks where the object was last seen, if that was within 10 s (a glimpse the
-       Approach lost). -->
+       Search fails after 8 passes (4 vantage points), and the mission starts over. -->
   <BehaviorTree ID="Search">
     <ReactiveFallback name="search">
       <ObjectDetected name="object_found" target="{target}" grace_msec="0"/>
       <RetryUntilSuccessful name="scan_passes" num_attempts="8">
         <ForceFailure name="scan_again">
           <Sequence name="scan">
-            <ForceSuccess name="looked_first">
-              <Timeout name="look_time_limit" msec="4000">
-                <LookForObject name="look_where_last_seen" target="{target}"
-                               return_to_sighting="false" max_age_s="10"/>
-              </Timeout>
-            </ForceSuccess>
             <ArmPosture name="arm_home" posture="home"/>
             <FrontScan name="scan_ahead"/>
             <WristArc name="wrist_to_A" to="A"/>

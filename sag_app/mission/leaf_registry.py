@@ -123,14 +123,6 @@ def build_registry() -> Registry:
                 True,
                 description="first return the wrist to its posture at the last centred sighting",
             ),
-            Port(
-                "max_age_s",
-                float,
-                0.0,
-                low=0.0,
-                high=600.0,
-                description="fail at once unless the object was seen within this [s] (0: any)",
-            ),
         ),
     )
     return r

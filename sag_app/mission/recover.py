@@ -70,21 +70,12 @@ class LookForObject(TargetLeaf):
 
     The look-at follows the tracker's newest estimate. SUCCESS at the first detection made
     after this leaf started near the image centre (the estimate is then fresh). Bound it with a
-    ``Timeout``. With ``max_age_s`` > 0 it fails at once when the object was not seen within
-    that time (nothing recent to look at: the Search's first look, after a glimpse lost).
+    ``Timeout``.
     """
 
-    def __init__(
-        self,
-        name: str,
-        target: BlackboardRef,
-        return_to_sighting: bool = True,
-        max_age_s: float = 0.0,
-    ) -> None:
+    def __init__(self, name: str, target: BlackboardRef, return_to_sighting: bool = True) -> None:
         super().__init__(name, target)
         self.return_to_sighting = return_to_sighting
-        self.max_age_s = max_age_s
-        self._stale = False
         self._wr = np.zeros(3)
         self._q_goal: np.ndarray | None = None
         self._q_cmd = np.zeros(3)
@@ -97,8 +88,6 @@ class LookForObject(TargetLeaf):
         ctx = self.ctx
         self._wr = ctx.p_wr_h.copy()
         self._q_goal, self._arrived_t = None, None
-        seen = ctx.tracker.p_w is not None and ctx.now - ctx.tracker.last_seen_t <= self.max_age_s
-        self._stale = self.max_age_s > 0.0 and not seen
         s = ctx.sighting
         if not self.return_to_sighting or s is None or ctx.now - s.t > SIGHTING_MAX_AGE_S:
             return
@@ -111,8 +100,6 @@ class LookForObject(TargetLeaf):
 
     def update(self) -> Status:
         """Return, then look; SUCCESS once seen again near the image centre."""
-        if self._stale:
-            return Status.FAILURE
         if self._returning():
             self.write_arm(self._wr, WristMode.HOLD, q_wr_d=self._step_q())
         else:
