@@ -28,7 +28,7 @@ from sag_app.vision.detector import ColourDetector, Detection, DetectorConfig  #
 from sag_app.vision.renderer import EyeInHandRenderer  # noqa: E402
 from sag_app.vision.rgbd_noise import RgbdNoise  # noqa: E402
 from sag_app.vision.rgbd_noise_params import CameraNoiseParams, RgbNoiseParams  # noqa: E402
-from sag_app.vision.worker import VisionCore, VisionSetup, WorldSnapshot  # noqa: E402
+from sag_app.vision.worker import FrameResult, VisionCore, VisionSetup, WorldSnapshot  # noqa: E402
 
 W, H = 320, 240
 _NOISE = CameraNoiseParams(seed=5)
@@ -115,6 +115,28 @@ def test_region_frames_are_only_searched_where_they_were_rendered(
         detector.detect_in_roi(renderer.render(d, (u0 + 1, v0, u1, v1)), box)
 
 
+def _paired_frames(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    setups: tuple[VisionSetup, VisionSetup],
+    bottle_at: list[np.ndarray],
+) -> Iterator[tuple[FrameResult, FrameResult]]:
+    """Each bottle position's frame processed by two vision cores, their detections equal."""
+    cores = [VisionCore(model, s) for s in setups]
+    try:
+        for k, p in enumerate(bottle_at):
+            d = _with_bottle(model, data, p)
+            snap = WorldSnapshot(
+                k, 0.01 * k, d.qpos.copy(), d.mocap_pos.copy(), d.mocap_quat.copy(), False
+            )
+            first, second = (core.process(snap) for core in cores)
+            _same(first.detection, second.detection)
+            yield first, second
+    finally:
+        for core in cores:
+            core.close()
+
+
 def _same(a: Detection, b: Detection) -> None:
     assert (a.status, a.bbox, a.area_px, a.touches_border, a.image_px) == (
         b.status, b.bbox, b.area_px, b.touches_border, b.image_px,
@@ -142,23 +164,14 @@ def test_roi_render_gives_the_whole_frame_detections(
         else:  # a drift the region follows
             right, down = right + rng.uniform(-0.02, 0.02), down + rng.uniform(-0.015, 0.015)
         path.append((right, down))
-    cores = [VisionCore(model, VisionSetup(W, H, roi_render=on)) for on in (True, False)]
+    setups = (VisionSetup(W, H, roi_render=True), VisionSetup(W, H, roi_render=False))
+    bottle_at = [_in_view(data, 0.9, right, down) for right, down in path]
     region_frames = fallbacks = seen = 0
-    try:
-        for k, (right, down) in enumerate(path):
-            d = _with_bottle(model, data, _in_view(data, 0.9, right, down))
-            snap = WorldSnapshot(
-                k, 0.01 * k, d.qpos.copy(), d.mocap_pos.copy(), d.mocap_quat.copy(), False
-            )
-            with_roi, whole = (core.process(snap) for core in cores)
-            _same(with_roi.detection, whole.detection)
-            assert not whole.roi_only
-            region_frames += with_roi.roi_only
-            fallbacks += seen and not with_roi.roi_only
-            seen = with_roi.detection.visible
-    finally:
-        for core in cores:
-            core.close()
+    for with_roi, whole in _paired_frames(model, data, setups, bottle_at):
+        assert not whole.roi_only
+        region_frames += with_roi.roi_only
+        fallbacks += seen and not with_roi.roi_only
+        seen = with_roi.detection.visible
     assert region_frames >= 25, region_frames  # the region path ran...
     assert fallbacks >= 2, fallbacks  # ...and so did its fallback (the jump, leaving the view)
 
@@ -303,21 +316,14 @@ def test_probe_render_gives_the_whole_frame_detections(
     frames without the bottle."""
     model, data = world
     path = [3.0] * 6 + [0.3, 0.2, 0.1, 0.0, 0.05] + [3.0] * 5 + [-0.25, -0.2] + [3.0] * 3
-    setups = [VisionSetup(W, H, probe_render=on, noise=_NOISE) for on in (True, False)]
-    cores = [VisionCore(model, s) for s in setups]
+    setups = (
+        VisionSetup(W, H, probe_render=True, noise=_NOISE),
+        VisionSetup(W, H, probe_render=False, noise=_NOISE),
+    )
+    bottle_at = [_in_view(data, 1.2, right, 0.0) for right in path]
     probed = seen = 0
-    try:
-        for k, right in enumerate(path):
-            d = _with_bottle(model, data, _in_view(data, 1.2, right, 0.0))
-            snap = WorldSnapshot(
-                k, 0.01 * k, d.qpos.copy(), d.mocap_pos.copy(), d.mocap_quat.copy(), False
-            )
-            with_probe, whole = (core.process(snap) for core in cores)
-            _same(with_probe.detection, whole.detection)
-            assert not whole.probe_only
-            probed += with_probe.probe_only
-            seen += with_probe.detection.visible
-    finally:
-        for core in cores:
-            core.close()
+    for with_probe, whole in _paired_frames(model, data, setups, bottle_at):
+        assert not whole.probe_only
+        probed += with_probe.probe_only
+        seen += with_probe.detection.visible
     assert probed == path.count(3.0) and seen == len(path) - probed, (probed, seen)
