@@ -1,12 +1,13 @@
 """Does the coarse probe ever miss a blob the whole frame holds? ``python
 benchmarks/check_probe.py [SCENARIO ...]`` (default: ten shipped missions).
 
-Runs each scenario to its end with the vision worker inline and ``camera.probe_render`` off,
-so every frame is rendered as without the probe; on each frame the probe would settle (no
-region of interest, no images or depth points wanted) it also renders the probe and records
-its verdict beside the whole frame's detection. A miss is a frame whose probe saw nothing
-while the whole frame held a blob (any status but ``no_blob``). Prints, per scenario, the
-counts of (probe verdict, whole-frame status) and the misses; exits 1 if there is one.
+Runs each scenario to its end with the vision worker inline. Wherever the worker probes a frame
+(:meth:`VisionCore.probe_says_nothing`, on the frames its own rules pick), the probe's verdict
+is recorded and the frame is rendered whole all the same, so the run is the one without the
+probe; the verdict is then set beside the whole frame's detection. A miss is a frame whose probe
+saw nothing while the whole frame held a blob (any status but ``no_blob``). Prints, per
+scenario, the counts of (probe verdict, whole-frame status) and the misses; exits 1 if there is
+one.
 """
 
 from __future__ import annotations
@@ -23,9 +24,8 @@ from pathlib import Path  # noqa: E402
 
 from sag_app.app import RunOptions, assemble  # noqa: E402
 from sag_app.scenario import load_scenario  # noqa: E402
-from sag_app.vision import worker as worker_module  # noqa: E402
 from sag_app.vision.detector import DetectionStatus  # noqa: E402
-from sag_app.vision.worker import PROBE_FACTOR, FrameResult, VisionCore, WorldSnapshot  # noqa: E402
+from sag_app.vision.worker import FrameResult, VisionCore, WorldSnapshot  # noqa: E402
 
 MISSIONS = (
     "sag_bottle", "sag_low", "sag_behind", "thrown_bottle", "blue_decoy", "room_clutter",
@@ -37,28 +37,27 @@ def check(name: str) -> tuple[collections.Counter[tuple[bool, str]], list[tuple[
     """(verdict, status) counts and the misses (frame, status, blob area) of one run."""
     counts: collections.Counter[tuple[bool, str]] = collections.Counter()
     misses: list[tuple[int, str, int]] = []
-    plain = VisionCore.process
+    verdicts: list[bool] = []  # the probe's "nothing" of the frame being processed, if probed
+    plain_probe, plain_process = VisionCore.probe_says_nothing, VisionCore.process
+
+    def probe(core: VisionCore) -> bool:
+        verdicts.append(plain_probe(core))
+        return False  # render the whole frame all the same
 
     def process(core: VisionCore, snap: WorldSnapshot) -> FrameResult:
-        fresh = core._last_index == snap.index - 1
-        tracked = fresh and core._last_bbox is not None
-        sample = core._points_every > 0 and snap.index % core._points_every == 0
-        result = plain(core, snap)
-        if tracked or snap.images or sample:
-            return result
-        coarse = core._renderer.render_coarse(core._data, PROBE_FACTOR)
-        if core._noise is not None:
-            coarse = core._noise.mean_rgb(coarse)
-        may = core._detector.may_show_target(coarse)
-        status = result.detection.status
-        counts[(may, status.value)] += 1
-        if not may and status is not DetectionStatus.NO_BLOB:
-            misses.append((snap.index, status.value, result.detection.area_px))
+        verdicts.clear()
+        result = plain_process(core, snap)
+        if verdicts:
+            may, status = not verdicts[0], result.detection.status
+            counts[(may, status.value)] += 1
+            if not may and status is not DetectionStatus.NO_BLOB:
+                misses.append((snap.index, status.value, result.detection.area_px))
         return result
 
-    worker_module.VisionCore.process = process  # type: ignore[method-assign]
+    VisionCore.probe_says_nothing = probe  # type: ignore[method-assign]
+    VisionCore.process = process  # type: ignore[method-assign]
     try:
-        scenario = load_scenario(name, ["camera.worker=inline", "camera.probe_render=false"])
+        scenario = load_scenario(name, ["camera.worker=inline", "camera.probe_render=true"])
         with tempfile.TemporaryDirectory() as tmp:
             run = assemble(scenario, RunOptions(Path(tmp), record=False))
             sim = run.sim
@@ -71,7 +70,8 @@ def check(name: str) -> tuple[collections.Counter[tuple[bool, str]], list[tuple[
             finally:
                 sim.close()
     finally:
-        worker_module.VisionCore.process = plain  # type: ignore[method-assign]
+        VisionCore.probe_says_nothing = plain_probe  # type: ignore[method-assign]
+        VisionCore.process = plain_process  # type: ignore[method-assign]
     return counts, misses
 
 

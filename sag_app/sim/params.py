@@ -72,7 +72,7 @@ class CameraParams:
     )
     probe_render: bool = param(
         True,
-        doc="a frame with no region of interest is probed at half the resolution first and "
+        doc="a frame no region of interest settles is probed at half the resolution first and "
         "rendered whole only if the probe shows something near the target's colour (the same "
         "detections; false renders every such frame whole)",
     )

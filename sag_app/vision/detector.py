@@ -244,6 +244,12 @@ class ColourDetector:
             return None
         return R_wb.T @ frame.R_wc, R_wb.T @ (frame.p_wc - p_wb)
 
+    def no_blob(self, t: float) -> Detection:
+        """The detection of a frame at ``t`` [s] with no pixel of the target's colour."""
+        return Detection(
+            t, DetectionStatus.NO_BLOB, image_px=self.intrinsics.width * self.intrinsics.height
+        )
+
     def may_show_target(self, rgb_coarse: NDArray[np.uint8]) -> bool:
         """Whether a coarse view (:meth:`EyeInHandRenderer.render_coarse
         <sag_app.vision.renderer.EyeInHandRenderer.render_coarse>`, factor 2, before the
@@ -303,7 +309,7 @@ class ColourDetector:
         """The detection of ``blob`` (None: no blob) in ``frame``."""
         h, w = frame.rgb.shape[:2]
         if blob is None:
-            return Detection(frame.t, DetectionStatus.NO_BLOB, image_px=h * w)
+            return self.no_blob(frame.t)
         mask, bbox, area = blob
         border = bbox[0] == 0 or bbox[1] == 0 or bbox[2] == w - 1 or bbox[3] == h - 1
         # the blob's fields, shared by every outcome below; the status is replaced as needed

@@ -196,19 +196,7 @@ class EyeInHandRenderer:
         Raises:
             ConfigError: a region outside the image or empty.
         """
-        if self._gl is None:
-            raise SagError("EyeInHandRenderer.render() after close()")
-        self._gl.make_current()
-        mujoco.mjv_updateScene(
-            self._model,
-            data,
-            self._option,
-            None,
-            self._camera,
-            mujoco.mjtCatBit.mjCAT_ALL,
-            self._scene,
-        )
-        self._culler.cull(self._scene, data, self._aspect)
+        self._update_scene(data, "render")
         if region is None:
             mujoco.mjr_render(self._rect, self._scene, self._context)
             mujoco.mjr_readPixels(self._rgb_raw, self._depth_raw, self._rect, self._context)
@@ -222,6 +210,15 @@ class EyeInHandRenderer:
         p_wc, R_wc = optical_pose_from_mujoco(data.cam_xpos[cam], data.cam_xmat[cam])
         return RgbdFrame(float(data.time), rgb, depth, self.intrinsics, p_wc, R_wc, region)
 
+    def _update_scene(self, data: mujoco.MjData, caller: str) -> None:
+        """Make the GL context current and build the camera's culled scene from ``data``."""
+        if self._gl is None:
+            raise SagError(f"EyeInHandRenderer.{caller}() after close()")
+        self._gl.make_current()
+        mujoco.mjv_updateScene(self._model, data, self._option, None, self._camera,
+                               mujoco.mjtCatBit.mjCAT_ALL, self._scene)  # fmt: skip
+        self._culler.cull(self._scene, data, self._aspect)
+
     def render_coarse(self, data: mujoco.MjData, factor: int) -> NDArray[np.uint8]:
         """The whole view's colour at ``1 / factor`` of the resolution (no depth), row 0 at the
         top: ``(H // factor, W // factor, 3)``, a fresh array.
@@ -231,15 +228,10 @@ class EyeInHandRenderer:
         factor i + factor - 1`` (and rows alike) meet. For a probe of what the whole frame may
         hold; with ``factor`` 2 every 3 x 3 block of the whole frame's pixels holds a sample.
         """
-        if self._gl is None:
-            raise SagError("EyeInHandRenderer.render_coarse() after close()")
         if factor < 1:
             raise ConfigError(f"coarse render factor must be >= 1, got {factor}")
         w, h = self.intrinsics.width // factor, self.intrinsics.height // factor
-        self._gl.make_current()
-        mujoco.mjv_updateScene(self._model, data, self._option, None, self._camera,
-                               mujoco.mjtCatBit.mjCAT_ALL, self._scene)  # fmt: skip
-        self._culler.cull(self._scene, data, self._aspect)
+        self._update_scene(data, "render_coarse")
         rect = mujoco.MjrRect(0, 0, w, h)
         mujoco.mjr_render(rect, self._scene, self._context)
         rgb = np.empty((h, w, 3), np.uint8)

@@ -33,7 +33,7 @@ from sag_app.errors import SimulationError
 from sag_app.robot.names import CAMERA, TRUNK_BODY
 from sag_app.vision.camera_model import RgbdFrame
 from sag_app.vision.depth_points import DepthSampler
-from sag_app.vision.detector import ColourDetector, Detection, DetectionStatus, DetectorConfig
+from sag_app.vision.detector import ColourDetector, Detection, DetectorConfig
 from sag_app.vision.renderer import EyeInHandRenderer
 from sag_app.vision.rgbd_noise import RgbdNoise
 from sag_app.vision.rgbd_noise_params import CameraNoiseParams
@@ -105,8 +105,8 @@ class VisionSetup:
     Attributes:
         width, height: image size [px]; detector: detector thresholds (None: the blue target);
         roi_render: render just the region of interest when it may settle the detection.
-        probe_render: a frame with no region of interest is first rendered at half the
-            resolution; when that shows nothing near the target's colour, the whole frame
+        probe_render: a frame with no region of interest (or whose region did not settle the
+            detection) is first rendered at half the resolution; when that shows nothing near the target's colour, the whole frame
             holds no blob, is not rendered, and its detection is ``NO_BLOB``.
         noise: the camera's noise model (None or ``ideal``: the rendered images as they are).
         points_every: every n-th frame is rendered whole and its depth comes back thinned to
@@ -137,7 +137,8 @@ class VisionCore:
     With ``roi_render`` only that region is rendered first; the whole frame is rendered only
     when the region does not settle the detection (or the frame's images are wanted). The
     detection is the same either way: the region's pixels are the whole frame's.
-    With ``probe_render``, a frame with no region to search is first probed at half the
+    With ``probe_render``, a frame still unsettled (no region, or its region did not settle
+    the detection) is first probed at half the
     resolution (:meth:`ColourDetector.may_show_target`); the whole frame is rendered only when
     the probe shows something of about the target's colour, or when the frame's images or
     depth points are wanted.
@@ -171,7 +172,6 @@ class VisionCore:
             and setup.height % PROBE_FACTOR == 0
             and self._detector.config.kernel_px >= 3
         )
-        self._image_px = setup.width * setup.height
 
     def process(self, snap: WorldSnapshot) -> FrameResult:
         """Render and detect frame ``snap.index``."""
@@ -200,12 +200,8 @@ class VisionCore:
         roi_only = det is not None
         probe_only = False
         if det is None and roi is None and self._probe and not snap.images and not sample:
-            coarse = self._renderer.render_coarse(d, PROBE_FACTOR)
-            if self._noise is not None:
-                coarse = self._noise.mean_rgb(coarse)
-            if not self._detector.may_show_target(coarse):
-                det = Detection(snap.t, DetectionStatus.NO_BLOB, image_px=self._image_px)
-                probe_only = True
+            if self.probe_says_nothing():
+                det, probe_only = self._detector.no_blob(snap.t), True
                 render_s = time.perf_counter() - mark
         if det is None:
             frame = self._noisy(self._renderer.render(d), snap)
@@ -220,6 +216,15 @@ class VisionCore:
             return FrameResult(snap.index, replace(det, mask=None), None, render_s, detect_s,
                                roi_only, points, probe_only)  # fmt: skip
         return FrameResult(snap.index, det, frame, render_s, detect_s, roi_only, points)
+
+    def probe_says_nothing(self) -> bool:
+        """The coarse probe of the view in the core's data (its kinematics up to date; the
+        camera's mean levels, without noise) holds no pixel near the target's colour: the
+        whole frame holds no blob (:meth:`ColourDetector.may_show_target`)."""
+        coarse = self._renderer.render_coarse(self._data, PROBE_FACTOR)
+        if self._noise is not None:
+            coarse = self._noise.mean_rgb(coarse)
+        return not self._detector.may_show_target(coarse)
 
     def _points_b(
         self, frame: RgbdFrame, R_wb: FloatArray, p_wb: FloatArray
