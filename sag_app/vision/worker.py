@@ -106,8 +106,9 @@ class VisionSetup:
         width, height: image size [px]; detector: detector thresholds (None: the blue target);
         roi_render: render just the region of interest when it may settle the detection.
         probe_render: a frame with no region of interest (or whose region did not settle the
-            detection) is first rendered at half the resolution; when that shows nothing near the target's colour, the whole frame
-            holds no blob, is not rendered, and its detection is ``NO_BLOB``.
+            detection) is first rendered at half the resolution; when that shows nothing near
+            the target's colour, the whole frame holds no blob, is not rendered, and its
+            detection is ``NO_BLOB``.
         noise: the camera's noise model (None or ``ideal``: the rendered images as they are).
         points_every: every n-th frame is rendered whole and its depth comes back thinned to
             points (:class:`~sag_app.vision.depth_points.DepthSampler`), 0: never;
