@@ -65,8 +65,12 @@ class LookForObject(TargetLeaf):
     ``target`` from there. The return matters after a reach: the open-loop reach may leave the
     wrist at its J6 limit with the camera turned away, where the look-at law alone is stuck
     (measured in ``sag_behind``: J6 at -2.09 rad, the camera 150 deg off the object for the
-    whole 4 s re-acquire). Without a recent sighting, or with ``return_to_sighting`` false
-    (the look-at alone, as before), it only looks, from where it is.
+    whole 4 s re-acquire). The wrist point goes back to the sighting's horizontally, but no
+    lower than the back-off left it: the sighting's posture, taken from the prepared point,
+    with the look-at's wrist law put the fingers 3.5 cm below the top of a 1.09 m table the
+    box stood on (the room sweep's seed 44, the fingers on the table at 36.2 s). Without a
+    recent sighting, or with ``return_to_sighting`` false (the look-at alone, as before), it
+    only looks, from where it is.
 
     The look-at follows the tracker's newest estimate. SUCCESS at the first detection made
     after this leaf started near the image centre (the estimate is then fresh). Bound it with a
@@ -96,6 +100,7 @@ class LookForObject(TargetLeaf):
         turns = np.asarray(ctx.arm.wrist_continuous, dtype=bool)
         goal[turns] = q[turns] + wrap_angle(goal[turns] - q[turns])
         self._wr, self._q_goal = np.array(s.p_wr_h, dtype=float), goal
+        self._wr[2] = max(self._wr[2], float(ctx.p_wr_h[2]))  # never back down: see the doc
         self._q_cmd, self._t_cmd = q, ctx.now
 
     def update(self) -> Status:
