@@ -114,3 +114,29 @@ def test_reacquire_without_a_sighting_looks_from_where_it_is() -> None:
     leaf.initialise()
     assert leaf.update() == Status.RUNNING
     assert refs.arm.wrist_mode is WristMode.LOOK
+
+
+def test_the_return_keeps_the_backed_off_height_where_the_sighting_was_lower() -> None:
+    ctx = context()
+    ctx.state, ctx.p_wr_h = state(20.0, np.zeros(3)), np.array([0.65, -0.15, 0.70])
+    ctx.tracker.update(seen(20.0, 0.0, 0.0))
+    ctx.note_sighting()  # at the prepared point, over the support
+    backed_off = np.array([0.62, -0.16, 0.86])  # back and 5 cm over the reach's end
+    ctx.state, ctx.p_wr_h = state(25.0, np.zeros(3)), backed_off.copy()
+    leaf, refs = LookForObject("reacquire", target=OBJECT_W), References()
+    leaf.setup(mission=ctx, refs=refs)
+    leaf.initialise()
+    t = 25.0
+    for _ in range(150):  # the wrist point follows its reference
+        leaf.update()
+        assert refs.arm.p_wr_h[2] >= backed_off[2] - 1e-9
+        t += 0.02
+        ctx.state, ctx.p_wr_h = state(t, np.zeros(3)), refs.arm.p_wr_h.copy()
+    np.testing.assert_allclose(refs.arm.p_wr_h, [0.65, -0.15, 0.86], atol=1e-6)
+    ctx.p_wr_h = np.array([0.62, -0.16, 0.55])  # below the sighting: back up to it
+    leaf.initialise()
+    for _ in range(150):
+        leaf.update()
+        t += 0.02
+        ctx.state, ctx.p_wr_h = state(t, np.zeros(3)), refs.arm.p_wr_h.copy()
+    np.testing.assert_allclose(refs.arm.p_wr_h, [0.65, -0.15, 0.70], atol=1e-6)
