@@ -67,8 +67,8 @@ class LookForObject(TargetLeaf):
     (measured in ``sag_behind``: J6 at -2.09 rad, the camera 150 deg off the object for the
     whole 4 s re-acquire). The wrist point goes back to the sighting's horizontally, but no
     lower than the back-off left it: the sighting's posture, taken from the prepared point,
-    with the look-at's wrist law put the fingers 3.5 cm below the top of a 1.09 m table the
-    box stood on (the room sweep's seed 44, the fingers on the table at 36.2 s). Without a
+    with the look-at's wrist law lowered the fingers onto the top of the 1.09 m table a box
+    stood on (the room sweep's seed 44, a finger on the table at 36.2 s). Without a
     recent sighting, or with ``return_to_sighting`` false (the look-at alone, as before), it
     only looks, from where it is.
 
