@@ -139,10 +139,10 @@ class VisionCore:
     when the region does not settle the detection (or the frame's images are wanted). The
     detection is the same either way: the region's pixels are the whole frame's.
     With ``probe_render``, a frame still unsettled (no region, or its region did not settle
-    the detection) is first probed at half the
-    resolution (:meth:`ColourDetector.may_show_target`); the whole frame is rendered only when
-    the probe shows something of about the target's colour, or when the frame's images or
-    depth points are wanted.
+    the detection) is first probed at half the resolution
+    (:meth:`ColourDetector.may_show_target`); the whole frame is rendered only when the probe
+    shows something of about the target's colour, or when the frame's images or depth points
+    are wanted.
     The blob's mask comes back only with the images (a 640 x 480 mask is 300 kB to pickle and
     pipe at 30 Hz; the sim reads only the blob's area and the frame's size).
 
