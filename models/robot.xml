@@ -295,5 +295,15 @@
                0 -0.7 3.141593 -2.15 0 -0.82 0
                0.0425 0.0425"
          ctrl="0 0 0 0 0 0 0 0 0 0 0 0  0 0 0 0 0 0 0  0.0425 0.0425"/>
+    <!-- standing: home settled on the floor at rest, where every run starts (feet 2.8 mm into
+         the floor under the robot's weight, trunk 2.7 mm below home). Printed by
+         `python -m sag_app.robot.standing` (the `stand` scenario from home for 2 s, the trunk
+         moved back over the origin); tests/test_standing.py checks it. -->
+    <key name="standing"
+         qpos="0 0 0.497351 1 0.000041 0.000188 -0.000003
+               0.002578 0.901469 -1.780462  0.002444 0.901386 -1.780612  0.002489 0.900987 -1.77956  0.002328 0.900898 -1.779695
+               -0.000006 -0.699994 3.141611 -2.150003 0.000006 -0.819996 0.000004
+               0.0425 0.0425"
+         ctrl="0 0 0 0 0 0 0 0 0 0 0 0  0 0 0 0 0 0 0  0.0425 0.0425"/>
   </keyframe>
 </mujoco>

@@ -114,9 +114,10 @@ class Run:
 
 
 def initial_data(model: mujoco.MjModel, robot: RobotModel, scenario: Scenario) -> mujoco.MjData:
-    """MjData at the robot's home pose, yawed and perturbed with the scenario's generator."""
+    """MjData with the robot standing (its ``standing`` keyframe), yawed and perturbed with the
+    scenario's generator."""
     data = mujoco.MjData(model)
-    robot.set_home(data)
+    robot.set_standing(data)
     yaw = scenario.world.robot_yaw
     if yaw != 0.0:
         a = robot.index.root_qpos

@@ -54,6 +54,7 @@ def models_dir() -> Path:
 ROBOT_XML: Path = models_dir() / "robot.xml"
 SCENE_XML: Path = models_dir() / "scene.xml"
 HOME_KEY = "home"
+STANDING_KEY = "standing"
 _MINVAL = 1e-15  # MuJoCo's mjMINVAL
 
 
@@ -66,8 +67,11 @@ class RobotModel:
         pin: the pinocchio model of the robot alone (free flyer first, joints in file order).
         index: resolved indices (MuJoCo and pinocchio).
         mass: total robot mass [kg].
-        q_home: home configuration, pinocchio convention (nq,).
+        q_home: home configuration, pinocchio convention (nq,): the posture the controllers
+            refer to, the feet 6 mm above the floor.
         ctrl_home: actuator commands that hold the gripper open at home, robot order (nu,).
+        q_standing: the ``standing`` keyframe, pinocchio convention (nq,): the home posture
+            settled on a flat floor at rest (:mod:`sag_app.robot.standing`), where runs start.
     """
 
     mj: mujoco.MjModel
@@ -76,6 +80,7 @@ class RobotModel:
     mass: float
     q_home: FloatArray
     ctrl_home: FloatArray
+    q_standing: FloatArray
 
     def mj_to_pin(
         self,
@@ -143,7 +148,14 @@ class RobotModel:
         Writes qpos/qvel of the robot and ``ctrl`` of its actuators (gripper open), then runs
         ``mj_forward``. Works for any world, with or without the ``home`` keyframe.
         """
-        self.pin_to_mj(self.q_home, np.zeros(self.pin.nv), data.qpos, data.qvel)
+        self._set(self.q_home, data)
+
+    def set_standing(self, data: mujoco.MjData) -> None:
+        """As :meth:`set_home`, in the ``standing`` keyframe: the robot on the floor at rest."""
+        self._set(self.q_standing, data)
+
+    def _set(self, q: FloatArray, data: mujoco.MjData) -> None:
+        self.pin_to_mj(q, np.zeros(self.pin.nv), data.qpos, data.qvel)
         data.ctrl[self.index.actuators] = self.ctrl_home
         mujoco.mj_forward(self.mj, data)
 
@@ -178,26 +190,31 @@ def load_robot(world: mujoco.MjModel | None = None) -> RobotModel:
     index = resolve_index(mj_model, pin_model)
     _copy_effort_limits(mj_model, pin_model, index)
     mass = float(mj_model.body_subtreemass[index.trunk_body])
-    q_home, ctrl_home = _home_from_robot_file(pin_model)
+    q_home, ctrl_home, q_standing = _keyframes_of_robot_file(pin_model)
     _log.info("robot loaded: %.2f kg, pinocchio nq=%d nv=%d", mass, pin_model.nq, pin_model.nv)
-    return RobotModel(mj_model, pin_model, index, mass, q_home, ctrl_home)
+    return RobotModel(mj_model, pin_model, index, mass, q_home, ctrl_home, q_standing)
 
 
-def _home_from_robot_file(pin_model: pin.Model) -> tuple[FloatArray, FloatArray]:
-    """Home pose and commands from the ``home`` keyframe of ``robot.xml`` (robot-only model)."""
+def _keyframes_of_robot_file(pin_model: pin.Model) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``q_home``, ``ctrl_home`` and ``q_standing`` from the ``home`` and ``standing``
+    keyframes of ``robot.xml`` (robot-only model)."""
     robot_only = mujoco.MjModel.from_xml_path(str(ROBOT_XML))
-    key = mujoco.mj_name2id(robot_only, mujoco.mjtObj.mjOBJ_KEY, HOME_KEY)
-    if key < 0:
-        raise ModelError(f"{ROBOT_XML}: no keyframe named {HOME_KEY!r}")
     index = resolve_index(robot_only, pin_model)
     data = mujoco.MjData(robot_only)
-    mujoco.mj_resetDataKeyframe(robot_only, data, key)
-    probe = RobotModel(robot_only, pin_model, index, 0.0, np.empty(0), np.empty(0))
-    q_home, _ = probe.mj_to_pin(data.qpos, data.qvel)
-    ctrl_home = np.array(data.ctrl[index.actuators], dtype=np.float64)
-    q_home.setflags(write=False)
-    ctrl_home.setflags(write=False)
-    return q_home, ctrl_home
+    probe = RobotModel(robot_only, pin_model, index, 0.0, np.empty(0), np.empty(0), np.empty(0))
+    out, ctrl_home = [], np.empty(0)
+    for name in (HOME_KEY, STANDING_KEY):
+        key = mujoco.mj_name2id(robot_only, mujoco.mjtObj.mjOBJ_KEY, name)
+        if key < 0:
+            raise ModelError(f"{ROBOT_XML}: no keyframe named {name!r}")
+        mujoco.mj_resetDataKeyframe(robot_only, data, key)
+        q, _ = probe.mj_to_pin(data.qpos, data.qvel)
+        if name == HOME_KEY:
+            ctrl_home = np.array(data.ctrl[index.actuators], dtype=np.float64)
+            ctrl_home.setflags(write=False)
+        q.setflags(write=False)
+        out.append(q)
+    return out[0], ctrl_home, out[1]
 
 
 def _copy_effort_limits(mj_model: mujoco.MjModel, pin_model: pin.Model, ix: RobotIndex) -> None:

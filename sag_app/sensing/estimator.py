@@ -8,7 +8,13 @@ One compiled step per tick ``dt`` [s] (after the first, which only sets the outp
    ``b̂ ← b̂ − k_i e dt`` (clamped to ``±bias_limit``), ``ω̂ = ω_m − b̂``,
    ``q̂ ← q̂ ⊗ exp((ω̂ + k_p e) dt / 2)``. ``e`` is orthogonal to "up", so only the roll and
    pitch axes' gyro biases are estimated; yaw is the integrated gyro.
-2. Velocity prediction, world frame: ``v ← v + (R̂ f_m + g_w) dt``, ``P ← P + σ_a² dt``.
+2. Velocity prediction, world frame: ``v ← v + (R̂ f_m + g_w − b) dt`` with ``b`` a world
+   acceleration bias (random walk ``world_accel_bias_walk``): the accelerometer's bias and,
+   mostly, gravity leaking through the attitude's tilt error (1 mrad of pitch is 10 mm/s²).
+   ``(v, b)`` per axis is a two-state Kalman filter, ``F = [[1, −dt], [0, 1]]``, process noise
+   ``diag(σ_a², σ_b²) dt``, the covariance ``[[P_vv, P_vb], [P_vb, P_bb]]`` shared by the three
+   axes. Without ``b``, a trot in place drifted 0.8 mm/s: its legs' odometry was biased by
+   only 0.1 mm/s, the prediction by −9.4 mm/s² (a mean pitch error of 1.0 mrad).
 3. Leg kinematics with ``g_b = R̂ᵀ g_w`` and contact flags from the joint torques
    (:mod:`~sag_app.sensing.contact`).
 4. Leg odometry, one update per foot in contact. The foot sphere (radius r) rolls on the
@@ -16,10 +22,10 @@ One compiled step per tick ``dt`` [s] (after the first, which only sets the outp
    velocity and ``u = R̂ᵀ e_z`` "up", so ``v_b,i = −(J_i q̇_i + ω̂ × p_i) + ω_s × (r u)``,
    ``z_i = R̂ v_b,i``. The residual ``z_i − v`` is clipped to length ``odometry_gate`` (a
    slipping or just-landed foot moves the estimate by a bounded step, and a wrong estimate
-   still recovers), then ``K = P / (P + σ_o²)``, ``v ← v + K (z_i − v)``, ``P ← (1 − K) P``.
-   The covariance is
-   isotropic (``P I``: identity measurement and isotropic noises), so this scalar-gain filter
-   is the full linear Kalman filter on the three axes.
+   still recovers), then ``S = P_vv + σ_o²``, ``v ← v + (P_vv / S) r``,
+   ``b ← b + (P_vb / S) r`` and the covariance's update. The covariance is isotropic
+   (identity measurement and isotropic noises), so these scalar gains are the full linear
+   Kalman filter on the three axes.
 5. Position: ``p ← p + v dt``; then the height ``p_z ← p_z + (dt / τ_h) (z_s − p_z)`` with
    ``z_s`` the mean over the stance feet of ``r − (R̂ p_i)_z`` (the base height above a flat
    floor at ``z = 0`` that the feet touch; ``r`` the foot radius).
@@ -87,10 +93,12 @@ class BaseEstimator:
         self._k = np.array([p.kp_att, p.ki_att, p.accel_gate, p.accel_process_noise**2,
                             p.odometry_noise**2, p.odometry_gate, p.bias_limit, dt,
                             float(np.linalg.norm(self._g_w)),
-                            dt / p.height_time_constant_s])  # fmt: skip
+                            dt / p.height_time_constant_s,
+                            p.world_accel_bias_walk**2])  # fmt: skip
         self._thresholds = np.array([contact.force_on, contact.force_off, contact.prior_shift])
         self._legs = np.ascontiguousarray(leg_joints, dtype=np.intp)
-        self._x = np.zeros(15)  # quat wxyz, gyro bias, v_w, p_w, P, started
+        # quat wxyz, gyro bias, v_w, p_w, P_vv, started, acceleration bias b_w, P_vb, P_bb
+        self._x = np.zeros(20)
         self._rot = np.zeros((3, 3))
         self._no_prior = np.ones(4, dtype=np.bool_)
         self.q = np.zeros(7 + n_joints)
@@ -162,9 +170,12 @@ def _step(
     quat_to_mat(x[0:4], rot)
     if started:
         for r in range(3):
-            a = rot[r, 0] * imu[3] + rot[r, 1] * imu[4] + rot[r, 2] * imu[5] + g_w[r]
+            a = rot[r, 0] * imu[3] + rot[r, 1] * imu[4] + rot[r, 2] * imu[5] + g_w[r] - x[15 + r]
             x[7 + r] += a * dt
-        x[13] += k[3] * dt
+        p_vv, p_vb, p_bb = x[13], x[18], x[19]
+        x[13] = p_vv - 2.0 * dt * p_vb + dt * dt * p_bb + k[3] * dt
+        x[18] = p_vb - dt * p_bb
+        x[19] = p_bb + k[10] * dt
     g_b = np.empty(3)
     for r in range(3):
         g_b[r] = rot[0, r] * g_w[0] + rot[1, r] * g_w[1] + rot[2, r] * g_w[2]
@@ -222,7 +233,8 @@ def _odometry(
     dq: FloatArray, idx: IntArray, J: FloatArray, axes: FloatArray, p: FloatArray, r: float,
     wx: float, wy: float, wz: float, rot: FloatArray, x: FloatArray, k: FloatArray,
 ) -> None:  # fmt: skip
-    """Step 4 for one stance foot: clipped scalar-gain Kalman update of ``x[7:10]``, ``x[13]``."""
+    """Step 4 for one stance foot: clipped Kalman update of ``v`` (``x[7:10]``), ``b``
+    (``x[15:18]``) and the covariance (``x[13], x[18], x[19]``)."""
     d0, d1, d2 = dq[idx[0]], dq[idx[1]], dq[idx[2]]
     s0 = wx + axes[0, 0] * d0 + axes[1, 0] * d1 + axes[2, 0] * d2  # shank angular velocity
     s1 = wy + axes[0, 1] * d0 + axes[1, 1] * d1 + axes[2, 1] * d2
@@ -238,10 +250,16 @@ def _odometry(
     if norm > k[5]:
         scale = k[5] / norm
         r0, r1, r2 = r0 * scale, r1 * scale, r2 * scale
-    gain = x[13] / (x[13] + k[4])
+    s = x[13] + k[4]
+    gain, gain_b = x[13] / s, x[18] / s
     x[7] += gain * r0
     x[8] += gain * r1
     x[9] += gain * r2
+    x[15] += gain_b * r0
+    x[16] += gain_b * r1
+    x[17] += gain_b * r2
+    x[19] -= x[18] * gain_b
+    x[18] *= 1.0 - gain
     x[13] *= 1.0 - gain
 
 

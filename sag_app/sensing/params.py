@@ -177,8 +177,10 @@ class EstimatorParams:
     on the accelerometer's gravity direction and ``ki_att`` on the gyro bias; the correction is
     faded out linearly as the specific force norm leaves g by ``accel_gate``. Velocity: a
     Kalman filter with the IMU acceleration as input (white acceleration noise density
-    ``accel_process_noise``) and one leg-odometry update per stance foot (``odometry_noise``
-    rms), its residual clipped to the length ``odometry_gate``. The IMU (fibre-optic gyro,
+    ``accel_process_noise``), a world acceleration bias as a second state (random walk
+    ``world_accel_bias_walk``: it takes up the tilt error's leak of gravity), and one
+    leg-odometry update per stance foot (``odometry_noise`` rms), its residual clipped to the
+    length ``odometry_gate``. The IMU (fibre-optic gyro,
     low-noise accelerometer) is trusted over ~0.1 s and the legs much less, whose odometry is
     corrupted by touchdowns and slip: on a MuJoCo trot at 0.3 m/s, σ_o = 0.3 m/s with
     σ_a = 0.1 halved the velocity error of σ_o = 0.05, σ_a = 0.5 (measured). Height: the base
@@ -194,6 +196,9 @@ class EstimatorParams:
     accel_gate: float = param(3.0, lo=0.01, hi=100.0, doc="|f| - g fading the correction [m/s^2]")
     accel_process_noise: float = param(
         0.1, lo=1e-6, hi=100.0, doc="velocity process noise [m/s^2/sqrt(Hz)]"
+    )
+    world_accel_bias_walk: float = param(
+        0.1, lo=0.0, hi=10.0, doc="world acceleration bias random walk [m/s^2/sqrt(s)]; 0: none"
     )
     odometry_noise: float = param(0.3, lo=1e-6, hi=10.0, doc="leg odometry noise [m/s rms]")
     odometry_gate: float = param(0.3, lo=1e-3, hi=100.0, doc="odometry residual clip [m/s]")

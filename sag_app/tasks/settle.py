@@ -1,4 +1,4 @@
-"""Settle: the robot is dropped in its home pose and held by joint posture springs only.
+"""Settle: the robot starts standing and is held by joint posture springs only (to home).
 
 With ``kp = 0`` the joints are damped only and the robot sinks to the floor; with the default
 springs it stands. No trunk or arm controller is involved: it exercises the model, contacts, the
