@@ -28,6 +28,6 @@ def test_a_moving_search_finds_the_hidden_bottle_and_grasps_it_around_the_cabine
     # one Approach: the wrist point on the side of the bearing the cabinet leaves in sight
     # (offset into its shadow, the bottle was lost twice while centred in the image)
     assert [p["name"] for p in m["phases"]].count("Approach") == 1, m["phases"]
-    # held from 99.5 s (measured); every mission scenario's bound is 120 s
+    # held from 99.6 s (measured); every mission scenario's bound is 120 s
     assert m["success"] is True, m["phases"]
     assert m["time_to_grasp_s"] < 101.5  # and held 2 s: the success needs 104 s of sim

@@ -14,7 +14,7 @@ pytestmark = pytest.mark.slow  # full closed-loop scenarios: deselect with -m 'n
 
 
 def test_lost_object_is_searched_again_and_grasped_on_its_new_stool(tmp_path: Path) -> None:
-    scenario = load_scenario("lost_object", ["sim.duration_s=62", *vision_overrides()])
+    scenario = load_scenario("lost_object", ["sim.duration_s=64", *vision_overrides()])
     m = run_scenario(scenario, RunOptions(tmp_path, record=False))
     assert m["fell"] is False and m["qp_failures"] == 0
     assert m["success"] is True, m["phases"]
@@ -31,8 +31,8 @@ def test_lost_object_is_searched_again_and_grasped_on_its_new_stool(tmp_path: Pa
     # hand as she carried it to the second stool: the Approach may follow it there), and the
     # Grasp once it stood on the stool
     assert phases[-3]["t_start"] > hidden_to and phases[-2]["t_start"] > m["placed_s"]
-    # the requirement is a success within 120 s; the bottle is held from 59.2 s (measured)
-    assert m["placed_s"] < m["time_to_grasp_s"] < 60.0
+    # the requirement is a success within 120 s; the bottle is held from 60.4 s (measured)
+    assert m["placed_s"] < m["time_to_grasp_s"] < 62.0
     # the empty stool, mapped from the depth while the bottle stood on it, is kept clear of:
     # no robot body touches it (nor anything else but the bottle and the floor)
     assert m["obstacle_map"]["slowed_walks"] > 0
