@@ -15,7 +15,7 @@ from sag_app.sensing.estimator import BaseEstimator
 from sag_app.sensing.imu import ImuModel
 from sag_app.sensing.joint_sensors import JointSensors
 from sag_app.sensing.leg_kinematics import LegKinematics
-from sag_app.sensing.params import ImuParams, SensingParams
+from sag_app.sensing.params import EstimatorParams, ImuParams, SensingParams
 
 DT = 1e-3
 G_W = np.array([0.0, 0.0, -9.81])
@@ -174,6 +174,24 @@ def test_learns_a_roll_pitch_gyro_bias_standing(robot: RobotModel) -> None:
     assert abs(learnt[2]) < 0.1 * abs(bias[2])
     tilt = np.degrees(np.abs(h["rpy_est"][-1000:, 0:2] - h["rpy"][-1000:, 0:2])).max()
     assert tilt < 0.05
+
+
+def test_the_acceleration_bias_state_takes_out_the_tilt_errors_leak(robot: RobotModel) -> None:
+    """Standing while the attitude filter learns a roll/pitch gyro bias, its tilt error leaks
+    gravity into the velocity prediction; the world acceleration bias state takes it up."""
+    motion = Motion(duration=20.0, still=True)
+
+    def final_error(walk: float) -> float:
+        params = SensingParams(imu=ImuParams(gyro_bias_init=3e-3),
+                               estimator=EstimatorParams(world_accel_bias_walk=walk))  # fmt: skip
+        h = run(robot, motion, params, seed=5)
+        return float(np.linalg.norm(h["p_est"][-1] - h["p"][-1]))
+
+    with_state, without = final_error(EstimatorParams().world_accel_bias_walk), final_error(0.0)
+    print(f"position error after 20 s: {1e3 * with_state:.1f} mm, without the state "
+          f"{1e3 * without:.1f} mm")  # fmt: skip
+    assert without > 0.08  # the leak is there to be taken out (measured: 102 mm)
+    assert with_state < 0.4 * without  # (measured: 28 mm)
 
 
 def test_same_seed_same_estimate(robot: RobotModel) -> None:
