@@ -5,11 +5,12 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 
 from sag_app.app import RunOptions, assemble
-from sag_app.robot.model import load_robot
+from sag_app.robot.model import ROBOT_XML, STANDING_KEY
 from sag_app.robot.standing import keyframe_qpos, settle
 from sag_app.scenario import load_scenario
 
@@ -22,7 +23,6 @@ def _feet_slide_mm(from_home: bool, seconds: float = 0.3) -> float:
         sim = run.sim
         if from_home:
             sim.robot.set_home(sim.data)
-            sim.truth = sim.reader.read(sim.data, sim.command)
         sim.open()
         feet = np.asarray(sim.robot.index.foot_geoms)
         start = sim.data.geom_xpos[feet, 0:2].copy()
@@ -44,9 +44,7 @@ def test_the_standing_keyframe_is_what_the_stand_settles_to() -> None:
     """The keyframe is ``python -m sag_app.robot.standing``'s print: re-print it when the stand
     (the legs, the trunk controller, the estimator) moves it."""
     now = settle()
-    robot = load_robot()
-    q = robot.q_standing
-    keyed = np.concatenate([q[0:3], [q[6]], q[3:6], q[7:]])  # pinocchio -> MuJoCo order
+    keyed = mujoco.MjModel.from_xml_path(str(ROBOT_XML)).key(STANDING_KEY).qpos
     assert np.abs(now - keyed).max() < 1e-4, keyframe_qpos(now)
 
 

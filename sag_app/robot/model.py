@@ -34,7 +34,15 @@ from sag_app.errors import ModelError
 from sag_app.resources import data_dir
 from sag_app.robot.index import RobotIndex, resolve_index
 
-__all__ = ["ROBOT_XML", "SCENE_XML", "RobotIndex", "RobotModel", "load_robot", "models_dir"]
+__all__ = [
+    "ROBOT_XML",
+    "SCENE_XML",
+    "STANDING_KEY",
+    "RobotIndex",
+    "RobotModel",
+    "load_robot",
+    "models_dir",
+]
 
 _log = logging.getLogger(__name__)
 
@@ -202,19 +210,21 @@ def _keyframes_of_robot_file(pin_model: pin.Model) -> tuple[FloatArray, FloatArr
     index = resolve_index(robot_only, pin_model)
     data = mujoco.MjData(robot_only)
     probe = RobotModel(robot_only, pin_model, index, 0.0, np.empty(0), np.empty(0), np.empty(0))
-    out, ctrl_home = [], np.empty(0)
-    for name in (HOME_KEY, STANDING_KEY):
+
+    def reset_to(name: str) -> FloatArray:
+        """``data`` reset to the keyframe ``name``; its configuration, read-only."""
         key = mujoco.mj_name2id(robot_only, mujoco.mjtObj.mjOBJ_KEY, name)
         if key < 0:
             raise ModelError(f"{ROBOT_XML}: no keyframe named {name!r}")
         mujoco.mj_resetDataKeyframe(robot_only, data, key)
         q, _ = probe.mj_to_pin(data.qpos, data.qvel)
-        if name == HOME_KEY:
-            ctrl_home = np.array(data.ctrl[index.actuators], dtype=np.float64)
-            ctrl_home.setflags(write=False)
         q.setflags(write=False)
-        out.append(q)
-    return out[0], ctrl_home, out[1]
+        return q
+
+    q_home = reset_to(HOME_KEY)
+    ctrl_home = np.array(data.ctrl[index.actuators], dtype=np.float64)
+    ctrl_home.setflags(write=False)
+    return q_home, ctrl_home, reset_to(STANDING_KEY)
 
 
 def _copy_effort_limits(mj_model: mujoco.MjModel, pin_model: pin.Model, ix: RobotIndex) -> None:

@@ -35,7 +35,6 @@ def settle(seconds: float = SETTLE_S) -> NDArray[np.float64]:
         run = assemble(scenario, RunOptions(Path(tmp), record=False))
         sim, robot = run.sim, run.sim.robot
         robot.set_home(sim.data)  # the drop the keyframe spares every run
-        sim.truth = sim.reader.read(sim.data, sim.command)  # the estimator starts from it
         sim.open()
         try:
             for _ in range(round(seconds / sim.dt)):

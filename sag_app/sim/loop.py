@@ -155,7 +155,11 @@ class Simulation:
         out of the cyclic garbage collector's sight until :meth:`close`: the loop's full
         collections otherwise walk all of it (one of ~60 ms in 15 s of ``sag_bottle``,
         measured), and none of it becomes garbage while the loop runs.
+
+        The initial truth is read again first: whoever built the run may have moved the data
+        since (:func:`sag_app.robot.standing.settle` puts the robot at home).
         """
+        self.truth = self.state = self.reader.read(self.data, self.command)
         if self.sensing is not None:
             self.sensing.open(self)
             self.state = self.sensing.sense(self.truth, self)
