@@ -32,7 +32,12 @@ PROFILE_TABLES: Mapping[Profile, Mapping[str, Any]] = {
     Profile.SAG: {},
     Profile.PAPER: {
         "arm": {
-            "ibvs": {"law": "paper", "compensate_camera_motion": False, "target_motion": False}
+            "ibvs": {
+                "law": "paper",
+                "compensate_camera_motion": False,
+                "target_motion": False,
+                "rate_bound": "clip",
+            }
         },
         # eq. 14 in full within the standing legs' limit is the default (pitch_gain = 1)
         "mission": {"search_law": "eq7"},

@@ -35,6 +35,13 @@ class IbvsLaw(enum.Enum):
     FEATURE_JACOBIAN = "feature_jacobian"  # q̇ = -λ (L R^T J_wr)⁺ e: exact de/dt = -λ e
 
 
+class RateBound(enum.Enum):
+    """How a wrist rate command beyond the joints' rated speed is brought within it."""
+
+    CLIP = "clip"  # each joint's rate clipped to its bound on its own
+    FEATURES = "features"  # the bounded rates whose feature motion is nearest the command's
+
+
 @dataclass(frozen=True)
 class ShelbowParams:
     """Cartesian impedance of the wrist point WR in the Horizontal Frame (eq. 6), J1-J4.
@@ -123,6 +130,15 @@ class IbvsParams:
     )
     damping: float = param(0.0, lo=0.0, hi=1.0, doc="damped pseudo-inverse μ [-]")
     max_rate: float = param(1.2218, lo=0.01, hi=5.0, doc="bound on wrist rates [rad/s]")
+    rate_bound: RateBound = param(
+        RateBound.FEATURES,
+        doc="features (default): a command beyond max_rate becomes the bounded wrist rates whose "
+        "image motion is nearest the command's, the point features first (roll_weight); clip: "
+        "each joint clipped on its own (the paper profile)",
+    )
+    roll_weight: float = param(
+        0.1, lo=0.01, hi=1.0, doc="the roll row's weight against the point rows' in rate_bound"
+    )
     limit_margin: float = param(0.05, lo=0.0, hi=0.5, doc="distance kept from J6 limits [rad]")
     hold_rate_between_frames: bool = param(
         True, doc="integrate the last rate at 1 kHz between frames (false: hold q_wr_d)"

@@ -41,12 +41,16 @@ from numpy.typing import NDArray
 
 from sag_app.compiled import kernel
 from sag_app.control import ibvs
-from sag_app.control.arm_params import ArmMode, IbvsLaw, IbvsParams
+from sag_app.control.arm_params import ArmMode, IbvsLaw, IbvsParams, RateBound
 from sag_app.control.fastmath import as_slice, solve3, solve_gram3
 from sag_app.control.inputs import ControlInput
 from sag_app.control.look_at import MAX_OFF_AXIS, MIN_AHEAD_M, MIN_DEPTH_M, look_features
 from sag_app.control.references import ArmReference, WristMode
-from sag_app.control.wrist_reference import WristLimits, WristReferenceIntegrator
+from sag_app.control.wrist_reference import (
+    WristLimits,
+    WristReferenceIntegrator,
+    bounded_rate_kernel,
+)
 from sag_app.robot.model import RobotModel
 from sag_app.vision.camera_model import R_MJCAM_OPT
 from sag_app.vision.detector import Detection
@@ -61,6 +65,8 @@ TARGET_FRAMES_MAX = 1.6  # target motion from frames at most this many periods a
 TARGET_RATE_FILTER = 0.5  # the estimate keeps this much of its last value at each frame
 TARGET_RATE_MAX = 4.0  # |ẋ_t|, |ẏ_t| bound [1/s]
 EDGE_START = 0.5  # the edge gain rises from this fraction of the half image to its edge
+MARGIN_FLOOR = 0.05  # the rate bound's point weights: margins floored at this share of the half
+ROLL_GUARD = 0.3  # the roll row's weight reaches 1 at this roll error (about 17 degrees)
 _OPT_SIGNS = np.diag(R_MJCAM_OPT).copy()  # R_MJCAM_OPT is diagonal: a column sign flip
 
 
@@ -170,6 +176,9 @@ class VisualServo:
         self.look_error = np.full(3, np.nan)
         self.samples: list[ServoSample] = []
         self._demand = 0.0
+        # the bound in feature space needs the 3 x 3 feature Jacobian of the decoupled wrist
+        self._bound_in_features = params.rate_bound is RateBound.FEATURES and n == 3
+        self._weights = np.ones(3)
 
     def take_demand(self) -> float:
         """The largest ratio of the servoed joints' commanded rate to their bound since the last
@@ -303,8 +312,34 @@ class VisualServo:
         if not look:
             demand = _demand_kernel(self._qdot, self.integrator.q_d, *self.integrator.bounds)
             self._demand = max(self._demand, demand / self.params.max_rate)
+            if demand > self.params.max_rate and self._bound_in_features:
+                self._bounded_rate(inp)
         self.integrator.step(self._qdot, self._dt if hold_rate else self._frame_period)
         self._step_pending = False
+
+    def _bounded_rate(self, inp: ControlInput) -> None:
+        """``self._qdot`` brought within the rate bound in feature space
+        (:func:`~sag_app.control.wrist_reference.bounded_rate_kernel`), on this tick's feature
+        Jacobian (the compensation has just written it; without the compensation it is made).
+
+        The rows' weights: each point row by the image margin its feature has left to the
+        edge, relative to the smaller of the two (the feature nearer its edge keeps its motion
+        first; floored at :data:`MARGIN_FLOOR` of the half image), the roll row by
+        ``roll_weight``, rising to 1 as the roll error reaches :data:`ROLL_GUARD` (the roll
+        feature is also 0 with the camera upside down, so it must not drift far)."""
+        if not (self.params.compensate_camera_motion and self._L_valid):
+            self._feature_jacobian(inp)
+        e, half, w = self.last_features, self._image_half, self._weights
+        w[:2] = 1.0
+        if half is not None and math.isfinite(e[0]):
+            mx = max(half[0] - abs(e[0]), MARGIN_FLOOR * half[0])
+            my = max(half[1] - abs(e[1]), MARGIN_FLOOR * half[1])
+            w[0], w[1] = min(mx, my) / mx, min(mx, my) / my
+        roll = abs(e[2]) if math.isfinite(e[2]) else 0.0
+        base = self.params.roll_weight
+        w[2] = base + (1.0 - base) * min(1.0, roll / ROLL_GUARD)
+        bounded_rate_kernel(self._A, self._qdot, self.integrator.q_d, *self.integrator.bounds,
+                            self.params.max_rate, w, self._qdot)  # fmt: skip
 
     def _compensation(self, inp: ControlInput) -> FloatArray:
         """``q̇_c = −(L J_s,c)⁺ ė_o``: cancel the feature motion ``ė_o`` of the other joints.
