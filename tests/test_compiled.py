@@ -25,7 +25,7 @@ from sag_app.control.swing import _plan_kernel
 from sag_app.control.trunk import _filter_kernel, _wrench_kernel, so3_log_floats
 from sag_app.control.visual_servo import _least_squares3_kernel
 from sag_app.control.wrist import _eq8_kernel
-from sag_app.control.wrist_reference import _step_kernel
+from sag_app.control.wrist_reference import _step_kernel, bounded_rate_kernel
 from sag_app.robot.frames import rot_zy
 
 N_CASES = 400
@@ -244,6 +244,25 @@ def test_wrist_reference_step_compiled_equals_interpreted() -> None:
     q = np.zeros(3)
     assert not _step_kernel(bad, 1e-3, -np.ones(3), np.ones(3), 1.0, q, np.zeros(3))
     assert not q.any()  # nothing written
+
+
+def test_bounded_rate_compiled_equals_interpreted() -> None:
+    def make() -> tuple[Any, ...]:
+        q = rng.uniform(-1.0, 1.0, 3)
+        q[rng.integers(3)] = float(rng.choice([-1.0, 1.0]))  # one joint at a limit, often
+        return (
+            rng.standard_normal((3, 3)),
+            rng.standard_normal(3) * 3.0,
+            q,
+            -np.ones(3),
+            np.ones(3),
+            float(rng.uniform(0.5, 2.0)),
+            rng.uniform(0.05, 1.0, 3),
+            float(rng.uniform(0.0, 0.5)),
+            np.zeros(3),
+        )
+
+    assert _both(bounded_rate_kernel, make, (8,)) == N_CASES
 
 
 def test_wrist_eq8_compiled_equals_interpreted() -> None:

@@ -139,6 +139,13 @@ class IbvsParams:
     roll_weight: float = param(
         0.1, lo=0.01, hi=1.0, doc="the roll row's weight against the point rows' in rate_bound"
     )
+    rate_bound_damping: float = param(
+        0.3,
+        lo=0.0,
+        hi=10.0,
+        doc="rate_bound's pull towards the joint-by-joint clip (damps it near the wrist's "
+        "singularity, J6 = 0)",
+    )
     limit_margin: float = param(0.05, lo=0.0, hi=0.5, doc="distance kept from J6 limits [rad]")
     hold_rate_between_frames: bool = param(
         True, doc="integrate the last rate at 1 kHz between frames (false: hold q_wr_d)"

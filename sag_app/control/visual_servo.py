@@ -339,7 +339,8 @@ class VisualServo:
         base = self.params.roll_weight
         w[2] = base + (1.0 - base) * min(1.0, roll / ROLL_GUARD)
         bounded_rate_kernel(self._A, self._qdot, self.integrator.q_d, *self.integrator.bounds,
-                            self.params.max_rate, w, self._qdot)  # fmt: skip
+                            self.params.max_rate, w, self.params.rate_bound_damping,
+                            self._qdot)  # fmt: skip
 
     def _compensation(self, inp: ControlInput) -> FloatArray:
         """``q̇_c = −(L J_s,c)⁺ ė_o``: cancel the feature motion ``ė_o`` of the other joints.

@@ -132,22 +132,20 @@ def _step_kernel(
 @kernel
 def bounded_rate_kernel(
     A: FloatArray, qdot: FloatArray, q: FloatArray, lo: FloatArray, hi: FloatArray,
-    max_rate: float, weights: FloatArray, out: FloatArray,
+    max_rate: float, weights: FloatArray, damping: float, out: FloatArray,
 ) -> None:  # fmt: skip
     """The three wrist rates within their bound whose feature motion is nearest the command's.
 
-    ``out = argmin (q̇ − q̇_c)ᵀ Aᵀ W² A (q̇ − q̇_c)`` subject to ``|q̇_k| ≤ max_rate`` (and
-    ``q̇_k ≥ 0`` at a lower limit, ``≤ 0`` at an upper one), with ``A`` the 3 × 3 feature
-    Jacobian of the wrist joints (rows x, y, roll) and ``W = diag(weights)``: where the bound
-    cuts the command, the rows of larger weight keep their commanded motion first. Exact: every
+    ``out = argmin (q̇ − q̇_c)ᵀ Aᵀ W² A (q̇ − q̇_c) + μ² |q̇ − q̇_p|²`` subject to
+    ``|q̇_k| ≤ max_rate`` (and ``q̇_k ≥ 0`` at a lower limit, ``≤ 0`` at an upper one), with
+    ``A`` the 3 × 3 feature Jacobian of the wrist joints (rows x, y, roll), ``W =
+    diag(weights)``, ``q̇_p`` the command clipped joint by joint and ``μ = damping``: where the
+    bound cuts the command, the rows of larger weight keep their commanded motion first, and
+    near a singular ``A`` the damping holds the answer near the clipped command. Exact: every
     pattern of free and bound joints is tried (26 besides the command's own), the free ones
     solving their rows of the normal equations, and the feasible one of least cost is kept. A
     command within the bound is returned as it is. Compiled (numba)."""
     w0, w1, w2 = weights[0] * weights[0], weights[1] * weights[1], weights[2] * weights[2]
-    H = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            H[i, j] = w0 * A[0, i] * A[0, j] + w1 * A[1, i] * A[1, j] + w2 * A[2, i] * A[2, j]
     lb, ub = np.empty(3), np.empty(3)
     inside = True
     for k in range(3):
@@ -158,7 +156,17 @@ def bounded_rate_kernel(
         out[k] = qdot[k]
     if inside:
         return
-    d, best_d, rhs = np.empty(3), np.empty(3), np.empty(3)
+    # cost = xᵀ H x − 2 gᵀ x + const, H = Aᵀ W² A + μ² I, g = Aᵀ W² A q̇_c + μ² q̇_p
+    mu2 = damping * damping
+    H, g = np.empty((3, 3)), np.empty(3)
+    for i in range(3):
+        for j in range(3):
+            H[i, j] = w0 * A[0, i] * A[0, j] + w1 * A[1, i] * A[1, j] + w2 * A[2, i] * A[2, j]
+    for i in range(3):
+        g[i] = H[i, 0] * qdot[0] + H[i, 1] * qdot[1] + H[i, 2] * qdot[2]
+        g[i] += mu2 * min(max(qdot[i], lb[i]), ub[i])
+        H[i, i] += mu2
+    x, best_x, rhs = np.empty(3), np.empty(3), np.empty(3)
     free = np.empty(3, np.int64)
     best = math.inf
     for code in range(1, 27):  # code 0, all three free, is the command itself: outside
@@ -168,38 +176,38 @@ def bounded_rate_kernel(
             if digit == 0:
                 free[n_free] = k
                 n_free += 1
-                d[k] = 0.0
+                x[k] = 0.0
             else:
-                d[k] = (lb[k] if digit == 1 else ub[k]) - qdot[k]
-        # the free joints: H_FF d_F = −H_FC d_C (d_F is still 0 in d)
+                x[k] = lb[k] if digit == 1 else ub[k]
+        # the free joints: H_FF x_F = g_F − H_FC x_C (x_F is still 0 in x)
         for a in range(n_free):
             i = free[a]
-            rhs[a] = -(H[i, 0] * d[0] + H[i, 1] * d[1] + H[i, 2] * d[2])
+            rhs[a] = g[i] - (H[i, 0] * x[0] + H[i, 1] * x[1] + H[i, 2] * x[2])
         if n_free == 1:
             i = free[0]
             if not H[i, i] > 1e-12:
                 continue
-            d[i] = rhs[0] / H[i, i]
+            x[i] = rhs[0] / H[i, i]
         elif n_free == 2:
             i, j = free[0], free[1]
             det = H[i, i] * H[j, j] - H[i, j] * H[j, i]
             if not det > 1e-12 * (H[i, i] * H[j, j] + 1e-300):
                 continue
-            d[i] = (rhs[0] * H[j, j] - H[i, j] * rhs[1]) / det
-            d[j] = (H[i, i] * rhs[1] - H[j, i] * rhs[0]) / det
+            x[i] = (rhs[0] * H[j, j] - H[i, j] * rhs[1]) / det
+            x[j] = (H[i, i] * rhs[1] - H[j, i] * rhs[0]) / det
         feasible = True
         for a in range(n_free):
             k = free[a]
-            feasible = feasible and lb[k] - 1e-12 <= qdot[k] + d[k] <= ub[k] + 1e-12
+            feasible = feasible and lb[k] - 1e-12 <= x[k] <= ub[k] + 1e-12
         if not feasible:
             continue
         cost = 0.0
         for i in range(3):
-            cost += d[i] * (H[i, 0] * d[0] + H[i, 1] * d[1] + H[i, 2] * d[2])
+            cost += x[i] * (H[i, 0] * x[0] + H[i, 1] * x[1] + H[i, 2] * x[2] - 2.0 * g[i])
         if cost < best:
             best = cost
             for k in range(3):
-                best_d[k] = d[k]
+                best_x[k] = x[k]
     if best < math.inf:
         for k in range(3):
-            out[k] = min(max(qdot[k] + best_d[k], lb[k]), ub[k])
+            out[k] = min(max(best_x[k], lb[k]), ub[k])
