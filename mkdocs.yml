@@ -88,6 +88,7 @@ nav:
       - End of the open-loop reach: departures/reach-settle.md
       - Payload feed-forward: departures/payload.md
       - Approach circle offset: departures/circle-offset.md
+      - The wrist's rate bound: departures/rate-bound.md
       - The base yields to the wrist: departures/yield-to-wrist.md
       - "The target's own motion (a switch)": departures/target-motion.md
       - "The gain near the image's edge (a switch)": departures/edge-gain.md

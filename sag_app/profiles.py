@@ -4,8 +4,8 @@ The code's defaults are the robot's best configuration (``profile = "sag"``, the
 exact feature-Jacobian wrist law, the camera-motion feed-forward, the look-at Search and the
 mission behaviours that decide from what the robot senses. ``profile = "paper"`` is the paper's
 own laws where the code has them as switches, configuration (a) of ``sag ablation``
-(``docs/ablation.md``): eqs. 12-13 on the wrist, no camera-motion feed-forward, the eq. 7
-Search. The path and grasp additions that are not laws (front pan, circle offset, grasp depth,
+(``docs/ablation.md``): eqs. 12-13 on the wrist, no camera-motion or target-motion
+feed-forward, each wrist joint's rate clipped on its own, the eq. 7 Search. The path and grasp additions that are not laws (front pan, circle offset, grasp depth,
 lift, grasp verification and retries) stay the robot's under both.
 
 A profile is a table merged *under* the scenario's own tables (the scenario's keys win), and

@@ -3,9 +3,10 @@
 Defaults are the paper's where it gives them (Sec. IV, IV-A): Shelbow Cartesian impedance
 K_p = 50 N/m, K_d = 5 N s/m along y and z of the Horizontal Frame; wrist joint impedance
 K_p = 100 N m/rad, K_d = 5 N m s/rad; IBVS gain λ = 3. The others are our choices, justified
-next to each field. Two IBVS defaults are not the paper's: the exact feature-Jacobian wrist law
-and the camera-motion feed-forward (the robot's best configuration; the paper's eqs. 12-13
-without the feed-forward are the ``paper`` profile, :mod:`sag_app.profiles`). Overridable from
+next to each field. Four IBVS defaults are not the paper's: the exact feature-Jacobian wrist
+law, the camera-motion and target-motion feed-forwards, and the rate bound in feature space
+(the robot's best configuration; the paper's eqs. 12-13 without the feed-forwards, each joint's
+rate clipped on its own, are the ``paper`` profile, :mod:`sag_app.profiles`). Overridable from
 the CLI, e.g. ``--set arm.mode=coupled`` or
 ``--set arm.shelbow.kp=[100.0, 50.0, 50.0]``.
 """
