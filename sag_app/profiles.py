@@ -5,8 +5,9 @@ exact feature-Jacobian wrist law, the camera-motion feed-forward, the look-at Se
 mission behaviours that decide from what the robot senses. ``profile = "paper"`` is the paper's
 own laws where the code has them as switches, configuration (a) of ``sag ablation``
 (``docs/ablation.md``): eqs. 12-13 on the wrist, no camera-motion or target-motion
-feed-forward, each wrist joint's rate clipped on its own, the eq. 7 Search. The path and grasp additions that are not laws (front pan, circle offset, grasp depth,
-lift, grasp verification and retries) stay the robot's under both.
+feed-forward, each wrist joint's rate clipped on its own, the eq. 7 Search. The path and grasp
+additions that are not laws (front pan, circle offset, grasp depth, lift, grasp verification
+and retries) stay the robot's under both.
 
 A profile is a table merged *under* the scenario's own tables (the scenario's keys win), and
 ``--set`` overrides win over both (:func:`sag_app.scenario.load_scenario`). Every profile's

@@ -134,8 +134,9 @@ class IbvsParams:
     rate_bound: RateBound = param(
         RateBound.FEATURES,
         doc="features (default): a command beyond max_rate becomes the bounded wrist rates whose "
-        "image motion is nearest the command's, the point features first (roll_weight); clip: "
-        "each joint clipped on its own (the paper profile)",
+        "image motion is nearest the command's, the point feature nearer its edge first, the "
+        "roll row yielding while its error is small; clip: each joint clipped on its own (the "
+        "paper profile)",
     )
     roll_weight: float = param(
         0.1, lo=0.01, hi=1.0, doc="the roll row's weight against the point rows' in rate_bound"
