@@ -213,8 +213,9 @@ def ablation_markdown(cells: Sequence[Cell], out_dir: str) -> str:
                   "done/planned); the rates below are of the runs done. The same command "
                   "resumes them and completes the plan.", ""]  # fmt: skip
     lines += ["Configurations:", ""]
+    present = {cell.config.key for cell in cells}  # the configurations the cells ran
     lines += [f"- **({c.key})** {c.title}" + (f": `{' '.join(c.overrides)}`" if c.overrides
-              else "") for c in CONFIGURATIONS]  # fmt: skip
+              else "") for c in CONFIGURATIONS if c.key in present]  # fmt: skip
     lines += ["", "(a) and (b) run the `_paper` scenario variants, (c) and (d) the shipped "
               "scenarios. The runs of one experiment draw the same values (seed, placement, "
               "friction, joint offsets) under every configuration.", ""]  # fmt: skip
