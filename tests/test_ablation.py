@@ -169,3 +169,12 @@ def test_doc_only_writes_the_document_and_runs_nothing(tmp_path: Path) -> None:
                  "--doc-only"]) == 0  # fmt: skip
     assert "# Ablation" in doc.read_text()
     assert not list(tmp_path.glob("*/*/runs.jsonl"))
+
+
+def test_the_document_lists_only_the_configurations_its_cells_ran(tmp_path: Path) -> None:
+    doc = tmp_path / "ablation.md"
+    assert main(["ablation", "--quick", "--config", "a", "--config", "c", "--no-diagnosis",
+                 "--out", str(tmp_path), "--doc", str(doc), "--doc-only"]) == 0  # fmt: skip
+    text = doc.read_text()
+    assert "- **(a)**" in text and "- **(c)**" in text
+    assert "- **(b)**" not in text and "- **(a_ideal)**" not in text
