@@ -259,10 +259,12 @@ def test_bounded_rate_compiled_equals_interpreted() -> None:
             float(rng.uniform(0.5, 2.0)),
             rng.uniform(0.05, 1.0, 3),
             float(rng.uniform(0.0, 0.5)),
+            np.zeros((9, 3)),
+            np.zeros(3, np.intp),
             np.zeros(3),
         )
 
-    assert _both(bounded_rate_kernel, make, (8,)) == N_CASES
+    assert _both(bounded_rate_kernel, make, (10,)) == N_CASES
 
 
 def test_wrist_eq8_compiled_equals_interpreted() -> None:

@@ -22,7 +22,8 @@ def _solve(
 ) -> np.ndarray:
     q = np.zeros(3) if q is None else q
     out = np.zeros(3)
-    bounded_rate_kernel(A, qdot, q, -np.ones(3), np.ones(3), RATE, w, mu, out)
+    bounded_rate_kernel(A, qdot, q, -np.ones(3), np.ones(3), RATE, w, mu, np.zeros((9, 3)),
+                        np.zeros(3, np.intp), out)  # fmt: skip
     return out
 
 

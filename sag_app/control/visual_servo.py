@@ -178,7 +178,10 @@ class VisualServo:
         self._demand = 0.0
         # the bound in feature space needs the 3 x 3 feature Jacobian of the decoupled wrist
         self._bound_in_features = params.rate_bound is RateBound.FEATURES and n == 3
-        self._weights = np.ones(3)
+        self._weights = np.ones(3)  # the bound's row weights, set at each frame
+        self._bound_work = np.zeros((9, 3))
+        self._bound_free = np.zeros(3, np.intp)
+        self._set_bound_weights()
 
     def take_demand(self) -> float:
         """The largest ratio of the servoed joints' commanded rate to their bound since the last
@@ -234,6 +237,7 @@ class VisualServo:
             if servoing:
                 self._qdot_frame.fill(0.0)
             self.last_features = np.full(3, np.nan)
+            self._set_bound_weights()
             self._t_prev = -np.inf
             self.target_rate.fill(0.0)
             self._record(det, self._zero)
@@ -245,6 +249,7 @@ class VisualServo:
         ibvs.stacked_interaction_matrix(det.x, det.y, det.depth, R_cb, out=self._L)  # eq. 10
         self._L_valid = True
         self.last_features = e
+        self._set_bound_weights()
         if self.params.target_motion:
             self._estimate_target_rate(e, det.t)
         if not servoing:
@@ -320,15 +325,21 @@ class VisualServo:
     def _bounded_rate(self, inp: ControlInput) -> None:
         """``self._qdot`` brought within the rate bound in feature space
         (:func:`~sag_app.control.wrist_reference.bounded_rate_kernel`), on this tick's feature
-        Jacobian (the compensation has just written it; without the compensation it is made).
-
-        The rows' weights: each point row by the image margin its feature has left to the
-        edge, relative to the smaller of the two (the feature nearer its edge keeps its motion
-        first; floored at :data:`MARGIN_FLOOR` of the half image), the roll row by
-        ``roll_weight``, rising to 1 as the roll error reaches :data:`ROLL_GUARD` (the roll
-        feature is also 0 with the camera upside down, so it must not drift far)."""
+        Jacobian (the compensation has just written it; without the compensation it is made)
+        and the frame's row weights (:meth:`_set_bound_weights`)."""
         if not (self.params.compensate_camera_motion and self._L_valid):
             self._feature_jacobian(inp)
+        bounded_rate_kernel(self._A, self._qdot, self.integrator.q_d, *self.integrator.bounds,
+                            self.params.max_rate, self._weights, self.params.rate_bound_damping,
+                            self._bound_work, self._bound_free, self._qdot)  # fmt: skip
+
+    def _set_bound_weights(self) -> None:
+        """The rate bound's row weights for the features of the last frame: each point row by
+        the image margin its feature has left to the edge, relative to the smaller of the two
+        (the feature nearer its edge keeps its motion first; floored at :data:`MARGIN_FLOOR` of
+        the half image), the roll row by ``roll_weight``, rising to 1 as the roll error reaches
+        :data:`ROLL_GUARD` (the roll feature is also 0 with the camera upside down, so it must
+        not drift far). Without features (the target lost) the rows weigh alike but roll."""
         e, half, w = self.last_features, self._image_half, self._weights
         w[:2] = 1.0
         if half is not None and math.isfinite(e[0]):
@@ -338,9 +349,6 @@ class VisualServo:
         roll = abs(e[2]) if math.isfinite(e[2]) else 0.0
         base = self.params.roll_weight
         w[2] = base + (1.0 - base) * min(1.0, roll / ROLL_GUARD)
-        bounded_rate_kernel(self._A, self._qdot, self.integrator.q_d, *self.integrator.bounds,
-                            self.params.max_rate, w, self.params.rate_bound_damping,
-                            self._qdot)  # fmt: skip
 
     def _compensation(self, inp: ControlInput) -> FloatArray:
         """``q̇_c = −(L J_s,c)⁺ ė_o``: cancel the feature motion ``ė_o`` of the other joints.

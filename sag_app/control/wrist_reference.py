@@ -132,7 +132,8 @@ def _step_kernel(
 @kernel
 def bounded_rate_kernel(
     A: FloatArray, qdot: FloatArray, q: FloatArray, lo: FloatArray, hi: FloatArray,
-    max_rate: float, weights: FloatArray, damping: float, out: FloatArray,
+    max_rate: float, weights: FloatArray, damping: float, work: FloatArray, free: NDArray[np.intp],
+    out: FloatArray,
 ) -> None:  # fmt: skip
     """The three wrist rates within their bound whose feature motion is nearest the command's.
 
@@ -144,9 +145,12 @@ def bounded_rate_kernel(
     near a singular ``A`` the damping holds the answer near the clipped command. Exact: every
     pattern of free and bound joints is tried (26 besides the command's own), the free ones
     solving their rows of the normal equations, and the feasible one of least cost is kept. A
-    command within the bound is returned as it is. Compiled (numba)."""
+    command within the bound is returned as it is. Compiled (numba); no allocation: ``work``
+    (9, 3) floats and ``free`` (3,) indices are the caller's scratch, and ``out`` may be
+    ``qdot`` itself (it is read before ``out`` is written)."""
     w0, w1, w2 = weights[0] * weights[0], weights[1] * weights[1], weights[2] * weights[2]
-    lb, ub = np.empty(3), np.empty(3)
+    H, g, lb, ub = work[0:3], work[3], work[4], work[5]
+    x, best_x, rhs = work[6], work[7], work[8]
     inside = True
     for k in range(3):
         lb[k] = 0.0 if q[k] <= lo[k] else -max_rate
@@ -158,7 +162,6 @@ def bounded_rate_kernel(
         return
     # cost = xᵀ H x − 2 gᵀ x + const, H = Aᵀ W² A + μ² I, g = Aᵀ W² A q̇_c + μ² q̇_p
     mu2 = damping * damping
-    H, g = np.empty((3, 3)), np.empty(3)
     for i in range(3):
         for j in range(3):
             H[i, j] = w0 * A[0, i] * A[0, j] + w1 * A[1, i] * A[1, j] + w2 * A[2, i] * A[2, j]
@@ -166,8 +169,6 @@ def bounded_rate_kernel(
         g[i] = H[i, 0] * qdot[0] + H[i, 1] * qdot[1] + H[i, 2] * qdot[2]
         g[i] += mu2 * min(max(qdot[i], lb[i]), ub[i])
         H[i, i] += mu2
-    x, best_x, rhs = np.empty(3), np.empty(3), np.empty(3)
-    free = np.empty(3, np.int64)
     best = math.inf
     for code in range(1, 27):  # code 0, all three free, is the command itself: outside
         n_free, c = 0, code
