@@ -22,7 +22,9 @@ run also prints the controller's own clock (``WholeBodyController.cost_total_s``
 
 One lockstep run of the scenario's whole pipeline (tree, camera worker, detector, servo,
 locomotion, arm; no recording), each part timed by a thin wrapper around its call; then, in the
-same process, bare ``mj_step`` on the same world replaying the run's recorded controls. Parts:
+same process, bare ``mj_step`` on the same world replaying the run's recorded controls, three
+times: the median is the reference of the ratios (one replay on a shared host moved them by up
+to 2x). Parts:
 
   state       the frozen RobotState snapshot (StateReader.read)
   tree        serving the behaviour tree (lockstep: its whole tick, 50 Hz)
@@ -211,6 +213,7 @@ def bare_replay(scenario_name: str, controls: np.ndarray) -> tuple[float, float]
 #: themselves cost, "rest" what is left of the loop: its own glue
 SIM_PARTS = ("state", "tree", "controller", "camera", "handlers", "mj_step", "timers", "rest")
 CONTROLLER_PARTS = ("dynamics", "locomotion", "servo", "arm")
+BARE_REPEATS = 3  # bare mj_step replays; the median is the reference of every ratio
 
 
 def main() -> None:
@@ -239,7 +242,10 @@ def main() -> None:
         args.scenario, args.seconds, args.worker, True, args.set
     )
     n = len(run.controls)
-    bare, bare_cpu = bare_replay(args.scenario, run.controls)
+    # bare mj_step three times, the median: a single replay on a shared host moved by up to 2x
+    # between runs minutes apart (23.5 against 36-37 µs), and the ratios with it
+    bares = sorted(bare_replay(args.scenario, run.controls) for _ in range(BARE_REPEATS))
+    bare, bare_cpu = bares[len(bares) // 2]
     camera = run.camera
     calls = {k[len(CALLS) :]: v for k, v in buckets.items() if k.startswith(CALLS)}
     calls["controller"] = calls.pop("wbc", 0.0)
@@ -283,7 +289,9 @@ def main() -> None:
         if vision_us > 0.0:  # the worker alone keeps up with at most this RTF
             print(f"{'vision bound':14} {'RTF':>8} {1e3 / vision_us:.2f}   (render + detect, wall)")
     print(f"{'total':14} {1e6 * wall / n:12.1f} {'':7} {1e6 * cpu_total / n:12.1f}")
-    print(f"{'bare mj_step':14} {1e6 * bare / n:12.1f} {'':7} {1e6 * bare_cpu / n:12.1f}")
+    print(f"{'bare mj_step':14} {1e6 * bare / n:12.1f} {'':7} {1e6 * bare_cpu / n:12.1f}", end="")
+    spread = ", ".join(f"{1e6 * b[0] / n:.1f}" for b in bares)
+    print(f"   (median of {BARE_REPEATS} replays: {spread} µs wall)")
     print(f"RTF {args.seconds / wall:.2f}   x bare mj_step {wall / bare:.1f}", end="")
     print(f"   (CPU: RTF {args.seconds / cpu_total:.2f}, x bare {cpu_total / bare_cpu:.1f})")
     if untimed is not None:
