@@ -151,3 +151,29 @@ def test_the_route_finds_a_stance_before_a_table_behind_a_chair(start: tuple[flo
         yaw = math.atan2(*(target[:2] - stance)[::-1])
         assert m.may_stand(stance, yaw, target)
         assert abs(float(np.hypot(*(target[:2] - stance))) - 1.05) < 1e-9
+
+
+def test_beside_a_wide_table_the_stance_is_farther_out_and_the_walk_ends_there() -> None:
+    # the object 0.3 m inside a 1.8 m wide table's near edge: at the Approach's distance the
+    # footprint's front corners meet the table at every turn; 0.1 m farther out they clear it
+    m = ObstacleMap(ObstacleParams())
+    p = m.params
+    c0, c1 = (int((v + p.extent_m) / p.cell_m) for v in (3.0, 3.6 - 1e-9))
+    r0, r1 = (int((v + p.extent_m) / p.cell_m) for v in (-0.9, 0.9 - 1e-9))
+    m.evidence[r0 : r1 + 1, c0 : c1 + 1] = p.max_evidence
+    target = np.array([3.3, 0.0, 0.8])
+    route = Route(m, 0.35)
+    route.update(0.0, np.zeros(2), target, 0.7, straight_stood=True)
+    assert not route.blocked and route.waypoints and route.extra > 0.0
+    stance = route.waypoints[-1]
+    assert abs(float(np.hypot(*(target[:2] - stance))) - (1.05 + route.extra)) < 1e-9
+    yaw = math.atan2(*(target[:2] - stance)[::-1])
+    assert m.may_stand(stance, yaw, target)
+    # no stance at the Approach's own distance would do
+    for turn in range(-120, 121, 10):
+        side = math.radians(turn)
+        nominal = target[:2] - 1.05 * np.array([math.cos(side), math.sin(side)])
+        assert not m.may_stand(nominal, side, target)
+    # a new walk forgets the farther stance
+    route.reset()
+    assert route.extra == 0.0

@@ -275,7 +275,8 @@ class WalkToObject(ApproachStep):
     def update(self) -> Status:
         """SUCCESS once close enough."""
         p = self.ctx.params
-        remaining = self.shoulder_distance() - self.distance
+        extra = 0.0 if self.route is None else self.route.extra  # a farther stance's
+        remaining = self.shoulder_distance() - self.distance - extra
         self.write_arm(self.wrist_on_circle(), WristMode.IBVS, speed=self.wr_speed())
         if remaining <= 0.0:
             self.stand()

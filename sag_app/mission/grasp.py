@@ -158,8 +158,12 @@ PREPARE_LOOSE_TOL_M = 0.10
 PREPARE_PATIENCE_S = 5.0
 #: the crouched base counts as down within this of its height reference [m]
 CROUCH_TOL_M = 0.02
-#: the walk into the workspace ends within this distance of its goal [m]
+#: the walk into the workspace ends within this distance of its goal [m] ...
 WALK_TOL_M = 0.03
+#: ... or, when the map's guard stands its walk forward (the object's support in the way),
+#: within this distance [m]: the reach takes the rest (the grasp's wrist point up to
+#: ``grasp_wr_reach``'s upper bound, 0.68 m, from the shoulder, instead of 0.55 m)
+WALK_STOOD_TOL_M = 0.13
 
 
 class WristToObjectHeight(_PrepareLeaf):
@@ -182,7 +186,8 @@ class WristToObjectHeight(_PrepareLeaf):
 class WalkIntoWorkspace(_PrepareLeaf):
     """Walk slowly (forward or back) until the object is where the pitch of eq. 14 will bring
     the grasp's wrist point ``grasp_wr_reach`` from the shoulder
-    (:func:`~sag_app.mission.geometry.grasp_distance`)."""
+    (:func:`~sag_app.mission.geometry.grasp_distance`), or to within :data:`WALK_STOOD_TOL_M`
+    of it where the map's guard stands the walk (a table's edge)."""
 
     def update(self) -> Status:
         """SUCCESS once the object is at that distance (within 3 cm)."""
@@ -207,6 +212,11 @@ class WalkIntoWorkspace(_PrepareLeaf):
             return Status.SUCCESS
         yaw = self.ctx.base_pose()[1]
         speed = math.copysign(float(np.clip(abs(remaining), 0.05, 0.15)), remaining)
+        if 0.0 < remaining <= WALK_STOOD_TOL_M:
+            stood = self.ctx.clear_walk(speed, 0.0, count=False) == (0.0, 0.0)
+            if stood:  # as near as the object's support lets the body come
+                self.stand()
+                return Status.SUCCESS
         self.trot(v_forward=speed, v_lateral=0.0, heading=yaw + self.bearing())
         return Status.RUNNING
 

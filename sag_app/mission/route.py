@@ -33,6 +33,12 @@ FloatArray = NDArray[np.float64]
 #: every 10° up to 120° either way, the smallest first (beside a table the line from the base
 #: may miss the clear floor by a few degrees)
 STANCE_TURNS = (0.0, *(sign * 10.0 * k for k in range(1, 13) for sign in (1.0, -1.0)))
+#: how much farther from the object than the Approach's distance a stance may be [m], tried in
+#: order, each at every turn of STANCE_TURNS: beside a table wider than the footprint the
+#: footprint's front corners meet its long sides at every turn (five of the room sweep's 40
+#: runs stood for good at their start); the Grasp walks in (or back) to its own, longer,
+#: distance from there
+STANCE_EXTRA_M = (0.0, 0.1, 0.2, 0.3)
 REPLAN_S = 1.0  # the route is renewed this often [s]
 REACHED_M = 0.15  # a waypoint is passed within this distance [m]
 
@@ -50,12 +56,13 @@ class Route:
         self.shoulder_x = shoulder_x
         self.waypoints: list[FloatArray] | None = None
         self.blocked = False  # no stance and path found at the last planning
+        self.extra = 0.0  # how much farther than the Approach's distance the stance is [m]
         self.walks = 0  # walks (resets) so far
         self._t_plan = -math.inf
 
     def reset(self) -> None:
         """Forget the route (a new Approach)."""
-        self.waypoints, self.blocked, self._t_plan = None, False, -math.inf
+        self.waypoints, self.blocked, self._t_plan, self.extra = None, False, -math.inf, 0.0
         self.walks += 1
 
     def update(
@@ -79,7 +86,7 @@ class Route:
         straight = target - reach * np.array([math.cos(bearing), math.sin(bearing)])
         if not straight_stood and self.obstacles.segment_clear(base_xy, straight, bearing,
                                                                target_w):  # fmt: skip
-            self.waypoints, self.blocked = None, False
+            self.waypoints, self.blocked, self.extra = None, False, 0.0
             return
         # the base faces the object, not the route: the footprint with its margin, any way
         # round, within a disc of its half-diagonal (and a cell, the map's resolution)
@@ -87,17 +94,20 @@ class Route:
         clearance = math.hypot(*(np.asarray(p.body_half_m) + p.margin_m)) + p.cell_m
         grid = self.obstacles.window(target_w)
         goal_radius = float(p.body_half_m[0]) + p.margin_m
-        for turn in STANCE_TURNS:
-            side = bearing + math.radians(turn)
-            stance = target - reach * np.array([math.cos(side), math.sin(side)])
-            if not self.obstacles.may_stand(stance, side, target_w):
-                continue
-            path = plan_path(grid, base_xy, stance, clearance,
-                             may_stand=self._facing(target_w), goal_radius=goal_radius)  # fmt: skip
-            if path is not None:
-                self.waypoints, self.blocked = path[1:], False
-                return
-        self.waypoints, self.blocked = None, True
+        for extra in STANCE_EXTRA_M:
+            for turn in STANCE_TURNS:
+                side = bearing + math.radians(turn)
+                stance = target - (reach + extra) * np.array([math.cos(side), math.sin(side)])
+                if not self.obstacles.may_stand(stance, side, target_w):
+                    continue
+                path = plan_path(
+                    grid, base_xy, stance, clearance,
+                    may_stand=self._facing(target_w), goal_radius=goal_radius,
+                )  # fmt: skip
+                if path is not None:
+                    self.waypoints, self.blocked, self.extra = path[1:], False, extra
+                    return
+        self.waypoints, self.blocked, self.extra = None, True, 0.0
 
     def _facing(self, target_w: FloatArray) -> Callable[[FloatArray], NDArray[np.bool_]]:
         """The map's stance test at world points [m] (K, 2), each facing the object."""
