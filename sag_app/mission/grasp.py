@@ -161,8 +161,8 @@ CROUCH_TOL_M = 0.02
 #: the walk into the workspace ends within this distance of its goal [m] ...
 WALK_TOL_M = 0.03
 #: ... or, when the map's guard stands its walk forward (the object's support in the way),
-#: within this distance [m]: the reach takes the rest (the grasp's wrist point up to
-#: ``grasp_wr_reach``'s upper bound, 0.68 m, from the shoulder, instead of 0.55 m)
+#: within this distance [m]: the reach has that much farther to go (what ``grasp_wr_reach``'s
+#: upper bound, 0.68 m, leaves above its 0.55 m)
 WALK_STOOD_TOL_M = 0.13
 
 
