@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from obstacle_maps import map_with_boxes
 
 from sag_app.mission.obstacle_map import ObstacleMap
 from sag_app.mission.params import ObstacleParams
@@ -129,18 +130,8 @@ def test_a_box_between_camera_and_object_blocks_the_sight_line_and_not_the_one_b
     assert m.sight_clear(np.array([0.5, 0.0]), on_box[:2], 0.1, on_box)
 
 
-def _map_with_table(x0: float, x1: float, y0: float, y1: float) -> ObstacleMap:
-    """A map whose occupied cells are a table's top, x0..x1 by y0..y1 [m]."""
-    m = ObstacleMap(ObstacleParams())
-    p = m.params
-    c0, c1 = (int((v + p.extent_m) / p.cell_m) for v in (x0, x1 - 1e-9))
-    r0, r1 = (int((v + p.extent_m) / p.cell_m) for v in (y0, y1 - 1e-9))
-    m.evidence[r0 : r1 + 1, c0 : c1 + 1] = p.max_evidence
-    return m
-
-
 def test_the_stance_test_rejects_the_table_and_accepts_the_floor_before_it() -> None:
-    m = _map_with_table(4.2, 4.7, -0.5, 0.5)
+    m = map_with_boxes((4.2, 4.7, -0.5, 0.5))
     reach = 0.72 + 0.10  # the footprint's half-length with the margin
     assert not m.may_stand(np.array([4.45, 0.0]), 0.0)  # on the table
     assert not m.may_stand(np.array([4.2 - reach + 0.06, 0.0]), 0.0)  # its nose over the edge
@@ -150,13 +141,13 @@ def test_the_stance_test_rejects_the_table_and_accepts_the_floor_before_it() -> 
     # the target on the table's edge: only its surroundings (within 0.35 m) do not count
     target = np.array([4.25, 0.0, 0.8])
     assert not m.may_stand(np.array([4.2 - reach + 0.06, 0.0]), 0.0, target)
-    stool = _map_with_table(4.2, 4.4, -0.1, 0.1)  # a support all within them
+    stool = map_with_boxes((4.2, 4.4, -0.1, 0.1))  # a support all within them
     assert not stool.may_stand(np.array([4.2 - reach + 0.06, 0.0]), 0.0)
     assert stool.may_stand(np.array([4.2 - reach + 0.06, 0.0]), 0.0, target)
 
 
 def test_the_stance_test_at_many_places_is_the_one_at_each() -> None:
-    m = _map_with_table(4.2, 4.7, -0.5, 0.5)
+    m = map_with_boxes((4.2, 4.7, -0.5, 0.5))
     rng = np.random.default_rng(3)
     xy = rng.uniform([2.5, -1.5], [5.5, 1.5], size=(200, 2))
     yaw = rng.uniform(-math.pi, math.pi, size=200)
@@ -166,7 +157,7 @@ def test_the_stance_test_at_many_places_is_the_one_at_each() -> None:
 
 
 def test_a_turn_that_would_sweep_the_body_over_a_post_is_not_clear_until_it_steps_away() -> None:
-    m = _map_with_table(0.65, 0.8, 0.25, 0.4)  # a post behind the robot's right rear leg
+    m = map_with_boxes((0.65, 0.8, 0.25, 0.4))  # a post behind the robot's right rear leg
     xy, yaw = np.zeros(2), 2.26
     assert m.may_stand(xy, yaw)  # it stands clear of it
     assert not m.clear_turn(xy, yaw, yaw + math.pi - 0.01)  # turning round either way

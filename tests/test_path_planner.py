@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from obstacle_maps import map_with_boxes
 
 from sag_app.mission.obstacle_map import ObstacleMap
 from sag_app.mission.params import ObstacleParams
@@ -113,13 +114,7 @@ def test_a_straight_walk_the_guard_stands_is_planned_around() -> None:
 
 def _table_map() -> ObstacleMap:
     """A table's top 4.2-4.7 m by -0.5-0.5 m and a chair between it and the start."""
-    m = ObstacleMap(ObstacleParams())
-    p = m.params
-    for x0, x1, y0, y1 in ((4.2, 4.7, -0.5, 0.5), (1.45, 1.85, -0.1, 0.3)):
-        c0, c1 = (int((v + p.extent_m) / p.cell_m) for v in (x0, x1 - 1e-9))
-        r0, r1 = (int((v + p.extent_m) / p.cell_m) for v in (y0, y1 - 1e-9))
-        m.evidence[r0 : r1 + 1, c0 : c1 + 1] = p.max_evidence
-    return m
+    return map_with_boxes((4.2, 4.7, -0.5, 0.5), (1.45, 1.85, -0.1, 0.3))
 
 
 def test_the_planner_goal_is_where_the_stance_test_lets_the_robot_stand() -> None:
@@ -156,11 +151,7 @@ def test_the_route_finds_a_stance_before_a_table_behind_a_chair(start: tuple[flo
 def test_beside_a_wide_table_the_stance_is_farther_out_and_the_walk_ends_there() -> None:
     # the object 0.3 m inside a 1.8 m wide table's near edge: at the Approach's distance the
     # footprint's front corners meet the table at every turn; 0.1 m farther out they clear it
-    m = ObstacleMap(ObstacleParams())
-    p = m.params
-    c0, c1 = (int((v + p.extent_m) / p.cell_m) for v in (3.0, 3.6 - 1e-9))
-    r0, r1 = (int((v + p.extent_m) / p.cell_m) for v in (-0.9, 0.9 - 1e-9))
-    m.evidence[r0 : r1 + 1, c0 : c1 + 1] = p.max_evidence
+    m = map_with_boxes((3.0, 3.6, -0.9, 0.9))
     target = np.array([3.3, 0.0, 0.8])
     route = Route(m, 0.35)
     route.update(0.0, np.zeros(2), target, 0.7, straight_stood=True)

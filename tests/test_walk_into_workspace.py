@@ -4,6 +4,7 @@ walk forward within the reach's slack of its goal, the walk is over; farther off
 from __future__ import annotations
 
 import numpy as np
+from obstacle_maps import map_with_boxes
 from py_trees.common import Status
 from test_grasp_geometry import SHOULDER_B, P, Port, seen, state
 
@@ -24,13 +25,11 @@ def _leaf(
     shoulder's height, a table's mapped edge at ``front_of_table`` [m] (None: no table)."""
     geometry = ArmGeometry(SHOULDER_B, np.array([11, 12, 13]), np.array([7, 8]), np.arange(6, 13))
     ctx = MissionContext(P, geometry)
-    ctx.obstacles = ObstacleMap(ObstacleParams())
     base_x = 0.0
-    if front_of_table is not None:
-        p = ctx.obstacles.params
-        c0, c1 = (int((v + p.extent_m) / p.cell_m) for v in (1.0 + 1e-9, 1.6))
-        r0, r1 = (int((v + p.extent_m) / p.cell_m) for v in (-0.9, 0.9 - 1e-9))
-        ctx.obstacles.evidence[r0 : r1 + 1, c0 : c1 + 1] = p.max_evidence
+    if front_of_table is None:
+        ctx.obstacles = ObstacleMap(P_OBST)
+    else:
+        ctx.obstacles = map_with_boxes((1.0 + 1e-9, 1.6, -0.9, 0.9))
         base_x = 1.0 - front_of_table
     ctx.state = state(0.0, moving=False)
     ctx.state.q[0] = base_x

@@ -284,8 +284,8 @@ class WalkToObject(ApproachStep):
         v_max = p.careful_walk_speed if self.ctx.careful else p.walk_speed
         speed = approach_speed(remaining, v_max)
         route = self.route
-        # the guard would stand the straight walk (only asked: nothing is counted)
-        stood = self.ctx.clear_walk(speed * self.ctx.motion_scale, 0.0, count=False) == (0.0, 0.0)
+        # the guard would stand the straight walk
+        stood = self.walk_stood(speed)
         if route is not None:
             p_base, yaw = self.ctx.base_pose()
             target = np.asarray(read_port(self.target))

@@ -212,11 +212,9 @@ class WalkIntoWorkspace(_PrepareLeaf):
             return Status.SUCCESS
         yaw = self.ctx.base_pose()[1]
         speed = math.copysign(float(np.clip(abs(remaining), 0.05, 0.15)), remaining)
-        if 0.0 < remaining <= WALK_STOOD_TOL_M:
-            stood = self.ctx.clear_walk(speed, 0.0, count=False) == (0.0, 0.0)
-            if stood:  # as near as the object's support lets the body come
-                self.stand()
-                return Status.SUCCESS
+        if 0.0 < remaining <= WALK_STOOD_TOL_M and self.walk_stood(speed):
+            self.stand()  # as near as the object's support lets the body come
+            return Status.SUCCESS
         self.trot(v_forward=speed, v_lateral=0.0, heading=yaw + self.bearing())
         return Status.RUNNING
 

@@ -118,6 +118,13 @@ class MissionLeaf(py_trees.behaviour.Behaviour):
         """Stop walking, keep the gait (the gait scheduler stands at the end of a cycle)."""
         self.write_base(v_forward=0.0, v_lateral=0.0, yaw_rate=0.0)
 
+    def walk_stood(self, v_forward: float) -> bool:
+        """Whether the map's guard would stand a walk forward at ``v_forward`` [m/s] as
+        :meth:`trot` commands it (slowed by ``ctx.motion_scale``); only asked, nothing is
+        counted."""
+        scaled = v_forward * self.ctx.motion_scale
+        return self.ctx.clear_walk(scaled, 0.0, count=False) == (0.0, 0.0)
+
     def trot(self, **changes: typing.Any) -> None:
         """Trot with the given velocity / heading fields; a turn in place held, the base
         stepping away instead, where it would sweep the body over a mapped obstacle
