@@ -383,6 +383,30 @@ def test_among_blobs_of_its_colour_the_target_is_the_one_of_its_size() -> None:
     assert ColourDetector(K).detect(frame).bbox == only
 
 
+@pytest.mark.parametrize("held_depth", [0.0, 0.06])  # no return, or nearer than min_depth_m
+def test_a_blob_in_front_of_the_camera_wins_over_the_size_cue(held_depth: float) -> None:
+    """A box held in the hand covers 28 % of the image, too close for the depth camera; a can
+    of its colour 0.65 m away is nearer the target's size (the room sweep): the held one is
+    the target (one measured nearer than ``min_depth_m`` whatever its size). A small blob
+    without depth is not in front of the camera."""
+    w, h = 320, 240
+    K = Intrinsics.from_fovy(60.0, w, h)
+    rgb = np.full((h, w, 3), 120, np.uint8)
+    depth = np.full((h, w), 0.65, np.float32)
+    rgb[100:240, 0:160] = (10, 40, 230)  # the held box: 29 % of the image
+    depth[100:240, 0:160] = held_depth
+    can = (240, 60, 240 + round(0.066 * K.fx / 0.65) - 1, 60 + round(0.122 * K.fy / 0.65) - 1)
+    rgb[can[1] : can[3] + 1, can[0] : can[2] + 1] = (10, 40, 230)
+    frame = RgbdFrame(0.0, rgb, depth, K, np.zeros(3), np.eye(3))
+    size = DetectorConfig(target_size_m=(0.0764, 0.15))
+    assert ColourDetector(K, size).detect(frame).bbox == (0, 100, 159, 239)
+    rgb[100:240, 0:160] = 120
+    rgb[200:210, 0:10] = (10, 40, 230)  # 100 px without depth: a hole, far or near
+    depth[200:210, 0:10] = 0.0
+    frame = RgbdFrame(0.0, rgb, depth, K, np.zeros(3), np.eye(3))
+    assert ColourDetector(K, size).detect(frame).bbox == can
+
+
 def test_a_blob_on_the_robots_own_legs_is_never_the_target() -> None:
     """The camera 0.3 m ahead of the base at its height, looking ahead: a big blob 0.3 m
     away (a leg of the target's hue, inside the body's box) and the bottle 1.5 m away. With

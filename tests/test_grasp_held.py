@@ -52,15 +52,33 @@ def test_held_needs_blocked_fingers_squeezing_and_the_object_seen_in_the_hand() 
     [
         (None, 1.0),
         (IN_HAND, 1.5),  # stale frame
-        (blob(1.0, 0.05, 0.045), 1.0),  # small: something else between the pads
         (blob(1.0, 0.56, 0.60), 1.0),  # far: the bottle stayed behind, the hand lifted
-        (Detection(1.0, DetectionStatus.NO_BLOB), 1.0),
+        (blob(1.0, 0.05, 0.30), 1.0),  # the object located beyond the hand: it slipped out
     ],
 )
-def test_held_is_not_believed_without_the_camera(detection: Detection | None, now: float) -> None:
+def test_held_is_not_believed_when_the_camera_disagrees(
+    detection: Detection | None, now: float
+) -> None:
     reading = sense_grasp(HOLDING, SQUEEZE, detection, now, P)
     assert reading.fingers_blocked and reading.squeezing
-    assert not reading.seen_in_hand and not reading.held
+    assert not reading.camera_agrees and not reading.held
+
+
+@pytest.mark.parametrize(
+    "detection",
+    [
+        Detection(1.0, DetectionStatus.NO_BLOB, image_px=H * W),  # a mug below the view
+        blob(1.0, 0.007, 0.045),  # only the edge of its handle, too close to locate
+        Detection(1.0, DetectionStatus.NO_DEPTH, (0, 0, 99, 99), 10_000, image_px=H * W),
+    ],
+)
+def test_a_short_object_held_from_above_out_of_the_cameras_view_is_believed(
+    detection: Detection,
+) -> None:
+    """The camera, 5.75 cm off the gripper's axis, sees nothing of a mug held from above
+    (room sweep): nothing located away from the hand is no contradiction."""
+    reading = sense_grasp(HOLDING, SQUEEZE, detection, 1.05, P)
+    assert reading.camera_agrees and reading.held
 
 
 def context(opening: np.ndarray, force: np.ndarray, detection: Detection | None) -> MissionContext:

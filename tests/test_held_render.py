@@ -1,6 +1,7 @@
 """The grasp check's camera cue on rendered images: a bottle between the pads is seen whole in
 a small world and in a wide one (people 6 m away), since the camera's clipping planes do not
-scale with the world's size (``sag_app.sim.world.CAMERA_NEAR_M``)."""
+scale with the world's size (``sag_app.sim.world.CAMERA_NEAR_M``); the same bottle left
+0.3 m ahead of the pads is located there, and the cue disagrees."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from sag_app.app import initial_data  # noqa: E402
-from sag_app.mission.held import seen_in_hand  # noqa: E402
+from sag_app.mission.held import camera_agrees  # noqa: E402
 from sag_app.mission.params import MissionParams  # noqa: E402
 from sag_app.robot import names  # noqa: E402
 from sag_app.robot.model import load_robot  # noqa: E402
@@ -62,10 +63,15 @@ def test_a_bottle_between_the_pads_is_seen_in_the_hand(key: str) -> None:
     qpos[:3] = between - axes @ centre
     qpos[3:] = quat
     mujoco.mj_forward(model, data)
-    with EyeInHandRenderer(model, names.CAMERA, 640, 480) as renderer:
-        frame = renderer.render(data)
-        detection = ColourDetector(renderer.intrinsics, DetectorConfig()).detect(frame)
     params = MissionParams()
-    assert detection.mask is not None
-    assert detection.area_px / detection.mask.size > 0.5  # its whole body, not two edges
-    assert seen_in_hand(detection, detection.t, params)
+    with EyeInHandRenderer(model, names.CAMERA, 640, 480) as renderer:
+        detector = ColourDetector(renderer.intrinsics, DetectorConfig())
+        detection = detector.detect(renderer.render(data))
+        assert detection.mask is not None
+        assert detection.area_px / detection.mask.size > 0.5  # its whole body, not two edges
+        assert camera_agrees(detection, detection.t, params)
+        qpos[:3] += 0.3 * flange[:, 2]  # left behind: the hand lifted away from it
+        mujoco.mj_forward(model, data)
+        behind = detector.detect(renderer.render(data))
+    assert behind.visible and behind.depth > params.held_max_depth
+    assert not camera_agrees(behind, behind.t, params)

@@ -125,6 +125,9 @@ class MissionContext:
             servo cannot keep up with the image (:meth:`yield_to_wrist`).
         object_width_m: the object's width measured by the last grasp pose's frames [m]
             (None before one, or without a clear silhouette): the reach's gripper opening.
+        blocked_reaches: reaches halted short of the object since the last hold (the hand
+            stopped on something: a mug's handle across the pads' path); each turns the next
+            reach's approach (``reach_turns_deg``).
     """
 
     params: MissionParams
@@ -144,8 +147,15 @@ class MissionContext:
     gait_stop: GaitStop | None = None
     motion_scale: float = 1.0
     object_width_m: float | None = None
+    blocked_reaches: int = 0
     _wr_cmd: FloatArray | None = None
     _wr_t: float | None = None
+
+    def reach_turn(self) -> float:
+        """The next reach's approach turn [rad] (``reach_turns_deg`` after
+        :attr:`blocked_reaches` halted reaches)."""
+        turns = self.params.reach_turns_deg
+        return math.radians(turns[self.blocked_reaches % len(turns)])
 
     @property
     def careful(self) -> bool:

@@ -156,11 +156,17 @@ def lift_clear(p_h: FloatArray, pitch: float) -> FloatArray:
     return out
 
 
-def approach_unit(shoulder_h: FloatArray, obj_h: FloatArray, dip: float) -> FloatArray:
+def approach_unit(
+    shoulder_h: FloatArray, obj_h: FloatArray, dip: float, turn: float = 0.0
+) -> FloatArray:
     """Unit approach direction (3,) in H: horizontally from the shoulder towards the object,
-    tilted ``dip`` below the horizontal [rad]."""
+    turned ``turn`` [rad] about the vertical through the object (counter-clockwise seen from
+    above), tilted ``dip`` below the horizontal [rad]."""
     rel = obj_h[:2] - shoulder_h[:2]
     u = rel / max(float(np.linalg.norm(rel)), 1e-6)
+    if turn:
+        c, s = math.cos(turn), math.sin(turn)
+        u = np.array([c * u[0] - s * u[1], s * u[0] + c * u[1]])
     return np.array([math.cos(dip) * u[0], math.cos(dip) * u[1], -math.sin(dip)])
 
 
@@ -171,10 +177,11 @@ def grasp_dip(
     wr_to_ee: float,
     dip_min: float,
     dip_max: float,
+    turn: float = 0.0,
 ) -> float:
     """The smallest dip [rad] in [dip_min, dip_max] (steps of :data:`DIP_STEP`) for which the
-    grasp's wrist point ``obj_h - wr_to_ee u(dip)`` is clear of the trunk and within the arm's
-    reach from the shoulder; ``dip_max`` if none is.
+    grasp's wrist point ``obj_h - wr_to_ee u(dip, turn)`` (:func:`approach_unit`) is clear of
+    the trunk and within the arm's reach from the shoulder; ``dip_max`` if none is.
 
     ``dip_min`` = 0 is the paper's grasp: the wrist point at the object's height. Where that
     point is inside the trunk or out of reach (a low seat with the base at its pitch limit),
@@ -183,7 +190,7 @@ def grasp_dip(
     n = max(0, int(math.floor((dip_max - dip_min) / DIP_STEP + 1e-9)))
     for k in range(n + 1):
         dip = dip_min + k * DIP_STEP
-        wr = obj_h - wr_to_ee * approach_unit(shoulder_h, obj_h, dip)
+        wr = obj_h - wr_to_ee * approach_unit(shoulder_h, obj_h, dip, turn)
         reach = float(np.linalg.norm(wr - shoulder_h))
         if clear_of_trunk(wr, pitch) and ARM_FOLD_M <= reach <= ARM_REACH_M:
             return dip

@@ -326,7 +326,13 @@ class ReachGraspPose(MissionLeaf):
     that works (:func:`~sag_app.mission.geometry.grasp_dip`). The pose is computed once, from
     the object position fused by ComputeGraspPose, with the base at its measured pitch; the
     arm's REACH mode solves the arm joints for it once and follows a smooth path (vision is
-    off: too close to see)."""
+    off: too close to see).
+
+    After a reach that stopped short of the object (halted by its time limit: in the room
+    sweep, a mug's handle across the pads' closing line held a finger on it), the next comes
+    from another side: the approach turned about the vertical through the object by
+    ``reach_turns_deg`` (:meth:`MissionContext.reach_turn`), so the pads close across
+    another line."""
 
     def __init__(self, name: str, pose: BlackboardRef) -> None:
         super().__init__(name)
@@ -347,11 +353,11 @@ class ReachGraspPose(MissionLeaf):
             lo, hi = math.radians(p.grasp_dip_deg), math.radians(p.grasp_dip_max_deg)
             if p_base[2] < STAND_HEIGHT_M - 0.5 * CROUCH_M:  # crouched: a grasp from above
                 hi = CROUCH_DIP_MAX
-            obj, self.dip = centre.copy(), 0.0
+            obj, self.dip, turn = centre.copy(), 0.0, ctx.reach_turn()
             for _ in range(2):  # the dip, then the height clear of the support at that dip
                 obj[2] = grasp_height(ctx, float(centre[2]), p_base[2], self.dip)
-                self.dip = grasp_dip(obj, shoulder, pitch, p.wr_to_ee, lo, max(lo, hi))
-            u = approach_unit(shoulder, obj, self.dip)
+                self.dip = grasp_dip(obj, shoulder, pitch, p.wr_to_ee, lo, max(lo, hi), turn)
+            u = approach_unit(shoulder, obj, self.dip, turn)
             self._goal = (obj - p.wr_to_ee * u, obj)
         wr, ee = self._goal
         self.write_arm(wr, WristMode.REACH, ee)
@@ -390,9 +396,11 @@ class ReachGraspPose(MissionLeaf):
 
     def terminate(self, new_status: Status) -> None:
         """A reach halted while running (by its time limit) never got to the object: log the
-        attempt as MISSED (GraspHeld logs the misses of reaches that got there)."""
+        attempt as MISSED (GraspHeld logs the misses of reaches that got there), and count it
+        (:attr:`MissionContext.blocked_reaches`: the next reach comes from another side)."""
         if new_status == Status.INVALID and self.status == Status.RUNNING:
             self.ctx.events.record(self.ctx.now, GraspEvent.MISSED)
+            self.ctx.blocked_reaches += 1
         super().terminate(new_status)
 
 

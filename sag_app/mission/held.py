@@ -10,12 +10,15 @@ Three cues, all required (:func:`sense_grasp`):
   open, its pad pushed in by the object the other finger presses against it, reads a force
   the other way (+14-16 N, measured in sag_bottle with ``finger_stuck`` on the left finger):
   that finger holds nothing, it is in the way;
-* **in the hand, seen**: the newest camera frame (at most ``held_frame_age_s`` old) shows a
-  target blob covering at least ``held_image_fraction`` of the image at a depth below
-  ``held_max_depth`` [m]. The camera rides on the hand, so an object that moves with the
-  hand while it lifts stays this big and this close; one that slips out shrinks and recedes.
-  Measured on ``sag_bottle`` (the bottle's body between the pads): 56-63 % of the image at
-  4.2-4.6 cm, status ``too_close`` (too close to locate, close enough to tell).
+* **the camera agrees**: the newest camera frame (at most ``held_frame_age_s`` old) does not
+  show the target away from the hand, located beyond ``held_max_depth`` [m]. The camera rides
+  on the hand, so an object that moves with the hand while it lifts stays where it was in
+  the image, this close: a bottle held on its body covers 56-63 % of the image at 4.2-4.6 cm
+  (``sag_bottle``, status ``too_close``: too close to locate, close enough to tell). One that
+  slips out, or stayed on its support while the hand lifted, recedes and is located farther.
+  A short object held from above (a mug) lies below the camera's field of view, 5.75 cm off
+  the gripper's axis: the frame shows none of it, or only its handle's edge (the room sweep),
+  and that is no contradiction. Without a fresh frame nothing is believed.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ from py_trees.common import Status
 from sag_app.mission.events import GraspEvent
 from sag_app.mission.leaf import MissionLeaf
 from sag_app.mission.params import MissionParams
-from sag_app.vision.detector import Detection
+from sag_app.vision.detector import Detection, DetectionStatus
 
 FloatArray = NDArray[np.float64]
 
@@ -40,12 +43,12 @@ class GraspReading:
 
     fingers_blocked: bool
     squeezing: bool
-    seen_in_hand: bool
+    camera_agrees: bool
 
     @property
     def held(self) -> bool:
         """All cues agree: the object is in the hand."""
-        return self.fingers_blocked and self.squeezing and self.seen_in_hand
+        return self.fingers_blocked and self.squeezing and self.camera_agrees
 
 
 def fingers_blocked(opening_m: FloatArray, p: MissionParams) -> bool:
@@ -58,15 +61,13 @@ def squeezing(force_n: FloatArray, p: MissionParams) -> bool:
     return bool(np.all(force_n <= -p.held_min_force))
 
 
-def seen_in_hand(detection: Detection | None, now: float, p: MissionParams) -> bool:
-    """The newest frame shows the target large and close: between the fingers."""
-    if detection is None or detection.bbox is None or detection.image_px <= 0:
-        return False  # no blob (or not a detector's: no frame size)
-    if now - detection.t > p.held_frame_age_s:
+def camera_agrees(detection: Detection | None, now: float, p: MissionParams) -> bool:
+    """The newest frame is fresh and does not locate the target away from the hand (beyond
+    ``held_max_depth``): it shows it between the fingers, too close to locate, or not at all."""
+    if detection is None or now - detection.t > p.held_frame_age_s:
         return False
-    fraction = detection.area_px / float(detection.image_px)
-    close = not np.isfinite(detection.depth) or detection.depth <= p.held_max_depth
-    return fraction >= p.held_image_fraction and bool(close)
+    located = detection.status is DetectionStatus.OK and np.isfinite(detection.depth)
+    return not (located and detection.depth > p.held_max_depth)
 
 
 def sense_grasp(
@@ -78,7 +79,7 @@ def sense_grasp(
 ) -> GraspReading:
     """All three cues at time ``now`` [s]."""
     return GraspReading(
-        fingers_blocked(opening_m, p), squeezing(force_n, p), seen_in_hand(detection, now, p)
+        fingers_blocked(opening_m, p), squeezing(force_n, p), camera_agrees(detection, now, p)
     )
 
 
@@ -105,6 +106,8 @@ class GraspHeld(MissionLeaf):
             opening, ctx.state.finger_force, ctx.tracker.latest, ctx.now, ctx.params
         )
         held = self.reading.held
+        if held:
+            ctx.blocked_reaches = 0
         ctx.events.record(ctx.now, GraspEvent.HELD if held else self._loss(ctx.events.last))
         self.feedback_message = str(self.reading)
         return Status.SUCCESS if held else Status.FAILURE

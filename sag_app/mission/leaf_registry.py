@@ -109,7 +109,7 @@ def build_registry() -> Registry:
         GraspHeld,
         (Port("on_loss", GraspEvent, GraspEvent.DROPPED, description="missed | dropped"),),
         kind=LeafKind.CONDITION,
-        description="the hand senses the object: fingers blocked, squeezing, seen in the hand",
+        description="the hand senses the object: fingers blocked, squeezing, the camera agrees",
     )
     r.register("BackOff", BackOff, (_target(),))
     r.register(

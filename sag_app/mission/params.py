@@ -133,6 +133,13 @@ class MissionParams:
     grasp_dip_max_deg: float = param(
         45.0, lo=0.0, hi=80.0, doc="most dip, where the object's height is out of reach [deg]"
     )
+    reach_turns_deg: tuple[float, float, float] = param(
+        (0.0, 45.0, -45.0),
+        lo=-90.0,
+        hi=90.0,
+        doc="the reach's approach turned about the vertical through the object, after 0, 1, 2 "
+        "reaches halted short of it (then again from the first) [deg]; [0, 0, 0] = never",
+    )
     camera_standoff: float = param(0.30, lo=0.15, hi=1.0, doc="EE-object while preparing [m]")
     surface_to_axis: float | None = param(
         None,
@@ -166,7 +173,6 @@ class MissionParams:
     held_min_opening: float = param(0.008, lo=0.0, hi=0.04, doc="pads blocked above this [m]")
     held_max_opening: float = param(0.040, lo=0.0, hi=0.0425, doc="and below this [m]")
     held_min_force: float = param(15.0, lo=0.0, hi=40.0, doc="|finger force| squeezing [N]")
-    held_image_fraction: float = param(0.15, lo=0.0, hi=1.0, doc="blob/image, object in hand")
     held_max_depth: float = param(0.12, lo=0.02, hi=0.5, doc="depth of the object in hand [m]")
     held_frame_age_s: float = param(0.2, lo=0.03, hi=2.0, doc="newest frame at most this old")
     backoff: float = param(0.15, lo=0.0, hi=0.4, doc="wrist back-off after a miss [m]")

@@ -62,7 +62,11 @@ class DetectorConfig:
             None. With two or more blobs of at least ``min_area_px`` in the image (the target
             among things of its colour), the blob whose metric size (its box's pixels times its
             median depth over the focal length) is nearest this, on a log scale, is the
-            target, not the largest. One blob is the target whatever its size.
+            target, not the largest, unless one is in front of the camera: nearer than
+            ``min_depth_m``, or with no valid depth under it and covering at least
+            :data:`NEAR_AREA_FRACTION` of the image (too close for the depth camera). That one
+            (the largest such) is what the hand holds, whatever else of its colour the camera
+            sees. One blob is the target whatever its size.
         body_box_b: the box, in the base frame ``((x0, x1), (y0, y1), (z0, z1))`` [m], where
             the robot's own legs are (the footprint, below the trunk's top), or None. With the
             base pose given, a blob whose point (its box's centre ray at its median depth) lies
@@ -113,6 +117,9 @@ BELOW_HALF_COLS = 3
 OCCLUDER_NEARER_M = 0.1
 #: a blob's lower edge: its mask's lowest rows [px]
 LOW_EDGE_ROWS = 3
+#: a blob with no valid depth under it covering this much of the image is in front of the
+#: camera, too close for the depth (a box held in the hand: 28 % of the image, the room sweep)
+NEAR_AREA_FRACTION = 0.05
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -480,7 +487,8 @@ class ColourDetector:
         self, labels: NDArray[np.int32], stats: NDArray[np.int32], depth: NDArray[np.float32],
         largest: int,
     ) -> int:  # fmt: skip
-        """Among the blobs of at least ``min_area_px``, the label whose metric size is nearest
+        """Among the blobs of at least ``min_area_px``, the largest in front of the camera
+        (:attr:`DetectorConfig.target_size_m`), else the label whose metric size is nearest
         the target's (``largest`` when there is only one, or no depth under the others)."""
         big = [
             k for k in range(1, len(stats)) if stats[k, cv2.CC_STAT_AREA] >= self.config.min_area_px
@@ -489,20 +497,26 @@ class ColourDetector:
             return largest
         assert self.config.target_size_m is not None
         w_t, h_t = self.config.target_size_m
+        near_px = NEAR_AREA_FRACTION * self.intrinsics.width * self.intrinsics.height
         best, best_score = largest, math.inf
+        near, near_area = 0, 0
         for k in big:
-            left, top, bw, bh, _ = (int(v) for v in stats[k])
+            left, top, bw, bh, area = (int(v) for v in stats[k])
             box = (slice(top, top + bh), slice(left, left + bw))
             d = depth[box][labels[box] == k]
             d = d[(d > 0.0) & (d < self.config.max_depth_m)]
+            z = float(np.median(d)) if d.size else math.nan
+            if (z < self.config.min_depth_m or (not d.size and area >= near_px)) and (
+                area > near_area
+            ):
+                near, near_area = k, area
             if not d.size:
                 continue
-            z = float(np.median(d))
             w_m, h_m = bw * z / self.intrinsics.fx, bh * z / self.intrinsics.fy
             score = abs(math.log(w_m / w_t)) + abs(math.log(h_m / h_t))
             if score < best_score:
                 best, best_score = k, score
-        return best
+        return near or best
 
     def _median_depth(
         self,
