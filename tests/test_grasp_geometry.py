@@ -114,6 +114,33 @@ def test_a_low_seat_level_base_cannot_take_the_paper_grasp_and_dips() -> None:
     )
 
 
+@pytest.mark.parametrize("turn_deg", [45.0, -45.0, 30.0])
+def test_a_turned_approach_comes_from_another_side_at_the_same_dip(turn_deg: float) -> None:
+    """The approach turned about the vertical through the object: the same dip, its horizontal
+    part turned counter-clockwise by the turn, the pads' closing line (horizontal, across the
+    approach) turned with it; no turn is the line from the shoulder, bit for bit."""
+    obj = np.array([SHOULDER_B[0] + 0.6, 0.2, grasp_z_h(0.5)])
+    dip, turn = math.radians(30.0), math.radians(turn_deg)
+    straight, turned = approach_unit(SHOULDER_B, obj, dip), approach_unit(SHOULDER_B, obj, dip, turn)
+    assert np.array_equal(approach_unit(SHOULDER_B, obj, dip, 0.0), straight)
+    assert np.linalg.norm(turned) == pytest.approx(1.0) and turned[2] == straight[2]
+    angle = math.atan2(turned[1], turned[0]) - math.atan2(straight[1], straight[0])
+    assert math.remainder(angle - turn, math.tau) == pytest.approx(0.0, abs=1e-12)
+    # the dip search checks the turned wrist point
+    d = grasp_dip(obj, SHOULDER_B, 0.0, P.wr_to_ee, 0.0, math.radians(45), turn)
+    wr = obj - P.wr_to_ee * approach_unit(SHOULDER_B, obj, d, turn)
+    assert clear_of_trunk(wr, 0.0) and ARM_FOLD_M <= np.linalg.norm(wr - SHOULDER_B) <= ARM_REACH_M
+
+
+def test_each_reach_halted_short_of_the_object_turns_the_next_until_a_hold() -> None:
+    ctx = MissionContext(P, ArmGeometry(SHOULDER_B, np.arange(3), np.arange(2), np.arange(7)))
+    turns = [ctx.reach_turn()]
+    for _ in range(3):
+        ctx.blocked_reaches += 1
+        turns.append(ctx.reach_turn())
+    assert np.degrees(turns).tolist() == pytest.approx([0.0, 45.0, -45.0, 0.0])
+
+
 def test_preparing_over_a_low_object_lifts_the_wrist_over_the_trunk() -> None:
     obj = np.array([SHOULDER_B[0] + 0.7, 0.0, grasp_z_h(0.3)])
     watch = prepare_point(obj, SHOULDER_B, 0.0, P.wr_to_ee, P.camera_standoff, P.min_standoff)

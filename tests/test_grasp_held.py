@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from py_trees.common import Status
@@ -99,8 +101,10 @@ def test_grasp_held_leaf_reads_the_snapshot_and_logs_misses_holds_and_drops() ->
     for leaf in (verify, guard):
         leaf.setup(mission=ctx)
     assert verify.update() == Status.FAILURE
+    ctx.blocked_reaches = 2  # two reaches halted short of it before this one
     ctx.state = context(HOLDING, SQUEEZE, IN_HAND).state
     assert verify.update() == Status.SUCCESS
+    assert ctx.blocked_reaches == 0  # held: the next reach comes straight again
     assert guard.update() == Status.SUCCESS  # the same hold: one HELD event
     ctx.state = context(np.zeros(2), np.zeros(2), IN_HAND).state
     assert guard.update() == Status.FAILURE
@@ -266,11 +270,46 @@ def test_a_reach_halted_by_its_time_limit_is_a_missed_grasp() -> None:
     assert reach.status == Status.RUNNING
     reach.stop(Status.INVALID)  # the Timeout halts it
     assert ctx.events.last is GraspEvent.MISSED
+    assert ctx.blocked_reaches == 1  # the next reach comes from another side
+    reach.tick_once()  # the next attempt's reach: planned anew
+    assert reach._goal is not None
+    wr, ee = reach._goal
+    turned = math.degrees(math.atan2((ee - wr)[1], (ee - wr)[0]))
+    assert turned == pytest.approx(P.reach_turns_deg[1], abs=1e-6)  # the line was along x
     done = ReachGraspPose("done", np.array([1.0, 0.0, 0.3]))  # type: ignore[arg-type]
     done.setup(mission=context(np.full(2, 0.0425), np.zeros(2), None), refs=References())
     done.status = Status.SUCCESS
     done.stop(Status.INVALID)  # a finished reach reset on re-entry is no miss
     assert done.ctx.events.last is None
+
+
+def test_a_hand_prepared_too_low_over_the_support_lifts_before_the_reach() -> None:
+    """The support's top at 0.60 m (a table), the hand dipped 12.7 deg with its end-effector
+    2.6 cm over it, under its floor (the room sweep): the wrist point rises, wrist joints held,
+    and the reach is planned only once the hand is over its floor."""
+    from sag_app.control.references import References, WristMode
+    from sag_app.mission.grasp import LIFT_SLACK_M, ReachGraspPose
+    from sag_app.mission.sensed import grasp_floor
+
+    ctx = context(np.full(2, 0.0425), np.zeros(2), None)
+    base_z = float(ctx.base_pose()[0][2])
+    ctx.tracker.low_z = 0.60
+    dip = math.radians(12.7)
+    ctx.p_ee_h = np.array([1.1, 0.0, 0.626 - base_z])
+    ctx.p_wr_h = ctx.p_ee_h - P.wr_to_ee * np.array([math.cos(dip), 0.0, -math.sin(dip)])
+    refs = References()
+    reach = ReachGraspPose("reach_open_loop", np.array([1.4, 0.0, 0.66]))  # type: ignore[arg-type]
+    reach.setup(mission=ctx, refs=refs)
+    reach.tick_once()
+    assert reach.status == Status.RUNNING and reach._goal is None
+    floor_h = grasp_floor(0.60, dip) - base_z
+    assert refs.arm.wrist_mode is WristMode.HOLD
+    assert reach._lift is not None
+    assert reach._lift[0][2] == pytest.approx(ctx.p_wr_h[2] + floor_h - ctx.p_ee_h[2] + LIFT_SLACK_M)
+    ctx.p_ee_h = ctx.p_ee_h + np.array([0.0, 0.0, floor_h - ctx.p_ee_h[2] + 0.001])
+    ctx.p_wr_h = ctx.p_ee_h - P.wr_to_ee * np.array([math.cos(dip), 0.0, -math.sin(dip)])
+    reach.tick_once()
+    assert reach._goal is not None and refs.arm.wrist_mode is WristMode.REACH
 
 
 def test_the_reach_ends_only_once_the_hand_has_come_to_rest() -> None:

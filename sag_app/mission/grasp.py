@@ -151,6 +151,11 @@ class _PrepareLeaf(TargetLeaf):
 #: it with the camera 5.75 cm above the gripper's axis (the end-effector 4 cm under the wrist
 #: point there, 8°, in the room sweep's seed 47) [rad]
 PREPARED_PITCH = math.radians(10.0)
+#: a hand whose lowest point is more than this under its floor over the support lifts before
+#: the reach, to this much over it [m] ...
+LIFT_SLACK_M = 0.005
+#: ... for at most this long [s] (within the reach's 5 s)
+LIFT_TIME_S = 1.5
 #: the prepared wrist point counts as reached within this distance [m] ...
 PREPARE_TOL_M = 0.05
 #: ... or, after PREPARE_PATIENCE_S [s], within this one [m]
@@ -340,12 +345,17 @@ class ReachGraspPose(MissionLeaf):
         self._goal: tuple[np.ndarray, np.ndarray] | None = None
         self._heading = 0.0
         self._last_ee: tuple[float, np.ndarray] | None = None
+        self._lift: tuple[np.ndarray, np.ndarray] | None = None  # wrist point, wrist joints
         self.dip = 0.0  # the planned approach's dip below the horizontal [rad]
 
     def update(self) -> Status:
-        """Pre-grasp for the first half of the time budget, then the grasp pose."""
+        """Lift a hand that starts too low over the support (:meth:`_lifted`), then plan the
+        grasp pose once and reach it."""
         ctx, p = self.ctx, self.ctx.params
         p_base, yaw = ctx.base_pose()
+        if self._goal is None and not self._lifted(float(p_base[2])):
+            self.write_base(v_forward=0.0, v_lateral=0.0, yaw_rate=0.0, heading=self._heading)
+            return Status.RUNNING
         if self._goal is None:  # the pose is planned once (the arm's REACH mode plans the path)
             centre = world_to_h(np.asarray(read_port(self.pose)), p_base, yaw)
             pitch = ctx.base_pitch()
@@ -369,6 +379,34 @@ class ReachGraspPose(MissionLeaf):
         on_target = np.linalg.norm(p_ee - ee) < p.reach_tol and self._settled(p_ee)
         return Status.SUCCESS if on_target and self.elapsed > 1.0 else Status.RUNNING
 
+    def _lifted(self, base_z: float) -> bool:
+        """Is the hand's lowest point clear of the object's support (the tracker's ``low_z``),
+        :func:`~sag_app.mission.sensed.grasp_floor` at the hand's measured dip? If not, the wrist
+        point rises (the wrist joints held, vision off), for at most :data:`LIFT_TIME_S`.
+
+        The prepared hand's dip is the visual servo's (the camera above the gripper's axis
+        looks down at the object), not :data:`PREPARED_PITCH`: in the room sweep (a mug on a
+        0.60 m table) it was 12.7 deg with the wrist point 1 cm under its goal, the end-effector
+        2.1 cm lower than planned, and the open-loop path, sagging 1 cm on the soft Shelbow,
+        put a finger on the table."""
+        ctx = self.ctx
+        low = ctx.tracker.low_z
+        if low is None or self.elapsed > LIFT_TIME_S:
+            return True
+        hand = ctx.p_ee_h - ctx.p_wr_h
+        dip = math.asin(min(1.0, max(0.0, -float(hand[2]) / max(float(np.linalg.norm(hand)), 1e-6))))
+        short = grasp_floor(low, dip) - base_z - float(ctx.p_ee_h[2])
+        if self._lift is None:
+            if short <= LIFT_SLACK_M:
+                return True
+            assert ctx.state is not None
+            self._lift = (ctx.p_wr_h + np.array([0.0, 0.0, short + LIFT_SLACK_M]),
+                          ctx.state.q[ctx.arm.wrist_q].copy())  # fmt: skip
+        elif short <= 0.0:
+            return True
+        self.write_arm(self._lift[0], WristMode.HOLD, q_wr_d=self._lift[1])
+        return False
+
     def _settled(self, p_ee: np.ndarray) -> bool:
         """Has the end-effector (joint kinematics, in H) come to rest, below
         ``reach_settle_speed``? Closing on the move leaves the object wherever the pads meet it:
@@ -391,6 +429,7 @@ class ReachGraspPose(MissionLeaf):
         """
         super().initialise()
         self._goal = None
+        self._lift = None
         self._last_ee = None
         self._heading = self.ctx.base_pose()[1]
 
