@@ -121,7 +121,10 @@ def test_a_turned_approach_comes_from_another_side_at_the_same_dip(turn_deg: flo
     approach) turned with it; no turn is the line from the shoulder, bit for bit."""
     obj = np.array([SHOULDER_B[0] + 0.6, 0.2, grasp_z_h(0.5)])
     dip, turn = math.radians(30.0), math.radians(turn_deg)
-    straight, turned = approach_unit(SHOULDER_B, obj, dip), approach_unit(SHOULDER_B, obj, dip, turn)
+    straight, turned = (
+        approach_unit(SHOULDER_B, obj, dip),
+        approach_unit(SHOULDER_B, obj, dip, turn),
+    )
     assert np.array_equal(approach_unit(SHOULDER_B, obj, dip, 0.0), straight)
     assert np.linalg.norm(turned) == pytest.approx(1.0) and turned[2] == straight[2]
     angle = math.atan2(turned[1], turned[0]) - math.atan2(straight[1], straight[0])

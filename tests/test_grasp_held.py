@@ -305,7 +305,9 @@ def test_a_hand_prepared_too_low_over_the_support_lifts_before_the_reach() -> No
     floor_h = grasp_floor(0.60, dip) - base_z
     assert refs.arm.wrist_mode is WristMode.HOLD
     assert reach._lift is not None
-    assert reach._lift[0][2] == pytest.approx(ctx.p_wr_h[2] + floor_h - ctx.p_ee_h[2] + LIFT_SLACK_M)
+    assert reach._lift[0][2] == pytest.approx(
+        ctx.p_wr_h[2] + floor_h - ctx.p_ee_h[2] + LIFT_SLACK_M
+    )
     ctx.p_ee_h = ctx.p_ee_h + np.array([0.0, 0.0, floor_h - ctx.p_ee_h[2] + 0.001])
     ctx.p_wr_h = ctx.p_ee_h - P.wr_to_ee * np.array([math.cos(dip), 0.0, -math.sin(dip)])
     reach.tick_once()

@@ -1,5 +1,6 @@
 """The Grasp's walk into the workspace ends at a table's edge: where the map's guard stands the
-walk forward within the reach's slack of its goal, the walk is over; farther off, it waits."""
+walk forward within the reach's slack of its goal, the walk is over; farther off, it waits. So
+does a walk back stood by something behind the robot, while the arm is not folded."""
 
 from __future__ import annotations
 
@@ -10,8 +11,13 @@ from test_grasp_geometry import SHOULDER_B, P, Port, seen, state
 
 from sag_app.control.references import References
 from sag_app.mission.context import ArmGeometry, MissionContext
-from sag_app.mission.geometry import grasp_distance
-from sag_app.mission.grasp import WALK_STOOD_TOL_M, WalkIntoWorkspace, grasp_height
+from sag_app.mission.geometry import ARM_FOLD_M, grasp_distance
+from sag_app.mission.grasp import (
+    WALK_BACK_FOLD_MARGIN_M,
+    WALK_STOOD_TOL_M,
+    WalkIntoWorkspace,
+    grasp_height,
+)
 from sag_app.mission.obstacle_map import ObstacleMap
 from sag_app.mission.params import ObstacleParams
 
@@ -64,3 +70,55 @@ def test_the_walk_in_ends_where_the_guard_stands_it_within_the_reach_slack() -> 
     # the object farther in than the slack: the walk waits (the Grasp's time limit decides)
     far, _ = _leaf(edge, ahead + WALK_STOOD_TOL_M + 0.05)
     assert far.update() == Status.RUNNING
+
+
+def test_too_near_with_something_behind_the_walk_back_ends_while_the_arm_is_unfolded() -> None:
+    """The object nearer than the goal, a box's mapped edge just behind the footprint (the room
+    sweep: a cylinder behind the robot at a table): the guard stands the walk back, and the
+    walk is over while the grasp's wrist point stays outside the folded arm; nearer still, it
+    waits."""
+    probe, ctx = _leaf(None, 1.0)
+    ahead = SHOULDER_B[0] + _goal(probe, ctx)
+    back_tol = P.grasp_wr_reach - ARM_FOLD_M - WALK_BACK_FOLD_MARGIN_M
+    rear = float(ObstacleMap(P_OBST)._footprint[0].min()) - 0.003
+    for nearer, status in ((0.10, Status.SUCCESS), (back_tol + 0.05, Status.RUNNING)):
+        leaf, ctx = _leaf(None, ahead - nearer)
+        ctx.obstacles = map_with_boxes((rear - 0.6, rear - 1e-9, -0.9, 0.9))
+        assert ctx.clear_walk(-0.1, 0.0, count=False) == (0.0, 0.0)
+        assert leaf.update() == status
+    free, _ = _leaf(None, ahead - 0.10)
+    assert free.update() == Status.RUNNING  # nothing behind: it walks back to its goal
+
+
+def test_a_prepared_wrist_point_out_of_reach_is_accepted_once_the_arm_is_at_rest() -> None:
+    """A low object far out (a stance farther out beside a wide table, the room sweep): the
+    prepared wrist point lies beyond the arm's reach; once the patience time is over and the
+    measured wrist point has rested for REST_S, the leaf is done and the walk-in brings the
+    object nearer. An object in reach, its point not reached, keeps it waiting."""
+    import dataclasses
+
+    from sag_app.mission.grasp import PREPARE_PATIENCE_S, WristToObjectHeight
+
+    def run(object_x: float, z: float) -> list[Status]:
+        geometry = ArmGeometry(
+            SHOULDER_B, np.array([11, 12, 13]), np.array([7, 8]), np.arange(6, 13)
+        )
+        ctx = MissionContext(P, geometry)
+        ctx.state = state(0.0, moving=False)
+        target = np.array([object_x, 0.0, z])
+        ctx.tracker.update(seen(0.0, tuple(target)))
+        leaf = WristToObjectHeight("wrist_to_object_height", Port(target))  # type: ignore[arg-type]
+        leaf.setup(mission=ctx, refs=References())
+        ctx.p_wr_h = np.array([0.70, 0.0, -0.08])  # where the stretched arm stopped
+        statuses = []
+        for k in range(int((PREPARE_PATIENCE_S + 4.0) / 0.02)):
+            ctx.state = dataclasses.replace(ctx.state, t=0.02 * k)
+            leaf.tick_once()
+            statuses.append(leaf.status)
+        return statuses
+
+    far = run(1.35, -0.3)  # the prepared wrist point 0.91 m from the shoulder (base at z 0)
+    assert Status.SUCCESS in far
+    assert 0.02 * far.index(Status.SUCCESS) > PREPARE_PATIENCE_S
+    near = run(1.05, 0.9)  # in reach, not there
+    assert Status.SUCCESS not in near

@@ -28,6 +28,8 @@ from sag_app.mission.crouch import (
 )
 from sag_app.mission.events import GraspEvent
 from sag_app.mission.geometry import (
+    ARM_FOLD_M,
+    ARM_REACH_M,
     approach_unit,
     grasp_dip,
     grasp_distance,
@@ -161,14 +163,20 @@ PREPARE_TOL_M = 0.05
 #: ... or, after PREPARE_PATIENCE_S [s], within this one [m]
 PREPARE_LOOSE_TOL_M = 0.10
 PREPARE_PATIENCE_S = 5.0
+#: a wrist point that has moved less than this [m] for this long [s] is at rest
+REST_M = 0.01
+REST_S = 2.0
 #: the crouched base counts as down within this of its height reference [m]
 CROUCH_TOL_M = 0.02
 #: the walk into the workspace ends within this distance of its goal [m] ...
 WALK_TOL_M = 0.03
 #: ... or, when the map's guard stands its walk forward (the object's support in the way),
 #: within this distance [m]: the reach has that much farther to go (what ``grasp_wr_reach``'s
-#: upper bound, 0.68 m, leaves above its 0.55 m)
+#: upper bound, 0.68 m, leaves above its 0.55 m); where it stands its walk back (something
+#: behind the robot), as near as leaves the grasp's wrist point this far outside the folded
+#: arm (ARM_FOLD_M) [m]
 WALK_STOOD_TOL_M = 0.13
+WALK_BACK_FOLD_MARGIN_M = 0.05
 
 
 class WristToObjectHeight(_PrepareLeaf):
@@ -178,21 +186,43 @@ class WristToObjectHeight(_PrepareLeaf):
     ~0.65 m from the shoulder), the elbow (J4) reaches its limit and the soft Shelbow spring
     holds the wrist 5-7 cm short of the prepared point for good (measured in ``sag_behind``);
     after :data:`PREPARE_PATIENCE_S` the looser tolerance accepts that, and the next leaves
-    (walk into the workspace, pitch) go on from there.
+    (walk into the workspace, pitch) go on from there. So does a wrist point out of the arm's
+    reach (:data:`~sag_app.mission.geometry.ARM_REACH_M` from the shoulder: a low object from
+    a stance farther out beside a wide table, the room sweep) once the arm has come to rest
+    after that time: the walk into the workspace brings the object nearer.
     """
+
+    def initialise(self) -> None:
+        """Forget where the wrist point last moved."""
+        super().initialise()
+        self._moved: tuple[float, np.ndarray] | None = None
 
     def update(self) -> Status:
         """SUCCESS once there (held for the settle time)."""
         wr = self.prepare_wrist()
         self.stand()
-        return Status.SUCCESS if self.held_for(self.at_prepared(wr)) else Status.RUNNING
+        there = self.at_prepared(wr) or (
+            self.elapsed > PREPARE_PATIENCE_S
+            and float(np.linalg.norm(wr - self.shoulder_h())) > ARM_REACH_M
+            and self._at_rest()
+        )
+        return Status.SUCCESS if self.held_for(there) else Status.RUNNING
+
+    def _at_rest(self) -> bool:
+        """The measured wrist point has moved less than :data:`REST_M` for :data:`REST_S`."""
+        ctx = self.ctx
+        if self._moved is None or np.linalg.norm(ctx.p_wr_h - self._moved[1]) > REST_M:
+            self._moved = (ctx.now, ctx.p_wr_h.copy())
+        return ctx.now - self._moved[0] >= REST_S
 
 
 class WalkIntoWorkspace(_PrepareLeaf):
     """Walk slowly (forward or back) until the object is where the pitch of eq. 14 will bring
     the grasp's wrist point ``grasp_wr_reach`` from the shoulder
     (:func:`~sag_app.mission.geometry.grasp_distance`), or to within :data:`WALK_STOOD_TOL_M`
-    of it where the map's guard stands the walk (a table's edge)."""
+    of it where the map's guard stands the walk (a table's edge); or, too near, where the
+    guard stands the walk back (an obstacle behind the robot, the room sweep) and the grasp's
+    wrist point stays :data:`WALK_BACK_FOLD_MARGIN_M` outside the folded arm."""
 
     def update(self) -> Status:
         """SUCCESS once the object is at that distance (within 3 cm)."""
@@ -217,8 +247,9 @@ class WalkIntoWorkspace(_PrepareLeaf):
             return Status.SUCCESS
         yaw = self.ctx.base_pose()[1]
         speed = math.copysign(float(np.clip(abs(remaining), 0.05, 0.15)), remaining)
-        if 0.0 < remaining <= WALK_STOOD_TOL_M and self.walk_stood(speed):
-            self.stand()  # as near as the object's support lets the body come
+        back_tol = p.grasp_wr_reach - ARM_FOLD_M - WALK_BACK_FOLD_MARGIN_M
+        if -back_tol <= remaining <= WALK_STOOD_TOL_M and self.walk_stood(speed):
+            self.stand()  # as near (far) as the object's support (what is behind) lets it
             return Status.SUCCESS
         self.trot(v_forward=speed, v_lateral=0.0, heading=yaw + self.bearing())
         return Status.RUNNING
@@ -394,7 +425,9 @@ class ReachGraspPose(MissionLeaf):
         if low is None or self.elapsed > LIFT_TIME_S:
             return True
         hand = ctx.p_ee_h - ctx.p_wr_h
-        dip = math.asin(min(1.0, max(0.0, -float(hand[2]) / max(float(np.linalg.norm(hand)), 1e-6))))
+        dip = math.asin(
+            min(1.0, max(0.0, -float(hand[2]) / max(float(np.linalg.norm(hand)), 1e-6)))
+        )
         short = grasp_floor(low, dip) - base_z - float(ctx.p_ee_h[2])
         if self._lift is None:
             if short <= LIFT_SLACK_M:
