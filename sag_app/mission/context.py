@@ -18,6 +18,7 @@ from sag_app.robot.dynamics import RobotDynamics
 from sag_app.robot.frames import yaw_of_quat_xyzw
 from sag_app.robot.model import RobotModel
 from sag_app.robot.state import RobotState
+from sag_app.vision.kinds import KindShape
 
 FloatArray = NDArray[np.float64]
 
@@ -125,6 +126,9 @@ class MissionContext:
             servo cannot keep up with the image (:meth:`yield_to_wrist`).
         object_width_m: the object's width measured by the last grasp pose's frames [m]
             (None before one, or without a clear silhouette): the reach's gripper opening.
+        kinds: the kinds of object the robot knows, by size (:mod:`sag_app.vision.kinds`),
+            and ``target_kind`` the one it is told to grasp (None: no check): the grasp's
+            frames must not measure another (:meth:`ComputeGraspPose.check_kind`).
         blocked_reaches: reaches halted short of the object since the last hold (the hand
             stopped on something: a mug's handle across the pads' path); each turns the next
             reach's approach (``reach_turns_deg``).
@@ -147,6 +151,8 @@ class MissionContext:
     gait_stop: GaitStop | None = None
     motion_scale: float = 1.0
     object_width_m: float | None = None
+    kinds: tuple[KindShape, ...] = ()
+    target_kind: str | None = None
     blocked_reaches: int = 0
     _wr_cmd: FloatArray | None = None
     _wr_t: float | None = None

@@ -50,6 +50,7 @@ from sag_app.mission.sensed import (
 from sag_app.robot.frames import world_to_h
 from sag_app.tree.ports import BlackboardRef, read_port
 from sag_app.vision.detector import Detection, DetectionStatus
+from sag_app.vision.kinds import nearest_kind
 
 
 class Gripper(MissionLeaf):
@@ -163,6 +164,11 @@ PREPARE_TOL_M = 0.05
 #: ... or, after PREPARE_PATIENCE_S [s], within this one [m]
 PREPARE_LOOSE_TOL_M = 0.10
 PREPARE_PATIENCE_S = 5.0
+#: the grasp's frames must measure another kind this much nearer (log scale) than the target's
+#: to reject what they see (a can 0.066 x 0.122 m and a box 0.06-0.085 x 0.15 m are 0.21 apart)
+KIND_MARGIN = 0.15
+#: ... in at least this many frames with the whole blob and both its edges
+KIND_MIN_FRAMES = 3
 #: a wrist point that has moved less than this [m] for this long [s] is at rest
 REST_M = 0.01
 REST_S = 2.0
@@ -325,9 +331,42 @@ class ComputeGraspPose(_PrepareLeaf):
                 self._detections.append(det)
         if len(self._samples) < ctx.params.grasp_fuse_frames:
             return Status.RUNNING
-        self.pose.set(self._on_axis(np.mean(self._samples, axis=0)))
+        pose = np.mean(self._samples, axis=0)
+        seen_kind = self.check_kind()
+        if seen_kind is not None:
+            ctx.tracker.reject(pose)  # not what it was told to take: look elsewhere
+            self.feedback_message = f"a {seen_kind}, not a {ctx.target_kind}: rejected"
+            return Status.FAILURE
+        self.pose.set(self._on_axis(pose))
         ctx.object_width_m = measured_width(self._detections)
         return Status.SUCCESS
+
+    def check_kind(self) -> str | None:
+        """The kind the fused frames measure (:mod:`sag_app.vision.kinds`: the mask's width,
+        the blob's upper edge's height less its lower edge's, medians over the frames clear of
+        the image border with both edges), if it is not the target's: nearer another kind's
+        size by more than :data:`KIND_MARGIN` than the target's. None (take it) when it is
+        the target's, too near to tell, or measured in fewer than :data:`KIND_MIN_FRAMES`."""
+        ctx = self.ctx
+        if ctx.target_kind is None or not ctx.kinds:
+            return None
+        full = [
+            d for d in self._detections
+            if not d.touches_border and math.isfinite(d.z_top_w - d.z_low_w + d.width_n * d.depth)
+        ]  # fmt: skip
+        if len(full) < KIND_MIN_FRAMES:
+            return None
+        width = float(np.median([d.width_n * d.depth for d in full]))
+        height = float(np.median([d.z_top_w - d.z_low_w for d in full]))
+        if width <= 0.0 or height <= 0.0:
+            return None
+        target = next(k for k in ctx.kinds if k.name == ctx.target_kind)
+        best = nearest_kind(ctx.kinds, width, height)
+        if best is target or target.distance(width, height) - best.distance(width, height) <= (
+            KIND_MARGIN
+        ):
+            return None
+        return best.name
 
     def surface_to_axis(self) -> float:
         """``mission.surface_to_axis``, or (none) the fused frames' measured radius

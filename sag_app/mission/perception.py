@@ -9,6 +9,9 @@ from sag_app.vision.detector import Detection, DetectionStatus
 
 FloatArray = NDArray[np.float64]
 
+#: a detection this near a rejected place is the rejected thing again [m]
+REJECT_RADIUS_M = 0.15
+
 
 class ObjectTracker:
     """Keeps the object's last seen world position and time, from the detections.
@@ -26,6 +29,8 @@ class ObjectTracker:
         low_z: the object's lower edge's height in the world [m] (``Detection.z_low_w``,
             filtered as the position is, from the detections clear of the image border: a
             clipped blob's edge is the border's), or None if never measured.
+        rejected: places in the world [m] (3,) where the grasp's check saw another kind
+            (:meth:`reject`): detections within :data:`REJECT_RADIUS_M` of one are ignored.
     """
 
     def __init__(self, smoothing: float = 0.5) -> None:
@@ -36,6 +41,15 @@ class ObjectTracker:
         self.last_seen_t = -np.inf
         self.latest: Detection | None = None
         self.low_z: float | None = None
+        self.rejected: list[FloatArray] = []
+
+    def reject(self, p_w: FloatArray) -> None:
+        """What was tracked at ``p_w`` is not the target: forget it, and ignore it from now."""
+        self.rejected.append(np.asarray(p_w, dtype=np.float64).copy())
+        self.p_w, self.last_seen_t, self.low_z = None, -np.inf, None
+
+    def _is_rejected(self, p: FloatArray) -> bool:
+        return any(float(np.linalg.norm(p - r)) < REJECT_RADIUS_M for r in self.rejected)
 
     def update(self, detection: Detection) -> None:
         """Fold in one detection (ignored unless newer than the last one)."""
@@ -45,6 +59,8 @@ class ObjectTracker:
         if detection.status is not DetectionStatus.OK or not np.isfinite(detection.p_w).all():
             return
         p = np.asarray(detection.p_w, dtype=np.float64)
+        if self.rejected and self._is_rejected(p):
+            return
         a = self.smoothing
         self.p_w = p.copy() if self.p_w is None else (1.0 - a) * self.p_w + a * p
         self.last_seen_t = detection.t

@@ -197,12 +197,16 @@ def _in_believed_world(detection: Detection, believed: RobotState) -> Detection:
     The worker measures the object relative to the camera and so relative to the base
     (``p_b``: the arm's joints carry the camera); the world position the robot acts on is that
     point through its own estimated base pose at the frame's time, not the simulator's; the
-    blob's lower edge (``z_low_w``, from ``p_low_b``) too.
+    blob's lower and upper edges (``z_low_w`` from ``p_low_b``, ``z_top_w`` from ``p_top_b``)
+    too.
     """
     if detection.p_b is None or not np.isfinite(detection.p_b).all():
         return detection
     R_wb = rot_of_quat_xyzw(believed.base_quat_xyzw)
-    z_low = float("nan")
+    z_low, z_top = float("nan"), float("nan")
     if detection.p_low_b is not None:  # the blob's lower edge, the same way
         z_low = float(believed.base_pos[2] + R_wb[2] @ detection.p_low_b)
-    return replace(detection, p_w=believed.base_pos + R_wb @ detection.p_b, z_low_w=z_low)
+    if detection.p_top_b is not None:
+        z_top = float(believed.base_pos[2] + R_wb[2] @ detection.p_top_b)
+    p_w = believed.base_pos + R_wb @ detection.p_b
+    return replace(detection, p_w=p_w, z_low_w=z_low, z_top_w=z_top)

@@ -22,6 +22,7 @@ from sag_app.errors import ConfigError
 from sag_app.sim.element_names import name_error
 from sag_app.sim.footprint import Disc, Footprint, Rect
 from sag_app.vision.detector import DetectorConfig
+from sag_app.vision.kinds import KindShape
 
 
 class ObjectKind(enum.Enum):
@@ -95,6 +96,20 @@ NOMINAL_SIZE_M: dict[ObjectKind, tuple[float, float]] = {
     ObjectKind.BOX: (4.0 / math.pi * DEFAULT_SIZE_M[ObjectKind.BOX][0], 0.15),
     ObjectKind.MUG: (DEFAULT_SIZE_M[ObjectKind.MUG][0] + MUG_HANDLE_M[0], 0.095),
 }
+
+
+def _shape(kind: ObjectKind) -> KindShape:
+    """The kind's nominal size as the camera measures it (:mod:`sag_app.vision.kinds`)."""
+    size = DEFAULT_SIZE_M[kind]
+    if kind is ObjectKind.BOX:
+        return KindShape(kind.value, (min(size[:2]), math.hypot(size[0], size[1])), size[2])
+    if kind is ObjectKind.MUG:
+        return KindShape(kind.value, (size[0], size[0] + MUG_HANDLE_M[0]), size[1])
+    return KindShape(kind.value, (size[0], size[0]), size[1])
+
+
+#: every kind the robot knows, for the grasp's check of what it is about to take
+KIND_SHAPES: tuple[KindShape, ...] = tuple(_shape(k) for k in ObjectKind)
 
 #: the pads' stroke (models/robot.xml: two fingers, 0..0.0425 m each) [m] ...
 GRIPPER_STROKE_M = 0.085

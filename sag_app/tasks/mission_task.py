@@ -19,6 +19,7 @@ from sag_app.mission.failure import classify_failure
 from sag_app.mission.obstacle_map import ObstacleMap
 from sag_app.sim.consumer import ConsumerPort
 from sag_app.sim.loop import Handler
+from sag_app.sim.object_params import KIND_SHAPES
 from sag_app.sim.objects import target_body
 from sag_app.tasks.base import TaskContext, TaskParts
 from sag_app.tasks.grasp_monitor import GraspMonitor
@@ -39,7 +40,10 @@ def build(ctx: TaskContext) -> TaskParts:
     scenario, robot = ctx.scenario, ctx.robot
     stack = build_servo_stack(ctx)
     servo, legs = stack.servo, stack.legs
-    mission = MissionContext(scenario.mission, ArmGeometry.of(robot))
+    mission = MissionContext(
+        scenario.mission, ArmGeometry.of(robot), kinds=KIND_SHAPES,
+        target_kind=scenario.target.kind.value,
+    )  # fmt: skip
     if scenario.mission.obstacles.enabled and stack.camera.params.points_every > 0:
         mission.obstacles = ObstacleMap(scenario.mission.obstacles)
     driver = TreeDriver(

@@ -147,6 +147,11 @@ class Detection:
             pixels at their depths); where an object stands on something, about that
             support's top (NaN when unavailable, or when something nearer hides the edge).
         p_low_b: that edge's point in the base frame [m] (3,), or ``None`` (as ``p_b``).
+        z_top_w: the height in the world of the blob's upper edge [m] (its highest rows'
+            pixels at their depths, as ``z_low_w``): an upright object's top, whatever the
+            camera's pitch (NaN when unavailable, when something nearer hides the edge, or
+            when the blob touches the image's top).
+        p_top_b: that edge's point in the base frame [m] (3,), or ``None`` (as ``p_b``).
     """
 
     t: float
@@ -167,6 +172,8 @@ class Detection:
     image_px: int = 0
     z_low_w: float = float("nan")
     p_low_b: FloatArray | None = None
+    z_top_w: float = float("nan")
+    p_top_b: FloatArray | None = None
 
     @property
     def visible(self) -> bool:
@@ -532,6 +539,18 @@ class ColourDetector:
         return float(np.median(d)) if d.size else float("nan")
 
     @staticmethod
+    def _occluded_above(
+        depth: NDArray[np.float32], bbox: tuple[int, int, int, int], z: float
+    ) -> bool:
+        """As :meth:`_occluded_below`, for the rows above the blob's bbox (its top may be
+        something nearer's lower edge)."""
+        u = (bbox[0] + bbox[2]) // 2
+        v0, v1 = max(0, bbox[1] - BELOW_ROWS[1]), bbox[1] - BELOW_ROWS[0]
+        window = depth[v0:v1, max(0, u - BELOW_HALF_COLS) : u + BELOW_HALF_COLS + 1]
+        d = window[window > 0.0]
+        return not d.size or float(np.median(d)) < z - OCCLUDER_NEARER_M
+
+    @staticmethod
     def _occluded_below(
         depth: NDArray[np.float32], bbox: tuple[int, int, int, int], z: float
     ) -> bool:
@@ -555,6 +574,23 @@ class ColourDetector:
         depth there."""
         u0, _, u1, v1 = bbox
         v0 = max(bbox[1], v1 - LOW_EDGE_ROWS + 1)
+        return self._edge_point(frame, mask, (u0, v0, u1, v1))
+
+    def _upper_edge(
+        self, frame: RgbdFrame, mask: NDArray[np.uint8], bbox: tuple[int, int, int, int]
+    ) -> FloatArray | None:
+        """The blob's upper edge in the optical frame [m] (3,), as :meth:`_lower_edge` for its
+        highest :data:`LOW_EDGE_ROWS` rows."""
+        u0, v0, u1, _ = bbox
+        v1 = min(bbox[3], v0 + LOW_EDGE_ROWS - 1)
+        return self._edge_point(frame, mask, (u0, v0, u1, v1))
+
+    def _edge_point(
+        self, frame: RgbdFrame, mask: NDArray[np.uint8], rows_box: tuple[int, int, int, int]
+    ) -> FloatArray | None:
+        """The median point, coordinate by coordinate, of the mask's pixels in ``rows_box``
+        (``u0, v0, u1, v1``), each back-projected at its own depth; None without a valid one."""
+        u0, v0, u1, v1 = rows_box
         rows, cols = np.nonzero(mask[v0 : v1 + 1, u0 : u1 + 1])
         d = frame.depth[v0 + rows, u0 + cols].astype(np.float64)
         ok = (d > 0.0) & (d < self.config.max_depth_m)
@@ -585,6 +621,18 @@ class ColourDetector:
         low_c, low_b = None, None
         if blob_only.mask is not None and not self._occluded_below(frame.depth, bbox, z):
             low_c = self._lower_edge(frame, blob_only.mask, bbox)
+        z_top, top_b = float("nan"), None
+        if (
+            blob_only.mask is not None
+            and bbox[1] > 0
+            and not self._occluded_above(frame.depth, bbox, z)
+        ):
+            top_c = self._upper_edge(frame, blob_only.mask, bbox)
+            if top_c is not None:
+                top_w = frame.p_wc + frame.R_wc @ top_c
+                z_top = float(top_w[2])
+                if R_wb is not None and p_wb is not None:
+                    top_b = R_wb.T @ (top_w - p_wb)
         z_low = float("nan")
         if low_c is not None:
             low_w = frame.p_wc + frame.R_wc @ low_c
@@ -608,4 +656,6 @@ class ColourDetector:
             p_b=p_b,
             z_low_w=z_low,
             p_low_b=low_b,
+            z_top_w=z_top,
+            p_top_b=top_b,
         )
