@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -202,3 +203,43 @@ def test_grasp_pose_fuses_only_fresh_detections_taken_while_the_camera_is_still(
     # the mean of the three, moved further along the line of sight (base at 0) by the measured
     # radius (35 mm) times sqrt(3)/2, the median visible surface's distance from the axis
     np.testing.assert_allclose(pose.value, [1.04 + 0.035 * math.sqrt(3.0) / 2.0, 0.0, 0.6])
+
+
+@pytest.mark.parametrize(
+    ("target_kind", "height", "rejected"),
+    [
+        ("bottle", 0.15, True),  # a box's height, 0.0764 m wide: not the bottle it was told
+        ("bottle", 0.235, False),
+        ("box", 0.15, False),
+        ("bottle", float("nan"), False),  # an edge hidden: too little to tell, taken
+    ],
+)
+def test_the_grasp_pose_is_not_taken_from_another_kind(
+    target_kind: str, height: float, rejected: bool
+) -> None:
+    """The fused frames measure the object (the mask's width times its depth, the upper edge
+    less the lower): nearer another kind's size than the target's by the margin, the grasp is
+    refused, the tracker forgets it and ignores that place from then on."""
+    from sag_app.mission.perception import REJECT_RADIUS_M
+    from sag_app.sim.object_params import KIND_SHAPES
+
+    geometry = ArmGeometry(SHOULDER_B, np.array([11, 12, 13]), np.array([7, 8]), np.arange(6, 13))
+    ctx = MissionContext(P, geometry, kinds=KIND_SHAPES, target_kind=target_kind)
+    ctx.state = state(0.0, moving=False)
+    where, pose = (1.0, 0.0, 0.6), Port()
+    leaf = ComputeGraspPose("compute_grasp_pose", np.array(where), pose)  # type: ignore[arg-type]
+    leaf.setup(mission=ctx, refs=References())
+    leaf.initialise()
+    status = Status.RUNNING
+    for k in range(1, 6):
+        ctx.state = state(0.04 * k, moving=False)
+        det = seen(0.04 * k - 0.01, where)
+        width_n = 0.0764 / det.depth
+        ctx.tracker.update(replace(det, width_n=width_n, z_low_w=0.5, z_top_w=0.5 + height))
+        status = leaf.update()
+        if status != Status.RUNNING:
+            break
+    assert status == (Status.FAILURE if rejected else Status.SUCCESS)
+    assert (ctx.tracker.p_w is None) == rejected
+    ctx.tracker.update(seen(1.0, (where[0] + 0.5 * REJECT_RADIUS_M, 0.0, 0.6)))
+    assert (ctx.tracker.last_seen_t == 1.0) != rejected  # the same place again: ignored

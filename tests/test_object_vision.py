@@ -1,7 +1,8 @@
 """What the camera tells of the world's objects, on rendered frames: the target's size cue picks
 it over an object of its colour and another kind, whichever of the two is asked for, and the
-mask's width times its depth measures the object's width (the gripper's opening), and its lower
-edge the height of what it stands on (the grasp's floor)."""
+mask's width times its depth measures the object's width (the gripper's opening), its lower
+edge the height of what it stands on (the grasp's floor), and its upper edge less its lower its
+height, which with the width tells its kind (the grasp's check)."""
 
 from __future__ import annotations
 
@@ -13,12 +14,21 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from sag_app.app import initial_data  # noqa: E402
+from sag_app.mission.grasp import KIND_MARGIN  # noqa: E402
 from sag_app.mission.sensed import GRIPPER_STROKE_M, grasp_opening, measured_width  # noqa: E402
 from sag_app.robot.model import load_robot  # noqa: E402
 from sag_app.scenario import load_scenario  # noqa: E402
-from sag_app.sim.object_params import Colour, ObjectKind, TargetParams, detector_config  # noqa: E402
+from sag_app.sim.object_params import (  # noqa: E402
+    DEFAULT_SIZE_M,
+    KIND_SHAPES,
+    Colour,
+    ObjectKind,
+    TargetParams,
+    detector_config,
+)
 from sag_app.sim.world import build_world  # noqa: E402
 from sag_app.vision.detector import Detection, DetectorConfig  # noqa: E402
+from sag_app.vision.kinds import nearest_kind  # noqa: E402
 from sag_app.vision.worker import VisionCore, VisionSetup, WorldSnapshot  # noqa: E402
 
 #: a blue bottle, a blue can and a blue carton on the floor side by side, all in the start's
@@ -86,6 +96,23 @@ def test_the_blobs_lower_edge_is_the_support_top(kind: ObjectKind) -> None:
     det, _ = _detect(TargetParams(kind))
     assert det.visible and not det.touches_border
     assert det.z_low_w == pytest.approx(0.0, abs=0.02)
+
+
+@pytest.mark.parametrize("kind", [ObjectKind.BOTTLE, ObjectKind.CAN, ObjectKind.BOX])
+def test_the_blobs_edges_measure_its_height_and_the_size_tells_its_kind(kind: ObjectKind) -> None:
+    """The blob's upper edge less its lower edge is the object's height (within 10 %), and
+    with the measured width the nearest kind the robot knows is the object's own; each other
+    kind is farther by more than the grasp's margin."""
+    det, _ = _detect(TargetParams(kind))
+    assert det.visible and not det.touches_border
+    height = det.z_top_w - det.z_low_w
+    assert height == pytest.approx(DEFAULT_SIZE_M[kind][-1], rel=0.1)
+    width = measured_width([det])
+    assert width is not None
+    seen = nearest_kind(KIND_SHAPES, width, height)
+    assert seen.name == kind.value
+    others = [k.distance(width, height) for k in KIND_SHAPES if k is not seen]
+    assert min(others) - seen.distance(width, height) > KIND_MARGIN
 
 
 def test_the_opening_keeps_the_margin_within_the_stroke() -> None:
