@@ -43,6 +43,6 @@ def test_the_can_on_the_low_crate_is_grasped(tmp_path: Path) -> None:
 
 
 def test_the_can_on_the_floor_is_grasped_with_the_base_crouched(tmp_path: Path) -> None:
-    m = _run("floor_can", 45.0, tmp_path)  # held from 41.7 s, at the second closing (measured)
-    assert m["time_to_grasp_s"] < 44.0
+    m = _run("floor_can", 30.0, tmp_path)  # held from 25.6 s, at the first closing (measured)
+    assert m["time_to_grasp_s"] < 28.0
     assert m["min_base_height_m"] < 0.40  # crouched (0.36 m), not pitched
