@@ -241,5 +241,8 @@ def test_the_grasp_pose_is_not_taken_from_another_kind(
             break
     assert status == (Status.FAILURE if rejected else Status.SUCCESS)
     assert (ctx.tracker.p_w is None) == rejected
+    assert [(kind, list(p)) for _, kind, p in ctx.refused] == (
+        [("box", list(where))] if rejected else []
+    )
     ctx.tracker.update(seen(1.0, (where[0] + 0.5 * REJECT_RADIUS_M, 0.0, 0.6)))
     assert (ctx.tracker.last_seen_t == 1.0) != rejected  # the same place again: ignored

@@ -335,6 +335,7 @@ class ComputeGraspPose(_PrepareLeaf):
         seen_kind = self.check_kind()
         if seen_kind is not None:
             ctx.tracker.reject(pose)  # not what it was told to take: look elsewhere
+            ctx.refused.append((ctx.now, seen_kind, pose))
             self.feedback_message = f"a {seen_kind}, not a {ctx.target_kind}: rejected"
             return Status.FAILURE
         self.pose.set(self._on_axis(pose))

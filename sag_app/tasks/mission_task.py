@@ -70,6 +70,10 @@ def build(ctx: TaskContext) -> TaskParts:
         out["tree_status"] = driver.ticker.status.name
         out["tree_snapshot"] = driver.ticker.snapshot()
         out["grasp_events"] = mission.events.as_list()
+        out["refused_objects"] = [
+            {"t": round(t, 3), "kind": kind, "p_w": [round(float(x), 3) for x in p]}
+            for t, kind, p in mission.refused
+        ]
         fell = bool(common.get("fell", False))
         events, stopped = mission.events.entries, legs.monitor.tripped is not None
         touch = collisions.touched(obstacle_names, distractors)
