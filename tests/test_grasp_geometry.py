@@ -241,7 +241,7 @@ def test_the_grasp_pose_is_not_taken_from_another_kind(
             break
     assert status == (Status.FAILURE if rejected else Status.SUCCESS)
     assert (ctx.tracker.p_w is None) == rejected
-    assert [(kind, list(p)) for _, kind, p in ctx.refused] == (
+    assert [(kind, list(p)) for _, kind, p in ctx.tracker.rejected] == (
         [("box", list(where))] if rejected else []
     )
     ctx.tracker.update(seen(1.0, (where[0] + 0.5 * REJECT_RADIUS_M, 0.0, 0.6)))

@@ -129,8 +129,6 @@ class MissionContext:
         kinds: the kinds of object the robot knows, by size (:mod:`sag_app.vision.kinds`),
             and ``target_kind`` the one it is told to grasp (None: no check): the grasp's
             frames must not measure another (:meth:`ComputeGraspPose.check_kind`).
-        refused: the grasps the kind check refused, oldest first: ``(t, kind seen, the fused
-            position in the world)`` (``refused_objects`` in metrics.json).
         blocked_reaches: reaches halted short of the object since the last hold (the hand
             stopped on something: a mug's handle across the pads' path); each turns the next
             reach's approach (``reach_turns_deg``).
@@ -155,7 +153,6 @@ class MissionContext:
     object_width_m: float | None = None
     kinds: tuple[KindShape, ...] = ()
     target_kind: str | None = None
-    refused: list[tuple[float, str, FloatArray]] = field(default_factory=list)
     blocked_reaches: int = 0
     _wr_cmd: FloatArray | None = None
     _wr_t: float | None = None

@@ -42,6 +42,7 @@ from sag_app.mission.reference_owner import ReferencePart
 from sag_app.mission.sensed import (
     grasp_floor,
     grasp_opening,
+    measured_height,
     measured_radius,
     measured_width,
     radius_from_width,
@@ -334,8 +335,7 @@ class ComputeGraspPose(_PrepareLeaf):
         pose = np.mean(self._samples, axis=0)
         seen_kind = self.check_kind()
         if seen_kind is not None:
-            ctx.tracker.reject(pose)  # not what it was told to take: look elsewhere
-            ctx.refused.append((ctx.now, seen_kind, pose))
+            ctx.tracker.reject(ctx.now, seen_kind, pose)  # not what it was told: look elsewhere
             self.feedback_message = f"a {seen_kind}, not a {ctx.target_kind}: rejected"
             return Status.FAILURE
         self.pose.set(self._on_axis(pose))
@@ -351,15 +351,11 @@ class ComputeGraspPose(_PrepareLeaf):
         ctx = self.ctx
         if ctx.target_kind is None or not ctx.kinds:
             return None
-        full = [
-            d for d in self._detections
-            if not d.touches_border and math.isfinite(d.z_top_w - d.z_low_w + d.width_n * d.depth)
-        ]  # fmt: skip
-        if len(full) < KIND_MIN_FRAMES:
+        full = [d for d in self._detections if math.isfinite(d.z_top_w - d.z_low_w)]
+        if sum(not d.touches_border for d in full) < KIND_MIN_FRAMES:
             return None
-        width = float(np.median([d.width_n * d.depth for d in full]))
-        height = float(np.median([d.z_top_w - d.z_low_w for d in full]))
-        if width <= 0.0 or height <= 0.0:
+        width, height = measured_width(full), measured_height(full)
+        if width is None or height is None or width <= 0.0 or height <= 0.0:
             return None
         target = next(k for k in ctx.kinds if k.name == ctx.target_kind)
         best = nearest_kind(ctx.kinds, width, height)

@@ -29,8 +29,10 @@ class ObjectTracker:
         low_z: the object's lower edge's height in the world [m] (``Detection.z_low_w``,
             filtered as the position is, from the detections clear of the image border: a
             clipped blob's edge is the border's), or None if never measured.
-        rejected: places in the world [m] (3,) where the grasp's check saw another kind
-            (:meth:`reject`): detections within :data:`REJECT_RADIUS_M` of one are ignored.
+        rejected: what the grasp's check refused, oldest first (:meth:`reject`): ``(t, the
+            kind it measured, the place in the world [m] (3,))``; detections within
+            :data:`REJECT_RADIUS_M` of a place are ignored (``refused_objects`` in
+            metrics.json).
     """
 
     def __init__(self, smoothing: float = 0.5) -> None:
@@ -41,15 +43,16 @@ class ObjectTracker:
         self.last_seen_t = -np.inf
         self.latest: Detection | None = None
         self.low_z: float | None = None
-        self.rejected: list[FloatArray] = []
+        self.rejected: list[tuple[float, str, FloatArray]] = []
 
-    def reject(self, p_w: FloatArray) -> None:
-        """What was tracked at ``p_w`` is not the target: forget it, and ignore it from now."""
-        self.rejected.append(np.asarray(p_w, dtype=np.float64).copy())
+    def reject(self, t: float, kind: str, p_w: FloatArray) -> None:
+        """What was tracked at ``p_w`` is not the target (at ``t``, a ``kind``): forget it,
+        and ignore it from now."""
+        self.rejected.append((t, kind, np.asarray(p_w, dtype=np.float64).copy()))
         self.p_w, self.last_seen_t, self.low_z = None, -np.inf, None
 
     def _is_rejected(self, p: FloatArray) -> bool:
-        return any(float(np.linalg.norm(p - r)) < REJECT_RADIUS_M for r in self.rejected)
+        return any(float(np.linalg.norm(p - r)) < REJECT_RADIUS_M for _, _, r in self.rejected)
 
     def update(self, detection: Detection) -> None:
         """Fold in one detection (ignored unless newer than the last one)."""

@@ -76,6 +76,17 @@ def measured_width(detections: Iterable[Detection]) -> float | None:
     return float(np.median(widths)) if widths else None
 
 
+def measured_height(detections: Iterable[Detection]) -> float | None:
+    """The object's height [m]: the median over the usable ``detections`` off the image border
+    of the blob's upper edge's height less its lower edge's (None if none has both edges)."""
+    heights = [
+        d.z_top_w - d.z_low_w
+        for d in detections
+        if d.visible and not d.touches_border and math.isfinite(d.z_top_w - d.z_low_w)
+    ]
+    return float(np.median(heights)) if heights else None
+
+
 def surface_to_axis(radius: float) -> float:
     """How far behind the detected (median-depth) point a cylinder's axis lies [m]."""
     return SURFACE_TO_AXIS_PER_RADIUS * radius

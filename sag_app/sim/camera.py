@@ -203,10 +203,11 @@ def _in_believed_world(detection: Detection, believed: RobotState) -> Detection:
     if detection.p_b is None or not np.isfinite(detection.p_b).all():
         return detection
     R_wb = rot_of_quat_xyzw(believed.base_quat_xyzw)
-    z_low, z_top = float("nan"), float("nan")
-    if detection.p_low_b is not None:  # the blob's lower edge, the same way
-        z_low = float(believed.base_pos[2] + R_wb[2] @ detection.p_low_b)
-    if detection.p_top_b is not None:
-        z_top = float(believed.base_pos[2] + R_wb[2] @ detection.p_top_b)
+
+    def height(edge_b: NDArray[np.float64] | None) -> float:  # a blob's edge, the same way
+        return float("nan") if edge_b is None else float(believed.base_pos[2] + R_wb[2] @ edge_b)
+
     p_w = believed.base_pos + R_wb @ detection.p_b
-    return replace(detection, p_w=p_w, z_low_w=z_low, z_top_w=z_top)
+    return replace(
+        detection, p_w=p_w, z_low_w=height(detection.p_low_b), z_top_w=height(detection.p_top_b)
+    )

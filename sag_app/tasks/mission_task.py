@@ -72,7 +72,7 @@ def build(ctx: TaskContext) -> TaskParts:
         out["grasp_events"] = mission.events.as_list()
         out["refused_objects"] = [
             {"t": round(t, 3), "kind": kind, "p_w": [round(float(x), 3) for x in p]}
-            for t, kind, p in mission.refused
+            for t, kind, p in mission.tracker.rejected
         ]
         fell = bool(common.get("fell", False))
         events, stopped = mission.events.entries, legs.monitor.tripped is not None

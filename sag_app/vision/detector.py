@@ -539,18 +539,6 @@ class ColourDetector:
         return float(np.median(d)) if d.size else float("nan")
 
     @staticmethod
-    def _occluded_above(
-        depth: NDArray[np.float32], bbox: tuple[int, int, int, int], z: float
-    ) -> bool:
-        """As :meth:`_occluded_below`, for the rows above the blob's bbox (its top may be
-        something nearer's lower edge)."""
-        u = (bbox[0] + bbox[2]) // 2
-        v0, v1 = max(0, bbox[1] - BELOW_ROWS[1]), bbox[1] - BELOW_ROWS[0]
-        window = depth[v0:v1, max(0, u - BELOW_HALF_COLS) : u + BELOW_HALF_COLS + 1]
-        d = window[window > 0.0]
-        return not d.size or float(np.median(d)) < z - OCCLUDER_NEARER_M
-
-    @staticmethod
     def _occluded_below(
         depth: NDArray[np.float32], bbox: tuple[int, int, int, int], z: float
     ) -> bool:
@@ -558,8 +546,30 @@ class ColourDetector:
         window just below its bbox, on its centre column, are nearer than ``z`` by more than
         :data:`OCCLUDER_NEARER_M` (the robot's own front hides the lower part of an object
         far ahead), or there is none to tell (the image's edge, or a depth hole)."""
+        rows = (bbox[3] + BELOW_ROWS[0], bbox[3] + BELOW_ROWS[1])
+        return ColourDetector._nearer_beside(depth, bbox, rows, z)
+
+    @staticmethod
+    def _occluded_above(
+        depth: NDArray[np.float32], bbox: tuple[int, int, int, int], z: float
+    ) -> bool:
+        """As :meth:`_occluded_below`, for the rows just above the blob's bbox (its top may be
+        something nearer's lower edge)."""
+        rows = (bbox[1] - BELOW_ROWS[1], bbox[1] - BELOW_ROWS[0])
+        return ColourDetector._nearer_beside(depth, bbox, rows, z)
+
+    @staticmethod
+    def _nearer_beside(
+        depth: NDArray[np.float32],
+        bbox: tuple[int, int, int, int],
+        rows: tuple[int, int],
+        z: float,
+    ) -> bool:
+        """Whether the valid depths in rows ``[v0, v1)`` (cut at the image's top), on the
+        bbox's centre column, are nearer than ``z`` by more than :data:`OCCLUDER_NEARER_M`,
+        or there is none to tell."""
         u = (bbox[0] + bbox[2]) // 2
-        v0, v1 = bbox[3] + BELOW_ROWS[0], bbox[3] + BELOW_ROWS[1]
+        v0, v1 = max(0, rows[0]), max(0, rows[1])
         window = depth[v0:v1, max(0, u - BELOW_HALF_COLS) : u + BELOW_HALF_COLS + 1]
         d = window[window > 0.0]
         return not d.size or float(np.median(d)) < z - OCCLUDER_NEARER_M
@@ -601,6 +611,22 @@ class ColourDetector:
         y = (v0 + rows[ok] - k.cy) / k.fy
         return np.array([np.median(x * d), np.median(y * d), np.median(d)])
 
+    @staticmethod
+    def _edge_in_world(
+        frame: RgbdFrame,
+        edge_c: FloatArray | None,
+        R_wb: FloatArray | None,
+        p_wb: FloatArray | None,
+    ) -> tuple[float, FloatArray | None]:
+        """An edge point in the optical frame (:meth:`_edge_point`; None: none) as its height
+        in the world [m] (NaN without it) and its point in the base frame (None without it or
+        without a base pose)."""
+        if edge_c is None:
+            return float("nan"), None
+        edge_w = frame.p_wc + frame.R_wc @ edge_c
+        edge_b = None if R_wb is None or p_wb is None else R_wb.T @ (edge_w - p_wb)
+        return float(edge_w[2]), edge_b
+
     def _located(
         self,
         frame: RgbdFrame,
@@ -618,27 +644,13 @@ class ColourDetector:
         if self.axis_offset_m != 0.0:
             p_c += self.axis_offset_m * p_c / np.linalg.norm(p_c)
         p_w = frame.p_wc + frame.R_wc @ p_c
-        low_c, low_b = None, None
-        if blob_only.mask is not None and not self._occluded_below(frame.depth, bbox, z):
-            low_c = self._lower_edge(frame, blob_only.mask, bbox)
-        z_top, top_b = float("nan"), None
-        if (
-            blob_only.mask is not None
-            and bbox[1] > 0
-            and not self._occluded_above(frame.depth, bbox, z)
-        ):
-            top_c = self._upper_edge(frame, blob_only.mask, bbox)
-            if top_c is not None:
-                top_w = frame.p_wc + frame.R_wc @ top_c
-                z_top = float(top_w[2])
-                if R_wb is not None and p_wb is not None:
-                    top_b = R_wb.T @ (top_w - p_wb)
-        z_low = float("nan")
-        if low_c is not None:
-            low_w = frame.p_wc + frame.R_wc @ low_c
-            z_low = float(low_w[2])
-            if R_wb is not None and p_wb is not None:
-                low_b = R_wb.T @ (low_w - p_wb)
+        low_c, top_c, mask = None, None, blob_only.mask
+        if mask is not None and not self._occluded_below(frame.depth, bbox, z):
+            low_c = self._lower_edge(frame, mask, bbox)
+        if mask is not None and bbox[1] > 0 and not self._occluded_above(frame.depth, bbox, z):
+            top_c = self._upper_edge(frame, mask, bbox)
+        z_low, low_b = self._edge_in_world(frame, low_c, R_wb, p_wb)
+        z_top, top_b = self._edge_in_world(frame, top_c, R_wb, p_wb)
         p_b = None
         if R_wb is not None and p_wb is not None:
             p_b = R_wb.T @ (p_w - p_wb)
