@@ -77,6 +77,36 @@ def test_a_killed_vision_worker_stops_the_run_with_whole_files(
     verify_recording(out / "run.rrd")
 
 
+class _TruncatedPipe:
+    """A pipe whose writer died halfway through a message: it polls ready, its read fails."""
+
+    def poll(self, timeout: float) -> bool:
+        return True
+
+    def recv(self) -> object:
+        raise OSError("got end of file during message")
+
+    def close(self) -> None:
+        pass
+
+
+def test_a_worker_killed_while_writing_its_answer_is_reported_as_killed() -> None:
+    from sag_app.vision.worker import ProcessWorker, VisionWorkerDied
+
+    worker = ProcessWorker()  # no model: the process waits for one
+    pid = worker.pid
+    assert pid is not None
+    os.kill(pid, signal.SIGKILL)
+    real, worker._conn = worker._conn, _TruncatedPipe()  # type: ignore[assignment]
+    worker._in_flight = 1
+    try:
+        with pytest.raises(VisionWorkerDied, match="killed by SIGKILL"):
+            worker.result()
+    finally:
+        worker._conn = real
+        worker.close()
+
+
 # --- bench workers --------------------------------------------------------------------------
 
 

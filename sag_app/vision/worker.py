@@ -367,7 +367,7 @@ class ProcessWorker:
         """
         try:
             self._conn.send((model, setup))
-        except (BrokenPipeError, ConnectionResetError) as exc:
+        except OSError as exc:  # a broken pipe or a reset connection
             raise SimulationError(_died_starting()) from exc
         self._ready = False
         return self
@@ -385,7 +385,7 @@ class ProcessWorker:
         """
         try:
             self._conn.send(snap)
-        except (BrokenPipeError, ConnectionResetError) as exc:
+        except OSError as exc:  # a broken pipe or a reset connection
             raise VisionWorkerDied(self._death()) from exc
         self._in_flight += 1
 
@@ -412,7 +412,7 @@ class ProcessWorker:
                 raise SimulationError(f"vision worker did not start within {timeout:.0f} s")
         try:
             kind, payload = self._conn.recv()
-        except (EOFError, ConnectionResetError) as exc:
+        except (EOFError, OSError) as exc:  # OSError: killed halfway through writing a message
             if expected == "ready":
                 raise SimulationError(_died_starting()) from exc
             raise VisionWorkerDied(self._death()) from exc
