@@ -407,6 +407,35 @@ def test_a_blob_in_front_of_the_camera_wins_over_the_size_cue(held_depth: float)
     assert ColourDetector(K, size).detect(frame).bbox == can
 
 
+@pytest.mark.parametrize("behind_m", [0.12, 0.03])
+def test_a_blob_of_two_objects_one_behind_the_other_is_parted_by_depth(behind_m: float) -> None:
+    """A mug-sized blob of the bottle's colour 12 cm behind the bottle and overlapping it in
+    the image (the room sweep): one blob in the colour mask, parted where the depths leave
+    a gap, and the size cue takes the bottle. At 3 cm the depths touch: one blob, whole."""
+    from sag_app.vision.detector import depth_gap_m
+
+    w, h = 320, 240
+    K = Intrinsics.from_fovy(60.0, w, h)
+    z = 0.6
+    assert 0.12 > depth_gap_m(z) > 0.03
+    rgb = np.full((h, w, 3), 120, np.uint8)
+    depth = np.full((h, w), 3.0, np.float32)
+    mug_w, mug_h = round(0.105 * K.fx / (z + behind_m)), round(0.095 * K.fy / (z + behind_m))
+    mug = (135, 140, 135 + mug_w - 1, 140 + mug_h - 1)  # its left part behind the bottle
+    rgb[mug[1] : mug[3] + 1, mug[0] : mug[2] + 1] = (10, 40, 230)
+    depth[mug[1] : mug[3] + 1, mug[0] : mug[2] + 1] = z + behind_m
+    bw, bh = round(0.07 * K.fx / z), round(0.235 * K.fy / z)
+    bottle = (120, 60, 120 + bw - 1, 60 + bh - 1)
+    rgb[bottle[1] : bottle[3] + 1, bottle[0] : bottle[2] + 1] = (10, 40, 230)
+    depth[bottle[1] : bottle[3] + 1, bottle[0] : bottle[2] + 1] = z
+    frame = RgbdFrame(0.0, rgb, depth, K, np.zeros(3), np.eye(3))
+    det = ColourDetector(K).detect(frame)
+    if behind_m > depth_gap_m(z):
+        assert det.bbox == bottle and det.depth == pytest.approx(z)
+    else:
+        assert det.bbox == (bottle[0], bottle[1], mug[2], max(bottle[3], mug[3]))
+
+
 def test_a_blob_on_the_robots_own_legs_is_never_the_target() -> None:
     """The camera 0.3 m ahead of the base at its height, looking ahead: a big blob 0.3 m
     away (a leg of the target's hue, inside the body's box) and the bottle 1.5 m away. With

@@ -314,6 +314,47 @@ def test_a_hand_prepared_too_low_over_the_support_lifts_before_the_reach() -> No
     assert reach._goal is not None and refs.arm.wrist_mode is WristMode.REACH
 
 
+def test_a_box_is_reached_square_onto_a_face_through_a_stand_off() -> None:
+    """A box whose faces the frames measured 20 deg off the line from the shoulder: the
+    approach turns square onto the nearer face; the hand goes first to a point
+    REACH_STANDOFF_M back along it, and only once there (at rest) straight in."""
+    import dataclasses
+
+    from sag_app.control.references import References
+    from sag_app.mission.grasp import REACH_STANDOFF_M, ReachGraspPose
+    from sag_app.sim.object_params import KIND_SHAPES
+
+    def heading(reach: ReachGraspPose) -> float:
+        wr, ee = reach._goal  # type: ignore[misc]
+        return math.degrees(math.atan2((ee - wr)[1], (ee - wr)[0]))
+
+    ctx = context(np.full(2, 0.0425), np.zeros(2), None)
+    assert ctx.state is not None
+    ctx.state.q[2] = 0.5  # standing: a grasp from the side
+    ctx.kinds, ctx.target_kind = KIND_SHAPES, "box"
+    ctx.object_face_yaw_w = math.radians(20.0)
+    refs = References()
+    reach = ReachGraspPose("reach_open_loop", np.array([1.0, 0.0, 0.3]))  # type: ignore[arg-type]
+    reach.setup(mission=ctx, refs=refs)
+    reach.tick_once()
+    assert heading(reach) == pytest.approx(20.0, abs=1e-6)  # the line was along x
+    assert reach._stand_off is not None
+    wr, ee = reach._goal  # type: ignore[misc]
+    u = (ee - wr) / np.linalg.norm(ee - wr)
+    np.testing.assert_allclose(refs.arm.p_ee_h, ee - REACH_STANDOFF_M * u)
+    for k in range(1, 4):  # at the stand-off and still: then the grasp pose
+        ctx.state = dataclasses.replace(ctx.state, t=1.0 + 0.02 * k)
+        ctx.p_ee_h = ee - REACH_STANDOFF_M * u
+        reach.tick_once()
+    assert reach._stand_off is None and reach.status == Status.RUNNING
+    np.testing.assert_allclose(refs.arm.p_ee_h, ee)
+    ctx.target_kind = "bottle"  # no faces: the line from the shoulder, no stand-off
+    bottle = ReachGraspPose("reach_open_loop", np.array([1.0, 0.0, 0.3]))  # type: ignore[arg-type]
+    bottle.setup(mission=ctx, refs=References())
+    bottle.tick_once()
+    assert heading(bottle) == pytest.approx(0.0, abs=1e-6) and bottle._stand_off is None
+
+
 def test_the_reach_ends_only_once_the_hand_has_come_to_rest() -> None:
     """On target is not enough: a hand still moving when the pads close leaves the object where
     they meet it (off the pads' centre); the reach waits until it is below the settle speed."""

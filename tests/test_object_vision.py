@@ -142,3 +142,33 @@ def test_each_colours_range_finds_its_object_only(colour: str) -> None:
         core.close()
     assert det.visible
     np.testing.assert_allclose(det.p_w[:2], data.xpos[model.body("cup").id][:2], atol=0.08)
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.35, -0.6, 1.2])
+def test_a_box_s_faces_are_measured_from_the_depth(yaw: float) -> None:
+    """A lone box's faces' yaw, seen from the start: its rows traced across one face or two,
+    modulo a quarter turn, within 3 deg of the box's heading."""
+    from sag_app.vision.detector import wrap_quarter
+
+    scenario = load_scenario(
+        "sag_bottle",
+        [
+            "world.stool.enabled=false",
+            "world.bottle.enabled=false",
+            f"world.objects=[{{name='target', kind='box', pos=[1.7, 0.0], yaw={yaw}}}]",
+            "target={kind='box', colour='blue'}",
+        ],
+    )
+    model = build_world(scenario.world, scenario.sim.timestep_s)
+    data = initial_data(model, load_robot(model), scenario)
+    snap = WorldSnapshot(
+        0, 0.0, data.qpos.copy(), data.mocap_pos.copy(), data.mocap_quat.copy(), False
+    )
+    target = TargetParams(ObjectKind.BOX)
+    core = VisionCore(model, VisionSetup(640, 480, detector=detector_config(target)))
+    try:
+        det = core.process(snap).detection
+    finally:
+        core.close()
+    assert det.visible
+    assert abs(wrap_quarter(det.face_yaw_w - yaw)) < np.radians(3.0)

@@ -56,6 +56,7 @@ class ReachMotion:
 
     Attributes:
         q_d, qd_d, qdd_d: the joint path (7,) [rad, rad/s, rad/s²]; p_wr_h, v_wr_h: its WR (3,).
+        goal_h: the wrist point and end-effector goals it was solved for, in H [m] (6,).
     """
 
     def __init__(self, q_start: FloatArray, q_goal: FloatArray, duration: float, dt: float) -> None:
@@ -64,6 +65,15 @@ class ReachMotion:
         self._duration, self._dt, self._t = duration, dt, 0.0
         self.q_d, self.qd_d, self.qdd_d = q_start.copy(), np.zeros(7), np.zeros(7)
         self.p_wr_h, self.v_wr_h = np.zeros(3), np.zeros(3)
+        self.goal_h = np.full(6, np.nan)  # the wrist point and end-effector solved for (H)
+
+    def aims_at(self, p_wr_h: FloatArray, p_ee_h: FloatArray) -> bool:
+        """Was this motion solved for these goals (a staged reach writes a new one)?"""
+        g = self.goal_h
+        return bool(
+            g[0] == p_wr_h[0] and g[1] == p_wr_h[1] and g[2] == p_wr_h[2]
+            and g[3] == p_ee_h[0] and g[4] == p_ee_h[1] and g[5] == p_ee_h[2]
+        )  # fmt: skip
 
     def advance(self) -> None:
         """One tick along the profile."""
@@ -133,8 +143,8 @@ class WristController:
         if mode is WristMode.CARTESIAN:
             self._cartesian(q, v, hf, ref, out)
         elif mode is WristMode.REACH:
-            if self.reach is None:
-                self.reach = self._plan_reach(q, hf, ref)
+            if self.reach is None or not self.reach.aims_at(ref.p_wr_h, ref.p_ee_h):
+                self.reach = self._plan_reach(q, hf, ref)  # a new goal: a new path from here
             self.reach.advance()
             self._reach_wr_point(q, hf, self.reach)
             self._joint(q, v, self.reach.q_d[4:], self.reach.qd_d[4:], out)
@@ -150,7 +160,9 @@ class WristController:
     def _plan_reach(self, q: FloatArray, hf: HorizontalFrame, ref: ArmReference) -> ReachMotion:
         q_goal = solve_reach(self.robot, q, hf, ref, self._reach_data)
         self._q_path = q.copy()
-        return ReachMotion(q[self._arm_q], q_goal, self.params.reach_time_s, self._dt)
+        motion = ReachMotion(q[self._arm_q], q_goal, self.params.reach_time_s, self._dt)
+        motion.goal_h = np.concatenate((ref.p_wr_h, ref.p_ee_h))
+        return motion
 
     def _reach_wr_point(self, q: FloatArray, hf: HorizontalFrame, reach: ReachMotion) -> None:
         """WR of the joint path in H (current base pose): position and rate."""

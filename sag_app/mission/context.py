@@ -18,6 +18,7 @@ from sag_app.robot.dynamics import RobotDynamics
 from sag_app.robot.frames import yaw_of_quat_xyzw
 from sag_app.robot.model import RobotModel
 from sag_app.robot.state import RobotState
+from sag_app.vision.detector import wrap_quarter
 from sag_app.vision.kinds import KindShape
 
 FloatArray = NDArray[np.float64]
@@ -126,6 +127,9 @@ class MissionContext:
             servo cannot keep up with the image (:meth:`yield_to_wrist`).
         object_width_m: the object's width measured by the last grasp pose's frames [m]
             (None before one, or without a clear silhouette): the reach's gripper opening.
+        object_face_yaw_w: the yaw of its vertical faces in the world measured by the same
+            frames [rad] (in ``[-pi/4, pi/4)``; None without it): a box's reach comes square
+            onto a face (:meth:`face_turn`).
         kinds: the kinds of object the robot knows, by size (:mod:`sag_app.vision.kinds`),
             and ``target_kind`` the one it is told to grasp (None: no check): the grasp's
             frames must not measure another (:meth:`ComputeGraspPose.check_kind`).
@@ -151,6 +155,7 @@ class MissionContext:
     gait_stop: GaitStop | None = None
     motion_scale: float = 1.0
     object_width_m: float | None = None
+    object_face_yaw_w: float | None = None
     kinds: tuple[KindShape, ...] = ()
     target_kind: str | None = None
     blocked_reaches: int = 0
@@ -162,6 +167,17 @@ class MissionContext:
         :attr:`blocked_reaches` halted reaches)."""
         turns = self.params.reach_turns_deg
         return math.radians(turns[self.blocked_reaches % len(turns)])
+
+    def face_turn(self, heading: float) -> float:
+        """The turn [rad] (in ``[-pi/4, pi/4)``) that brings an approach along world heading
+        ``heading`` [rad] square onto a face of a box target (the pads then close on two
+        opposite faces, not on two edges: a 6 cm box taken 16 deg off its faces in the room
+        sweep turned in the pads as it was lifted and fell out); 0 for another kind or without
+        a measured :attr:`object_face_yaw_w`."""
+        square = any(k.square for k in self.kinds if k.name == self.target_kind)
+        if not square or self.object_face_yaw_w is None:
+            return 0.0
+        return wrap_quarter(self.object_face_yaw_w - heading)
 
     @property
     def careful(self) -> bool:

@@ -42,6 +42,7 @@ from sag_app.mission.reference_owner import ReferencePart
 from sag_app.mission.sensed import (
     grasp_floor,
     grasp_opening,
+    measured_face_yaw,
     measured_height,
     measured_radius,
     measured_width,
@@ -160,6 +161,12 @@ PREPARED_PITCH = math.radians(10.0)
 LIFT_SLACK_M = 0.005
 #: ... for at most this long [s] (within the reach's 5 s)
 LIFT_TIME_S = 1.5
+#: a reach turned square onto a box's face by more than this [rad] goes first to a point this
+#: far back along its approach [m], then straight in: turning on the way, the fingers swept
+#: into the box's corner and pushed it off the pads' line (the room sweep). The turns after
+#: a halted reach go in one stage: staged, a mug's turned reach swept a finger onto its table
+STAGED_TURN_RAD = math.radians(5.0)
+REACH_STANDOFF_M = 0.10
 #: the prepared wrist point counts as reached within this distance [m] ...
 PREPARE_TOL_M = 0.05
 #: ... or, after PREPARE_PATIENCE_S [s], within this one [m]
@@ -340,6 +347,7 @@ class ComputeGraspPose(_PrepareLeaf):
             return Status.FAILURE
         self.pose.set(self._on_axis(pose))
         ctx.object_width_m = measured_width(self._detections)
+        ctx.object_face_yaw_w = measured_face_yaw(self._detections)
         return Status.SUCCESS
 
     def check_kind(self) -> str | None:
@@ -404,7 +412,10 @@ class ReachGraspPose(MissionLeaf):
     sweep, a mug's handle across the pads' closing line held a finger on it), the next comes
     from another side: the approach turned about the vertical through the object by
     ``reach_turns_deg`` (:meth:`MissionContext.reach_turn`), so the pads close across
-    another line."""
+    another line. A box's approach from the side is turned, besides, square onto the face
+    its frames measured nearest (:meth:`MissionContext.face_turn`; not a crouched grasp
+    from above: turned, a box on the floor was reached 1.3 cm short, and missed); that reach
+    goes first to :data:`REACH_STANDOFF_M` back along its approach, then straight in."""
 
     def __init__(self, name: str, pose: BlackboardRef) -> None:
         super().__init__(name)
@@ -413,6 +424,7 @@ class ReachGraspPose(MissionLeaf):
         self._heading = 0.0
         self._last_ee: tuple[float, np.ndarray] | None = None
         self._lift: tuple[np.ndarray, np.ndarray] | None = None  # wrist point, wrist joints
+        self._stand_off: tuple[np.ndarray, np.ndarray] | None = None  # wrist point, EE
         self.dip = 0.0  # the planned approach's dip below the horizontal [rad]
 
     def update(self) -> Status:
@@ -428,15 +440,22 @@ class ReachGraspPose(MissionLeaf):
             pitch = ctx.base_pitch()
             shoulder = rot_y_v(ctx.arm.shoulder_b, pitch)
             lo, hi = math.radians(p.grasp_dip_deg), math.radians(p.grasp_dip_max_deg)
+            obj, self.dip, turn, face = centre.copy(), 0.0, ctx.reach_turn(), 0.0
             if p_base[2] < STAND_HEIGHT_M - 0.5 * CROUCH_M:  # crouched: a grasp from above
                 hi = CROUCH_DIP_MAX
-            obj, self.dip, turn = centre.copy(), 0.0, ctx.reach_turn()
+            else:  # square onto a box's face, from the approach's heading in the world
+                rel = centre[:2] - shoulder[:2]
+                face = ctx.face_turn(yaw + math.atan2(float(rel[1]), float(rel[0])))
+            turn += face
             for _ in range(2):  # the dip, then the height clear of the support at that dip
                 obj[2] = grasp_height(ctx, float(centre[2]), p_base[2], self.dip)
                 self.dip = grasp_dip(obj, shoulder, pitch, p.wr_to_ee, lo, max(lo, hi), turn)
             u = approach_unit(shoulder, obj, self.dip, turn)
             self._goal = (obj - p.wr_to_ee * u, obj)
-        wr, ee = self._goal
+            if abs(face) > STAGED_TURN_RAD:
+                back = REACH_STANDOFF_M * u
+                self._stand_off = (self._goal[0] - back, obj - back)
+        wr, ee = self._goal if self._stand_off is None else self._stand_off
         self.write_arm(wr, WristMode.REACH, ee)
         self.owner.write(
             ReferencePart.GRIPPER, GripperReference(opening=grasp_opening(ctx.object_width_m))
@@ -444,6 +463,9 @@ class ReachGraspPose(MissionLeaf):
         self.write_base(v_forward=0.0, v_lateral=0.0, yaw_rate=0.0, heading=self._heading)
         p_ee = ctx.p_ee_h
         on_target = np.linalg.norm(p_ee - ee) < p.reach_tol and self._settled(p_ee)
+        if on_target and self._stand_off is not None:
+            self._stand_off = None  # there: now straight in
+            return Status.RUNNING
         return Status.SUCCESS if on_target and self.elapsed > 1.0 else Status.RUNNING
 
     def _lifted(self, base_z: float) -> bool:
@@ -499,6 +521,7 @@ class ReachGraspPose(MissionLeaf):
         super().initialise()
         self._goal = None
         self._lift = None
+        self._stand_off = None
         self._last_ee = None
         self._heading = self.ctx.base_pose()[1]
 

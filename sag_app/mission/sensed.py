@@ -87,6 +87,21 @@ def measured_height(detections: Iterable[Detection]) -> float | None:
     return float(np.median(heights)) if heights else None
 
 
+def measured_face_yaw(detections: Iterable[Detection]) -> float | None:
+    """The yaw of the object's faces in the world [rad], in ``[-pi/4, pi/4)``: the mean, modulo
+    a quarter turn, over the usable ``detections`` off the image border (None if none has it)."""
+    yaws = np.array(
+        [
+            d.face_yaw_w
+            for d in detections
+            if d.visible and not d.touches_border and math.isfinite(d.face_yaw_w)
+        ]
+    )
+    if not yaws.size:
+        return None
+    return float(0.25 * math.atan2(np.sin(4.0 * yaws).mean(), np.cos(4.0 * yaws).mean()))
+
+
 def surface_to_axis(radius: float) -> float:
     """How far behind the detected (median-depth) point a cylinder's axis lies [m]."""
     return SURFACE_TO_AXIS_PER_RADIUS * radius

@@ -12,6 +12,7 @@ machine's speed, with the worker on its own core or inline.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -24,7 +25,7 @@ from sag_app.robot.state import RobotState
 from sag_app.sim.loop import Handler, Simulation
 from sag_app.sim.params import CameraParams, VisionWorkerKind
 from sag_app.vision.camera_model import RgbdFrame
-from sag_app.vision.detector import Detection, DetectorConfig
+from sag_app.vision.detector import Detection, DetectorConfig, wrap_quarter
 from sag_app.vision.rgbd_noise import FrameTiming
 from sag_app.vision.rgbd_noise_params import CameraNoiseParams
 from sag_app.vision.worker import (
@@ -198,7 +199,7 @@ def _in_believed_world(detection: Detection, believed: RobotState) -> Detection:
     (``p_b``: the arm's joints carry the camera); the world position the robot acts on is that
     point through its own estimated base pose at the frame's time, not the simulator's; the
     blob's lower and upper edges (``z_low_w`` from ``p_low_b``, ``z_top_w`` from ``p_top_b``)
-    too.
+    and its faces' yaw (``face_yaw_w`` from ``face_yaw_b``) too.
     """
     if detection.p_b is None or not np.isfinite(detection.p_b).all():
         return detection
@@ -208,6 +209,11 @@ def _in_believed_world(detection: Detection, believed: RobotState) -> Detection:
         return float("nan") if edge_b is None else float(believed.base_pos[2] + R_wb[2] @ edge_b)
 
     p_w = believed.base_pos + R_wb @ detection.p_b
+    face_yaw_w = wrap_quarter(detection.face_yaw_b + math.atan2(R_wb[1, 0], R_wb[0, 0]))
     return replace(
-        detection, p_w=p_w, z_low_w=height(detection.p_low_b), z_top_w=height(detection.p_top_b)
+        detection,
+        p_w=p_w,
+        z_low_w=height(detection.p_low_b),
+        z_top_w=height(detection.p_top_b),
+        face_yaw_w=face_yaw_w,
     )

@@ -102,7 +102,9 @@ def _shape(kind: ObjectKind) -> KindShape:
     """The kind's nominal size as the camera measures it (:mod:`sag_app.vision.kinds`)."""
     size = DEFAULT_SIZE_M[kind]
     if kind is ObjectKind.BOX:
-        return KindShape(kind.value, (min(size[:2]), math.hypot(size[0], size[1])), size[2])
+        return KindShape(
+            kind.value, (min(size[:2]), math.hypot(size[0], size[1])), size[2], square=True
+        )
     if kind is ObjectKind.MUG:
         return KindShape(kind.value, (size[0], size[0] + MUG_HANDLE_M[0]), size[1])
     return KindShape(kind.value, (size[0], size[0]), size[1])

@@ -121,6 +121,51 @@ LOW_EDGE_ROWS = 3
 #: camera, too close for the depth (a box held in the hand: 28 % of the image, the room sweep)
 NEAR_AREA_FRACTION = 0.05
 
+#: a blob's face yaw (:meth:`ColourDetector._face_yaw`) from at most every this-many-th row
+#: and column of its mask [px], so that at least ``FACE_MIN_COLUMNS`` columns cross it ...
+FACE_STRIDE_PX = 4
+FACE_MIN_COLUMNS = 24
+#: ... from no fewer valid points than this ...
+FACE_MIN_POINTS = 12
+#: ... a row's points bend at a corner where one is this far off the chord between its ends [m]
+FACE_CORNER_M = 0.004
+#: ... and a face's chord counts from this long [m]
+FACE_MIN_CHORD_M = 0.01
+
+
+def wrap_quarter(angle: float) -> float:
+    """``angle`` [rad] modulo a quarter turn, in ``[-pi/4, pi/4)`` (a box's faces repeat every
+    quarter turn)."""
+    return (angle + 0.25 * math.pi) % (0.5 * math.pi) - 0.25 * math.pi
+
+
+#: two objects of one colour are told apart where their depths leave this much empty [m] ...
+DEPTH_GAP_M = 0.05
+#: ... plus this much per m² of the nearer one's depth (the stereo depth's noise grows with its
+#: square: 2 cm at 3 m on the camera's model) [1/m]
+DEPTH_GAP_PER_M2 = 0.02
+#: the depths' histogram bin for finding such a gap [m]
+DEPTH_GAP_BIN_M = 0.01
+
+
+def depth_gap_m(z: float) -> float:
+    """The empty depth range [m] that parts two objects whose nearer one is ``z`` [m] away."""
+    return DEPTH_GAP_M + DEPTH_GAP_PER_M2 * z * z
+
+
+def _depth_cut(d: NDArray[np.float32], near: float, gap: float) -> float | None:
+    """The depth [m] at the start of the first run of at least ``gap`` [m] without any of the
+    depths ``d`` (whose least is ``near``), or None if there is none."""
+    bins = ((d - near) * (1.0 / DEPTH_GAP_BIN_M)).astype(np.intp)
+    empty = np.bincount(bins) == 0
+    if not empty.any():
+        return None
+    need = math.ceil(gap / DEPTH_GAP_BIN_M)
+    edges = np.diff(np.concatenate(([0], empty.view(np.int8), [0])))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    wide = np.flatnonzero(ends - starts >= need)
+    return None if not wide.size else near + DEPTH_GAP_BIN_M * float(starts[wide[0]])
+
 
 @dataclass(frozen=True, slots=True, eq=False)
 class Detection:
@@ -152,6 +197,10 @@ class Detection:
             camera's pitch (NaN when unavailable, when something nearer hides the edge, or
             when the blob touches the image's top).
         p_top_b: that edge's point in the base frame [m] (3,), or ``None`` (as ``p_b``).
+        face_yaw_b: the yaw of the blob's vertical faces about the vertical, relative to the
+            base's heading, in ``[-pi/4, pi/4)`` [rad]: a box's sides, seen from above (NaN
+            without a base pose or enough depth; meaningful for a box only).
+        face_yaw_w: the same in the world [rad] (NaN as ``face_yaw_b``).
     """
 
     t: float
@@ -174,6 +223,8 @@ class Detection:
     p_low_b: FloatArray | None = None
     z_top_w: float = float("nan")
     p_top_b: FloatArray | None = None
+    face_yaw_b: float = float("nan")
+    face_yaw_w: float = float("nan")
 
     @property
     def visible(self) -> bool:
@@ -440,11 +491,52 @@ class ColourDetector:
                 stats[k, cv2.CC_STAT_AREA] = 0  # never chosen, below every min_area_px
             if not stats[1:, cv2.CC_STAT_AREA].any():
                 return None
+        if depth is not None:
+            stats = self._split_by_depth(labels, stats, depth[oy : oy + ch, ox : ox + cw])
         best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
         if depth is not None and self.config.target_size_m is not None:
             best = self._by_size(labels, stats, depth[oy : oy + ch, ox : ox + cw], best)
         left, top, bw, bh, area = (int(s) for s in stats[best])
         return labels, best, (ox + left, oy + top, bw, bh, area), (ox, oy)
+
+    def _split_by_depth(
+        self, labels: NDArray[np.int32], stats: NDArray[np.int32], depth: NDArray[np.float32]
+    ) -> NDArray[np.int32]:
+        """Split each blob (of at least ``min_area_px``) whose valid depths leave a gap of
+        :func:`depth_gap_m` empty: two objects of one colour, one behind the other, are one
+        blob in the colour mask (a mug 12 cm behind a bottle of its colour, the room sweep).
+        The pixels beyond the nearest such gap get a new label (in ``labels``, in place) and
+        their own row of the stats returned; the pixels without a valid depth stay with the
+        nearer part. Each part keeps at least ``min_area_px`` pixels with a depth, or the blob
+        is left whole."""
+        out = stats
+        min_px = self.config.min_area_px
+        for k in range(1, len(stats)):
+            left, top, bw, bh, area = (int(v) for v in stats[k])
+            if area < 2 * min_px:
+                continue
+            box = (slice(top, top + bh), slice(left, left + bw))
+            mine = labels[box] == k
+            d = depth[box][mine]
+            d = d[(d > 0.0) & (d < self.config.max_depth_m)]
+            if d.size < 2 * min_px:
+                continue
+            near = float(d.min())
+            cut = _depth_cut(d, near, depth_gap_m(near))
+            if cut is None:
+                continue
+            far = mine & (depth[box] > cut)
+            n_far = int(np.count_nonzero(far))
+            if n_far < min_px or d.size - n_far < min_px:
+                continue
+            new = len(out)
+            labels[box][far] = new
+            out = np.vstack((out, np.zeros((1, out.shape[1]), out.dtype)))
+            for j, part in ((k, labels[box] == k), (new, far)):
+                rows, cols = np.nonzero(part)
+                out[j, :5] = (left + cols.min(), top + rows.min(), int(np.ptp(cols)) + 1,
+                              int(np.ptp(rows)) + 1, rows.size)  # fmt: skip
+        return out
 
     def _body_blobs(
         self,
@@ -651,9 +743,11 @@ class ColourDetector:
             top_c = self._upper_edge(frame, mask, bbox)
         z_low, low_b = self._edge_in_world(frame, low_c, R_wb, p_wb)
         z_top, top_b = self._edge_in_world(frame, top_c, R_wb, p_wb)
-        p_b = None
+        p_b, yaw_b, yaw_w = None, math.nan, math.nan
         if R_wb is not None and p_wb is not None:
             p_b = R_wb.T @ (p_w - p_wb)
+            yaw_w = self._face_yaw(frame, mask, bbox)
+            yaw_b = wrap_quarter(yaw_w - math.atan2(R_wb[1, 0], R_wb[0, 0]))
         return replace(
             blob_only,
             status=DetectionStatus.OK,
@@ -670,4 +764,57 @@ class ColourDetector:
             p_low_b=low_b,
             z_top_w=z_top,
             p_top_b=top_b,
+            face_yaw_b=yaw_b,
+            face_yaw_w=yaw_w,
         )
+
+    def _face_yaw(
+        self, frame: RgbdFrame, mask: NDArray[np.uint8] | None, bbox: tuple[int, int, int, int]
+    ) -> float:
+        """The yaw [rad] of the blob's vertical faces in the world, in ``[-pi/4, pi/4)``.
+
+        The mask's pixels (every :data:`FACE_STRIDE_PX`-th row and column, fewer where the
+        blob is narrow: at least :data:`FACE_MIN_COLUMNS` columns), back-projected at
+        their own depths and seen from above, trace each image row across the object: one
+        face, or two meeting at a corner. Each row is split at its point farthest from the
+        chord between its ends where that is more than :data:`FACE_CORNER_M` off it; the
+        chords of its one or two faces, weighted by their lengths, are averaged modulo a
+        quarter turn (two faces of a box agree there). Chords over a face, not neighbouring
+        pixels: the depth's millimetre steps turn a 2 mm step's direction by up to 25 deg.
+        NaN with fewer than :data:`FACE_MIN_POINTS` valid depths or no chord."""
+        if mask is None:
+            return math.nan
+        u0, v0, u1, v1 = bbox
+        step = max(1, min(FACE_STRIDE_PX, (u1 - u0 + 1) // FACE_MIN_COLUMNS))
+        rows, cols = np.nonzero(mask[v0 : v1 + 1 : step, u0 : u1 + 1 : step])
+        rows, cols = v0 + step * rows, u0 + step * cols
+        d = frame.depth[rows, cols].astype(np.float64)
+        ok = (d > 0.0) & (d < self.config.max_depth_m)
+        if int(np.count_nonzero(ok)) < FACE_MIN_POINTS:
+            return math.nan
+        k, d, rows, cols = self.intrinsics, d[ok], rows[ok], cols[ok]
+        p_c = np.stack(((cols - k.cx) / k.fx * d, (rows - k.cy) / k.fy * d, d))
+        xy = (frame.R_wc[:2] @ p_c).T  # row-major: each image row's points left to right
+        starts = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])
+        ends = np.r_[starts[1:], rows.size] - 1
+        group = np.repeat(np.arange(starts.size), ends - starts + 1)
+        a, b = xy[starts], xy[ends]
+        ab = b - a
+        span = np.hypot(ab[:, 0], ab[:, 1])
+        rel = xy - a[group]
+        off = np.abs(ab[group, 0] * rel[:, 1] - ab[group, 1] * rel[:, 0]) / np.maximum(
+            span[group], 1e-9
+        )
+        worst = np.maximum.reduceat(off, starts)
+        at_worst = np.where(off == worst[group], np.arange(off.size), off.size)
+        corner = np.minimum.reduceat(at_worst, starts)  # each row's first point at its maximum
+        bent = worst > FACE_CORNER_M
+        c = xy[corner]
+        chords = np.concatenate((np.where(bent[:, None], c - a, ab), (b - c)[bent]))
+        length = np.hypot(chords[:, 0], chords[:, 1])
+        keep = length >= FACE_MIN_CHORD_M
+        if not keep.any():
+            return math.nan
+        four = 4.0 * np.arctan2(chords[keep, 1], chords[keep, 0])
+        w = length[keep]
+        return wrap_quarter(0.25 * math.atan2(float(w @ np.sin(four)), float(w @ np.cos(four))))

@@ -25,11 +25,14 @@ class KindShape:
         name: the kind's name (``"bottle"``).
         width_m: the apparent width's range [m] (lo, hi) over the headings it may stand at.
         height_m: its height [m].
+        square: its sides are flat faces a quarter turn apart (a box): the grasp comes square
+            onto one (:attr:`~sag_app.vision.detector.Detection.face_yaw_w`).
     """
 
     name: str
     width_m: tuple[float, float]
     height_m: float
+    square: bool = False
 
     def distance(self, width: float, height: float) -> float:
         """How far a measured ``width`` and ``height`` [m] are from this kind, on a log scale
