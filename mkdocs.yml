@@ -93,6 +93,7 @@ nav:
       - "The target's own motion (a switch)": departures/target-motion.md
       - "The gain near the image's edge (a switch)": departures/edge-gain.md
       - Grasp verification and retries: departures/grasp-verification.md
+      - A box taken square onto a face: departures/box-faces.md
       - Re-acquire after a miss: departures/reacquire.md
       - Letting go: departures/let-go.md
       - Swing and foothold laws: departures/swing.md

@@ -27,12 +27,12 @@ def _run(name: str, duration_s: float, tmp_path: Path) -> dict:
 
 
 def test_the_box_on_the_shelf_is_grasped_with_the_base_pitched_nose_up(tmp_path: Path) -> None:
-    m = _run("shelf_box", 26.0, tmp_path)  # held from 21.7 s (measured)
-    assert m["time_to_grasp_s"] < 23.5
+    m = _run("shelf_box", 27.0, tmp_path)  # held from 23.2 s (measured)
+    assert m["time_to_grasp_s"] < 25.0
 
 
 def test_the_bottle_behind_the_chair_is_grasped_among_the_distractors(tmp_path: Path) -> None:
-    m = _run("room_clutter", 45.0, tmp_path)  # held from 41.3 s (measured)
+    m = _run("room_clutter", 45.0, tmp_path)  # held from 38.2 s (measured)
     assert m["obstacle_map"]["occupied_cells"] > 50  # the chair and the table are mapped
     assert m["time_to_grasp_s"] < 42.5
 

@@ -169,6 +169,11 @@ class ApproachStep(TargetLeaf):
         super().terminate(new_status)
 
 
+#: the Approach's first step looks at the estimate once the object is this long unseen [s]
+#: (its guard allows 0.5 s)
+LOOK_AFTER_S = 0.15
+
+
 class WristToSearchCircle(ApproachStep):
     """Wrist point to the circle's intersection with the line base → object (eq. 13 tracks)."""
 
@@ -189,9 +194,17 @@ class WristToSearchCircle(ApproachStep):
         self.ctx.sight_flipped = False
 
     def update(self) -> Status:
-        """SUCCESS once the wrist point is there."""
+        """SUCCESS once the wrist point is there. While no frame has shown the object for
+        :data:`LOOK_AFTER_S`, the camera is pointed at the tracker's estimate by the look-at
+        law instead of the image law: found in a glimpse (the image's corner, the arm still
+        swinging home), the object is out of the next frames, and the image law holds the
+        wrist where it lost it (the room sweep: lost 1 s in, five times over)."""
         wr = self.wrist_on_circle()
-        self.write_arm(wr, WristMode.IBVS, speed=self.wr_speed())
+        tracker = self.ctx.tracker
+        if tracker.p_w is not None and self.ctx.now - tracker.last_seen_t > LOOK_AFTER_S:
+            self.write_arm(wr, WristMode.LOOK, speed=self.wr_speed(), look_w=tracker.p_w)
+        else:
+            self.write_arm(wr, WristMode.IBVS, speed=self.wr_speed())
         self.stand()
         close = np.linalg.norm(self.ctx.p_wr_h - wr) < 0.05
         return Status.SUCCESS if self.held_for(bool(close)) else Status.RUNNING
