@@ -10,6 +10,7 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
@@ -45,23 +46,33 @@ WORLD = [
 BODY = {ObjectKind.BOTTLE: "bottle", ObjectKind.CAN: "soda", ObjectKind.BOX: "carton"}
 
 
+def _start_detection(
+    overrides: list[str], config: DetectorConfig
+) -> tuple[Detection, mujoco.MjModel, mujoco.MjData]:
+    """The detection of the start's frame of ``sag_bottle`` with ``overrides``, by a detector
+    of ``config``; the world's model and its start."""
+    scenario = load_scenario("sag_bottle", overrides)
+    model = build_world(scenario.world, scenario.sim.timestep_s)
+    data = initial_data(model, load_robot(model), scenario)
+    snap = WorldSnapshot(
+        0, 0.0, data.qpos.copy(), data.mocap_pos.copy(), data.mocap_quat.copy(), False
+    )
+    core = VisionCore(model, VisionSetup(640, 480, detector=config))
+    try:
+        return core.process(snap).detection, model, data
+    finally:
+        core.close()
+
+
 def _detect(
     target: TargetParams, config: DetectorConfig | None = None
 ) -> tuple[Detection, np.ndarray]:
     """The start's detection with the target's detector (or ``config``), and where the
     target's body is."""
     kind = target.kind.value
-    scenario = load_scenario("sag_bottle", [*WORLD, f"target={{kind='{kind}', colour='blue'}}"])
-    model = build_world(scenario.world, scenario.sim.timestep_s)
-    data = initial_data(model, load_robot(model), scenario)
-    snap = WorldSnapshot(
-        0, 0.0, data.qpos.copy(), data.mocap_pos.copy(), data.mocap_quat.copy(), False
+    det, model, data = _start_detection(
+        [*WORLD, f"target={{kind='{kind}', colour='blue'}}"], config or detector_config(target)
     )
-    core = VisionCore(model, VisionSetup(640, 480, detector=config or detector_config(target)))
-    try:
-        det = core.process(snap).detection
-    finally:
-        core.close()
     return det, data.xpos[model.body(BODY[target.kind]).id].copy()
 
 
@@ -129,17 +140,7 @@ def test_each_colours_range_finds_its_object_only(colour: str) -> None:
     objects = WORLD[-1].replace("world.objects=[", f"world.objects=[{mug}, ")
     target = TargetParams(ObjectKind.MUG, Colour(colour))
     over = [*WORLD[:-1], objects, f"target={{kind='mug', colour='{colour}'}}"]
-    scenario = load_scenario("sag_bottle", over)
-    model = build_world(scenario.world, scenario.sim.timestep_s)
-    data = initial_data(model, load_robot(model), scenario)
-    snap = WorldSnapshot(
-        0, 0.0, data.qpos.copy(), data.mocap_pos.copy(), data.mocap_quat.copy(), False
-    )
-    core = VisionCore(model, VisionSetup(640, 480, detector=detector_config(target)))
-    try:
-        det = core.process(snap).detection
-    finally:
-        core.close()
+    det, model, data = _start_detection(over, detector_config(target))
     assert det.visible
     np.testing.assert_allclose(det.p_w[:2], data.xpos[model.body("cup").id][:2], atol=0.08)
 
@@ -150,25 +151,12 @@ def test_a_box_s_faces_are_measured_from_the_depth(yaw: float) -> None:
     modulo a quarter turn, within 3 deg of the box's heading."""
     from sag_app.vision.detector import wrap_quarter
 
-    scenario = load_scenario(
-        "sag_bottle",
-        [
-            "world.stool.enabled=false",
-            "world.bottle.enabled=false",
-            f"world.objects=[{{name='target', kind='box', pos=[1.7, 0.0], yaw={yaw}}}]",
-            "target={kind='box', colour='blue'}",
-        ],
-    )
-    model = build_world(scenario.world, scenario.sim.timestep_s)
-    data = initial_data(model, load_robot(model), scenario)
-    snap = WorldSnapshot(
-        0, 0.0, data.qpos.copy(), data.mocap_pos.copy(), data.mocap_quat.copy(), False
-    )
-    target = TargetParams(ObjectKind.BOX)
-    core = VisionCore(model, VisionSetup(640, 480, detector=detector_config(target)))
-    try:
-        det = core.process(snap).detection
-    finally:
-        core.close()
+    over = [
+        "world.stool.enabled=false",
+        "world.bottle.enabled=false",
+        f"world.objects=[{{name='target', kind='box', pos=[1.7, 0.0], yaw={yaw}}}]",
+        "target={kind='box', colour='blue'}",
+    ]
+    det, _, _ = _start_detection(over, detector_config(TargetParams(ObjectKind.BOX)))
     assert det.visible
     assert abs(wrap_quarter(det.face_yaw_w - yaw)) < np.radians(3.0)
