@@ -208,7 +208,10 @@ def test_labelling_the_masks_bounding_box_gives_the_whole_images_blob() -> None:
     ties = found = 0
     for _ in range(300):
         rgb = np.full((h, w, 3), 120, np.uint8)
-        depth = rng.uniform(0.5, 3.0, (h, w)).astype(np.float32)
+        # a random plane with millimetre noise: no blob's depths leave a gap (one object each)
+        slope = rng.uniform(-0.01, 0.01, 2)  # [m/px]
+        plane = rng.uniform(1.0, 2.5) + slope[0] * np.arange(w) + slope[1] * np.arange(h)[:, None]
+        depth = (plane + rng.uniform(-0.002, 0.002, (h, w))).astype(np.float32)
         sizes = []
         for _ in range(int(rng.integers(0, 4))):
             bw, bh = (int(x) for x in rng.integers(3, 20, 2))
