@@ -133,9 +133,15 @@ class TargetParams:
 
 def detector_config(target: TargetParams) -> DetectorConfig:
     """The detector for the target: its colour's HSV range, its kind's nominal size as the
-    size cue (the other thresholds the defaults), the same for every world."""
+    size cue, a box's faces measured (the other thresholds the defaults), the same for every
+    world."""
     low, high = target.colour.hsv_range()
-    return DetectorConfig(hsv_low=low, hsv_high=high, target_size_m=NOMINAL_SIZE_M[target.kind])
+    return DetectorConfig(
+        hsv_low=low,
+        hsv_high=high,
+        target_size_m=NOMINAL_SIZE_M[target.kind],
+        faces=_shape(target.kind).square,
+    )
 
 
 @dataclass(frozen=True)

@@ -73,6 +73,8 @@ class DetectorConfig:
             in it is the robot's own body seen from the hand (an orange leg within a yellow
             target's hues), never the target: it is left out before the target is chosen.
             A blob nearer than ``min_depth_m`` is not (the object in the hand).
+        faces: measure the yaw of the blob's vertical faces (``Detection.face_yaw_b``,
+            ``face_yaw_w``; a box target's): 0.2-0.6 ms a frame, left out for other kinds.
     """
 
     hsv_low: tuple[int, int, int] = (100, 120, 40)
@@ -88,6 +90,7 @@ class DetectorConfig:
         (-0.40, 0.40),
         (-0.8, 0.05),
     )
+    faces: bool = False
 
     def __post_init__(self) -> None:
         limits = (180, 256, 256)
@@ -746,8 +749,9 @@ class ColourDetector:
         p_b, yaw_b, yaw_w = None, math.nan, math.nan
         if R_wb is not None and p_wb is not None:
             p_b = R_wb.T @ (p_w - p_wb)
-            yaw_w = self._face_yaw(frame, mask, bbox)
-            yaw_b = wrap_quarter(yaw_w - math.atan2(R_wb[1, 0], R_wb[0, 0]))
+            if self.config.faces:
+                yaw_w = self._face_yaw(frame, mask, bbox)
+                yaw_b = wrap_quarter(yaw_w - math.atan2(R_wb[1, 0], R_wb[0, 0]))
         return replace(
             blob_only,
             status=DetectionStatus.OK,
