@@ -408,10 +408,12 @@ def test_a_blob_in_front_of_the_camera_wins_over_the_size_cue(held_depth: float)
 
 
 @pytest.mark.parametrize("behind_m", [0.12, 0.03])
-def test_a_blob_of_two_objects_one_behind_the_other_is_parted_by_depth(behind_m: float) -> None:
+def test_of_two_objects_of_one_colour_one_behind_the_other_the_front_one_stays(
+    behind_m: float,
+) -> None:
     """A mug-sized blob of the bottle's colour 12 cm behind the bottle and overlapping it in
-    the image (the room sweep): one blob in the colour mask, parted where the depths leave
-    a gap, and the size cue takes the bottle. At 3 cm the depths touch: one blob, whole."""
+    the image (the room sweep): one blob in the colour mask; the part beyond the depths' gap
+    leaves it, and the bottle's box is what remains. At 3 cm the depths touch: one blob."""
     from sag_app.vision.detector import depth_gap_m
 
     w, h = 320, 240

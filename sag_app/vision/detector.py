@@ -495,23 +495,25 @@ class ColourDetector:
             if not stats[1:, cv2.CC_STAT_AREA].any():
                 return None
         if depth is not None:
-            stats = self._split_by_depth(labels, stats, depth[oy : oy + ch, ox : ox + cw])
+            stats = self._drop_behind(labels, stats, depth[oy : oy + ch, ox : ox + cw])
         best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
         if depth is not None and self.config.target_size_m is not None:
             best = self._by_size(labels, stats, depth[oy : oy + ch, ox : ox + cw], best)
         left, top, bw, bh, area = (int(s) for s in stats[best])
         return labels, best, (ox + left, oy + top, bw, bh, area), (ox, oy)
 
-    def _split_by_depth(
+    def _drop_behind(
         self, labels: NDArray[np.int32], stats: NDArray[np.int32], depth: NDArray[np.float32]
     ) -> NDArray[np.int32]:
-        """Split each blob (of at least ``min_area_px``) whose valid depths leave a gap of
-        :func:`depth_gap_m` empty: two objects of one colour, one behind the other, are one
-        blob in the colour mask (a mug 12 cm behind a bottle of its colour, the room sweep).
-        The pixels beyond the nearest such gap get a new label (in ``labels``, in place) and
-        their own row of the stats returned; the pixels without a valid depth stay with the
-        nearer part. Each part keeps at least ``min_area_px`` pixels with a depth, or the blob
-        is left whole."""
+        """Keep of each blob (of at least ``min_area_px``) whose valid depths leave a gap of
+        :func:`depth_gap_m` empty only its part before the gap: two objects of one colour,
+        one behind the other, are one blob in the colour mask (a mug 12 cm behind a bottle
+        of its colour, the room sweep). What shows of the one behind is its edges around the
+        one in front, its centre not measurable from them: its pixels leave the blob (label 0
+        in ``labels``, in place), and the stats returned hold the nearer part's box and area.
+        The pixels without a valid depth stay; a part under ``min_area_px`` pixels with a
+        depth leaves the blob whole. (Kept as a blob of its own, the part behind a can held
+        the size cue over the can, cut at the image's border, in the room sweep.)"""
         out = stats
         min_px = self.config.min_area_px
         for k in range(1, len(stats)):
@@ -532,13 +534,12 @@ class ColourDetector:
             n_far = int(np.count_nonzero(far))
             if n_far < min_px or d.size - n_far < min_px:
                 continue
-            new = len(out)
-            labels[box][far] = new
-            out = np.vstack((out, np.zeros((1, out.shape[1]), out.dtype)))
-            for j, part in ((k, labels[box] == k), (new, far)):
-                rows, cols = np.nonzero(part)
-                out[j, :5] = (left + cols.min(), top + rows.min(), int(np.ptp(cols)) + 1,
-                              int(np.ptp(rows)) + 1, rows.size)  # fmt: skip
+            if out is stats:
+                out = stats.copy()
+            labels[box][far] = 0
+            rows, cols = np.nonzero(labels[box] == k)
+            out[k, :5] = (left + cols.min(), top + rows.min(), int(np.ptp(cols)) + 1,
+                          int(np.ptp(rows)) + 1, rows.size)  # fmt: skip
         return out
 
     def _body_blobs(
