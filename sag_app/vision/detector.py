@@ -145,7 +145,7 @@ def wrap_quarter(angle: float) -> float:
 #: two objects of one colour are told apart where their depths leave this much empty [m] ...
 DEPTH_GAP_M = 0.05
 #: ... plus this much per m² of the nearer one's depth (the stereo depth's noise grows with its
-#: square: 2 cm at 3 m on the camera's model) [1/m]
+#: square: 1.5 cm at 2 m, 3.4 cm at 3 m on the camera's model) [1/m]
 DEPTH_GAP_PER_M2 = 0.02
 #: the depths' histogram bin for finding such a gap [m]
 DEPTH_GAP_BIN_M = 0.01
