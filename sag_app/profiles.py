@@ -5,7 +5,8 @@ exact feature-Jacobian wrist law, the camera-motion feed-forward, the look-at Se
 mission behaviours that decide from what the robot senses. ``profile = "paper"`` is the paper's
 own laws where the code has them as switches, configuration (a) of ``sag ablation``
 (``docs/ablation.md``): eqs. 12-13 on the wrist, no camera-motion or target-motion
-feed-forward, each wrist joint's rate clipped on its own, the eq. 7 Search. The path and grasp
+feed-forward, each wrist joint's rate clipped on its own, the eq. 7 Search, the image law
+throughout the Approach (no look-at after a glimpse). The path and grasp
 additions that are not laws (front pan, circle offset, grasp depth, lift, grasp verification
 and retries) stay the robot's under both.
 
@@ -41,7 +42,7 @@ PROFILE_TABLES: Mapping[Profile, Mapping[str, Any]] = {
             }
         },
         # eq. 14 in full within the standing legs' limit is the default (pitch_gain = 1)
-        "mission": {"search_law": "eq7"},
+        "mission": {"search_law": "eq7", "approach_look": False},
     },
 }
 

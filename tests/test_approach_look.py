@@ -4,7 +4,10 @@ again, the image law takes over."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
+import pytest
 from test_grasp_geometry import SHOULDER_B, P, Port, seen, state
 
 from sag_app.control.references import References, WristMode
@@ -12,9 +15,10 @@ from sag_app.mission.approach import LOOK_AFTER_S, WristToSearchCircle
 from sag_app.mission.context import ArmGeometry, MissionContext
 
 
-def test_an_object_unseen_since_its_glimpse_is_looked_at_then_servoed() -> None:
+@pytest.mark.parametrize("look", [True, False])  # False: the paper's profile
+def test_an_object_unseen_since_its_glimpse_is_looked_at_then_servoed(look: bool) -> None:
     geometry = ArmGeometry(SHOULDER_B, np.array([11, 12, 13]), np.array([7, 8]), np.arange(6, 13))
-    ctx = MissionContext(P, geometry)
+    ctx = MissionContext(dataclasses.replace(P, approach_look=look), geometry)
     ctx.state = state(0.0, moving=False)
     where = (2.0, 0.8, 0.7)
     ctx.tracker.update(seen(0.0, where))  # the glimpse
@@ -31,4 +35,5 @@ def test_an_object_unseen_since_its_glimpse_is_looked_at_then_servoed() -> None:
         modes.append(refs.arm.wrist_mode)
         if refs.arm.wrist_mode is WristMode.LOOK:
             np.testing.assert_allclose(refs.arm.look_w, where)
-    assert modes == [WristMode.IBVS, WristMode.LOOK, WristMode.IBVS]
+    second = WristMode.LOOK if look else WristMode.IBVS
+    assert modes == [WristMode.IBVS, second, WristMode.IBVS]

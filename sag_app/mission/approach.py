@@ -196,12 +196,14 @@ class WristToSearchCircle(ApproachStep):
     def update(self) -> Status:
         """SUCCESS once the wrist point is there. While no frame has shown the object for
         :data:`LOOK_AFTER_S`, the camera is pointed at the tracker's estimate by the look-at
-        law instead of the image law: found in a glimpse (the image's corner, the arm still
-        swinging home), the object is out of the next frames, and the image law holds the
-        wrist where it lost it (the room sweep: lost 1 s in, five times over)."""
+        law instead of the image law (``mission.approach_look``; off in the paper's
+        profile): found in a glimpse (the image's corner, the arm still swinging home), the
+        object is out of the next frames, and the image law holds the wrist where it lost it
+        (the room sweep: lost 1 s in, five times over)."""
         wr = self.wrist_on_circle()
         tracker = self.ctx.tracker
-        if tracker.p_w is not None and self.ctx.now - tracker.last_seen_t > LOOK_AFTER_S:
+        unseen = self.ctx.now - tracker.last_seen_t > LOOK_AFTER_S
+        if self.ctx.params.approach_look and tracker.p_w is not None and unseen:
             self.write_arm(wr, WristMode.LOOK, speed=self.wr_speed(), look_w=tracker.p_w)
         else:
             self.write_arm(wr, WristMode.IBVS, speed=self.wr_speed())

@@ -85,6 +85,11 @@ class MissionParams:
     search_law: SearchLaw = param(
         SearchLaw.LOOK_AT, doc="camera steering of the Search: look_at, or eq7 (the paper)"
     )
+    approach_look: bool = param(
+        True,
+        doc="the Approach's first step points the camera at the estimate by the look-at law "
+        "while the object has gone unseen for 0.15 s (false: the image law throughout, the paper)",
+    )
     front_pan_deg: float = param(
         45.0,
         lo=0.0,
