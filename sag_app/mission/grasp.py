@@ -414,8 +414,9 @@ class ReachGraspPose(MissionLeaf):
     ``reach_turns_deg`` (:meth:`MissionContext.reach_turn`), so the pads close across
     another line. A box's approach from the side is turned, besides, square onto the face
     its frames measured nearest (:meth:`MissionContext.face_turn`; not a crouched grasp
-    from above: turned, a box on the floor was reached 1.3 cm short, and missed); that reach
-    goes first to :data:`REACH_STANDOFF_M` back along its approach, then straight in."""
+    from above, whose pads' line the turn would swing with the wrist point: not measured on
+    its own, see ``docs/departures/box-faces.md``); that reach goes first to
+    :data:`REACH_STANDOFF_M` back along its approach, then straight in."""
 
     def __init__(self, name: str, pose: BlackboardRef) -> None:
         super().__init__(name)
