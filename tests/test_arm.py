@@ -454,3 +454,15 @@ def test_payload_feed_forward_holds_the_hand_where_it_was(world) -> None:
     log.info("EE displaced by a 0.52 kg load: %.4f m without, %.4f m with", *sinks.values())
     assert sinks[True] < 0.005
     assert sinks[False] > 0.03
+
+
+def test_a_reach_motion_aims_at_the_goals_it_was_solved_for_only() -> None:
+    """The wrist's REACH solves a new path when the reach writes new goals (a stand-off, then
+    the grasp pose): the motion knows the goals it was solved for."""
+    from sag_app.control.wrist import ReachMotion
+
+    wr, ee = np.array([0.5, 0.1, 0.6]), np.array([0.7, 0.1, 0.55])
+    motion = ReachMotion(np.zeros(7), np.ones(7), 1.5, 0.001, np.concatenate((wr, ee)))
+    assert motion.aims_at(wr.copy(), ee.copy())
+    assert not motion.aims_at(wr, ee + np.array([0.0, 0.0, 1e-9]))
+    assert not ReachMotion(np.zeros(7), np.ones(7), 1.5, 0.001).aims_at(wr, ee)

@@ -149,7 +149,7 @@ def test_each_colours_range_finds_its_object_only(colour: str) -> None:
 def test_a_box_s_faces_are_measured_from_the_depth(yaw: float) -> None:
     """A lone box's faces' yaw, seen from the start: its rows traced across one face or two,
     modulo a quarter turn, within 3 deg of the box's heading."""
-    from sag_app.vision.detector import wrap_quarter
+    from sag_app.robot.frames import wrap_quarter
 
     over = [
         "world.stool.enabled=false",

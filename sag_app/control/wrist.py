@@ -53,19 +53,28 @@ class ReachMotion:
     Args:
         q_start: arm joints at entry (7,) [rad]; q_goal: the solution (7,) [rad].
         duration: T [s] (0: jump to the goal); dt: control period [s].
+        goal_h: the wrist point and end-effector it was solved for, in H [m] (6,) (None:
+            unknown; then :meth:`aims_at` is never true).
 
     Attributes:
         q_d, qd_d, qdd_d: the joint path (7,) [rad, rad/s, rad/s²]; p_wr_h, v_wr_h: its WR (3,).
         goal_h: the wrist point and end-effector goals it was solved for, in H [m] (6,).
     """
 
-    def __init__(self, q_start: FloatArray, q_goal: FloatArray, duration: float, dt: float) -> None:
+    def __init__(
+        self,
+        q_start: FloatArray,
+        q_goal: FloatArray,
+        duration: float,
+        dt: float,
+        goal_h: FloatArray | None = None,
+    ) -> None:
         self.q_goal = q_goal
         self._q0, self._dq = q_start.copy(), q_goal - q_start
         self._duration, self._dt, self._t = duration, dt, 0.0
         self.q_d, self.qd_d, self.qdd_d = q_start.copy(), np.zeros(7), np.zeros(7)
         self.p_wr_h, self.v_wr_h = np.zeros(3), np.zeros(3)
-        self.goal_h = np.full(6, np.nan)  # the wrist point and end-effector solved for (H)
+        self.goal_h = np.full(6, np.nan) if goal_h is None else goal_h
 
     def aims_at(self, p_wr_h: FloatArray, p_ee_h: FloatArray) -> bool:
         """Was this motion solved for these goals (a staged reach writes a new one)?"""
@@ -160,9 +169,8 @@ class WristController:
     def _plan_reach(self, q: FloatArray, hf: HorizontalFrame, ref: ArmReference) -> ReachMotion:
         q_goal = solve_reach(self.robot, q, hf, ref, self._reach_data)
         self._q_path = q.copy()
-        motion = ReachMotion(q[self._arm_q], q_goal, self.params.reach_time_s, self._dt)
-        motion.goal_h = np.concatenate((ref.p_wr_h, ref.p_ee_h))
-        return motion
+        goal_h = np.concatenate((ref.p_wr_h, ref.p_ee_h))
+        return ReachMotion(q[self._arm_q], q_goal, self.params.reach_time_s, self._dt, goal_h)
 
     def _reach_wr_point(self, q: FloatArray, hf: HorizontalFrame, reach: ReachMotion) -> None:
         """WR of the joint path in H (current base pose): position and rate."""

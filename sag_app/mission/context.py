@@ -15,10 +15,9 @@ from sag_app.mission.params import MissionParams
 from sag_app.mission.perception import ObjectTracker
 from sag_app.mission.route import Route
 from sag_app.robot.dynamics import RobotDynamics
-from sag_app.robot.frames import yaw_of_quat_xyzw
+from sag_app.robot.frames import wrap_quarter, yaw_of_quat_xyzw
 from sag_app.robot.model import RobotModel
 from sag_app.robot.state import RobotState
-from sag_app.vision.detector import wrap_quarter
 from sag_app.vision.kinds import KindShape
 
 FloatArray = NDArray[np.float64]

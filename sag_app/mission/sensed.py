@@ -14,7 +14,7 @@ the world's ground truth:
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 
 import numpy as np
 
@@ -65,38 +65,30 @@ def grasp_opening(width_m: float | None) -> float:
     return float(min(GRIPPER_STROKE_M, width_m + 2.0 * OPENING_MARGIN_M))
 
 
+def _clear(detections: Iterable[Detection], value: Callable[[Detection], float]) -> list[float]:
+    """``value`` of each usable detection off the image border, where it is finite."""
+    values = (value(d) for d in detections if d.visible and not d.touches_border)
+    return [v for v in values if math.isfinite(v)]
+
+
 def measured_width(detections: Iterable[Detection]) -> float | None:
     """The object's width [m]: the median over the usable ``detections`` off the image border
     of the mask's width times its depth over the focal length (None if there is none)."""
-    widths = [
-        d.width_n * d.depth
-        for d in detections
-        if d.visible and not d.touches_border and math.isfinite(d.width_n * d.depth)
-    ]
+    widths = _clear(detections, lambda d: d.width_n * d.depth)
     return float(np.median(widths)) if widths else None
 
 
 def measured_height(detections: Iterable[Detection]) -> float | None:
     """The object's height [m]: the median over the usable ``detections`` off the image border
     of the blob's upper edge's height less its lower edge's (None if none has both edges)."""
-    heights = [
-        d.z_top_w - d.z_low_w
-        for d in detections
-        if d.visible and not d.touches_border and math.isfinite(d.z_top_w - d.z_low_w)
-    ]
+    heights = _clear(detections, lambda d: d.z_top_w - d.z_low_w)
     return float(np.median(heights)) if heights else None
 
 
 def measured_face_yaw(detections: Iterable[Detection]) -> float | None:
     """The yaw of the object's faces in the world [rad], in ``[-pi/4, pi/4)``: the mean, modulo
     a quarter turn, over the usable ``detections`` off the image border (None if none has it)."""
-    yaws = np.array(
-        [
-            d.face_yaw_w
-            for d in detections
-            if d.visible and not d.touches_border and math.isfinite(d.face_yaw_w)
-        ]
-    )
+    yaws = np.array(_clear(detections, lambda d: d.face_yaw_w))
     if not yaws.size:
         return None
     return float(0.25 * math.atan2(np.sin(4.0 * yaws).mean(), np.cos(4.0 * yaws).mean()))

@@ -55,6 +55,12 @@ def wrap_angle(a: _Angle) -> _Angle:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
+def wrap_quarter(angle: float) -> float:
+    """``angle`` [rad] modulo a quarter turn, in ``[-pi/4, pi/4)`` (a box's faces repeat every
+    quarter turn)."""
+    return (angle + 0.25 * math.pi) % (0.5 * math.pi) - 0.25 * math.pi
+
+
 def yaw_of_quat_xyzw(q: FloatArray) -> float:
     """Yaw of a unit quaternion (x, y, z, w) [rad]."""
     x, y, z, w = q

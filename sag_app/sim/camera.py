@@ -12,7 +12,6 @@ machine's speed, with the worker on its own core or inline.
 
 from __future__ import annotations
 
-import math
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -20,12 +19,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from sag_app.robot.frames import rot_of_quat_xyzw
+from sag_app.robot.frames import rot_of_quat_xyzw, wrap_quarter, yaw_of
 from sag_app.robot.state import RobotState
 from sag_app.sim.loop import Handler, Simulation
 from sag_app.sim.params import CameraParams, VisionWorkerKind
 from sag_app.vision.camera_model import RgbdFrame
-from sag_app.vision.detector import Detection, DetectorConfig, wrap_quarter
+from sag_app.vision.detector import Detection, DetectorConfig
 from sag_app.vision.rgbd_noise import FrameTiming
 from sag_app.vision.rgbd_noise_params import CameraNoiseParams
 from sag_app.vision.worker import (
@@ -209,7 +208,7 @@ def _in_believed_world(detection: Detection, believed: RobotState) -> Detection:
         return float("nan") if edge_b is None else float(believed.base_pos[2] + R_wb[2] @ edge_b)
 
     p_w = believed.base_pos + R_wb @ detection.p_b
-    face_yaw_w = wrap_quarter(detection.face_yaw_b + math.atan2(R_wb[1, 0], R_wb[0, 0]))
+    face_yaw_w = wrap_quarter(detection.face_yaw_b + yaw_of(R_wb))
     return replace(
         detection,
         p_w=p_w,

@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from sag_app.errors import ConfigError
+from sag_app.robot.frames import wrap_quarter, yaw_of
 from sag_app.vision.camera_model import Intrinsics, RgbdFrame
 
 FloatArray = NDArray[np.float64]
@@ -134,12 +135,6 @@ FACE_MIN_POINTS = 12
 FACE_CORNER_M = 0.004
 #: ... and a face's chord counts from this long [m]
 FACE_MIN_CHORD_M = 0.01
-
-
-def wrap_quarter(angle: float) -> float:
-    """``angle`` [rad] modulo a quarter turn, in ``[-pi/4, pi/4)`` (a box's faces repeat every
-    quarter turn)."""
-    return (angle + 0.25 * math.pi) % (0.5 * math.pi) - 0.25 * math.pi
 
 
 #: two objects of one colour are told apart where their depths leave this much empty [m] ...
@@ -537,7 +532,7 @@ class ColourDetector:
             if out is stats:
                 out = stats.copy()
             labels[box][far] = 0
-            rows, cols = np.nonzero(labels[box] == k)
+            rows, cols = np.nonzero(mine & ~far)
             out[k, :5] = (left + cols.min(), top + rows.min(), int(np.ptp(cols)) + 1,
                           int(np.ptp(rows)) + 1, rows.size)  # fmt: skip
         return out
@@ -752,7 +747,7 @@ class ColourDetector:
             p_b = R_wb.T @ (p_w - p_wb)
             if self.config.faces:
                 yaw_w = self._face_yaw(frame, mask, bbox)
-                yaw_b = wrap_quarter(yaw_w - math.atan2(R_wb[1, 0], R_wb[0, 0]))
+                yaw_b = wrap_quarter(yaw_w - yaw_of(R_wb))
         return replace(
             blob_only,
             status=DetectionStatus.OK,
