@@ -330,3 +330,33 @@ def test_probe_render_gives_the_whole_frame_detections(
         probed += with_probe.probe_only
         seen += with_probe.detection.visible
     assert probed == path.count(3.0) and seen == len(path) - probed, (probed, seen)
+
+
+def test_a_plain_floor_gives_the_textured_floors_detections_and_points(
+    world: tuple[mujoco.MjModel, mujoco.MjData],
+) -> None:
+    """``camera.textured_floor`` off draws the floor's checker in its mean colour: the images
+    differ on the floor, and the detections (a bottle over the floor, in view and out) and the
+    depth points are the textured floor's, bit for bit."""
+    model, data = world
+    path = [3.0, 0.3, 0.2, 0.1, 0.0, -0.1, -0.2, 3.0, 0.25]
+    setups = (
+        VisionSetup(W, H, noise=_NOISE, points_every=1, textured_floor=True),
+        VisionSetup(W, H, noise=_NOISE, points_every=1, textured_floor=False),
+    )
+    bottle_at = [_in_view(data, 1.0, right, 0.1) for right in path]
+    seen = 0
+    for textured, plain in _paired_frames(model, data, setups, bottle_at):
+        assert textured.points_b is not None and plain.points_b is not None
+        np.testing.assert_array_equal(textured.points_b, plain.points_b)
+        seen += plain.detection.visible
+    assert seen == len(path) - path.count(3.0), seen
+    cores = [EyeInHandRenderer(model, names.CAMERA, W, H, textured_planes=t) for t in (True, False)]
+    try:
+        textured, plain = (r.render(data) for r in cores)
+    finally:
+        for r in cores:
+            r.close()
+    np.testing.assert_array_equal(textured.depth, plain.depth)
+    floor = textured.depth < 5.0
+    assert np.abs(textured.rgb.astype(int) - plain.rgb.astype(int))[floor].max() > 10

@@ -111,7 +111,8 @@ class CameraSensor(Handler):
         kind = ProcessWorker if p.worker is VisionWorkerKind.PROCESS else InlineWorker
         points = (p.points_every, p.points_stride, (0.3, p.points_max_range_m))
         setup = VisionSetup(p.width, p.height, self._detector, p.roi_render, self.noise, *points,
-                            probe_render=p.probe_render)  # fmt: skip
+                            probe_render=p.probe_render,
+                            textured_floor=p.textured_floor)  # fmt: skip
         if kind is ProcessWorker and self._early is not None:
             early, self._early = self._early, None
             self._worker = early.begin(sim.model, setup)

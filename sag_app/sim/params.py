@@ -76,6 +76,12 @@ class CameraParams:
         "rendered whole only if the probe shows something near the target's colour (the same "
         "detections; false renders every such frame whole)",
     )
+    textured_floor: bool = param(
+        False,
+        doc="draw the floor's checker texture in the camera's images (false: its mean grey, "
+        "half a whole frame's raster time on software GL; nothing the robot computes reads "
+        "the floor's colour)",
+    )
     points_every: int = param(
         5,
         lo=0,

@@ -83,6 +83,45 @@ def finite_planes(model: mujoco.MjModel) -> mujoco.MjModel:
     return out
 
 
+def plain_planes(model: mujoco.MjModel) -> mujoco.MjModel:
+    """A copy of ``model`` for rendering, whose textured planes (the floor) are drawn in one
+    colour: their material's colour times its texture's mean.
+
+    On software GL a textured pixel costs several texel fetches and a mipmap level: the floor's
+    checker, which fills most of a view that looks down, is about half of a whole frame's
+    raster time (2 of 3.4 ms for 640 x 480 on this machine). Only the floor's pixel values
+    change; its depth, and every other geom, are drawn as before.
+    """
+    textured = np.flatnonzero(model.geom_type == mujoco.mjtGeom.mjGEOM_PLANE)
+    textured = [g for g in textured.tolist() if _texture_of(model, int(model.geom_matid[g])) >= 0]
+    if not textured:
+        return model
+    out = copy.copy(model)
+    for g in textured:
+        mat = int(model.geom_matid[g])
+        out.geom_rgba[g] = model.mat_rgba[mat]
+        out.geom_rgba[g, :3] *= _texture_mean(model, _texture_of(model, mat))
+        out.geom_matid[g] = -1
+    return out
+
+
+def _texture_of(model: mujoco.MjModel, mat: int) -> int:
+    """The 2-D texture of material ``mat`` (its RGB role), or -1."""
+    if mat < 0:
+        return -1
+    tex = int(model.mat_texid[mat, mujoco.mjtTextureRole.mjTEXROLE_RGB])
+    return tex if tex >= 0 and model.tex_type[tex] == mujoco.mjtTexture.mjTEXTURE_2D else -1
+
+
+def _texture_mean(model: mujoco.MjModel, tex: int) -> NDArray[np.float64]:
+    """The mean RGB of texture ``tex`` in [0, 1]."""
+    n = int(model.tex_width[tex] * model.tex_height[tex])
+    channels = int(model.tex_nchannel[tex])
+    adr = int(model.tex_adr[tex])
+    texels = model.tex_data[adr : adr + n * channels].reshape(n, channels)[:, :3]
+    return texels.mean(axis=0) / 255.0
+
+
 class EyeInHandRenderer:
     """Renders RGB and metric depth of one MuJoCo camera in a single GL pass.
 
@@ -92,7 +131,8 @@ class EyeInHandRenderer:
     (the off-screen buffer is created with ``multisamples`` samples): on the software GL of a
     headless machine (Mesa llvmpipe) each of these costs milliseconds per frame. Geoms outside
     the view frustum are not drawn (:class:`~sag_app.vision.frustum.FrustumCuller`, the same
-    image).
+    image). ``textured_planes=False`` draws textured planes in their mean colour
+    (:func:`plain_planes`).
 
     ``render(data, region)`` renders only a rectangle of the image, for a detector that reads
     nothing else: a stencil mask limits the GL pass to it and only it is read back, so its
@@ -111,6 +151,7 @@ class EyeInHandRenderer:
         height: image height [px].
         multisamples: anti-aliasing samples of the off-screen buffer (0 = none, MuJoCo's
             default is 4). The model's ``vis.quality.offsamples`` is restored afterwards.
+        textured_planes: draw the planes' textures (False: their mean colour).
 
     Raises:
         ModelError: unknown camera.
@@ -124,6 +165,7 @@ class EyeInHandRenderer:
         width: int,
         height: int,
         multisamples: int = 0,
+        textured_planes: bool = True,
     ) -> None:
         off_w, off_h = int(model.vis.global_.offwidth), int(model.vis.global_.offheight)
         if width > off_w or height > off_h:
@@ -132,6 +174,8 @@ class EyeInHandRenderer:
                 f"{off_w}x{off_h}; raise <visual><global offwidth/offheight> in the MJCF"
             )
         model = finite_planes(model)
+        if not textured_planes:
+            model = plain_planes(model)
         self._model = model
         self._cam_id = camera_id(model, camera_name)
         extent = model.stat.extent

@@ -109,6 +109,7 @@ class VisionSetup:
             detection) is first rendered at half the resolution; when that shows nothing near
             the target's colour, the whole frame holds no blob, is not rendered, and its
             detection is ``NO_BLOB``.
+        textured_floor: draw the floor's texture (False: its mean colour).
         noise: the camera's noise model (None or ``ideal``: the rendered images as they are).
         points_every: every n-th frame is rendered whole and its depth comes back thinned to
             points (:class:`~sag_app.vision.depth_points.DepthSampler`), 0: never;
@@ -124,6 +125,7 @@ class VisionSetup:
     points_stride: int = 8
     points_range: tuple[float, float] = (0.3, 4.0)
     probe_render: bool = True
+    textured_floor: bool = True
 
 
 #: the coarse probe's resolution divisor (:meth:`EyeInHandRenderer.render_coarse`)
@@ -154,7 +156,8 @@ class VisionCore:
     def __init__(self, model: mujoco.MjModel, setup: VisionSetup) -> None:
         self._model = model
         self._data = mujoco.MjData(model)
-        self._renderer = EyeInHandRenderer(model, CAMERA, setup.width, setup.height)
+        self._renderer = EyeInHandRenderer(model, CAMERA, setup.width, setup.height,
+                                           textured_planes=setup.textured_floor)  # fmt: skip
         self._detector = ColourDetector(self._renderer.intrinsics, setup.detector)
         self._roi_render = setup.roi_render
         noise = setup.noise
