@@ -42,7 +42,7 @@ PROFILE_TABLES: Mapping[Profile, Mapping[str, Any]] = {
             }
         },
         # eq. 14 in full within the standing legs' limit is the default (pitch_gain = 1)
-        "mission": {"search_law": "eq7", "approach_look": False},
+        "mission": {"search_law": "eq7", "approach_look": False, "look_at_the_way": False},
     },
 }
 

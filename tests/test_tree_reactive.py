@@ -618,6 +618,7 @@ SAG_LEAVES: dict[str, tuple[Port, ...]] = {
     ),
     "BackOff": (_target(),),
     "LookForObject": (_target(), Port("return_to_sighting", bool, True)),
+    "LookAtTheWay": (),
 }
 
 
@@ -641,7 +642,18 @@ def _sag_stub_registry() -> Registry:
     registry.register(  # the legs never stop here (the safe stop: test_tree_safe_stop)
         "GaitRunning", _gait_runs, (), kind=LeafKind.CONDITION
     )
+    registry.register(  # the way is known unless the test sets ``/way_unknown``
+        "WaySeen", _WayKnown, (), kind=LeafKind.CONDITION
+    )
     return registry
+
+
+class _WayKnown(py_trees.behaviour.Behaviour):
+    """SUCCESS unless the blackboard's ``/way_unknown`` is set."""
+
+    def update(self) -> py_trees.common.Status:
+        unknown = py_trees.blackboard.Blackboard.storage.get("/way_unknown", False)
+        return py_trees.common.Status.FAILURE if unknown else py_trees.common.Status.SUCCESS
 
 
 def _gait_runs(name: str) -> py_trees.behaviour.Behaviour:
@@ -687,7 +699,7 @@ def test_sag_tree_returns_to_search_when_the_object_is_lost_and_then_grasps() ->
     )
     _set_flag("/visible", True)
     ticker.tick(ticker.clock() + TICK_S)  # detection pre-empts the scan; Approach starts at once
-    assert ticker.active_path()[-3:] == ("approach", "approach_steps", "wrist_toward_object")
+    assert ticker.active_path()[-3:] == ("approach_turn", "approach_steps", "wrist_toward_object")
     assert (nodes["object_found"].status, nodes["scan_passes"].status) == (S, INV)
     assert nodes["scan_at_B"].status == INV
     _run_until(ticker, "align_heading")
@@ -726,3 +738,28 @@ def test_sag_tree_grasp_phase_is_reactive_until_the_reach() -> None:
     # BT.CPP's retry), then the mission starts over from Search
     _run_until(ticker, "arm_home", limit=5)
     assert ticker.active_path()[-2:] == ("scan", "arm_home")
+
+
+def test_sag_tree_looks_at_an_unknown_way_unguarded_then_walks_guarded() -> None:
+    """Where the way is unknown, the Approach looks at it after the turn with the object out
+    of view (its guard does not run), finds the object again and walks, guarded again."""
+    ticker = TreeTicker(load_tree(SAG_TREE, _sag_stub_registry()))
+    ticker.setup()
+    nodes = {node.name: node for node in ticker.root.iterate()}
+    _set_flag("/visible", True)
+    _set_flag("/way_unknown", True)
+    try:
+        ticker.tick(0.0)
+        _run_until(ticker, "look_at_floor_ahead")
+        _set_flag("/visible", False)  # the camera is on the floor: no guard fails the Approach
+        ticker.tick(ticker.clock() + TICK_S)
+        assert ticker.active_path()[-1] == "look_back_at_object"
+        assert nodes["approach"].status == R
+        _set_flag("/visible", True)
+        _run_until(ticker, "walk_to_object")
+        assert ticker.active_path()[-2:] == ("approach_walk", "walk_to_object")
+        _set_flag("/visible", False)  # lost while walking: the walk's guard fails the Approach
+        ticker.tick(ticker.clock() + TICK_S)
+        assert ticker.active_path()[-2:] == ("scan", "arm_home")
+    finally:
+        _set_flag("/way_unknown", False)

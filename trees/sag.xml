@@ -84,16 +84,38 @@
   </BehaviorTree>
 
   <!-- III-B: wrist to the intersection of its circle with base->object (A or B on the forbidden
-       arc); align the base heading while IBVS keeps the object in view; walk until 0.7 m. -->
+       arc); align the base heading while IBVS keeps the object in view; walk until 0.7 m.
+       Before the walk (our addition, sag_app/mission/way.py): where the floor the body covers
+       first is unknown, after a turn to a new heading or near a mapped obstacle, the camera
+       looks at it, then finds the object again; a look that does not find it fails the
+       Approach. -->
   <BehaviorTree ID="Approach">
-    <ReactiveSequence name="approach">
-      <ObjectDetected name="object_in_view" target="{target}" grace_msec="500"/>
-      <Sequence name="approach_steps">
-        <WristToSearchCircle name="wrist_toward_object" target="{target}"/>
-        <AlignHeading name="align_heading" target="{target}" tolerance_deg="5"/>
+    <Sequence name="approach">
+      <ReactiveSequence name="approach_turn">
+        <ObjectDetected name="object_in_view" target="{target}" grace_msec="500"/>
+        <Sequence name="approach_steps">
+          <WristToSearchCircle name="wrist_toward_object" target="{target}"/>
+          <AlignHeading name="align_heading" target="{target}" tolerance_deg="5"/>
+        </Sequence>
+      </ReactiveSequence>
+      <Fallback name="the_way_known">
+        <WaySeen name="way_seen"/>
+        <Sequence name="look_at_the_way">
+          <ForceSuccess name="looked_at_the_way">
+            <Timeout name="look_time_limit" msec="6000">
+              <LookAtTheWay name="look_at_floor_ahead"/>
+            </Timeout>
+          </ForceSuccess>
+          <Timeout name="look_back_time_limit" msec="6000">
+            <LookForObject name="look_back_at_object" target="{target}" return_to_sighting="true"/>
+          </Timeout>
+        </Sequence>
+      </Fallback>
+      <ReactiveSequence name="approach_walk">
+        <ObjectDetected name="object_in_view_walking" target="{target}" grace_msec="500"/>
         <WalkToObject name="walk_to_object" target="{target}" distance_m="0.7"/>
-      </Sequence>
-    </ReactiveSequence>
+      </ReactiveSequence>
+    </Sequence>
   </BehaviorTree>
 
   <!-- III-C: wrist at the object's height and closer in; walk the object into the workspace;

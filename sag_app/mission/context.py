@@ -135,6 +135,8 @@ class MissionContext:
         blocked_reaches: reaches halted short of the object since the last hold (the hand
             stopped on something: a mug's handle across the pads' path); each turns the next
             reach's approach (``reach_turns_deg``).
+        way_yaws: the headings [rad] the robot has looked along at the floor ahead: the start's
+            (its view and the front pan), then each :class:`~sag_app.mission.way.LookAtTheWay`.
     """
 
     params: MissionParams
@@ -158,6 +160,7 @@ class MissionContext:
     kinds: tuple[KindShape, ...] = ()
     target_kind: str | None = None
     blocked_reaches: int = 0
+    way_yaws: list[float] = field(default_factory=list)
     _wr_cmd: FloatArray | None = None
     _wr_t: float | None = None
 

@@ -23,6 +23,7 @@ from sag_app.mission.recover import BackOff, LookForObject
 from sag_app.mission.safe_stop import GaitRunning
 from sag_app.mission.search import ArmPosture, EndEffectorScan, Posture, Side, TurnBase, WristArc
 from sag_app.mission.vantage import MoveToVantage
+from sag_app.mission.way import LookAtTheWay, WaySeen
 from sag_app.tree.ports import Port, PortDirection
 from sag_app.tree.registry import LeafFactory, LeafKind, Registry
 
@@ -85,6 +86,19 @@ def build_registry() -> Registry:
     )
     r.register(
         "WalkToObject", WalkToObject, (_target(), Port("distance_m", float, low=0.3, high=5.0))
+    )
+    r.register(
+        "WaySeen",
+        WaySeen,
+        (),
+        kind=LeafKind.CONDITION,
+        description="no look at the floor ahead is needed before the walk",
+    )
+    r.register(
+        "LookAtTheWay",
+        LookAtTheWay,
+        (),
+        description="the camera looks at the floor the walk covers first until the map has seen it",
     )
     r.register("Gripper", Gripper, (Port("opening_m", float, low=0.0, high=0.085),))
     r.register("WristToObjectHeight", WristToObjectHeight, (_target(),))

@@ -14,6 +14,9 @@ evidence:
   there, so nothing stands on it now (people and the robot's own shadow move on).
 
 Evidence saturates at ``0 .. max_evidence``; a cell is *occupied* from ``occupied_evidence``.
+A cell is *seen* once a frame has put a floor or obstacle point in it (:attr:`ObstacleMap.seen`):
+what the robot knows nothing about is told apart from what it knows to be free
+(:meth:`ObstacleMap.seen_fraction`).
 Points inside the robot's own footprint (its legs seen from the hand) are not evidence of an
 obstacle. Everything else is mapped, the target's support too: the cells within
 ``target_clear_m`` of the target's *current* estimate (the object and what it stands on, which
@@ -53,6 +56,7 @@ class ObstacleMap:
 
     Attributes:
         evidence: (n, n) int16 evidence per cell, row = y, column = x.
+        seen: (n, n) cells a floor or obstacle point has fallen in.
         frames: depth frames inserted so far; slowed_walks: guard calls that slowed a walk.
     """
 
@@ -61,6 +65,8 @@ class ObstacleMap:
         self.n = int(math.ceil(2.0 * params.extent_m / params.cell_m))
         self.evidence = np.zeros((self.n, self.n), dtype=np.int16)
         self._flat = self.evidence.reshape(-1)
+        self.seen = np.zeros((self.n, self.n), dtype=bool)
+        self._seen_flat = self.seen.reshape(-1)
         self.frames = 0
         self.slowed_walks = 0
         half = np.asarray(params.body_half_m) + params.margin_m
@@ -94,6 +100,8 @@ class ObstacleMap:
         ev = self._flat
         ev[occupied] = np.minimum(ev[occupied] + 2, p.max_evidence)
         ev[free] = np.maximum(ev[free] - 1, 0)
+        self._seen_flat[occupied] = True
+        self._seen_flat[free] = True
         self.frames += 1
 
     def _cells(self, x: FloatArray, y: FloatArray) -> NDArray[np.intp]:
@@ -105,6 +113,27 @@ class ObstacleMap:
         return np.where(ok, iy * self.n + ix, -1)
 
     # --- reading ----------------------------------------------------------------------------
+
+    def seen_fraction(self, points_w: FloatArray) -> float:
+        """The fraction of world points [m] (N, 2) whose cells are :attr:`seen` (points
+        outside the grid count as not seen; 1.0 for no points)."""
+        pts = np.asarray(points_w, dtype=np.float64).reshape(-1, 2)
+        if len(pts) == 0:
+            return 1.0
+        cells = self._cells(pts[:, 0], pts[:, 1])
+        seen = (cells >= 0) & self._seen_flat[np.maximum(cells, 0)]
+        return float(np.count_nonzero(seen)) / len(pts)
+
+    def occupied_within(
+        self, xy: FloatArray, radius: float, target_w: FloatArray | None = None
+    ) -> bool:
+        """Whether an occupied cell lies within ``radius`` [m] of world ``xy`` [m] (2,), the
+        cells within ``target_clear_m`` of ``target_w`` left out."""
+        xy = np.asarray(xy, dtype=np.float64)
+        centres = self._occupied_centres(xy - radius, xy + radius, target_w)
+        if len(centres) == 0:
+            return False
+        return bool((np.hypot(*(centres - xy).T) < radius).any())
 
     @property
     def occupied(self) -> NDArray[np.bool_]:

@@ -90,6 +90,12 @@ class MissionParams:
         doc="the Approach's first step points the camera at the estimate by the look-at law "
         "while the object has gone unseen for 0.15 s (false: the image law throughout, the paper)",
     )
+    look_at_the_way: bool = param(
+        True,
+        doc="before the Approach walks, the camera looks at the floor the body will cover "
+        "first where the map has not seen it, after a turn to a new heading or near a mapped "
+        "obstacle (false: the walk starts at once, the paper)",
+    )
     front_pan_deg: float = param(
         45.0,
         lo=0.0,

@@ -97,6 +97,8 @@ class TreeDriver:
         pin.framesForwardKinematics(self.robot.pin, self._data, state.q)
         oMf = self._data.oMf
         p_base, yaw = state.base_pos, yaw_of_quat_xyzw(state.base_quat_xyzw)
+        if not ctx.way_yaws:  # the start's heading: its view and the front pan look along it
+            ctx.way_yaws.append(yaw)
         ctx.p_wr_h = world_to_h(oMf[ix.frame_wr].translation, p_base, yaw)
         ctx.p_ee_h = world_to_h(oMf[ix.frame_ee].translation, p_base, yaw)
         ctx.camera_yaw = camera_yaw(oMf[ix.frame_camera].rotation)

@@ -92,8 +92,8 @@ def plain_planes(model: mujoco.MjModel) -> mujoco.MjModel:
     raster time (2 of 3.4 ms for 640 x 480 on this machine). Only the floor's pixel values
     change; its depth, and every other geom, are drawn as before.
     """
-    textured = np.flatnonzero(model.geom_type == mujoco.mjtGeom.mjGEOM_PLANE)
-    textured = [g for g in textured.tolist() if _texture_of(model, int(model.geom_matid[g])) >= 0]
+    planes = np.flatnonzero(model.geom_type == mujoco.mjtGeom.mjGEOM_PLANE).tolist()
+    textured = [g for g in planes if _texture_of(model, int(model.geom_matid[g])) >= 0]
     if not textured:
         return model
     out = copy.copy(model)
