@@ -58,9 +58,11 @@ def test_configurations_run_the_paper_variants_with_the_papers_switches(tmp_path
             assert scenario.mission.search_law.value == "eq7"
             assert scenario.mission.pitch_gain == 1.0
             assert not scenario.mission.approach_look
+            assert not scenario.mission.look_at_the_way
         if cell.experiment.mission and key in "cd":
             assert scenario.mission.search_law.value == "look_at"
             assert scenario.mission.approach_look
+            assert scenario.mission.look_at_the_way
 
 
 def test_every_configuration_draws_the_same_runs(tmp_path: Path) -> None:

@@ -264,7 +264,7 @@ def test_a_reach_halted_by_its_time_limit_is_a_missed_grasp() -> None:
     from sag_app.mission.grasp import ReachGraspPose
 
     ctx = context(np.full(2, 0.0425), np.zeros(2), None)
-    reach = ReachGraspPose("reach_open_loop", np.array([1.0, 0.0, 0.3]))  # type: ignore[arg-type]
+    reach = ReachGraspPose("reach_open_loop", np.array([0.6, 0.0, 0.3]))  # type: ignore[arg-type]
     reach.setup(mission=ctx, refs=References())
     reach.tick_once()
     assert reach.status == Status.RUNNING
@@ -276,7 +276,7 @@ def test_a_reach_halted_by_its_time_limit_is_a_missed_grasp() -> None:
     wr, ee = reach._goal
     turned = math.degrees(math.atan2((ee - wr)[1], (ee - wr)[0]))
     assert turned == pytest.approx(P.reach_turns_deg[1], abs=1e-6)  # the line was along x
-    done = ReachGraspPose("done", np.array([1.0, 0.0, 0.3]))  # type: ignore[arg-type]
+    done = ReachGraspPose("done", np.array([0.6, 0.0, 0.3]))  # type: ignore[arg-type]
     done.setup(mission=context(np.full(2, 0.0425), np.zeros(2), None), refs=References())
     done.status = Status.SUCCESS
     done.stop(Status.INVALID)  # a finished reach reset on re-entry is no miss
@@ -287,18 +287,21 @@ def test_a_hand_prepared_too_low_over_the_support_lifts_before_the_reach() -> No
     """The support's top at 0.60 m (a table), the hand dipped 12.7 deg with its end-effector
     2.6 cm over it, under its floor (the room sweep): the wrist point rises, wrist joints held,
     and the reach is planned only once the hand is over its floor."""
+    import dataclasses
+
     from sag_app.control.references import References, WristMode
     from sag_app.mission.grasp import LIFT_SLACK_M, ReachGraspPose
     from sag_app.mission.sensed import grasp_floor
 
     ctx = context(np.full(2, 0.0425), np.zeros(2), None)
+    ctx.arm = dataclasses.replace(ctx.arm, shoulder_b=np.array([0.0, 0.0, 0.5]))  # in reach
     base_z = float(ctx.base_pose()[0][2])
     ctx.tracker.low_z = 0.60
     dip = math.radians(12.7)
-    ctx.p_ee_h = np.array([1.1, 0.0, 0.626 - base_z])
+    ctx.p_ee_h = np.array([0.45, 0.0, 0.626 - base_z])
     ctx.p_wr_h = ctx.p_ee_h - P.wr_to_ee * np.array([math.cos(dip), 0.0, -math.sin(dip)])
     refs = References()
-    reach = ReachGraspPose("reach_open_loop", np.array([1.4, 0.0, 0.66]))  # type: ignore[arg-type]
+    reach = ReachGraspPose("reach_open_loop", np.array([0.75, 0.0, 0.66]))  # type: ignore[arg-type]
     reach.setup(mission=ctx, refs=refs)
     reach.tick_once()
     assert reach.status == Status.RUNNING and reach._goal is None
@@ -334,7 +337,7 @@ def test_a_box_is_reached_square_onto_a_face_through_a_stand_off() -> None:
     ctx.kinds, ctx.target_kind = KIND_SHAPES, "box"
     ctx.object_face_yaw_w = math.radians(20.0)
     refs = References()
-    reach = ReachGraspPose("reach_open_loop", np.array([1.0, 0.0, 0.3]))  # type: ignore[arg-type]
+    reach = ReachGraspPose("reach_open_loop", np.array([0.6, 0.0, 0.3]))  # type: ignore[arg-type]
     reach.setup(mission=ctx, refs=refs)
     reach.tick_once()
     assert heading(reach) == pytest.approx(20.0, abs=1e-6)  # the line was along x
@@ -349,7 +352,7 @@ def test_a_box_is_reached_square_onto_a_face_through_a_stand_off() -> None:
     assert reach._stand_off is None and reach.status == Status.RUNNING
     np.testing.assert_allclose(refs.arm.p_ee_h, ee)
     ctx.target_kind = "bottle"  # no faces: the line from the shoulder, no stand-off
-    bottle = ReachGraspPose("reach_open_loop", np.array([1.0, 0.0, 0.3]))  # type: ignore[arg-type]
+    bottle = ReachGraspPose("reach_open_loop", np.array([0.6, 0.0, 0.3]))  # type: ignore[arg-type]
     bottle.setup(mission=ctx, refs=References())
     bottle.tick_once()
     assert heading(bottle) == pytest.approx(0.0, abs=1e-6) and bottle._stand_off is None
@@ -364,7 +367,7 @@ def test_the_reach_ends_only_once_the_hand_has_come_to_rest() -> None:
     from sag_app.mission.grasp import ReachGraspPose
 
     ctx = context(np.full(2, 0.0425), np.zeros(2), None)
-    reach = ReachGraspPose("reach_open_loop", np.array([1.0, 0.0, 0.3]))  # type: ignore[arg-type]
+    reach = ReachGraspPose("reach_open_loop", np.array([0.6, 0.0, 0.3]))  # type: ignore[arg-type]
     reach.setup(mission=ctx, refs=References())
     reach.tick_once()
     assert reach._goal is not None
@@ -393,3 +396,26 @@ def test_touching_an_obstacle_fails_the_run_even_after_a_grasp(
               {"name": "Approach", "t_start": 1.0, "t_end": None}]  # fmt: skip
     assert classify_failure(True, False, phases, [], obstacle_touch=touch) is expected
     assert classify_failure(True, False, phases, []) is None
+
+
+def test_a_grasp_pose_beyond_the_stretched_arm_is_not_reached_for() -> None:
+    """An object estimate out of the arm's reach (the room sweep: 0.4 m beyond it after a
+    first reach moved it): the reach fails at once, a missed attempt, no REACH written."""
+    import dataclasses
+
+    from sag_app.control.references import References, WristMode
+    from sag_app.mission.grasp import ReachGraspPose
+
+    ctx = context(np.full(2, 0.0425), np.zeros(2), None)
+    ctx.arm = dataclasses.replace(ctx.arm, shoulder_b=np.array([0.35, 0.0, 0.5]))  # the robot's
+    refs = References()
+    far = ReachGraspPose("reach_open_loop", np.array([1.6, 0.0, 0.45]))  # type: ignore[arg-type]
+    far.setup(mission=ctx, refs=refs)
+    far.tick_once()
+    assert far.status == Status.FAILURE and far._goal is None
+    assert refs.arm.wrist_mode is not WristMode.REACH
+    assert ctx.events.last is GraspEvent.MISSED
+    near = ReachGraspPose("reach_open_loop", np.array([1.25, 0.0, 0.45]))  # type: ignore[arg-type]
+    near.setup(mission=ctx, refs=refs)
+    near.tick_once()  # its wrist point 0.29 m back, 0.61 m out: within reach
+    assert near.status == Status.RUNNING and refs.arm.wrist_mode is WristMode.REACH

@@ -121,6 +121,9 @@ TRUNK_CLEAR_Z = 0.30
 #: Largest shoulder-WR distance planned [m]: the Shelbow's links give 0.734 m stretched, where
 #: the arm is singular and the soft 50 N/m spring can no longer hold the point.
 ARM_REACH_M = 0.68
+#: The Shelbow's links stretched, shoulder to WR [m]: no wrist point farther than this is
+#: reachable at all.
+ARM_STRETCHED_M = 0.734
 #: Smallest shoulder-WR distance planned [m]: the elbow limit (J4 ±2.57 rad) allows 0.232 m.
 ARM_FOLD_M = 0.30
 #: Steps of the grasp approach's dip below the horizontal when the object's height is not

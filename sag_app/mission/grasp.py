@@ -30,6 +30,7 @@ from sag_app.mission.events import GraspEvent
 from sag_app.mission.geometry import (
     ARM_FOLD_M,
     ARM_REACH_M,
+    ARM_STRETCHED_M,
     approach_unit,
     grasp_dip,
     grasp_distance,
@@ -416,7 +417,14 @@ class ReachGraspPose(MissionLeaf):
     its frames measured nearest (:meth:`MissionContext.face_turn`; not a crouched grasp
     from above, whose pads' line the turn would swing with the wrist point: not measured on
     its own, see ``docs/departures/box-faces.md``); that reach goes first to
-    :data:`REACH_STANDOFF_M` back along its approach, then straight in."""
+    :data:`REACH_STANDOFF_M` back along its approach, then straight in.
+
+    A planned wrist point beyond the stretched arm (:data:`~sag_app.mission.geometry.
+    ARM_STRETCHED_M` from the shoulder) is not reached for: the leaf fails at once, a missed
+    attempt, and the recovery prepares the next. Reached for, the arm's joint solution was a
+    least-squares compromise 1.76 m off, and the arm's swing towards it threw the base about
+    until it fell (the room sweep: the object estimate had moved 0.4 m after a first reach).
+    """
 
     def __init__(self, name: str, pose: BlackboardRef) -> None:
         super().__init__(name)
@@ -452,6 +460,9 @@ class ReachGraspPose(MissionLeaf):
                 obj[2] = grasp_height(ctx, float(centre[2]), p_base[2], self.dip)
                 self.dip = grasp_dip(obj, shoulder, pitch, p.wr_to_ee, lo, max(lo, hi), turn)
             u = approach_unit(shoulder, obj, self.dip, turn)
+            if float(np.linalg.norm(obj - p.wr_to_ee * u - shoulder)) > ARM_STRETCHED_M:
+                self.ctx.events.record(ctx.now, GraspEvent.MISSED)
+                return Status.FAILURE  # out of the arm's reach: not reached for
             self._goal = (obj - p.wr_to_ee * u, obj)
             if abs(face) > STAGED_TURN_RAD:
                 back = REACH_STANDOFF_M * u
