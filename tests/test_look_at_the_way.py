@@ -113,3 +113,23 @@ def test_the_look_points_the_camera_at_the_floor_ahead_until_the_map_has_seen_it
     assert looked == [first, second]
     assert POINT_MAX_S <= t < 2.0 * POINT_MAX_S + 0.5  # the first point took its time
     assert ctx.way_yaws[-1] == 0.0  # its heading is one looked along now
+
+
+def test_no_look_while_the_object_moves() -> None:
+    """A turn to a new heading with the way unseen, but the object's estimate has moved 0.3 m
+    in the last 0.3 s (a bottle in flight): the camera stays on it, no look."""
+    from sag_app.vision.detector import Detection, DetectionStatus
+
+    ctx = _ctx()
+    ctx.way_yaws[:] = [math.radians(90.0)]
+    for t, x in ((0.7, 2.0), (0.8, 2.0)):
+        ctx.tracker.update(Detection(t, DetectionStatus.OK, p_w=np.array([x, 0.0, 1.0])))
+    ctx.state = state(0.8, moving=False)
+    assert not ctx.tracker.moved(0.8, 0.5, 0.15)
+    assert _way_seen(ctx) == Status.FAILURE  # still: look
+    for t, x in ((0.9, 2.3), (1.0, 2.6)):
+        ctx.tracker.update(Detection(t, DetectionStatus.OK, p_w=np.array([x, 0.0, 1.0])))
+    ctx.state = state(1.0, moving=False)
+    assert ctx.tracker.moved(1.0, 0.5, 0.15)
+    assert _way_seen(ctx) == Status.SUCCESS  # moving: no look
+    assert not ctx.tracker.moved(3.0, 0.5, 0.15)  # nothing newer than 0.5 s before

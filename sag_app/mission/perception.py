@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections import deque
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -11,6 +13,8 @@ FloatArray = NDArray[np.float64]
 
 #: a detection this near a rejected place is the rejected thing again [m]
 REJECT_RADIUS_M = 0.15
+#: the estimates of the last this long are kept for :meth:`ObjectTracker.moved` [s]
+HISTORY_S = 1.0
 
 
 class ObjectTracker:
@@ -44,12 +48,14 @@ class ObjectTracker:
         self.latest: Detection | None = None
         self.low_z: float | None = None
         self.rejected: list[tuple[float, str, FloatArray]] = []
+        self._history: deque[tuple[float, FloatArray]] = deque()
 
     def reject(self, t: float, kind: str, p_w: FloatArray) -> None:
         """What was tracked at ``p_w`` is not the target (at ``t``, a ``kind``): forget it,
         and ignore it from now."""
         self.rejected.append((t, kind, np.asarray(p_w, dtype=np.float64).copy()))
         self.p_w, self.last_seen_t, self.low_z = None, -np.inf, None
+        self._history.clear()
 
     def _is_rejected(self, p: FloatArray) -> bool:
         return any(float(np.linalg.norm(p - r)) < REJECT_RADIUS_M for _, _, r in self.rejected)
@@ -67,9 +73,22 @@ class ObjectTracker:
         a = self.smoothing
         self.p_w = p.copy() if self.p_w is None else (1.0 - a) * self.p_w + a * p
         self.last_seen_t = detection.t
+        self._history.append((detection.t, self.p_w.copy()))
+        while self._history and self._history[0][0] < detection.t - HISTORY_S:
+            self._history.popleft()
         low = detection.z_low_w
         if not detection.touches_border and np.isfinite(low):
             self.low_z = low if self.low_z is None else (1.0 - a) * self.low_z + a * low
+
+    def moved(self, t: float, window_s: float, distance_m: float) -> bool:
+        """Whether the estimate has moved more than ``distance_m`` [m] from where it was at
+        any time in the last ``window_s`` seconds (at most :data:`HISTORY_S`) before ``t``."""
+        if self.p_w is None:
+            return False
+        return any(
+            t_k >= t - window_s and float(np.linalg.norm(self.p_w - p_k)) > distance_m
+            for t_k, p_k in self._history
+        )
 
     def seen_within(self, t: float, max_age_s: float) -> bool:
         """Whether an OK detection happened in the last ``max_age_s`` seconds."""

@@ -13,7 +13,8 @@ It looks only where the way is unknown and where it is likely to matter: the rob
 more than :data:`NEW_HEADING_RAD` away from every heading it has looked along (the start's
 view and the front pan cover the first one), or the map already holds an obstacle within
 :data:`CLUTTER_RADIUS_M`. An open floor walked straight on, such as a bottle thrown between two
-people ahead, keeps the object in view throughout.
+people ahead, keeps the object in view throughout, and so does a moving object: the camera
+stays on a bottle in flight.
 """
 
 from __future__ import annotations
@@ -44,6 +45,9 @@ POINT_MIN_S = 0.45
 NEW_HEADING_RAD = math.radians(60.0)
 #: an obstacle mapped this near the base [m] makes the way worth a look
 CLUTTER_RADIUS_M = 2.0
+#: an object estimate that moved more than this [m] in the last :data:`MOVING_WINDOW_S` [s] is
+#: moving (a bottle in flight): the camera stays on it, and the walk starts without a look
+MOVING_M, MOVING_WINDOW_S = 0.15, 0.5
 #: the sample spacing of the way's floor [m]
 _STEP_M = 0.05
 
@@ -88,7 +92,9 @@ class _WayLeaf(MissionLeaf):
 class WaySeen(_WayLeaf):
     """Condition: no look at the way is needed (module doc): the switch is off, there is no
     map, the way's floor is seen, or the robot faces a heading it has looked along and no
-    obstacle is mapped near it. A look is needed: FAILURE."""
+    obstacle is mapped near it; or none is possible: the object is moving (its estimate moved
+    more than :data:`MOVING_M` in the last :data:`MOVING_WINDOW_S`, a bottle in flight). A
+    look is needed: FAILURE."""
 
     def update(self) -> Status:
         ctx = self.ctx
@@ -99,6 +105,8 @@ class WaySeen(_WayLeaf):
         clutter = ctx.obstacles.occupied_within(p_base[:2], CLUTTER_RADIUS_M, ctx.tracker.p_w)
         if not (new_heading or clutter) or self.way_seen() >= WAY_SEEN:
             return Status.SUCCESS
+        if ctx.tracker.moved(ctx.now, MOVING_WINDOW_S, MOVING_M):
+            return Status.SUCCESS  # the object is moving: the camera stays on it
         return Status.FAILURE
 
 
