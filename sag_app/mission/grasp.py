@@ -423,7 +423,7 @@ class ReachGraspPose(MissionLeaf):
     ARM_STRETCHED_M` from the shoulder) is not reached for: the leaf fails at once, a missed
     attempt, and the recovery prepares the next. Reached for, the arm's joint solution was a
     least-squares compromise 1.76 m off, and the arm's swing towards it threw the base about
-    until it fell (the room sweep: the object estimate had moved 0.4 m after a first reach).
+    until it fell (the room sweep: a second reach planned 0.92 m from the shoulder).
     """
 
     def __init__(self, name: str, pose: BlackboardRef) -> None:
@@ -460,10 +460,11 @@ class ReachGraspPose(MissionLeaf):
                 obj[2] = grasp_height(ctx, float(centre[2]), p_base[2], self.dip)
                 self.dip = grasp_dip(obj, shoulder, pitch, p.wr_to_ee, lo, max(lo, hi), turn)
             u = approach_unit(shoulder, obj, self.dip, turn)
-            if float(np.linalg.norm(obj - p.wr_to_ee * u - shoulder)) > ARM_STRETCHED_M:
-                self.ctx.events.record(ctx.now, GraspEvent.MISSED)
+            wr = obj - p.wr_to_ee * u
+            if float(np.linalg.norm(wr - shoulder)) > ARM_STRETCHED_M:
+                ctx.events.record(ctx.now, GraspEvent.MISSED)
                 return Status.FAILURE  # out of the arm's reach: not reached for
-            self._goal = (obj - p.wr_to_ee * u, obj)
+            self._goal = (wr, obj)
             if abs(face) > STAGED_TURN_RAD:
                 back = REACH_STANDOFF_M * u
                 self._stand_off = (self._goal[0] - back, obj - back)

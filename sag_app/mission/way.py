@@ -19,6 +19,7 @@ stays on a bottle in flight.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -59,12 +60,15 @@ def _grid(x0: float, x1: float, half_y: float) -> np.ndarray:
     return np.stack([gx.ravel(), gy.ravel()], axis=1)
 
 
+@functools.cache
 def way_samples_b(body_half: tuple[float, float]) -> np.ndarray:
     """Sample points of the way's floor in the base frame [m] (N, 2): :data:`WAY_BOX_M`
-    without the footprint ``body_half`` [m]."""
+    without the footprint ``body_half`` [m] (built once per footprint; read-only)."""
     pts = _grid(*WAY_BOX_M)
     under = (np.abs(pts[:, 0]) <= body_half[0]) & (np.abs(pts[:, 1]) <= body_half[1])
-    return pts[~under]
+    out = pts[~under]
+    out.flags.writeable = False
+    return out
 
 
 def _disc(radius: float) -> np.ndarray:
@@ -85,7 +89,7 @@ class _WayLeaf(MissionLeaf):
         """The fraction of the way's floor the map has seen."""
         obstacles = self.ctx.obstacles
         assert obstacles is not None
-        samples = way_samples_b(obstacles.params.body_half_m)
+        samples = way_samples_b(tuple(obstacles.params.body_half_m))
         return obstacles.seen_fraction(self._to_world(samples))
 
 
@@ -147,7 +151,7 @@ class LookAtTheWay(_WayLeaf):
             self._t_point = ctx.now
             while self._k < len(LOOK_POINTS_B) and self._point_seen(self._k):
                 self._k += 1
-        if self._k >= len(LOOK_POINTS_B) or self.way_seen() >= WAY_SEEN and self._k > 0:
+        if self._k >= len(LOOK_POINTS_B) or (self._k > 0 and self.way_seen() >= WAY_SEEN):
             ctx.way_yaws.append(ctx.base_pose()[1])
             self.stand()
             return Status.SUCCESS
