@@ -339,6 +339,41 @@ def test_reach_mode_brings_the_end_effector_to_the_grasp_pose(world) -> None:
     assert err < 0.02  # the soft, lightly damped Shelbow still rings a little
 
 
+@pytest.mark.parametrize(("rate", "still"), [(0.3, True), (None, False)])
+def test_after_a_reach_the_held_arm_keeps_its_posture(
+    world, rate: float | None, still: bool
+) -> None:
+    """A reach down and to the side leaves J1-J4 up to 2.4 rad from the home posture. The
+    wrist then held where it is (HOLD, the recovery after a miss): with the reach's posture
+    held the end-effector stays within 1 cm for 1.5 s; stepped back to the home posture at
+    once (``posture_return_rate = None``), the posture spring swivels the arm and the hand
+    swings by decimetres (0.52 m, measured). Back in a servoed mode the posture walks home at
+    the return rate."""
+    params = ArmParams(shelbow=ShelbowParams(posture_return_rate=rate))
+    sim, wbc = make_sim(world, params)
+    ix = sim.robot.index
+    p_wr = sim.refs.arm.p_wr_h + np.array([0.15, 0.15, -0.35])
+    pitch = np.radians(-60.0)
+    p_ee = p_wr + 0.2886 * np.array([np.cos(pitch), 0.0, np.sin(pitch)])
+    sim.refs.arm = ArmReference(p_wr_h=p_wr, p_ee_h=p_ee, wrist_mode=WristMode.REACH)
+    run(sim, 3.0)
+    wr0, ee0 = wr_position(sim, wbc), wbc.hf.position(ix.frame_ee).copy()
+    q_wr = sim.state.q[ix.wrist_q].copy()
+    sim.refs.arm = ArmReference(p_wr_h=wr0, p_ee_h=ee0, wrist_mode=WristMode.HOLD, q_wr_d=q_wr)
+    worst = 0.0
+    for _ in range(150):
+        run(sim, 0.01)
+        wr_position(sim, wbc)
+        worst = max(worst, float(np.linalg.norm(wbc.hf.position(ix.frame_ee) - ee0)))
+    assert (worst < 0.01) if still else (worst > 0.1)
+    if rate is not None:  # servoing again: the posture walks back to the home one
+        held = wbc.arm._posture.copy()
+        sim.refs.arm = dataclasses.replace(sim.refs.arm, wrist_mode=WristMode.IBVS)
+        run(sim, 1.0)
+        moved = np.abs(wbc.arm._posture - held)
+        assert np.all(moved <= rate * 1.0 + 1e-6) and moved.max() > 0.9 * rate
+
+
 def test_gripper_targets_are_half_the_opening(world) -> None:
     _, robot = world
     gripper = GripperController(robot)

@@ -133,6 +133,7 @@ def events(*spec: tuple[float, GraspEvent]) -> list[EventEntry]:
 
 SAG = phases(("Search", 0.0), ("Approach", 6.0), ("Grasp", 18.0), ("Finish", 29.0))
 HELD, MISSED, DROPPED = GraspEvent.HELD, GraspEvent.MISSED, GraspEvent.DROPPED
+OUT_OF_REACH = GraspEvent.OUT_OF_REACH
 
 
 @pytest.mark.parametrize(
@@ -168,6 +169,20 @@ HELD, MISSED, DROPPED = GraspEvent.HELD, GraspEvent.MISSED, GraspEvent.DROPPED
             [*SAG, *phases(("Approach", 35.0))],
             events((29.0, HELD)),
             Failure.DROPPED,  # carrying, then back to approaching: something was lost
+        ),
+        (  # stood out of the arm's reach each time: out of reach, not lost
+            False,
+            False,
+            [*SAG[:3], *phases(("Search", 40.0))],
+            events((20.0, OUT_OF_REACH), (30.0, OUT_OF_REACH)),
+            Failure.OUT_OF_REACH,
+        ),
+        (  # out of reach, then a miss in that Grasp: the miss decides
+            False,
+            False,
+            [*SAG[:3], *phases(("Search", 40.0))],
+            events((20.0, OUT_OF_REACH), (30.0, MISSED)),
+            Failure.GRASP_MISSED,
         ),
         (  # the Grasp's servoed part lost the object, no close: lost while approaching it
             False,
@@ -400,7 +415,7 @@ def test_touching_an_obstacle_fails_the_run_even_after_a_grasp(
 
 def test_a_grasp_pose_beyond_the_stretched_arm_is_not_reached_for() -> None:
     """An object estimate out of the arm's reach (the room sweep: 0.4 m beyond it after a
-    first reach moved it): the reach fails at once, a missed attempt, no REACH written."""
+    first reach moved it): the reach fails at once, an out-of-reach attempt, no REACH written."""
     import dataclasses
 
     from sag_app.control.references import References, WristMode
@@ -414,7 +429,7 @@ def test_a_grasp_pose_beyond_the_stretched_arm_is_not_reached_for() -> None:
     far.tick_once()
     assert far.status == Status.FAILURE and far._goal is None
     assert refs.arm.wrist_mode is not WristMode.REACH
-    assert ctx.events.last is GraspEvent.MISSED
+    assert ctx.events.last is GraspEvent.OUT_OF_REACH
     near = ReachGraspPose("reach_open_loop", np.array([1.25, 0.0, 0.45]))  # type: ignore[arg-type]
     near.setup(mission=ctx, refs=refs)
     near.tick_once()  # its wrist point 0.29 m back, 0.61 m out: within reach

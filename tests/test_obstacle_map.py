@@ -14,6 +14,10 @@ from sag_app.robot.state import RobotState
 from sag_app.vision.camera_model import Intrinsics
 from sag_app.vision.depth_points import DepthSampler
 
+P_OBST = ObstacleParams()
+#: the footprint's front with the margin, ahead of the base origin [m]
+FRONT = P_OBST.body_front_m + P_OBST.margin_m
+
 
 def _state(x: float = 0.0, y: float = 0.0, yaw: float = 0.0, z: float = 0.5) -> RobotState:
     q = np.zeros(7)
@@ -86,7 +90,7 @@ def test_the_robots_own_legs_seen_from_the_hand_are_not_obstacles() -> None:
 def test_the_guard_stops_a_walk_into_an_obstacle_and_lets_it_walk_away(yaw: float) -> None:
     m = ObstacleMap(ObstacleParams())
     state = _state(yaw=yaw)
-    ahead = 1.15  # the box's near face 1.0 m ahead: 0.18 m beyond the margin
+    ahead = FRONT + 0.18 + 0.15  # the box's near face 0.18 m beyond the margin
     centre = (ahead * math.cos(yaw), ahead * math.sin(yaw))
     for _ in range(3):
         m.insert(_to_base(_box_points(centre, 0.15, 0.5), state), state)
@@ -106,7 +110,8 @@ def test_a_robot_touching_an_obstacle_may_walk_out_but_not_further_in() -> None:
     m = ObstacleMap(ObstacleParams())
     state = _state()
     for _ in range(3):
-        m.insert(_to_base(_box_points((0.95, 0.0), 0.15, 0.5), state), state)
+        # the box's near face 2 cm inside the footprint's margin
+        m.insert(_to_base(_box_points((FRONT - 0.02 + 0.15, 0.0), 0.15, 0.5), state), state)
     xy = state.base_pos[:2]
     assert m.footprint_hits(xy, 0.0) > 0
     assert m.clear_walk(xy, 0.0, 0.3, 0.0) == (0.0, 0.0)
@@ -132,7 +137,7 @@ def test_a_box_between_camera_and_object_blocks_the_sight_line_and_not_the_one_b
 
 def test_the_stance_test_rejects_the_table_and_accepts_the_floor_before_it() -> None:
     m = map_with_boxes((4.2, 4.7, -0.5, 0.5))
-    reach = 0.72 + 0.10  # the footprint's half-length with the margin
+    reach = FRONT  # the footprint's front with the margin
     assert not m.may_stand(np.array([4.45, 0.0]), 0.0)  # on the table
     assert not m.may_stand(np.array([4.2 - reach + 0.06, 0.0]), 0.0)  # its nose over the edge
     assert m.may_stand(np.array([4.2 - reach - 0.06, 0.0]), 0.0)  # just short of it
@@ -168,3 +173,45 @@ def test_a_turn_that_would_sweep_the_body_over_a_post_is_not_clear_until_it_step
     stepped = xy + 0.45 * away
     assert m.clear_turn(stepped, yaw, yaw + math.pi - 0.01)
     assert m.clear_turn(stepped, yaw, yaw - math.pi + 0.01)
+
+
+def test_the_footprint_holds_the_legs_and_trunk_standing() -> None:
+    """The footprint (without its margin) holds every collision geom of the trunk and the legs
+    of the model standing, with room left for the trot's swing (the front shanks walked to
+    0.574 m ahead of the base origin and the rear ones to 0.767 m behind it in ``sag_bottle``,
+    measured); the arm, above the trunk, is not in it."""
+    import itertools
+
+    import mujoco
+
+    from sag_app.robot.model import load_robot
+    from sag_app.scenario import load_scenario
+    from sag_app.sim.world import build_world
+
+    robot = load_robot(build_world(load_scenario("sag_bottle").world, 0.001))
+    model = robot.mj
+    data = mujoco.MjData(model)
+    robot.set_standing(data)
+    trunk = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "trunk")
+    R, p = data.xmat[trunk].reshape(3, 3), data.xpos[trunk]
+    corners = np.array(list(itertools.product((-1.0, 1.0), repeat=3)))
+    along, across = [], []
+    for g in range(model.ngeom):
+        body = model.geom_bodyid[g]
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, body) or ""
+        collides = model.geom_contype[g] or model.geom_conaffinity[g]
+        if model.body_rootid[body] != model.body_rootid[trunk] or name.startswith(
+            ("arm", "grip", "camera")
+        ):
+            continue  # fmt: skip
+        if not collides:
+            continue
+        c, h = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
+        pts = data.geom_xpos[g] + (c + corners * h) @ data.geom_xmat[g].reshape(3, 3).T
+        rel = (pts - p) @ R
+        along += [rel[:, 0].min(), rel[:, 0].max()]
+        across.append(np.abs(rel[:, 1]).max())
+    assert len(along) >= 2 * 9  # the trunk and eight leg links at least
+    assert P_OBST.body_front_m >= max(along) + 0.015
+    assert P_OBST.body_rear_m >= -min(along) + 0.015
+    assert P_OBST.body_half_width_m >= max(across)

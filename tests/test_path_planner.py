@@ -149,9 +149,9 @@ def test_the_route_finds_a_stance_before_a_table_behind_a_chair(start: tuple[flo
 
 
 def test_beside_a_wide_table_the_stance_is_farther_out_and_the_walk_ends_there() -> None:
-    # the object 0.3 m inside a 1.8 m wide table's near edge: at the Approach's distance the
-    # footprint's front corners meet the table at every turn; 0.1 m farther out they clear it
-    m = map_with_boxes((3.0, 3.6, -0.9, 0.9))
+    # the object 0.45 m inside a 0.9 x 1.8 m table's edges: at the Approach's distance the
+    # footprint's front meets the table at every turn; farther out it clears it
+    m = map_with_boxes((2.85, 3.75, -0.9, 0.9))
     target = np.array([3.3, 0.0, 0.8])
     route = Route(m, 0.35)
     route.update(0.0, np.zeros(2), target, 0.7, straight_stood=True)
@@ -168,3 +168,24 @@ def test_beside_a_wide_table_the_stance_is_farther_out_and_the_walk_ends_there()
     # a new walk forgets the farther stance
     route.reset()
     assert route.extra == 0.0
+
+
+def test_a_side_where_the_object_was_out_of_reach_is_not_stood_on_again() -> None:
+    # nothing in the way: the straight stance; once that side (object -> base heading pi) is
+    # noted out of reach, the route plans a stance more than 25 deg round the object from it,
+    # the footprint clear there; an object estimated elsewhere is not affected
+    target = np.array([3.2, 0.0, 0.6])
+    unreachable: list[tuple[np.ndarray, float]] = []
+    route = Route(ObstacleMap(ObstacleParams()), 0.35, unreachable)
+    route.update(0.0, np.zeros(2), target, 0.7)
+    assert route.waypoints is None
+    unreachable.append((target[:2] + np.array([0.1, 0.1]), math.pi))
+    route.update(2.0, np.zeros(2), target, 0.7)
+    assert route.waypoints and not route.blocked
+    stance = route.waypoints[-1]
+    side = math.atan2(*(stance - target[:2])[::-1])
+    assert abs(math.remainder(side - math.pi, math.tau)) >= math.radians(25.0) - 1e-9
+    assert abs(float(np.hypot(*(target[:2] - stance))) - 1.05) < 1e-9
+    elsewhere = np.array([3.2, 1.0, 0.6])  # 1 m from the noted object
+    route.update(4.0, np.zeros(2), elsewhere, 0.7)
+    assert route.waypoints is None

@@ -25,13 +25,12 @@ P_OBST = ObstacleParams()
 
 
 def _leaf(
-    front_of_table: float | None, object_x: float
+    front_of_table: float | None, object_x: float, base_x: float = 0.0
 ) -> tuple[WalkIntoWorkspace, MissionContext]:
-    """The leaf, the robot at the origin facing +x, the object ``object_x`` [m] ahead at the
-    shoulder's height, a table's mapped edge at ``front_of_table`` [m] (None: no table)."""
+    """The leaf, the robot at ``base_x`` [m] facing +x, the object ``object_x`` [m] ahead at
+    the shoulder's height, a table's mapped edge at ``front_of_table`` [m] (None: no table)."""
     geometry = ArmGeometry(SHOULDER_B, np.array([11, 12, 13]), np.array([7, 8]), np.arange(6, 13))
     ctx = MissionContext(P, geometry)
-    base_x = 0.0
     if front_of_table is None:
         ctx.obstacles = ObstacleMap(P_OBST)
     else:
@@ -80,10 +79,13 @@ def test_too_near_with_something_behind_the_walk_back_ends_while_the_arm_is_unfo
     probe, ctx = _leaf(None, 1.0)
     ahead = SHOULDER_B[0] + _goal(probe, ctx)
     back_tol = P.grasp_wr_reach - ARM_FOLD_M - WALK_BACK_FOLD_MARGIN_M
-    rear = float(ObstacleMap(P_OBST)._footprint[0].min()) - 0.003
+    # the box's front on a cell boundary, the footprint's rear sample 5 mm in front of it
+    rear_sample = float(ObstacleMap(P_OBST)._footprint[0].min())
+    boundary = P_OBST.cell_m * np.floor(rear_sample / P_OBST.cell_m)
+    base_x = boundary + 0.005 - rear_sample
     for nearer, status in ((0.10, Status.SUCCESS), (back_tol + 0.05, Status.RUNNING)):
-        leaf, ctx = _leaf(None, ahead - nearer)
-        ctx.obstacles = map_with_boxes((rear - 0.6, rear - 1e-9, -0.9, 0.9))
+        leaf, ctx = _leaf(None, ahead - nearer, base_x)
+        ctx.obstacles = map_with_boxes((boundary - 0.6, boundary, -0.9, 0.9))
         assert ctx.clear_walk(-0.1, 0.0, count=False) == (0.0, 0.0)
         assert leaf.update() == status
     free, _ = _leaf(None, ahead - 0.10)
@@ -122,3 +124,47 @@ def test_a_prepared_wrist_point_out_of_reach_is_accepted_once_the_arm_is_at_rest
     assert 0.02 * far.index(Status.SUCCESS) > PREPARE_PATIENCE_S
     near = run(1.05, 0.9)  # in reach, not there
     assert Status.SUCCESS not in near
+
+
+def _stood_for(leaf: WalkIntoWorkspace, ctx: MissionContext, seconds: float) -> list[Status]:
+    """The leaf ticked every 20 ms for ``seconds`` of sim time."""
+    import dataclasses
+
+    assert ctx.state is not None
+    statuses = []
+    for k in range(int(seconds / 0.02)):
+        ctx.state = dataclasses.replace(ctx.state, t=0.02 * k)
+        statuses.append(leaf.update())
+        if statuses[-1] != Status.RUNNING:
+            break
+    return statuses
+
+
+def test_stood_farther_out_the_grasp_is_planned_from_where_the_robot_stands() -> None:
+    """The guard stands the walk in farther out than the reach's slack (the object deep on a
+    wide table): after STOOD_S the grasp is planned from there. Within the arm's reach at some
+    dip, the walk is over; beyond it, the leaf fails, logs ``out_of_reach`` and notes the
+    stance's side of the object (the heading object -> base, here pi: the robot faces +x)."""
+    from sag_app.mission.crouch import reach_from_stand
+    from sag_app.mission.events import GraspEvent
+    from sag_app.mission.grasp import STOOD_S
+
+    probe, ctx = _leaf(None, 1.0)
+    goal = _goal(probe, ctx)
+    z_h = grasp_height(ctx, float(probe.object_h()[2]), float(ctx.base_pose()[0][2]))
+    extra = np.arange(WALK_STOOD_TOL_M + 0.01, 0.6, 0.01)
+    ok = np.array([reach_from_stand(z_h, goal + e, SHOULDER_B, P, False) for e in extra])
+    assert ok[0] and not ok[-1]  # reachable just past the slack, not 0.6 m out
+    reach, out = float(extra[ok][-1]), float(extra[~ok][0])
+    edge = float(ObstacleMap(P_OBST)._footprint[0].max()) + 0.003
+    for beyond, status in ((reach - 0.005, Status.SUCCESS), (out + 0.005, Status.FAILURE)):
+        leaf, ctx = _leaf(edge, SHOULDER_B[0] + goal + beyond)
+        statuses = _stood_for(leaf, ctx, STOOD_S + 0.5)
+        assert statuses[-1] == status
+        assert 0.02 * (len(statuses) - 1) >= STOOD_S - 1e-9  # not before it has stood so long
+        if status == Status.FAILURE:
+            assert ctx.events.last is GraspEvent.OUT_OF_REACH
+            [(xy, side)] = ctx.unreachable_stances
+            assert abs(abs(side) - np.pi) < 1e-6 and abs(xy[1]) < 1e-9
+        else:
+            assert ctx.unreachable_stances == [] and ctx.events.last is None

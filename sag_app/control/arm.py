@@ -22,7 +22,7 @@ from sag_app.control.arm_params import ArmMode, ArmParams
 from sag_app.control.fastmath import clip_into
 from sag_app.control.horizontal_frame import HorizontalFrame
 from sag_app.control.inputs import ControlInput
-from sag_app.control.references import ArmReference
+from sag_app.control.references import ArmReference, WristMode
 from sag_app.control.shelbow import ShelbowController
 from sag_app.control.visual_servo import JointTarget
 from sag_app.control.wrist import WristController
@@ -83,6 +83,10 @@ class ArmController:
         c = params.coupled
         self._kp_c = np.array([c.kp_shelbow] * 4 + [c.kp_wrist] * 3)
         self._kd_c = np.array([c.kd_shelbow] * 4 + [c.kd_wrist] * 3)
+        self._sh_q = np.asarray(ix.shelbow_q, dtype=np.intp).ravel()
+        self._posture = np.zeros(4)  # the posture held after a reach [rad]
+        self._posture_held = False
+        self._posture_t = 0.0
 
     @property
     def mode(self) -> ArmMode:
@@ -117,17 +121,39 @@ class ArmController:
             self.wrist.compute(inp, ref, servo, tau_wr)  # first: REACH plans its motion
             reach = self.wrist.reach
             if reach is None:
-                self.shelbow.compute(inp, ref, tau_sh)
+                held = self._held_posture(inp.t, ref.wrist_mode)
+                self.shelbow.compute(inp, ref, tau_sh, held_posture=held)
             else:  # the Shelbow follows the reach too: WR point and null-space posture
                 wr_ref = replace(ref, p_wr_h=reach.p_wr_h, v_wr_h=reach.v_wr_h)
                 self.shelbow.compute(inp, wr_ref, tau_sh, reach.q_d[:4], reach.qd_d[:4])
                 tau += dyn.M[self._v_block] @ reach.qdd_d  # inertial feed-forward of the path
+                if self.params.shelbow.posture_return_rate is not None:
+                    np.take(q, self._sh_q, out=self._posture)  # where the reach leaves it
+                    self._posture_held, self._posture_t = True, inp.t
         if any(ref.f_ee_h.tolist()):  # (ndarray.any's Python wrapper costs 7 times this)
             self._add_payload(ref, hf, tau)
         clip_into(tau, self._neg_limit, self._limit)
         if out is not None:
             np.copyto(self.tau, tau)
         return tau
+
+    def _held_posture(self, t: float, mode: WristMode) -> FloatArray | None:
+        """The Shelbow's posture after a reach [rad] (4,): held while the wrist holds,
+        walked back to the configured one at ``posture_return_rate`` otherwise; None once
+        it is there (or with no reach before)."""
+        if not self._posture_held:
+            return None
+        dt, self._posture_t = t - self._posture_t, t
+        if mode is not WristMode.HOLD:
+            rate = self.params.shelbow.posture_return_rate
+            assert rate is not None
+            step = rate * dt
+            gap = self.shelbow.q0 - self._posture
+            if float(np.abs(gap).max()) <= step:
+                self._posture_held = False
+                return None
+            self._posture += np.clip(gap, -step, step)
+        return self._posture
 
     def _add_payload(self, ref: ArmReference, hf: HorizontalFrame, tau: FloatArray) -> None:
         """``tau += J_eeᵀ f_ee_h`` on the arm's joints: a carried object's weight held at the

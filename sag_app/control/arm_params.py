@@ -64,6 +64,13 @@ class ShelbowParams:
     back slower than the wrist can turn the camera (with WR held, within 0.3 rad of J2 = 0:
     0.98 rad/s, and 2.04 at ``kd_null`` alone; the wrist's rated speed is 1.22 rad/s).
     Elsewhere, as in the pushes of IV-A, it is damped as before.
+
+    When the reach ends, the elbow may be far from ``q_posture`` (1.2 rad of J3 after a
+    crouched reach for a mug on a low table). Stepped back to it, the weak spring swivelled the
+    arm: the wrist point rose 0.37 m and fell 0.51 m within 1.5 s, and a finger struck the
+    table. So the spring holds the posture the reach left while the wrist holds (the miss's
+    recovery, the carry) and walks it back at ``posture_return_rate`` once the camera servos
+    again (:class:`~sag_app.control.arm.ArmController`).
     """
 
     kp: Vec3 = param((100.0, 50.0, 50.0), lo=0.0, hi=5000.0, doc="stiffness x, y, z [N/m]")
@@ -80,6 +87,14 @@ class ShelbowParams:
     kd_null_reach: float = param(6.0, lo=0.0, hi=50.0, doc="null-space damping in REACH")
     q_posture: tuple[float, float, float, float] | None = param(
         None, lo=-6.3, hi=6.3, doc="J1-J4 posture [rad]; none = the home pose"
+    )
+    posture_return_rate: float | None = param(
+        0.3,
+        lo=0.01,
+        hi=10.0,
+        doc="after an open-loop reach the posture spring holds J1-J4 where the reach left "
+        "them while the wrist holds (HOLD) and returns them to q_posture at this rate once "
+        "it does not [rad/s]; none = back to q_posture at once",
     )
     tau_max: float = param(39.0, lo=0.0, hi=39.0, doc="torque limit J1-J4 [N m] (Gen3 large)")
 

@@ -57,6 +57,7 @@ class ShelbowController:
         self._q = as_slice(ix.shelbow_q)
         posture = params.q_posture
         self._q0 = np.array(robot.q_home[self._q] if posture is None else posture, dtype=float)
+        self.q0 = self._q0  # the configured posture [rad] (4,) (read-only)
         self._kp = np.array(params.kp, dtype=np.float64)
         self._kd = np.array(params.kd, dtype=np.float64)
         self._zero4 = np.zeros(4)
@@ -75,6 +76,7 @@ class ShelbowController:
         out: FloatArray,
         q_posture: FloatArray | None = None,
         qd_posture: FloatArray | None = None,
+        held_posture: FloatArray | None = None,
     ) -> FloatArray:
         """Write τ_sh (4,) [N m] into ``out``.
 
@@ -86,13 +88,16 @@ class ShelbowController:
             q_posture: a moving null-space posture [rad] (4,) (REACH), tracked with the
                 ``*_null_reach`` gains; None = the configured posture and gains.
             qd_posture: its rate [rad/s] (4,) (with ``q_posture``).
+            held_posture: without ``q_posture``, the posture [rad] (4,) the configured gains
+                hold instead of the configured one (after a reach: ``ArmController``).
         """
         hf = inp.hf
         J_h = hf.linear_jacobian(self.frame)
         p = self.params
         moving = q_posture is not None  # τ_0 = k_p (q_p − q) + k_d (q̇_p − q̇)
         if q_posture is None:  # τ_0 = k_p (q_0 − q) − k_d q̇, k_d from posture_damping
-            q_posture, kp, kd = self._q0, p.kp_null, p.kd_null
+            q_posture = self._q0 if held_posture is None else held_posture
+            kp, kd = p.kp_null, p.kd_null
         else:
             kp, kd = p.kp_null_reach, p.kd_null_reach
         rate = self._zero4 if qd_posture is None else qd_posture

@@ -271,7 +271,9 @@ class WalkToObject(ApproachStep):
     the walk ends there: standing on, it would wait for good. Farther out, a straight walk the
     guard stands is planned around, whatever the route's own test of it says (in
     ``hidden_behind`` the route held the walk past the cabinet's corner clear, the guard
-    stood it 0.85 m short, and the robot stood there to the end of the run)."""
+    stood it 0.85 m short, and the robot stood there to the end of the run). Near enough, but on
+    a side of the object where the Grasp found it out of reach, the walk goes on along the
+    route to a stance on another side (``MissionContext.unreachable_stances``)."""
 
     def __init__(self, name: str, target: BlackboardRef, distance_m: float = 0.7) -> None:
         super().__init__(name, target)
@@ -282,7 +284,8 @@ class WalkToObject(ApproachStep):
         """A new walk: a new route."""
         super().initialise()
         if self.route is None and self.ctx.obstacles is not None:
-            self.route = Route(self.ctx.obstacles, float(self.ctx.arm.shoulder_b[0]))
+            shoulder_x = float(self.ctx.arm.shoulder_b[0])
+            self.route = Route(self.ctx.obstacles, shoulder_x, self.ctx.unreachable_stances)
         if self.route is not None:
             self.route.reset()
             self.ctx.route = self.route
@@ -293,7 +296,7 @@ class WalkToObject(ApproachStep):
         extra = 0.0 if self.route is None else self.route.extra  # a farther stance's
         remaining = self.shoulder_distance() - self.distance - extra
         self.write_arm(self.wrist_on_circle(), WristMode.IBVS, speed=self.wr_speed())
-        if remaining <= 0.0:
+        if remaining <= 0.0 and not self._out_of_reach_here():
             self.stand()
             return Status.SUCCESS
         v_max = p.careful_walk_speed if self.ctx.careful else p.walk_speed
@@ -311,8 +314,16 @@ class WalkToObject(ApproachStep):
                 # facing the object from the base, as the route's stances and clearances have it
                 self.trot(v_forward=v_f, v_lateral=v_l, heading=wrap_angle(yaw + self.bearing()))
                 return Status.RUNNING
-        if remaining <= BLOCKED_SLACK_M and stood:
-            self.stand()
+        if remaining <= 0.0 or (remaining <= BLOCKED_SLACK_M and stood):
+            self.stand()  # (near, on a side out of reach, and no route to another: stand)
             return Status.SUCCESS
         self.trot(v_forward=speed, v_lateral=0.0, heading=self.ctx.camera_yaw)
         return Status.RUNNING
+
+    def _out_of_reach_here(self) -> bool:
+        """Whether the base stands on a side of the object where the Grasp found it out of
+        reach (the walk goes on, along the route to a stance on another side)."""
+        if self.route is None:
+            return False
+        target = np.asarray(read_port(self.target))
+        return self.route.on_avoided_side(self.ctx.base_pose()[0][:2], target)

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from sag_app.mission.events import EventLog
+from sag_app.mission.events import EventLog, GraspEvent
 from sag_app.mission.geometry import SearchCircle
 from sag_app.mission.obstacle_map import ObstacleMap
 from sag_app.mission.params import MissionParams
@@ -137,6 +137,11 @@ class MissionContext:
             reach's approach (``reach_turns_deg``).
         way_yaws: the headings [rad] the robot has looked along at the floor ahead: the start's
             (its view and the front pan), then each :class:`~sag_app.mission.way.LookAtTheWay`.
+        unreachable_stances: where the robot stood with the object out of the arm's reach
+            (:class:`~sag_app.mission.grasp.WalkIntoWorkspace`): the object's estimate then
+            (world xy [m]) and the stance's side of it (the world heading object -> base
+            [rad]); the Approach's route seeks its stance on another side
+            (:class:`~sag_app.mission.route.Route`).
     """
 
     params: MissionParams
@@ -161,8 +166,18 @@ class MissionContext:
     target_kind: str | None = None
     blocked_reaches: int = 0
     way_yaws: list[float] = field(default_factory=list)
+    unreachable_stances: list[tuple[FloatArray, float]] = field(default_factory=list)
     _wr_cmd: FloatArray | None = None
     _wr_t: float | None = None
+
+    def note_unreachable(self, target_xy: FloatArray) -> None:
+        """The grasp is out of the arm's reach from where the base stands: log
+        ``out_of_reach`` and note this side of the object (world xy [m] (2,)) in
+        :attr:`unreachable_stances`."""
+        target = np.asarray(target_xy, dtype=np.float64)[:2].copy()
+        rel = self.base_pose()[0][:2] - target
+        self.unreachable_stances.append((target, math.atan2(float(rel[1]), float(rel[0]))))
+        self.events.record(self.now, GraspEvent.OUT_OF_REACH)
 
     def reach_turn(self) -> float:
         """The next reach's approach turn [rad] (``reach_turns_deg`` after

@@ -83,3 +83,23 @@ def crouch_reach(z_grasp_m: float, shoulder_b: FloatArray, wr_to_ee: float) -> f
     if counts.max() == 0:
         return 0.5
     return float(np.median(_DISTANCES[counts == counts.max()]))
+
+
+def reach_from_stand(
+    z_h: float, x_so: float, shoulder_b: FloatArray, p: MissionParams, crouch: bool
+) -> bool:
+    """Whether a grasp of an object ``x_so`` [m] (horizontally) from the level shoulder, at
+    ``z_h`` [m] in H of the base as it will grasp (crouched by :data:`CROUCH_M`, or at the
+    stand height), is reachable at some dip the reach may take (``grasp_dip_deg`` up to
+    ``grasp_dip_max_deg``, or :data:`CROUCH_DIP_MAX` crouched): the base level crouched, else
+    at eq. 14's pitch for that distance, as the Grasp will pitch it."""
+    pitch = 0.0
+    if not crouch:
+        rel = np.array([x_so, 0.0, z_h - shoulder_b[2]])
+        pitch = grasp_pitch(rel, p.pitch_gain, p.pitch_limit)
+    shoulder = rot_y_v(shoulder_b, pitch)
+    obj = np.array([shoulder_b[0] + x_so, 0.0, z_h])
+    lo = math.radians(p.grasp_dip_deg)
+    hi = max(lo, CROUCH_DIP_MAX if crouch else math.radians(p.grasp_dip_max_deg))
+    n = int(math.floor((hi - lo) / DIP_STEP + 1e-9))
+    return any(reachable(obj, shoulder, pitch, p.wr_to_ee, lo + k * DIP_STEP) for k in range(n + 1))

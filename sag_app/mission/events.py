@@ -12,6 +12,7 @@ class GraspEvent(enum.Enum):
     HELD = "held"  # the hand senses the object
     MISSED = "missed"  # the gripper closed on nothing
     DROPPED = "dropped"  # an object that was held is no longer sensed
+    OUT_OF_REACH = "out_of_reach"  # the grasp is beyond the arm from where the robot can stand
 
 
 @dataclass(frozen=True)

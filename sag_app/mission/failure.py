@@ -16,11 +16,13 @@ Search, Approach, Grasp, Finish, SafeStop in time order) and the grasp events th
 5. no phase after Search (the object was never seen long enough to approach) →
    ``never_found``.
 6. the last *loss* decides, if nothing was held after it. Losses are the sensed ``missed``
-   (→ ``grasp_missed``; also logged when the open-loop reach is halted by its time limit)
-   and ``dropped`` (→ ``dropped``), and every step back of the phase log to an earlier
-   phase: out of Approach → ``lost_in_approach``; out of Grasp → ``grasp_missed`` if a miss
-   was logged in that Grasp, else ``lost_in_approach`` (the object was lost while the
-   servoed part of the Grasp walked and pitched towards it); out of Finish (carrying) →
+   (→ ``grasp_missed``; also logged when the open-loop reach is halted by its time limit),
+   ``out_of_reach`` (→ ``out_of_reach``: the map stood the walk into the workspace, or the
+   planned wrist point lay, where the grasp is beyond the arm) and ``dropped`` (→
+   ``dropped``), and every step back of the phase log to an earlier phase: out of Approach →
+   ``lost_in_approach``; out of Grasp → ``grasp_missed`` if a miss was logged in that Grasp,
+   else ``out_of_reach`` if that was, else ``lost_in_approach`` (the object was lost while
+   the servoed part of the Grasp walked and pitched towards it); out of Finish (carrying) →
    ``dropped``.
 7. otherwise (no loss, or held at the end) the run ran out of time → ``timeout``.
 
@@ -43,6 +45,7 @@ class Failure(enum.Enum):
     NEVER_FOUND = "never_found"
     LOST_IN_APPROACH = "lost_in_approach"
     GRASP_MISSED = "grasp_missed"
+    OUT_OF_REACH = "out_of_reach"
     DROPPED = "dropped"
     TIMEOUT = "timeout"
     FELL = "fell"
@@ -86,7 +89,11 @@ def classify_failure(
 
 
 def _event_losses(events: Sequence[EventEntry]) -> list[Loss]:
-    kinds = {GraspEvent.MISSED: Failure.GRASP_MISSED, GraspEvent.DROPPED: Failure.DROPPED}
+    kinds = {
+        GraspEvent.MISSED: Failure.GRASP_MISSED,
+        GraspEvent.DROPPED: Failure.DROPPED,
+        GraspEvent.OUT_OF_REACH: Failure.OUT_OF_REACH,
+    }
     return [(e.t, kinds[e.kind]) for e in events if e.kind in kinds]
 
 
@@ -115,5 +122,7 @@ def _loss_in(phase: str, t0: float, t1: float, events: Sequence[EventEntry]) -> 
         return Failure.LOST_IN_APPROACH
     if phase == "Finish":
         return Failure.DROPPED
-    missed = any(e.kind is GraspEvent.MISSED and t0 <= e.t <= t1 for e in events)
-    return Failure.GRASP_MISSED if missed else Failure.LOST_IN_APPROACH
+    logged = {e.kind for e in events if t0 <= e.t <= t1}
+    if GraspEvent.MISSED in logged:
+        return Failure.GRASP_MISSED
+    return Failure.OUT_OF_REACH if GraspEvent.OUT_OF_REACH in logged else Failure.LOST_IN_APPROACH

@@ -25,6 +25,7 @@ from sag_app.mission.crouch import (
     STAND_HEIGHT_M,
     crouch_reach,
     needs_crouch,
+    reach_from_stand,
 )
 from sag_app.mission.events import GraspEvent
 from sag_app.mission.geometry import (
@@ -192,6 +193,9 @@ WALK_TOL_M = 0.03
 #: arm (ARM_FOLD_M) [m]
 WALK_STOOD_TOL_M = 0.13
 WALK_BACK_FOLD_MARGIN_M = 0.05
+#: stood farther out than WALK_STOOD_TOL_M this long [s], the walk in ends (reachable from
+#: there) or fails (out of reach)
+STOOD_S = 1.0
 
 
 class WristToObjectHeight(_PrepareLeaf):
@@ -237,7 +241,21 @@ class WalkIntoWorkspace(_PrepareLeaf):
     (:func:`~sag_app.mission.geometry.grasp_distance`), or to within :data:`WALK_STOOD_TOL_M`
     of it where the map's guard stands the walk (a table's edge); or, too near, where the
     guard stands the walk back (an obstacle behind the robot, the room sweep) and the grasp's
-    wrist point stays :data:`WALK_BACK_FOLD_MARGIN_M` outside the folded arm."""
+    wrist point stays :data:`WALK_BACK_FOLD_MARGIN_M` outside the folded arm.
+
+    Stood farther out than that for :data:`STOOD_S` (the object deep on a wide table, the
+    footprint's front at its edge), the grasp is planned from where the robot stands
+    (:func:`~sag_app.mission.crouch.reach_from_stand`: eq. 14's pitch for this distance, or
+    crouched, at any dip the reach may take): SUCCESS where it is within the arm's reach;
+    else FAILURE, an ``out_of_reach`` event, and the stance's side of the object noted
+    (``MissionContext.unreachable_stances``): the next Approach stands on another side. In the
+    room sweep three rooms stood 0.14-0.35 m farther out than the tolerance, each at its one
+    side, until the mission's time ran out."""
+
+    def initialise(self) -> None:
+        """Not stood yet."""
+        super().initialise()
+        self._stood_since: float | None = None
 
     def update(self) -> Status:
         """SUCCESS once the object is at that distance (within 3 cm)."""
@@ -245,8 +263,10 @@ class WalkIntoWorkspace(_PrepareLeaf):
         p = self.ctx.params
         z_obj = grasp_height(self.ctx, float(self.object_h()[2]), self.ctx.base_pose()[0][2])
         low = self.low_grasp()
+        offset = 0.0
         if low is not None:  # the distance is the axis's, the estimate on the near surface
-            goal = crouch_reach(low, self.ctx.arm.shoulder_b, p.wr_to_ee) - self.surface_offset()
+            offset = self.surface_offset()
+            goal = crouch_reach(low, self.ctx.arm.shoulder_b, p.wr_to_ee) - offset
         else:
             goal = grasp_distance(
                 self.ctx.arm.shoulder_b,
@@ -263,9 +283,26 @@ class WalkIntoWorkspace(_PrepareLeaf):
         yaw = self.ctx.base_pose()[1]
         speed = math.copysign(float(np.clip(abs(remaining), 0.05, 0.15)), remaining)
         back_tol = p.grasp_wr_reach - ARM_FOLD_M - WALK_BACK_FOLD_MARGIN_M
-        if -back_tol <= remaining <= WALK_STOOD_TOL_M and self.walk_stood(speed):
+        stood = self.walk_stood(speed)
+        if -back_tol <= remaining <= WALK_STOOD_TOL_M and stood:
             self.stand()  # as near (far) as the object's support (what is behind) lets it
             return Status.SUCCESS
+        now = self.ctx.now
+        if not (stood and remaining > WALK_STOOD_TOL_M):
+            self._stood_since = None
+        elif self._stood_since is None:
+            self._stood_since = now
+        elif now - self._stood_since >= STOOD_S:
+            self.stand()
+            if low is not None:
+                z_h, crouch = low - (STAND_HEIGHT_M - CROUCH_M), True
+            else:
+                z_h, crouch = z_obj, False
+            x_so = self.shoulder_distance() + offset
+            if reach_from_stand(z_h, x_so, self.ctx.arm.shoulder_b, p, crouch):
+                return Status.SUCCESS
+            self.ctx.note_unreachable(np.asarray(read_port(self.target)))
+            return Status.FAILURE
         self.trot(v_forward=speed, v_lateral=0.0, heading=yaw + self.bearing())
         return Status.RUNNING
 
@@ -420,10 +457,13 @@ class ReachGraspPose(MissionLeaf):
     :data:`REACH_STANDOFF_M` back along its approach, then straight in.
 
     A planned wrist point beyond the stretched arm (:data:`~sag_app.mission.geometry.
-    ARM_STRETCHED_M` from the shoulder) is not reached for: the leaf fails at once, a missed
-    attempt, and the recovery prepares the next. Reached for, the arm's joint solution was a
-    least-squares compromise 1.76 m off, and the arm's swing towards it threw the base about
-    until it fell (the room sweep: a second reach planned 0.92 m from the shoulder).
+    ARM_STRETCHED_M` from the shoulder) is not reached for: the leaf fails at once (an
+    ``out_of_reach`` event, the stance's side noted: ``MissionContext.note_unreachable``),
+    and the recovery prepares the next attempt (a box squared onto a face 45° from the
+    approach, in the room sweep, put the wrist point 0.86 m out). Reached for, the
+    arm's joint solution was a least-squares compromise 1.76 m off, and the arm's swing
+    towards it threw the base about until it fell (the room sweep: a second reach planned
+    0.92 m from the shoulder).
     """
 
     def __init__(self, name: str, pose: BlackboardRef) -> None:
@@ -462,7 +502,7 @@ class ReachGraspPose(MissionLeaf):
             u = approach_unit(shoulder, obj, self.dip, turn)
             wr = obj - p.wr_to_ee * u
             if float(np.linalg.norm(wr - shoulder)) > ARM_STRETCHED_M:
-                ctx.events.record(ctx.now, GraspEvent.MISSED)
+                ctx.note_unreachable(np.asarray(read_port(self.pose)))
                 return Status.FAILURE  # out of the arm's reach: not reached for
             self._goal = (wr, obj)
             if abs(face) > STAGED_TURN_RAD:

@@ -92,7 +92,7 @@ class GraspHeld(MissionLeaf):
 
     def __init__(self, name: str, on_loss: GraspEvent = GraspEvent.DROPPED) -> None:
         super().__init__(name)
-        if on_loss is GraspEvent.HELD:
+        if on_loss not in (GraspEvent.MISSED, GraspEvent.DROPPED):
             raise ValueError("on_loss must be missed or dropped")
         self.on_loss = on_loss
         self.reading: GraspReading | None = None

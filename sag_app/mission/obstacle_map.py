@@ -23,7 +23,8 @@ obstacle. Everything else is mapped, the target's support too: the cells within
 the robot must come close to) are left out when the guard reads the map, so a stool the
 object is taken from is an obstacle from then on.
 
-:meth:`ObstacleMap.clear_walk` is the walk's guard: the footprint (``body_half_m`` plus
+:meth:`ObstacleMap.clear_walk` is the walk's guard: the footprint (``body_front_m`` ahead of
+the base origin, ``body_rear_m`` behind it, ``body_half_width_m`` either side, plus
 ``margin_m``), moved along the commanded velocity for ``horizon_s``, must not cover more
 occupied cells than it covers now; the velocity is halved until it does, down to a stand. A
 robot already touching something may so always walk out of it, never further in.
@@ -69,15 +70,22 @@ class ObstacleMap:
         self._seen_flat = self.seen.reshape(-1)
         self.frames = 0
         self.slowed_walks = 0
-        half = np.asarray(params.body_half_m) + params.margin_m
-        xs = np.arange(-half[0], half[0] + 1e-9, 0.5 * params.cell_m)
-        ys = np.arange(-half[1], half[1] + 1e-9, 0.5 * params.cell_m)
+        front, rear, width = params.body_front_m, params.body_rear_m, params.body_half_width_m
+        margin = params.margin_m
+        xs = np.arange(-rear - margin, front + margin + 1e-9, 0.5 * params.cell_m)
+        ys = np.arange(-width - margin, width + margin + 1e-9, 0.5 * params.cell_m)
         gx, gy = np.meshgrid(xs, ys)
         #: sample points covering the footprint with its margin, base frame [m] (2, N)
         self._footprint = np.stack([gx.ravel(), gy.ravel()])
+        #: the footprint's half-sizes [m] (2,) about its centre, ``_centre_x`` [m] ahead of the
+        #: base origin (behind it: the rear legs reach farther back than the front ones forward)
+        self._body_half = np.array([0.5 * (front + rear), width])
+        self._centre_x = 0.5 * (front - rear)
+        #: the footprint's farthest corner from the base origin, with the margin [m]: the
+        #: circle it sweeps turning in place
+        self.turn_radius = float(np.hypot(max(front, rear) + margin, width + margin))
         #: the footprint's samples lie within this many cells of the base's cell, any yaw
-        self._reach_cells = int(math.ceil(float(np.hypot(*half)) / params.cell_m)) + 1
-        self._body_half = np.asarray(params.body_half_m, dtype=np.float64)
+        self._reach_cells = int(math.ceil(self.turn_radius / params.cell_m)) + 1
 
     # --- building ---------------------------------------------------------------------------
 
@@ -86,7 +94,9 @@ class ObstacleMap:
         estimate at the frame's time)."""
         p = self.params
         pts = np.asarray(points_b, dtype=np.float64)
-        inside = (np.abs(pts[:, 0]) < self._body_half[0]) & (np.abs(pts[:, 1]) < self._body_half[1])
+        inside = (np.abs(pts[:, 0] - self._centre_x) < self._body_half[0]) & (
+            np.abs(pts[:, 1]) < self._body_half[1]
+        )
         pts = pts[~inside]
         R_wb = rot_of_quat_xyzw(state.base_quat_xyzw)
         p_w = pts @ R_wb.T + state.base_pos
@@ -164,7 +174,8 @@ class ObstacleMap:
 
     def may_stand(self, xy: FloatArray, yaw: float, target_w: FloatArray | None = None) -> bool:
         """Whether the robot may stand with its base at world ``xy`` [m] (2,) facing ``yaw``
-        [rad]: no occupied cell meets its footprint (legs and trunk, ``body_half_m``) grown by
+        [rad]: no occupied cell meets its footprint (legs and trunk: ``body_front_m`` ahead of the
+        base origin, ``body_rear_m`` behind it, ``body_half_width_m`` either side) grown by
         the margin ``margin_m``, the cells within ``target_clear_m`` of ``target_w`` [m] (the
         target's estimate) left out.
 
@@ -188,7 +199,7 @@ class ObstacleMap:
             return np.ones(len(xy), dtype=bool)
         rel = centres[None, :, :] - xy[:, None, :]  # (K, M, 2) [m]
         c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
-        along = np.abs(c * rel[..., 0] + s * rel[..., 1])
+        along = np.abs(c * rel[..., 0] + s * rel[..., 1] - self._centre_x)
         across = np.abs(c * rel[..., 1] - s * rel[..., 0])
         return ~((along < half[0]) & (across < half[1])).any(axis=1)
 
@@ -284,7 +295,7 @@ class ObstacleMap:
         """The world direction (2,) from the occupied cells within the footprint's turning
         circle (its half-diagonal with the margin) about ``xy`` [m] towards ``xy``: the way to
         step before a turn; None when there are none."""
-        r = float(np.hypot(*(self._body_half + self.params.margin_m)))
+        r = self.turn_radius
         centres = self._occupied_centres(np.asarray(xy) - r, np.asarray(xy) + r, target_w)
         rel = np.asarray(xy) - centres
         d = np.hypot(rel[:, 0], rel[:, 1]) if len(centres) else np.zeros(0)

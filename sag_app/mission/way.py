@@ -61,11 +61,12 @@ def _grid(x0: float, x1: float, half_y: float) -> np.ndarray:
 
 
 @functools.cache
-def way_samples_b(body_half: tuple[float, float]) -> np.ndarray:
+def way_samples_b(front: float, rear: float, half_width: float) -> np.ndarray:
     """Sample points of the way's floor in the base frame [m] (N, 2): :data:`WAY_BOX_M`
-    without the footprint ``body_half`` [m] (built once per footprint; read-only)."""
+    without the footprint (``front`` ahead of the base origin, ``rear`` behind it,
+    ``half_width`` either side [m]; built once per footprint; read-only)."""
     pts = _grid(*WAY_BOX_M)
-    under = (np.abs(pts[:, 0]) <= body_half[0]) & (np.abs(pts[:, 1]) <= body_half[1])
+    under = (pts[:, 0] <= front) & (pts[:, 0] >= -rear) & (np.abs(pts[:, 1]) <= half_width)
     out = pts[~under]
     out.flags.writeable = False
     return out
@@ -89,7 +90,8 @@ class _WayLeaf(MissionLeaf):
         """The fraction of the way's floor the map has seen."""
         obstacles = self.ctx.obstacles
         assert obstacles is not None
-        samples = way_samples_b(tuple(obstacles.params.body_half_m))
+        p = obstacles.params
+        samples = way_samples_b(p.body_front_m, p.body_rear_m, p.body_half_width_m)
         return obstacles.seen_fraction(self._to_world(samples))
 
 
