@@ -176,10 +176,11 @@ def test_a_turn_that_would_sweep_the_body_over_a_post_is_not_clear_until_it_step
 
 
 def test_the_footprint_holds_the_legs_and_trunk_standing() -> None:
-    """The footprint (without its margin) holds every collision geom of the trunk and the legs
-    of the model standing, with room left for the trot's swing (the front shanks walked to
-    0.574 m ahead of the base origin and the rear ones to 0.767 m behind it in ``sag_bottle``,
-    measured); the arm, above the trunk, is not in it."""
+    """The footprint with its margin holds every collision geom of the trunk and the legs of
+    the model standing (the trunk's box 0.58 m ahead of the base origin, the rear thighs
+    0.73 m behind it) and trotting (the front shanks walked to 0.574 m ahead and the rear ones
+    to 0.767 m behind in ``sag_bottle``, measured), with 5 cm to spare. The arm, above the
+    trunk, is not in it."""
     import itertools
 
     import mujoco
@@ -212,6 +213,7 @@ def test_the_footprint_holds_the_legs_and_trunk_standing() -> None:
         along += [rel[:, 0].min(), rel[:, 0].max()]
         across.append(np.abs(rel[:, 1]).max())
     assert len(along) >= 2 * 9  # the trunk and eight leg links at least
-    assert P_OBST.body_front_m >= max(along) + 0.015
-    assert P_OBST.body_rear_m >= -min(along) + 0.015
-    assert P_OBST.body_half_width_m >= max(across)
+    margin = P_OBST.margin_m
+    assert P_OBST.body_front_m + margin >= max(max(along), 0.574) + 0.05
+    assert P_OBST.body_rear_m + margin >= max(-min(along), 0.767) + 0.05
+    assert P_OBST.body_half_width_m + margin >= max(max(across), 0.421) + 0.05

@@ -45,13 +45,13 @@ class ObstacleParams:
         doc="points this close to the target (it and its support) are not obstacles [m]",
     )
     body_front_m: float = param(
-        0.60, lo=0.1, hi=2.0, doc="the robot's footprint ahead of the base origin [m]"
+        0.72, lo=0.1, hi=2.0, doc="the robot's footprint ahead of the base origin [m]"
     )
     body_rear_m: float = param(
-        0.78, lo=0.1, hi=2.0, doc="the robot's footprint behind the base origin [m]"
+        0.72, lo=0.1, hi=2.0, doc="the robot's footprint behind the base origin [m]"
     )
     body_half_width_m: float = param(
-        0.42, lo=0.1, hi=2.0, doc="the robot's footprint half-width [m]"
+        0.40, lo=0.1, hi=2.0, doc="the robot's footprint half-width [m]"
     )
     margin_m: float = param(0.10, lo=0.0, hi=1.0, doc="clearance kept around the footprint [m]")
     horizon_s: float = param(0.6, lo=0.05, hi=5.0, doc="the walk's look-ahead [s]")
