@@ -189,18 +189,3 @@ def test_a_side_where_the_object_was_out_of_reach_is_not_stood_on_again() -> Non
     elsewhere = np.array([3.2, 1.0, 0.6])  # 1 m from the noted object
     route.update(4.0, np.zeros(2), elsewhere, 0.7)
     assert route.waypoints is None
-
-
-def test_a_start_between_obstacles_within_the_clearance_leaves_where_the_robot_may_stand() -> None:
-    # two boxes 0.25 m beside the footprint's sides, nearer than its turning circle: every cell
-    # beyond the start's 0.3 m disc is closed by the clearance, but the robot, facing the
-    # object ahead, may stand a little farther on: the route walks out between them
-    m = map_with_boxes((0.0, 0.6, 0.77, 1.2), (0.0, 0.6, -1.2, -0.77))
-    target = np.array([3.5, 0.0, 0.6])
-    clearance = m.turn_radius + CELL
-    facing = lambda pts: m.may_stand_many(pts, np.zeros(len(pts)), target)  # noqa: E731
-    start, goal = np.zeros(2), np.array([2.45, 0.0])
-    assert not m.may_stand(np.array([0.0, 0.0]), math.pi / 2)  # turned, it would not fit
-    assert plan_path(m.window(target), start, goal, clearance) is None
-    path = plan_path(m.window(target), start, goal, clearance, may_stand=facing)
-    assert path is not None and np.allclose(path[-1], goal)

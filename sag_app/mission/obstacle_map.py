@@ -78,7 +78,7 @@ class ObstacleMap:
         #: sample points covering the footprint with its margin, base frame [m] (2, N)
         self._footprint = np.stack([gx.ravel(), gy.ravel()])
         #: the footprint's half-sizes [m] (2,) about its centre, ``_centre_x`` [m] ahead of the
-        #: base origin (behind it: the rear legs reach farther back than the front ones forward)
+        #: base origin (0 for the default, centred footprint)
         self._body_half = np.array([0.5 * (front + rear), width])
         self._centre_x = 0.5 * (front - rear)
         #: the footprint's farthest corner from the base origin, with the margin [m]: the

@@ -9,11 +9,9 @@ cell costs more the nearer it is to an obstacle (up to ``soft`` [m] farther), so
 keeps off walls where the room allows. The cells near the start are always open (the robot
 stands where it stands). Near the goal the clearance is the caller's own test of a place to
 stand (``may_stand``, for the route the obstacle map's footprint facing the object: a stance
-beside a table is nearer to it than the footprint's turning circle): the closed cells within
+beside a table is nearer to it than the footprint's half-diagonal): the closed cells within
 ``goal_radius`` of the goal are opened where it holds, and a goal where it does not hold has no
-path. So are those within ``goal_radius`` of the start (a start between two boxes nearer than
-the turning circle, the room sweep: the robot walks out facing the object, as it stands).
-Without that test the cells within ``open_radius`` of the goal are opened. The cheapest
+path. Without that test the cells within ``open_radius`` of the goal are opened. The cheapest
 path is then shortened: a waypoint is dropped where the straight line between its neighbours
 stays off the closed cells.
 """
@@ -91,8 +89,6 @@ def plan_path(
         if closed[g]:
             return None
     _open_disc(closed, s, open_radius / window.cell)
-    if may_stand is not None:  # and where it may stand about the start, as about the goal
-        _open_stands(closed, window, s, goal_radius, may_stand)
     cost = np.where(closed, np.inf, cost)
     mcp = MCP_Geometric(cost, fully_connected=True)
     cumulative, _ = mcp.find_costs([s], [g])
