@@ -65,12 +65,12 @@ class ShelbowParams:
     0.98 rad/s, and 2.04 at ``kd_null`` alone; the wrist's rated speed is 1.22 rad/s).
     Elsewhere, as in the pushes of IV-A, it is damped as before.
 
-    When the reach ends, the elbow may be far from ``q_posture`` (1.2 rad of J3 after a
-    crouched reach for a mug on a low table). Stepped back to it, the weak spring swivelled the
-    arm: the wrist point rose 0.37 m and fell 0.51 m within 1.5 s, and a finger struck the
-    table. So the spring holds the posture the reach left while the wrist holds (the miss's
-    recovery, the carry) and walks it back at ``posture_return_rate`` once the camera servos
-    again (:class:`~sag_app.control.arm.ArmController`).
+    When the reach ends, the elbow may be far from ``q_posture``. Stepped back to it after a
+    crouched reach for a mug on a low table, the weak spring swivelled the arm: J3 turned from
+    1.93 to 3.48 rad, the wrist point rose 0.37 m and fell 0.51 m within 1.5 s, and a finger
+    struck the table. So the spring holds the posture the reach left while the wrist holds
+    (the miss's recovery, the carry) and walks it back at ``posture_return_rate`` once the
+    camera servos again (:class:`~sag_app.control.arm.ArmController`).
     """
 
     kp: Vec3 = param((100.0, 50.0, 50.0), lo=0.0, hi=5000.0, doc="stiffness x, y, z [N/m]")
