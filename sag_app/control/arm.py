@@ -85,6 +85,7 @@ class ArmController:
         self._kd_c = np.array([c.kd_shelbow] * 4 + [c.kd_wrist] * 3)
         self._sh_q = np.asarray(ix.shelbow_q, dtype=np.intp).ravel()
         self._posture = np.zeros(4)  # the posture held after a reach [rad]
+        self._posture_gap = np.zeros(4)  # its way back home [rad] (a buffer)
         self._posture_held = False
         self._posture_t = 0.0
 
@@ -148,11 +149,11 @@ class ArmController:
             rate = self.params.shelbow.posture_return_rate
             assert rate is not None
             step = rate * dt
-            gap = self.shelbow.q0 - self._posture
-            if float(np.abs(gap).max()) <= step:
+            gap = np.subtract(self.shelbow.q0, self._posture, out=self._posture_gap)
+            if max(gap.max(), -gap.min()) <= step:
                 self._posture_held = False
                 return None
-            self._posture += np.clip(gap, -step, step)
+            self._posture += np.clip(gap, -step, step, out=gap)
         return self._posture
 
     def _add_payload(self, ref: ArmReference, hf: HorizontalFrame, tau: FloatArray) -> None:

@@ -57,7 +57,6 @@ class ShelbowController:
         self._q = as_slice(ix.shelbow_q)
         posture = params.q_posture
         self._q0 = np.array(robot.q_home[self._q] if posture is None else posture, dtype=float)
-        self.q0 = self._q0  # the configured posture [rad] (4,) (read-only)
         self._kp = np.array(params.kp, dtype=np.float64)
         self._kd = np.array(params.kd, dtype=np.float64)
         self._zero4 = np.zeros(4)
@@ -108,6 +107,11 @@ class ShelbowController:
             moving, self._gather, self.x_h, self.xd_h, self.force_h, out,
         )  # fmt: skip
         return out
+
+    @property
+    def q0(self) -> FloatArray:
+        """The configured null-space posture [rad] (4,) (read-only)."""
+        return self._q0
 
     def posture_damping(self, q: FloatArray) -> float:
         """The fixed posture spring's damping [N m s/rad] at the configuration ``q``

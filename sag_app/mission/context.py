@@ -138,7 +138,8 @@ class MissionContext:
         way_yaws: the headings [rad] the robot has looked along at the floor ahead: the start's
             (its view and the front pan), then each :class:`~sag_app.mission.way.LookAtTheWay`.
         unreachable_stances: where the robot stood with the object out of the arm's reach
-            (:class:`~sag_app.mission.grasp.WalkIntoWorkspace`): the object's estimate then
+            (:meth:`note_unreachable`: the walk into the workspace stood short of it, or a
+            reach planned beyond the stretched arm): the object's estimate then
             (world xy [m]) and the stance's side of it (the world heading object -> base
             [rad]); the Approach's route seeks its stance on another side
             (:class:`~sag_app.mission.route.Route`).

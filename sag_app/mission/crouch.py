@@ -29,6 +29,7 @@ from sag_app.mission.geometry import (
     DIP_STEP,
     approach_unit,
     clear_of_trunk,
+    grasp_dip,
     grasp_distance,
     grasp_pitch,
     rot_y_v,
@@ -101,5 +102,5 @@ def reach_from_stand(
     obj = np.array([shoulder_b[0] + x_so, 0.0, z_h])
     lo = math.radians(p.grasp_dip_deg)
     hi = max(lo, CROUCH_DIP_MAX if crouch else math.radians(p.grasp_dip_max_deg))
-    n = int(math.floor((hi - lo) / DIP_STEP + 1e-9))
-    return any(reachable(obj, shoulder, pitch, p.wr_to_ee, lo + k * DIP_STEP) for k in range(n + 1))
+    dip = grasp_dip(obj, shoulder, pitch, p.wr_to_ee, lo, hi)  # the reach's own choice
+    return reachable(obj, shoulder, pitch, p.wr_to_ee, dip)

@@ -283,8 +283,8 @@ class WalkIntoWorkspace(_PrepareLeaf):
         yaw = self.ctx.base_pose()[1]
         speed = math.copysign(float(np.clip(abs(remaining), 0.05, 0.15)), remaining)
         back_tol = p.grasp_wr_reach - ARM_FOLD_M - WALK_BACK_FOLD_MARGIN_M
-        stood = self.walk_stood(speed)
-        if -back_tol <= remaining <= WALK_STOOD_TOL_M and stood:
+        stood = remaining >= -back_tol and self.walk_stood(speed)  # (read from there out)
+        if remaining <= WALK_STOOD_TOL_M and stood:
             self.stand()  # as near (far) as the object's support (what is behind) lets it
             return Status.SUCCESS
         now = self.ctx.now

@@ -293,7 +293,7 @@ class ObstacleMap:
 
     def away(self, xy: FloatArray, target_w: FloatArray | None = None) -> FloatArray | None:
         """The world direction (2,) from the occupied cells within the footprint's turning
-        circle (its half-diagonal with the margin) about ``xy`` [m] towards ``xy``: the way to
+        circle (:attr:`turn_radius`) about ``xy`` [m] towards ``xy``: the way to
         step before a turn; None when there are none."""
         r = self.turn_radius
         centres = self._occupied_centres(np.asarray(xy) - r, np.asarray(xy) + r, target_w)

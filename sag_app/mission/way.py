@@ -109,11 +109,9 @@ class WaySeen(_WayLeaf):
         p_base, yaw = ctx.base_pose()
         new_heading = all(abs(wrap_angle(yaw - y)) > NEW_HEADING_RAD for y in ctx.way_yaws)
         clutter = ctx.obstacles.occupied_within(p_base[:2], CLUTTER_RADIUS_M, ctx.tracker.p_w)
-        if not (new_heading or clutter) or self.way_seen() >= WAY_SEEN:
-            return Status.SUCCESS
-        if ctx.tracker.moved(ctx.now, MOVING_WINDOW_S, MOVING_M):
-            return Status.SUCCESS  # the object is moving: the camera stays on it
-        return Status.FAILURE
+        if not (new_heading or clutter) or ctx.tracker.moved(ctx.now, MOVING_WINDOW_S, MOVING_M):
+            return Status.SUCCESS  # (a moving object: the camera stays on it)
+        return Status.SUCCESS if self.way_seen() >= WAY_SEEN else Status.FAILURE
 
 
 class LookAtTheWay(_WayLeaf):
