@@ -6,10 +6,13 @@ from sag_app.mission.obstacle_map import ObstacleMap
 from sag_app.mission.params import ObstacleParams
 
 
-def map_with_boxes(*boxes: tuple[float, float, float, float]) -> ObstacleMap:
+def map_with_boxes(
+    *boxes: tuple[float, float, float, float], params: ObstacleParams | None = None
+) -> ObstacleMap:
     """A map whose occupied cells are the rectangles ``(x0, x1, y0, y1)`` [m] (a table's top,
-    a chair, a post), each cell whose lower corner lies within one."""
-    m = ObstacleMap(ObstacleParams())
+    a chair, a post), each cell whose lower corner lies within one (``params``: the map's,
+    the defaults if None)."""
+    m = ObstacleMap(params or ObstacleParams())
     p = m.params
     for x0, x1, y0, y1 in boxes:
         c0, c1 = (int((v + p.extent_m) / p.cell_m) for v in (x0, x1 - 1e-9))

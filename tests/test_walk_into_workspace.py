@@ -4,7 +4,10 @@ does a walk back stood by something behind the robot, while the arm is not folde
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
+import pytest
 from obstacle_maps import map_with_boxes
 from py_trees.common import Status
 from test_grasp_geometry import SHOULDER_B, P, Port, seen, state
@@ -25,16 +28,20 @@ P_OBST = ObstacleParams()
 
 
 def _leaf(
-    front_of_table: float | None, object_x: float, base_x: float = 0.0
+    front_of_table: float | None,
+    object_x: float,
+    base_x: float = 0.0,
+    obstacles: ObstacleParams = P_OBST,
 ) -> tuple[WalkIntoWorkspace, MissionContext]:
     """The leaf, the robot at ``base_x`` [m] facing +x, the object ``object_x`` [m] ahead at
-    the shoulder's height, a table's mapped edge at ``front_of_table`` [m] (None: no table)."""
+    the shoulder's height, a table's mapped edge at ``front_of_table`` [m] (None: no table)
+    ahead of the base, in a map of ``obstacles``."""
     geometry = ArmGeometry(SHOULDER_B, np.array([11, 12, 13]), np.array([7, 8]), np.arange(6, 13))
-    ctx = MissionContext(P, geometry)
+    ctx = MissionContext(dataclasses.replace(P, obstacles=obstacles), geometry)
     if front_of_table is None:
-        ctx.obstacles = ObstacleMap(P_OBST)
+        ctx.obstacles = ObstacleMap(obstacles)
     else:
-        ctx.obstacles = map_with_boxes((1.0 + 1e-9, 1.6, -0.9, 0.9))
+        ctx.obstacles = map_with_boxes((1.0 + 1e-9, 1.6, -0.9, 0.9), params=obstacles)
         base_x = 1.0 - front_of_table
     ctx.state = state(0.0, moving=False)
     ctx.state.q[0] = base_x
@@ -128,8 +135,6 @@ def test_a_prepared_wrist_point_out_of_reach_is_accepted_once_the_arm_is_at_rest
 
 def _stood_for(leaf: WalkIntoWorkspace, ctx: MissionContext, seconds: float) -> list[Status]:
     """The leaf ticked every 20 ms for ``seconds`` of sim time."""
-    import dataclasses
-
     assert ctx.state is not None
     statuses = []
     for k in range(int(seconds / 0.02)):
@@ -140,25 +145,34 @@ def _stood_for(leaf: WalkIntoWorkspace, ctx: MissionContext, seconds: float) -> 
     return statuses
 
 
-def test_stood_farther_out_the_grasp_is_planned_from_where_the_robot_stands() -> None:
-    """The guard stands the walk in farther out than the reach's slack (the object deep on a
-    wide table): after STOOD_S the grasp is planned from there. Within the arm's reach at some
-    dip, the walk is over; beyond it, the leaf fails, logs ``out_of_reach`` and notes the
-    stance's side of the object (the heading object -> base, here pi: the robot faces +x)."""
+def _reach_window(ctx: MissionContext, probe: WalkIntoWorkspace) -> tuple[float, float, float]:
+    """The walk's goal [m], and how far beyond it the grasp is last reachable and first out of
+    reach [m] (:func:`~sag_app.mission.crouch.reach_from_stand`)."""
     from sag_app.mission.crouch import reach_from_stand
-    from sag_app.mission.events import GraspEvent
-    from sag_app.mission.grasp import STOOD_S
 
-    probe, ctx = _leaf(None, 1.0)
     goal = _goal(probe, ctx)
     z_h = grasp_height(ctx, float(probe.object_h()[2]), float(ctx.base_pose()[0][2]))
     extra = np.arange(WALK_STOOD_TOL_M + 0.01, 0.6, 0.01)
     ok = np.array([reach_from_stand(z_h, goal + e, SHOULDER_B, P, False) for e in extra])
     assert ok[0] and not ok[-1]  # reachable just past the slack, not 0.6 m out
-    reach, out = float(extra[ok][-1]), float(extra[~ok][0])
+    return goal, float(extra[ok][-1]), float(extra[~ok][0])
+
+
+def test_stood_farther_out_the_grasp_is_planned_from_where_the_robot_stands() -> None:
+    """The guard stands the walk in farther out than the reach's slack (the object deep on a
+    wide table): after STOOD_S the grasp is planned from there. Within the arm's reach at some
+    dip, the walk is over; beyond it, the leaf fails, logs ``out_of_reach`` and notes the
+    stance's side of the object (the heading object -> base, here pi: the robot faces +x).
+    (Without the last steps on the body's front: ``dock_front_m`` none.)"""
+    from sag_app.mission.events import GraspEvent
+    from sag_app.mission.grasp import STOOD_S
+
+    no_dock = dataclasses.replace(P_OBST, dock_front_m=None)
+    probe, ctx = _leaf(None, 1.0)
+    goal, reach, out = _reach_window(ctx, probe)
     edge = float(ObstacleMap(P_OBST)._footprint[0].max()) + 0.003
     for beyond, status in ((reach - 0.005, Status.SUCCESS), (out + 0.005, Status.FAILURE)):
-        leaf, ctx = _leaf(edge, SHOULDER_B[0] + goal + beyond)
+        leaf, ctx = _leaf(edge, SHOULDER_B[0] + goal + beyond, obstacles=no_dock)
         statuses = _stood_for(leaf, ctx, STOOD_S + 0.5)
         assert statuses[-1] == status
         assert 0.02 * (len(statuses) - 1) >= STOOD_S - 1e-9  # not before it has stood so long
@@ -168,3 +182,32 @@ def test_stood_farther_out_the_grasp_is_planned_from_where_the_robot_stands() ->
             assert abs(abs(side) - np.pi) < 1e-6 and abs(xy[1]) < 1e-9
         else:
             assert ctx.unreachable_stances == [] and ctx.events.last is None
+
+
+def test_out_of_reach_the_walk_takes_its_last_steps_on_the_body_s_own_front() -> None:
+    """Stood out of reach by the footprint's front, the walk goes on with the guard's
+    footprint fronted at ``dock_front_m`` (the body's own front): RUNNING after STOOD_S, a
+    forward walk commanded, nothing logged or noted. Stood at a table's edge by that footprint
+    too, the reach is judged at once after STOOD_S: out of reach, the leaf fails and logs it;
+    within reach, the walk is over."""
+    from sag_app.mission.events import GraspEvent
+    from sag_app.mission.grasp import STOOD_S
+
+    assert P_OBST.dock_front_m is not None and P_OBST.dock_front_m < P_OBST.body_front_m
+    probe, ctx = _leaf(None, 1.0)
+    goal, reach, out = _reach_window(ctx, probe)
+    edge = float(ObstacleMap(P_OBST)._footprint[0].max()) + 0.003
+    leaf, ctx = _leaf(edge, SHOULDER_B[0] + goal + out + 0.005)
+    statuses = _stood_for(leaf, ctx, STOOD_S + 0.5)
+    assert statuses[-1] == Status.RUNNING and len(statuses) == int((STOOD_S + 0.5) / 0.02)
+    assert leaf.owner.refs.base.v_forward > 0.0  # walking on, the guard lets it
+    assert ctx.events.last is None and ctx.unreachable_stances == []
+    dock_edge = float(ObstacleMap(P_OBST)._dock_footprint[0].max()) + 0.003
+    assert edge - dock_edge == pytest.approx(P_OBST.body_front_m - P_OBST.dock_front_m, abs=0.03)
+    for beyond, status in ((reach - 0.005, Status.SUCCESS), (out + 0.005, Status.FAILURE)):
+        leaf, ctx = _leaf(dock_edge, SHOULDER_B[0] + goal + beyond)
+        statuses = _stood_for(leaf, ctx, 2 * STOOD_S + 0.5)
+        assert statuses[-1] == status
+        assert STOOD_S - 1e-9 <= 0.02 * (len(statuses) - 1) < STOOD_S + 0.1  # stood once
+        expected = GraspEvent.OUT_OF_REACH if status == Status.FAILURE else None
+        assert ctx.events.last is expected

@@ -293,16 +293,16 @@ class MissionContext:
             self.motion_scale = min(goal, self.motion_scale + recovery * dt)
 
     def clear_walk(
-        self, v_forward: float, v_lateral: float, count: bool = True
+        self, v_forward: float, v_lateral: float, count: bool = True, dock: bool = False
     ) -> tuple[float, float]:
         """A walk's velocity (heading frame [m/s]) slowed so as not to walk into a mapped
-        obstacle (:meth:`ObstacleMap.clear_walk`; ``count`` as there); as it is without a
-        map."""
+        obstacle (:meth:`ObstacleMap.clear_walk`; ``count`` and ``dock`` as there); as it is
+        without a map."""
         if self.obstacles is None:
             return v_forward, v_lateral
         p_base, yaw = self.base_pose()
         target = self.tracker.p_w
-        return self.obstacles.clear_walk(p_base[:2], yaw, v_forward, v_lateral, target, count)
+        return self.obstacles.clear_walk(p_base[:2], yaw, v_forward, v_lateral, target, count, dock)
 
     def held_turn(self, heading: float) -> tuple[float, float, float] | None:
         """A turn in place to ``heading`` [rad] that would sweep the footprint over more mapped

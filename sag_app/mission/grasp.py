@@ -250,12 +250,20 @@ class WalkIntoWorkspace(_PrepareLeaf):
     else FAILURE, an ``out_of_reach`` event, and the stance's side of the object noted
     (``MissionContext.unreachable_stances``): the next Approach stands on another side. In the
     room sweep three rooms stood 0.14-0.35 m farther out than the tolerance, each at its one
-    side, until the mission's time ran out."""
+    side, until the mission's time ran out.
+
+    Before it fails, the walk goes on once with the guard's footprint fronted by the body's
+    own front (``mission.obstacles.dock_front_m``, the map's ``dock``): the footprint's
+    front is 0.14 m longer than the robot, for the walks of the Approach; here, at the walk's
+    0.05-0.15 m/s, straight at the object, the body's front with the margin suffices. Stood
+    again for :data:`STOOD_S` (or already stood by that footprint), the reach is judged as
+    above."""
 
     def initialise(self) -> None:
-        """Not stood yet."""
+        """Not stood yet, the footprint's own front."""
         super().initialise()
         self._stood_since: float | None = None
+        self._dock = False
 
     def update(self) -> Status:
         """SUCCESS once the object is at that distance (within 3 cm)."""
@@ -283,7 +291,7 @@ class WalkIntoWorkspace(_PrepareLeaf):
         yaw = self.ctx.base_pose()[1]
         speed = math.copysign(float(np.clip(abs(remaining), 0.05, 0.15)), remaining)
         back_tol = p.grasp_wr_reach - ARM_FOLD_M - WALK_BACK_FOLD_MARGIN_M
-        stood = remaining >= -back_tol and self.walk_stood(speed)  # (read from there out)
+        stood = remaining >= -back_tol and self.walk_stood(speed, self._dock)  # (from there)
         if remaining <= WALK_STOOD_TOL_M and stood:
             self.stand()  # as near (far) as the object's support (what is behind) lets it
             return Status.SUCCESS
@@ -301,10 +309,20 @@ class WalkIntoWorkspace(_PrepareLeaf):
             x_so = self.shoulder_distance() + offset
             if reach_from_stand(z_h, x_so, self.ctx.arm.shoulder_b, p, crouch):
                 return Status.SUCCESS
+            if self._may_dock(speed):
+                self._dock, self._stood_since = True, None
+                self.feedback_message = "out of reach: the last steps with the body's front"
+                return Status.RUNNING
             self.ctx.note_unreachable(np.asarray(read_port(self.target)))
             return Status.FAILURE
-        self.trot(v_forward=speed, v_lateral=0.0, heading=yaw + self.bearing())
+        self.trot(dock=self._dock, v_forward=speed, v_lateral=0.0, heading=yaw + self.bearing())
         return Status.RUNNING
+
+    def _may_dock(self, speed: float) -> bool:
+        """Whether the walk may go on with the docking footprint: not yet, one is set, and
+        it would not stand the walk too."""
+        dock_front = self.ctx.params.obstacles.dock_front_m
+        return not self._dock and dock_front is not None and not self.walk_stood(speed, True)
 
 
 class PitchToObject(_PrepareLeaf):

@@ -118,19 +118,20 @@ class MissionLeaf(py_trees.behaviour.Behaviour):
         """Stop walking, keep the gait (the gait scheduler stands at the end of a cycle)."""
         self.write_base(v_forward=0.0, v_lateral=0.0, yaw_rate=0.0)
 
-    def walk_stood(self, v_forward: float) -> bool:
+    def walk_stood(self, v_forward: float, dock: bool = False) -> bool:
         """Whether the map's guard would stand a walk forward at ``v_forward`` [m/s] as
-        :meth:`trot` commands it (slowed by ``ctx.motion_scale``); only asked, nothing is
-        counted."""
+        :meth:`trot` commands it (slowed by ``ctx.motion_scale``; ``dock`` as there); only
+        asked, nothing is counted."""
         scaled = v_forward * self.ctx.motion_scale
-        return self.ctx.clear_walk(scaled, 0.0, count=False) == (0.0, 0.0)
+        return self.ctx.clear_walk(scaled, 0.0, count=False, dock=dock) == (0.0, 0.0)
 
-    def trot(self, **changes: typing.Any) -> None:
+    def trot(self, dock: bool = False, **changes: typing.Any) -> None:
         """Trot with the given velocity / heading fields; a turn in place held, the base
         stepping away instead, where it would sweep the body over a mapped obstacle
         (:meth:`MissionContext.held_turn`); the walk's velocity slowed where it would take the
-        body into one (:meth:`MissionContext.clear_walk`), and the walk and turn slowed while
-        the wrist cannot keep up (``ctx.motion_scale``)."""
+        body into one (:meth:`MissionContext.clear_walk`; ``dock``: the guard's footprint
+        with the body's own front), and the walk and turn slowed while the wrist cannot keep
+        up (``ctx.motion_scale``)."""
         scale = self.ctx.motion_scale
         if changes.get("heading") is not None and not changes.get("v_forward") \
                 and not changes.get("v_lateral"):  # fmt: skip
@@ -142,6 +143,6 @@ class MissionLeaf(py_trees.behaviour.Behaviour):
             v_f = changes.get("v_forward", base.v_forward)
             v_l = changes.get("v_lateral", base.v_lateral)
             changes["v_forward"], changes["v_lateral"] = self.ctx.clear_walk(
-                v_f * scale, v_l * scale
+                v_f * scale, v_l * scale, dock=dock
             )
         self.write_base(gait=GaitMode.TROT, turn_scale=scale, **changes)

@@ -27,7 +27,9 @@ object is taken from is an obstacle from then on.
 the base origin, ``body_rear_m`` behind it, ``body_half_width_m`` either side, plus
 ``margin_m``), moved along the commanded velocity for ``horizon_s``, must not cover more
 occupied cells than it covers now; the velocity is halved until it does, down to a stand. A
-robot already touching something may so always walk out of it, never further in.
+robot already touching something may so always walk out of it, never further in. The last
+steps into a grasp the guard stood out of reach use a footprint whose front is the body's own
+(``dock_front_m``, the ``dock`` arguments; :class:`~sag_app.mission.grasp.WalkIntoWorkspace`).
 """
 
 from __future__ import annotations
@@ -72,11 +74,13 @@ class ObstacleMap:
         self.slowed_walks = 0
         front, rear, width = params.body_front_m, params.body_rear_m, params.body_half_width_m
         margin = params.margin_m
-        xs = np.arange(-rear - margin, front + margin + 1e-9, 0.5 * params.cell_m)
-        ys = np.arange(-width - margin, width + margin + 1e-9, 0.5 * params.cell_m)
-        gx, gy = np.meshgrid(xs, ys)
         #: sample points covering the footprint with its margin, base frame [m] (2, N)
-        self._footprint = np.stack([gx.ravel(), gy.ravel()])
+        self._footprint = _samples(front, rear, width, margin, params.cell_m)
+        dock = params.dock_front_m
+        #: the same with the front at ``dock_front_m`` (the last steps into a grasp), or None
+        self._dock_footprint = (
+            None if dock is None else _samples(dock, rear, width, margin, params.cell_m)
+        )
         #: the footprint's half-sizes [m] (2,) about its centre, ``_centre_x`` [m] ahead of the
         #: base origin (0 for the default, centred footprint)
         self._body_half = np.array([0.5 * (front + rear), width])
@@ -84,8 +88,9 @@ class ObstacleMap:
         #: the footprint's farthest corner from the base origin, with the margin [m]: the
         #: circle it sweeps turning in place
         self.turn_radius = float(np.hypot(max(front, rear) + margin, width + margin))
-        #: the footprint's samples lie within this many cells of the base's cell, any yaw
-        self._reach_cells = int(math.ceil(self.turn_radius / params.cell_m)) + 1
+        #: either footprint's samples lie within this many cells of the base's cell, any yaw
+        longest = max(front, rear, dock or 0.0) + margin
+        self._reach_cells = int(math.ceil(np.hypot(longest, width + margin) / params.cell_m)) + 1
 
     # --- building ---------------------------------------------------------------------------
 
@@ -252,17 +257,22 @@ class ObstacleMap:
             hit &= np.hypot(x - target_w[0], y - target_w[1]) >= self.params.target_clear_m
         return not bool(hit.any())
 
-    def footprint_hits(self, xy: FloatArray, yaw: float, target_w: FloatArray | None = None) -> int:
+    def footprint_hits(
+        self, xy: FloatArray, yaw: float, target_w: FloatArray | None = None, dock: bool = False
+    ) -> int:
         """How many of the footprint's sample points (with the margin) fall on occupied cells,
         the base at world ``xy`` [m] (2,) facing ``yaw`` [rad]; the points within
         ``target_clear_m`` of ``target_w`` [m] (the target's estimate) are not counted.
+        ``dock``: the footprint with its front at ``dock_front_m`` (as the footprint where
+        that is none).
 
         Nothing occupied in the square of cells the footprint can reach (most calls, away
         from everything) is 0 at once, without placing the samples."""
         if not self._any_occupied_near(xy):
             return 0
         c, s = math.cos(yaw), math.sin(yaw)
-        fx, fy = self._footprint
+        fx, fy = self._dock_footprint if dock and self._dock_footprint is not None \
+            else self._footprint  # fmt: skip
         x, y = xy[0] + c * fx - s * fy, xy[1] + s * fx + c * fy
         cells = self._cells(x, y)
         hit = (cells >= 0) & (self._flat[cells] >= self.params.occupied_evidence)
@@ -314,22 +324,33 @@ class ObstacleMap:
         v_lateral: float,
         target_w: FloatArray | None = None,
         count: bool = True,
+        dock: bool = False,
     ) -> tuple[float, float]:
         """The commanded base velocity (heading frame [m/s]) scaled down until the footprint,
         moved along it for ``horizon_s``, covers no more occupied cells than it covers now
-        (the target's surroundings left out, :meth:`footprint_hits`). ``count``: a slowed
-        walk counts in :attr:`slowed_walks` (not when the guard is only asked)."""
+        (the target's surroundings left out, :meth:`footprint_hits`; ``dock``: the docking
+        footprint's front). ``count``: a slowed walk counts in :attr:`slowed_walks` (not when
+        the guard is only asked)."""
         if v_forward == 0.0 and v_lateral == 0.0:
             return v_forward, v_lateral
-        now = self.footprint_hits(xy, yaw, target_w)
+        now = self.footprint_hits(xy, yaw, target_w, dock)
         c, s, h = math.cos(yaw), math.sin(yaw), self.params.horizon_s
         dx, dy = c * v_forward - s * v_lateral, s * v_forward + c * v_lateral
         for scale in _SCALES:
             ahead = np.array([xy[0] + scale * h * dx, xy[1] + scale * h * dy])
-            if self.footprint_hits(ahead, yaw, target_w) <= now:
+            if self.footprint_hits(ahead, yaw, target_w, dock) <= now:
                 if scale < 1.0 and count:
                     self.slowed_walks += 1
                 return scale * v_forward, scale * v_lateral
         if count:
             self.slowed_walks += 1
         return 0.0, 0.0
+
+
+def _samples(front: float, rear: float, width: float, margin: float, cell: float) -> FloatArray:
+    """Points covering a footprint ``front`` ahead of the base origin, ``rear`` behind it and
+    ``width`` either side, grown by ``margin``, every half ``cell`` (base frame [m] (2, N))."""
+    xs = np.arange(-rear - margin, front + margin + 1e-9, 0.5 * cell)
+    ys = np.arange(-width - margin, width + margin + 1e-9, 0.5 * cell)
+    gx, gy = np.meshgrid(xs, ys)
+    return np.stack([gx.ravel(), gy.ravel()])

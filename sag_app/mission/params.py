@@ -54,6 +54,14 @@ class ObstacleParams:
         0.40, lo=0.1, hi=2.0, doc="the robot's footprint half-width [m]"
     )
     margin_m: float = param(0.10, lo=0.0, hi=1.0, doc="clearance kept around the footprint [m]")
+    dock_front_m: float | None = param(
+        0.60,
+        lo=0.1,
+        hi=2.0,
+        doc="the footprint's front for the last steps into a grasp the guard stood out of "
+        "reach: the legs' and trunk's own front (0.58 m standing, 0.574 m trotting) [m]; "
+        "none = out of reach at once",
+    )
     horizon_s: float = param(0.6, lo=0.05, hi=5.0, doc="the walk's look-ahead [s]")
 
 
