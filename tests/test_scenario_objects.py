@@ -43,6 +43,16 @@ def test_the_can_on_the_low_crate_is_grasped(tmp_path: Path) -> None:
 
 
 def test_the_can_on_the_floor_is_grasped_with_the_base_crouched(tmp_path: Path) -> None:
-    m = _run("floor_can", 30.0, tmp_path)  # held from 25.6 s, at the first closing (measured)
+    m = _run("floor_can", 30.0, tmp_path)  # held from 25.5 s, at the first closing (measured)
     assert m["time_to_grasp_s"] < 28.0
     assert m["min_base_height_m"] < 0.40  # crouched (0.36 m), not pitched
+
+
+def test_the_can_deep_on_a_low_table_is_grasped_from_the_body_s_own_front(tmp_path: Path) -> None:
+    """The guard's footprint stops the walk in at the table's edge out of the crouched reach;
+    its last steps on the body's front bring the can within it (with
+    ``mission.obstacles.dock_front_m = none`` the run ends ``out_of_reach``, measured)."""
+    m = _run("deep_can", 58.0, tmp_path)  # held from 54.4 s (measured)
+    assert m["time_to_grasp_s"] < 56.0
+    assert [e["event"] for e in m["grasp_events"]] == ["held"]  # no reach refused
+    assert m["min_base_height_m"] < 0.40  # crouched

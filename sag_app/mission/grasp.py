@@ -100,6 +100,19 @@ def grasp_height(
     return max(z, grasp_floor(low, dip) - p_base_z + drop)
 
 
+def hand_under_floor(ctx: MissionContext, base_z: float) -> float | None:
+    """How far [m] the hand's lowest point, the base at ``base_z`` [m] and the arm as it is in
+    H, lies under :func:`~sag_app.mission.sensed.grasp_floor` over the object's support (the
+    tracker's ``low_z``) at the hand's measured dip (negative: over it). None while no
+    support is measured."""
+    low = ctx.tracker.low_z
+    if low is None:
+        return None
+    hand = ctx.p_ee_h - ctx.p_wr_h
+    dip = math.asin(min(1.0, max(0.0, -float(hand[2]) / max(float(np.linalg.norm(hand)), 1e-6))))
+    return grasp_floor(low, dip) - base_z - float(ctx.p_ee_h[2])
+
+
 class _PrepareLeaf(TargetLeaf):
     def low_grasp(self) -> float | None:
         """The grasp height above the floor [m] when it is below what the standing base
@@ -142,10 +155,13 @@ class _PrepareLeaf(TargetLeaf):
             obj, self.shoulder_h(), pitch, p.wr_to_ee, p.camera_standoff, p.min_standoff
         )
 
-    def prepare_wrist(self) -> np.ndarray:
-        """Write the prepared wrist point (IBVS keeps the object in view); return the goal."""
+    def prepare_wrist(self, speed: float | None = None) -> np.ndarray:
+        """Write the prepared wrist point (IBVS keeps the object in view), its reference moving
+        at ``speed`` [m/s] (``prepare_wr_speed`` if None); return the goal."""
         wr = self.prepare_goal()
-        self.write_arm(wr, WristMode.IBVS, speed=self.ctx.params.prepare_wr_speed)
+        self.write_arm(
+            wr, WristMode.IBVS, speed=self.ctx.params.prepare_wr_speed if speed is None else speed
+        )
         return wr
 
     def at_prepared(self, wr: np.ndarray) -> bool:
@@ -292,22 +308,24 @@ class WalkIntoWorkspace(_PrepareLeaf):
         speed = math.copysign(float(np.clip(abs(remaining), 0.05, 0.15)), remaining)
         back_tol = p.grasp_wr_reach - ARM_FOLD_M - WALK_BACK_FOLD_MARGIN_M
         stood = remaining >= -back_tol and self.walk_stood(speed, self._dock)  # (from there)
-        if remaining <= WALK_STOOD_TOL_M and stood:
+        # crouched, the reach's window is a few cm wide: the slack holds only where it reaches
+        short_out = (
+            stood
+            and low is not None
+            and 0.0 < remaining <= WALK_STOOD_TOL_M
+            and not self._reach_here(low, z_obj, offset)
+        )
+        if remaining <= WALK_STOOD_TOL_M and stood and not short_out:
             self.stand()  # as near (far) as the object's support (what is behind) lets it
             return Status.SUCCESS
         now = self.ctx.now
-        if not (stood and remaining > WALK_STOOD_TOL_M):
+        if not (stood and (remaining > WALK_STOOD_TOL_M or short_out)):
             self._stood_since = None
         elif self._stood_since is None:
             self._stood_since = now
         elif now - self._stood_since >= STOOD_S:
             self.stand()
-            if low is not None:
-                z_h, crouch = low - (STAND_HEIGHT_M - CROUCH_M), True
-            else:
-                z_h, crouch = z_obj, False
-            x_so = self.shoulder_distance() + offset
-            if reach_from_stand(z_h, x_so, self.ctx.arm.shoulder_b, p, crouch):
+            if self._reach_here(low, z_obj, offset):
                 return Status.SUCCESS
             if self._may_dock(speed):
                 self._dock, self._stood_since = True, None
@@ -317,6 +335,18 @@ class WalkIntoWorkspace(_PrepareLeaf):
             return Status.FAILURE
         self.trot(dock=self._dock, v_forward=speed, v_lateral=0.0, heading=yaw + self.bearing())
         return Status.RUNNING
+
+    def _reach_here(self, low: float | None, z_obj: float, offset: float) -> bool:
+        """Is the grasp reachable from where the robot stands
+        (:func:`~sag_app.mission.crouch.reach_from_stand`)? ``low``: the crouched grasp's
+        height above the floor (None: standing, the grasp at ``z_obj`` in H); ``offset``: the
+        estimate's distance in front of the object's axis [m]."""
+        if low is not None:
+            z_h, crouch = low - (STAND_HEIGHT_M - CROUCH_M), True
+        else:
+            z_h, crouch = z_obj, False
+        x_so = self.shoulder_distance() + offset
+        return reach_from_stand(z_h, x_so, self.ctx.arm.shoulder_b, self.ctx.params, crouch)
 
     def _may_dock(self, speed: float) -> bool:
         """Whether the walk may go on with the docking footprint: not yet, one is set, and
@@ -328,22 +358,44 @@ class WalkIntoWorkspace(_PrepareLeaf):
 class PitchToObject(_PrepareLeaf):
     """Pitch the base towards the object, θ = atan(z_so / x_so) (eq. 14), within the legs'
     limit; the wrist point follows down to the object's height as the trunk leans out of its
-    way."""
+    way.
+
+    Crouching instead (:mod:`~sag_app.mission.crouch`), the base goes down once the wrist
+    point is at its prepared point, or at once where the hand's lowest point is more than the
+    crouch's depth over the object's support (:func:`hand_under_floor`); going down, the
+    prepared point's reference moves the base's measured vertical speed faster, so the hand
+    keeps its height in the world. A red can on a 0.17 m table (``tight_table``): the crouch
+    began with the hand 9 cm over the top, 0.38 m under its prepared point; the base went
+    down at its 0.1 m/s, the reference rose at the wrist's 0.06 m/s, and the fingers came
+    down onto the table."""
+
+    def initialise(self) -> None:
+        """Not crouching yet."""
+        super().initialise()
+        self._crouching = False
 
     def update(self) -> Status:
         """SUCCESS once the pitch is reached and the wrist point is there."""
-        wr = self.prepare_wrist()
-        p = self.ctx.params
-        rel = self.object_h() - self.ctx.arm.shoulder_b
+        ctx, p = self.ctx, self.ctx.params
+        crouch = self.low_grasp() is not None  # crouch, level, instead of pitching
+        speed = p.prepare_wr_speed
+        if crouch and self._crouching:
+            assert ctx.state is not None
+            speed += abs(float(ctx.state.v[2]))  # the base's speed along its z, level
+        wr = self.prepare_wrist(speed)
+        rel = self.object_h() - ctx.arm.shoulder_b
         x_so = float(np.hypot(rel[0], rel[1]))
         pitch = grasp_pitch(np.array([x_so, 0.0, rel[2]]), p.pitch_gain, p.pitch_limit)
-        crouch = self.low_grasp() is not None  # crouch, level, instead of pitching
         height = STAND_HEIGHT_M - CROUCH_M if crouch else STAND_HEIGHT_M
         pitch = 0.0 if crouch else pitch
+        if crouch and not self._crouching:
+            short = hand_under_floor(ctx, float(ctx.base_pose()[0][2]))
+            self._crouching = (short is None or short <= -CROUCH_M) or self.at_prepared(wr)
+            height = height if self._crouching else STAND_HEIGHT_M
         stand = {"v_forward": 0.0, "v_lateral": 0.0, "pitch": pitch, "height": height}
         self.write_base(gait=GaitMode.STAND, **stand)
-        down = not crouch or abs(float(self.ctx.base_pose()[0][2]) - height) < CROUCH_TOL_M
-        reached = abs(self.ctx.base_pitch() - pitch) < 0.03 and self.at_prepared(wr) and down
+        down = not crouch or abs(float(ctx.base_pose()[0][2]) - height) < CROUCH_TOL_M
+        reached = abs(ctx.base_pitch() - pitch) < 0.03 and self.at_prepared(wr) and down
         return Status.SUCCESS if self.held_for(reached) else Status.RUNNING
 
 
@@ -550,14 +602,11 @@ class ReachGraspPose(MissionLeaf):
         2.1 cm lower than planned, and the open-loop path, sagging 1 cm on the soft Shelbow,
         put a finger on the table."""
         ctx = self.ctx
-        low = ctx.tracker.low_z
-        if low is None or self.elapsed > LIFT_TIME_S:
+        if self.elapsed > LIFT_TIME_S:
             return True
-        hand = ctx.p_ee_h - ctx.p_wr_h
-        dip = math.asin(
-            min(1.0, max(0.0, -float(hand[2]) / max(float(np.linalg.norm(hand)), 1e-6)))
-        )
-        short = grasp_floor(low, dip) - base_z - float(ctx.p_ee_h[2])
+        short = hand_under_floor(ctx, base_z)
+        if short is None:
+            return True
         if self._lift is None:
             if short <= LIFT_SLACK_M:
                 return True
