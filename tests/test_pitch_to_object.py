@@ -1,7 +1,6 @@
-"""The crouch before a low grasp keeps the hand over the object's support: the base goes down
-once the wrist point is at its prepared point, or at once where the hand is higher over the
-support than the crouch is deep; going down, the prepared point's reference moves the base's
-vertical speed faster, so the hand keeps its height in the world."""
+"""The crouch before a low grasp keeps the hand over the object's support: the base goes no
+lower than puts the hand's lowest point at its floor over the support, and the prepared point's
+reference moves the base's vertical speed faster, so the hand keeps its height in the world."""
 
 from __future__ import annotations
 
@@ -49,37 +48,33 @@ def _height(leaf: PitchToObject) -> float:
     return float(leaf.owner.refs.base.height)
 
 
-def test_the_base_stands_while_the_hand_is_low_over_the_support_and_short_of_its_point() -> None:
+def test_the_base_goes_down_no_lower_than_puts_the_hand_at_its_floor() -> None:
     leaf, ctx = _leaf(0.05)  # 5 cm over its floor, far under its prepared point
     assert leaf.update() == Status.RUNNING
-    assert _height(leaf) == STAND_HEIGHT_M
+    assert _height(leaf) == pytest.approx(STAND_HEIGHT_M - 0.05)
     assert not leaf.at_prepared(leaf.prepare_goal())
+    leaf, ctx = _leaf(-0.02)  # under it: the base stands
+    leaf.update()
+    assert _height(leaf) == STAND_HEIGHT_M
 
 
-def test_a_hand_higher_than_the_crouch_is_deep_lets_the_base_go_down_at_once() -> None:
+def test_a_hand_higher_than_the_crouch_is_deep_lets_the_base_go_all_the_way_down() -> None:
     leaf, _ = _leaf(CROUCH_M + 0.02)
     leaf.update()
     assert _height(leaf) == pytest.approx(STAND_HEIGHT_M - CROUCH_M)
 
 
-def test_at_its_prepared_point_the_base_goes_down_and_the_reference_keeps_up() -> None:
-    leaf, ctx = _leaf(0.05)
+def test_going_down_the_prepared_point_s_reference_keeps_up_with_the_base() -> None:
+    leaf, ctx = _leaf(CROUCH_M + 0.02)
     goal = leaf.prepare_goal()
-    ctx.p_wr_h = goal.copy()
-    ctx.p_ee_h = goal + np.array([P.wr_to_ee, 0.0, 0.0])
-    leaf.update()
-    assert _height(leaf) == pytest.approx(STAND_HEIGHT_M - CROUCH_M)
-    # latched: the hand 0.2 m under its point again, the base going down at 0.1 m/s
-    ctx.reset_wr_shaper()
-    ctx.p_wr_h = goal - np.array([0.0, 0.0, 0.2])
+    ctx.p_wr_h = goal - np.array([0.0, 0.0, 0.2])  # the hand 0.2 m under its point
     assert ctx.state is not None
-    ctx.state.v[2] = -0.1
+    ctx.state.v[2] = -0.1  # the base going down at 0.1 m/s
     steps = []
     for t in (0.02, 0.04):
         ctx.state = dataclasses.replace(ctx.state, t=t)
         before = ctx._wr_cmd
         leaf.update()
-        assert _height(leaf) == pytest.approx(STAND_HEIGHT_M - CROUCH_M)
         if before is not None and ctx._wr_cmd is not None:
             steps.append(float(np.linalg.norm(ctx._wr_cmd - before)))
     # the reference moves at the prepare's speed plus the base's

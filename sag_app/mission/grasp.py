@@ -308,18 +308,11 @@ class WalkIntoWorkspace(_PrepareLeaf):
         speed = math.copysign(float(np.clip(abs(remaining), 0.05, 0.15)), remaining)
         back_tol = p.grasp_wr_reach - ARM_FOLD_M - WALK_BACK_FOLD_MARGIN_M
         stood = remaining >= -back_tol and self.walk_stood(speed, self._dock)  # (from there)
-        # crouched, the reach's window is a few cm wide: the slack holds only where it reaches
-        short_out = (
-            stood
-            and low is not None
-            and 0.0 < remaining <= WALK_STOOD_TOL_M
-            and not self._reach_here(low, z_obj, offset)
-        )
-        if remaining <= WALK_STOOD_TOL_M and stood and not short_out:
+        if remaining <= WALK_STOOD_TOL_M and stood:
             self.stand()  # as near (far) as the object's support (what is behind) lets it
             return Status.SUCCESS
         now = self.ctx.now
-        if not (stood and (remaining > WALK_STOOD_TOL_M or short_out)):
+        if not (stood and remaining > WALK_STOOD_TOL_M):
             self._stood_since = None
         elif self._stood_since is None:
             self._stood_since = now
@@ -360,26 +353,20 @@ class PitchToObject(_PrepareLeaf):
     limit; the wrist point follows down to the object's height as the trunk leans out of its
     way.
 
-    Crouching instead (:mod:`~sag_app.mission.crouch`), the base goes down once the wrist
-    point is at its prepared point, or at once where the hand's lowest point is more than the
-    crouch's depth over the object's support (:func:`hand_under_floor`); going down, the
-    prepared point's reference moves the base's measured vertical speed faster, so the hand
-    keeps its height in the world. A red can on a 0.17 m table (``tight_table``): the crouch
-    began with the hand 9 cm over the top, 0.38 m under its prepared point; the base went
-    down at its 0.1 m/s, the reference rose at the wrist's 0.06 m/s, and the fingers came
-    down onto the table."""
-
-    def initialise(self) -> None:
-        """Not crouching yet."""
-        super().initialise()
-        self._crouching = False
+    Crouching instead (:mod:`~sag_app.mission.crouch`), the base goes no lower than puts the
+    hand's lowest point at its floor over the object's support (:func:`hand_under_floor`),
+    and the prepared point's reference moves faster by the base's measured vertical speed, so
+    the hand keeps its height in the world while the base goes down. A red can on a 0.17 m
+    table: the crouch began with the hand 9 cm over the table's top and 0.38 m under its
+    prepared point; the base went down at its 0.1 m/s, the reference rose at the wrist's
+    0.06 m/s, and the fingers came down onto the table."""
 
     def update(self) -> Status:
         """SUCCESS once the pitch is reached and the wrist point is there."""
         ctx, p = self.ctx, self.ctx.params
         crouch = self.low_grasp() is not None  # crouch, level, instead of pitching
         speed = p.prepare_wr_speed
-        if crouch and self._crouching:
+        if crouch:
             assert ctx.state is not None
             speed += abs(float(ctx.state.v[2]))  # the base's speed along its z, level
         wr = self.prepare_wrist(speed)
@@ -388,11 +375,13 @@ class PitchToObject(_PrepareLeaf):
         pitch = grasp_pitch(np.array([x_so, 0.0, rel[2]]), p.pitch_gain, p.pitch_limit)
         height = STAND_HEIGHT_M - CROUCH_M if crouch else STAND_HEIGHT_M
         pitch = 0.0 if crouch else pitch
-        if crouch and not self._crouching:
-            short = hand_under_floor(ctx, float(ctx.base_pose()[0][2]))
-            self._crouching = (short is None or short <= -CROUCH_M) or self.at_prepared(wr)
-            height = height if self._crouching else STAND_HEIGHT_M
-        stand = {"v_forward": 0.0, "v_lateral": 0.0, "pitch": pitch, "height": height}
+        lowest = height
+        if crouch:
+            base_z = float(ctx.base_pose()[0][2])
+            short = hand_under_floor(ctx, base_z)
+            if short is not None:  # the hand over its floor: the base goes down that much
+                lowest = min(STAND_HEIGHT_M, max(height, base_z + short))
+        stand = {"v_forward": 0.0, "v_lateral": 0.0, "pitch": pitch, "height": lowest}
         self.write_base(gait=GaitMode.STAND, **stand)
         down = not crouch or abs(float(ctx.base_pose()[0][2]) - height) < CROUCH_TOL_M
         reached = abs(ctx.base_pitch() - pitch) < 0.03 and self.at_prepared(wr) and down
