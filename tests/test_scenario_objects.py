@@ -52,7 +52,7 @@ def test_the_can_deep_on_a_low_table_is_grasped_from_the_body_s_own_front(tmp_pa
     """The guard's footprint stops the walk in at the table's edge out of the crouched reach;
     its last steps on the body's front bring the can within it (with
     ``mission.obstacles.dock_front_m = none`` the run ends ``out_of_reach``, measured)."""
-    m = _run("deep_can", 58.0, tmp_path)  # held from 54.4 s (measured)
+    m = _run("deep_can", 58.0, tmp_path)  # held from 54.3 s (measured)
     assert m["time_to_grasp_s"] < 56.0
     assert [e["event"] for e in m["grasp_events"]] == ["held"]  # no reach refused
     assert m["min_base_height_m"] < 0.40  # crouched

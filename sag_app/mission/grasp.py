@@ -259,24 +259,23 @@ class WalkIntoWorkspace(_PrepareLeaf):
     guard stands the walk back (an obstacle behind the robot, the room sweep) and the grasp's
     wrist point stays :data:`WALK_BACK_FOLD_MARGIN_M` outside the folded arm.
 
-    Stood farther out than that for :data:`STOOD_S` (the object deep on a wide table, the
-    footprint's front at its edge), the grasp is planned from where the robot stands
+    Stood farther out than that for :data:`STOOD_S` (the object deep on a table, or the
+    footprint's front at a table's corner), the grasp is planned from where the robot stands
     (:func:`~sag_app.mission.crouch.reach_from_stand`: eq. 14's pitch for this distance, or
     crouched, at any dip the reach may take): SUCCESS where it is within the arm's reach;
     else FAILURE, an ``out_of_reach`` event, and the stance's side of the object noted
-    (``MissionContext.unreachable_stances``): the next Approach stands on another side. In the
-    room sweep three rooms stood 0.14-0.35 m farther out than the tolerance, each at its one
-    side, until the mission's time ran out.
+    (``MissionContext.unreachable_stances``): the next Approach stands on another side.
 
     Before it fails, the walk goes on once with the guard's footprint fronted by the body's
     own front (``mission.obstacles.dock_front_m``, the map's ``dock``): the footprint's
     front is 0.14 m longer than the robot, for the walks of the Approach; here, at the walk's
     0.05-0.15 m/s, straight at the object, the body's front with the margin suffices. Stood
     again for :data:`STOOD_S` (or already stood by that footprint), the reach is judged as
-    above."""
+    above. In the room sweep three rooms stood 1.12-1.24 m from the object at a table's
+    corner, out of reach; on the body's front their objects are held."""
 
     def initialise(self) -> None:
-        """Not stood yet, the footprint's own front."""
+        """Not stood yet; the footprint's own front."""
         super().initialise()
         self._stood_since: float | None = None
         self._dock = False
