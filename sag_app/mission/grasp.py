@@ -317,7 +317,12 @@ class WalkIntoWorkspace(_PrepareLeaf):
             self._stood_since = now
         elif now - self._stood_since >= STOOD_S:
             self.stand()
-            if self._reach_here(low, z_obj, offset):
+            if low is not None:
+                z_h, crouch = low - (STAND_HEIGHT_M - CROUCH_M), True
+            else:
+                z_h, crouch = z_obj, False
+            x_so = self.shoulder_distance() + offset
+            if reach_from_stand(z_h, x_so, self.ctx.arm.shoulder_b, p, crouch):
                 return Status.SUCCESS
             if self._may_dock(speed):
                 self._dock, self._stood_since = True, None
@@ -327,18 +332,6 @@ class WalkIntoWorkspace(_PrepareLeaf):
             return Status.FAILURE
         self.trot(dock=self._dock, v_forward=speed, v_lateral=0.0, heading=yaw + self.bearing())
         return Status.RUNNING
-
-    def _reach_here(self, low: float | None, z_obj: float, offset: float) -> bool:
-        """Is the grasp reachable from where the robot stands
-        (:func:`~sag_app.mission.crouch.reach_from_stand`)? ``low``: the crouched grasp's
-        height above the floor (None: standing, the grasp at ``z_obj`` in H); ``offset``: the
-        estimate's distance in front of the object's axis [m]."""
-        if low is not None:
-            z_h, crouch = low - (STAND_HEIGHT_M - CROUCH_M), True
-        else:
-            z_h, crouch = z_obj, False
-        x_so = self.shoulder_distance() + offset
-        return reach_from_stand(z_h, x_so, self.ctx.arm.shoulder_b, self.ctx.params, crouch)
 
     def _may_dock(self, speed: float) -> bool:
         """Whether the walk may go on with the docking footprint: not yet, one is set, and

@@ -77,9 +77,10 @@ class ObstacleMap:
         #: sample points covering the footprint with its margin, base frame [m] (2, N)
         self._footprint = _samples(front, rear, width, margin, params.cell_m)
         dock = params.dock_front_m
-        #: the same with the front at ``dock_front_m`` (the last steps into a grasp), or None
+        #: the same with the front at ``dock_front_m`` (the last steps into a grasp; the
+        #: footprint's own where that is none)
         self._dock_footprint = (
-            None if dock is None else _samples(dock, rear, width, margin, params.cell_m)
+            self._footprint if dock is None else _samples(dock, rear, width, margin, params.cell_m)
         )
         #: the footprint's half-sizes [m] (2,) about its centre, ``_centre_x`` [m] ahead of the
         #: base origin (0 for the default, centred footprint)
@@ -271,8 +272,7 @@ class ObstacleMap:
         if not self._any_occupied_near(xy):
             return 0
         c, s = math.cos(yaw), math.sin(yaw)
-        fx, fy = self._dock_footprint if dock and self._dock_footprint is not None \
-            else self._footprint  # fmt: skip
+        fx, fy = self._dock_footprint if dock else self._footprint
         x, y = xy[0] + c * fx - s * fy, xy[1] + s * fx + c * fy
         cells = self._cells(x, y)
         hit = (cells >= 0) & (self._flat[cells] >= self.params.occupied_evidence)

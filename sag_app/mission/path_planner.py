@@ -9,7 +9,7 @@ cell costs more the nearer it is to an obstacle (up to ``soft`` [m] farther), so
 keeps off walls where the room allows. The cells near the start are always open (the robot
 stands where it stands). Near the goal the clearance is the caller's own test of a place to
 stand (``may_stand``, for the route the obstacle map's footprint facing the object: a stance
-beside a table is nearer to it than the footprint's half-diagonal): the closed cells within
+beside a table is nearer to it than the footprint's turning circle): the closed cells within
 ``goal_radius`` of the goal are opened where it holds, and a goal where it does not hold has no
 path. Without that test the cells within ``open_radius`` of the goal are opened. The cheapest
 path is then shortened: a waypoint is dropped where the straight line between its neighbours
